@@ -1,0 +1,437 @@
+"""Symbolic CasADi models of the gyro block, derived from the DCMs and equations (1)-(2).
+
+Everything here is built once from :func:`gyroblock.orientation.dcm_rad` and the equations of the
+paper, as CasADi ``Function`` objects with named inputs and outputs, and cached. The numpy
+wrappers at the bottom evaluate them and return ndarrays (``.full()`` at the boundary).
+
+Symbols
+-------
+theta : (9,) rad
+    The Euler angles of gyros 1, 2, 3 stacked: (theta^1_1..3, theta^2_1..3, theta^3_1..3).
+p : (sum of per-gyro lengths,)
+    Gyro parameters stacked per gyro, see :func:`param_vector`.
+z : gyro states, per gyro (beta, beta', xi_1..xi_l), stacked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ._validate import finite_array
+from .errors import InvalidParameterError, SingularOrientationError, UncontrollableError
+from .orientation import BlockOrientation, dcm_rad, gimbal_matrix
+from .params import GyroParams, Weights, as_gyro_triple, as_weights
+
+__all__ = [
+    "param_vector",
+    "regulator_realization",
+    "linearized_F_function",
+    "gyro_dynamics_function",
+    "inverse_problem_function",
+    "perturbed_motion_function",
+    "proper_motion_function",
+    "linearized_F",
+    "linearized_F_t",
+    "check_output_axes",
+    "criterion_matrix",
+    "cost_matrix",
+    "ReducedSystem",
+    "reduced_system",
+    "controllability_rank",
+    "paper_orientation",
+]
+
+#: smallest singular value of the output-axis matrix M below which (2) is declared unsolvable
+SINGULAR_M_TOL = 1e-9
+
+
+# --------------------------------------------------------------------------------------------
+# parameters
+
+
+def regulator_realization(g: GyroParams) -> tuple[float, float, np.ndarray, np.ndarray]:
+    """State-space realization of the regulator under (1).
+
+    ``Q = kappa * (q0 beta + q1 beta' + r^T xi)``, ``xi' = A_c xi + e_l beta``, with
+    ``kappa N(s)/D(s) = kappa (q0 + q1 s + r(s)/D(s))``, D made monic and A_c its companion
+    matrix (controllable canonical form).
+
+    Returns
+    -------
+    q0, q1 : float
+    d : (l,) ndarray
+        Monic denominator coefficients d_0..d_{l-1} (the companion matrix's last row is -d).
+    r : (l,) ndarray
+        Numerator coefficients of the strictly proper remainder.
+    """
+    den = np.asarray(g.reg_den, dtype=float)
+    num = np.asarray(g.reg_num, dtype=float)
+    lead = den[-1]
+    den = den / lead
+    num = num / lead
+    # polynomial division in increasing-power coefficients
+    q, r = np.polynomial.polynomial.polydiv(num, den) if len(den) > 1 else (num, np.zeros(0))
+    if len(den) == 1:
+        q = num  # D = 1 after normalization
+    q = np.concatenate([np.atleast_1d(q), np.zeros(2)])[:2]
+    ell = len(den) - 1
+    r = np.concatenate([np.atleast_1d(r), np.zeros(ell)])[:ell] if ell else np.zeros(0)
+    return float(q[0]), float(q[1]), den[:-1].copy(), r
+
+
+def _gyro_param_len(ell: int) -> int:
+    return 7 + 2 * ell
+
+
+def param_vector(params: GyroParams | Sequence[GyroParams] | None = None) -> tuple[np.ndarray, tuple[int, int, int]]:
+    """Stack three gyros' parameters for the symbolic functions.
+
+    Per gyro: ``[H, A, B, c, kappa, q0, q1, d_0..d_{l-1}, r_0..r_{l-1}]``.
+
+    Returns
+    -------
+    p : ndarray
+    orders : tuple of int
+        Regulator order l of each gyro (the structure key of the symbolic functions).
+    """
+    gyros = as_gyro_triple(params)
+    parts, orders = [], []
+    for g in gyros:
+        q0, q1, d, r = regulator_realization(g)
+        parts.append(np.concatenate([[g.H, g.A, g.B, g.c, g.kappa, q0, q1], d, r]))
+        orders.append(len(d))
+    return np.concatenate(parts), tuple(orders)  # type: ignore[return-value]
+
+
+def _split_params(p: ca.SX, orders: tuple[int, ...]) -> list[dict[str, Any]]:
+    out, k = [], 0
+    for ell in orders:
+        n = _gyro_param_len(ell)
+        v = p[k : k + n]
+        out.append(
+            dict(H=v[0], A=v[1], B=v[2], c=v[3], kappa=v[4], q0=v[5], q1=v[6], d=v[7 : 7 + ell], r=v[7 + ell : 7 + 2 * ell], ell=ell)
+        )
+        k += n
+    return out
+
+
+def _dcms(theta: ca.SX) -> list[ca.SX]:
+    return [dcm_rad(theta[3 * i], theta[3 * i + 1], theta[3 * i + 2]) for i in range(3)]
+
+
+# --------------------------------------------------------------------------------------------
+# symbolic functions
+
+
+@lru_cache(maxsize=None)
+def linearized_F_function() -> ca.Function:
+    """Linearized proper motion (4) of identical gyros: ``y' = F y`` in tau = (H/A) t.
+
+    ``A n^i_1 . y' + H n^i_2 . y = 0`` for i = 1, 2, 3, so ``M y' = -N_in y`` in tau and
+    ``F = -M^{-1} N_in`` (rows of M: output axes, rows of N_in: input axes).
+
+    Inputs ``theta`` (9,) rad; outputs ``F``, ``M``, ``N_in`` (3, 3).
+    """
+    theta = ca.SX.sym("theta", 9)
+    Ns = _dcms(theta)
+    M = ca.vertcat(*[N[0, :] for N in Ns])
+    Nin = ca.vertcat(*[N[1, :] for N in Ns])
+    F = -ca.solve(M, Nin)
+    return ca.Function("linearized_F", [theta], [F, M, Nin], ["theta"], ["F", "M", "N_in"])
+
+
+def _rows_D(N: ca.SX, beta: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    D = ca.mtimes(gimbal_matrix(beta), N)  # D^i = K^i N^i
+    return D[0, :].T, D[1, :].T, D[2, :].T
+
+
+@lru_cache(maxsize=None)
+def gyro_dynamics_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Function:
+    """Nonlinear gimbal dynamics (1) of the three gyros with their regulators.
+
+    ``A_i (d^i_1 . w' + beta_i'') + c_i beta_i' + Q_i = -H_i d^i_2 . w - B_i (d^i_2 . w)(d^i_3 . w)``,
+    D^i = K(beta_i) N^i, regulator as in :func:`regulator_realization`.
+
+    Inputs: ``theta`` (9,), ``p``, ``z`` (states, per gyro beta, beta', xi), ``w`` (3,) rad/s,
+    ``dw`` (3,) rad/s^2. Outputs: ``dz``, ``Q`` (3,), ``ddbeta`` (3,).
+    """
+    theta = ca.SX.sym("theta", 9)
+    p = ca.SX.sym("p", sum(_gyro_param_len(l) for l in orders))
+    nz = sum(2 + l for l in orders)
+    z = ca.SX.sym("z", nz)
+    w = ca.SX.sym("w", 3)
+    dw = ca.SX.sym("dw", 3)
+    Ns = _dcms(theta)
+    gp = _split_params(p, orders)
+    dz, Qs, dds = [], [], []
+    k = 0
+    for i in range(3):
+        g = gp[i]
+        ell = g["ell"]
+        beta, dbeta, xi = z[k], z[k + 1], z[k + 2 : k + 2 + ell]
+        k += 2 + ell
+        d1, d2, d3 = _rows_D(Ns[i], beta)
+        Q = g["kappa"] * (g["q0"] * beta + g["q1"] * dbeta)
+        if ell:
+            Q = Q + g["kappa"] * ca.dot(g["r"], xi)
+        w2, w3 = ca.dot(d2, w), ca.dot(d3, w)
+        ddbeta = (-g["H"] * w2 - g["B"] * w2 * w3 - g["c"] * dbeta - Q) / g["A"] - ca.dot(d1, dw)
+        dz += [dbeta, ddbeta]
+        if ell:
+            # companion form: xi_j' = xi_{j+1}, xi_l' = -d . xi + beta
+            dxi = [xi[j + 1] for j in range(ell - 1)] + [-ca.dot(g["d"], xi) + beta]
+            dz += dxi
+        Qs.append(Q)
+        dds.append(ddbeta)
+    return ca.Function(
+        "gyro_dynamics",
+        [theta, p, z, w, dw],
+        [ca.vertcat(*dz), ca.vertcat(*Qs), ca.vertcat(*dds)],
+        ["theta", "p", "z", "w", "dw"],
+        ["dz", "Q", "ddbeta"],
+    )
+
+
+@lru_cache(maxsize=None)
+def inverse_problem_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Function:
+    """Inverse problem (2): the ODE of the onboard estimate x of the angular velocity.
+
+    ``A_i d^i_1 . x' + H_i d^i_2 . x + B_i (d^i_2 . x)(d^i_3 . x) = -A_i beta_i'' - c_i beta_i' - Q_i``,
+    solved for x' (the rows d^i_1 = n^i_1 do not depend on beta, so the matrix is the constant
+    output-axis matrix M).
+
+    Inputs: ``theta`` (9,), ``p``, ``x`` (3,), ``beta``, ``dbeta``, ``ddbeta``, ``Q`` (each (3,)).
+    Output: ``dx`` (3,).
+    """
+    theta = ca.SX.sym("theta", 9)
+    p = ca.SX.sym("p", sum(_gyro_param_len(l) for l in orders))
+    x = ca.SX.sym("x", 3)
+    beta, dbeta, ddbeta, Q = (ca.SX.sym(n, 3) for n in ("beta", "dbeta", "ddbeta", "Q"))
+    Ns = _dcms(theta)
+    gp = _split_params(p, orders)
+    rows, rhs = [], []
+    for i in range(3):
+        g = gp[i]
+        d1, d2, d3 = _rows_D(Ns[i], beta[i])
+        x2, x3 = ca.dot(d2, x), ca.dot(d3, x)
+        rows.append(g["A"] * d1.T)
+        rhs.append(-g["A"] * ddbeta[i] - g["c"] * dbeta[i] - Q[i] - g["H"] * x2 - g["B"] * x2 * x3)
+    dx = ca.solve(ca.vertcat(*rows), ca.vertcat(*rhs))
+    return ca.Function(
+        "inverse_problem",
+        [theta, p, x, beta, dbeta, ddbeta, Q],
+        [dx],
+        ["theta", "p", "x", "beta", "dbeta", "ddbeta", "Q"],
+        ["dx"],
+    )
+
+
+@lru_cache(maxsize=None)
+def perturbed_motion_function() -> ca.Function:
+    """Perturbed motion (3): x = x0 + y in (2) with exact signals, and its linearization.
+
+    ``A_i d_1 . y' + H_i d_2 . y + B_i [(d_2.y)(d_3.x0) + (d_2.x0)(d_3.y) + (d_2.y)(d_3.y)] = 0``
+
+    Derived by subtracting (2) at x0 from (2) at x0 + y (no hand expansion). Inputs: ``theta``,
+    ``p`` (zero-order regulators; only H, A, B enter), ``x0``, ``y``, ``beta`` (3,).
+    Outputs: ``dy`` (3,) in s^-1 units and ``J_y`` = d(dy)/dy at y = 0 (3, 3).
+    """
+    f = inverse_problem_function((0, 0, 0))
+    theta = ca.SX.sym("theta", 9)
+    p = ca.SX.sym("p", 3 * _gyro_param_len(0))
+    x0, y, beta = ca.SX.sym("x0", 3), ca.SX.sym("y", 3), ca.SX.sym("beta", 3)
+    z3 = ca.SX.zeros(3)
+    # signals are those of the true motion; they cancel in the difference
+    s = ca.SX.sym("s", 3)
+    dy = f(theta, p, x0 + y, beta, z3, z3, s) - f(theta, p, x0, beta, z3, z3, s)
+    Jy = ca.substitute(ca.jacobian(dy, y), y, z3)
+    # dy does not depend on s (the signals cancel); substitute to drop the symbol
+    dy = ca.substitute(dy, s, z3)
+    Jy = ca.substitute(Jy, s, z3)
+    return ca.Function("perturbed_motion", [theta, p, x0, y, beta], [dy, Jy], ["theta", "p", "x0", "y", "beta"], ["dy", "J_y"])
+
+
+@lru_cache(maxsize=None)
+def proper_motion_function() -> ca.Function:
+    """Proper motion (4): (3) at beta = 0 and x0 = 0, nonlinear, s^-1 units.
+
+    ``A_i n_1 . y' + H_i n_2 . y + B_i (n_2 . y)(n_3 . y) = 0``. Outputs ``dy`` and its Jacobian
+    ``F_t`` at y = 0, which for identical gyros equals (H/A) times :func:`linearized_F_function`.
+    """
+    pm = perturbed_motion_function()
+    theta = ca.SX.sym("theta", 9)
+    p = ca.SX.sym("p", 3 * _gyro_param_len(0))
+    y = ca.SX.sym("y", 3)
+    z3 = ca.SX.zeros(3)
+    dy, Jy = pm(theta, p, z3, y, z3)
+    return ca.Function("proper_motion", [theta, p, y], [dy, Jy], ["theta", "p", "y"], ["dy", "F_t"])
+
+
+# --------------------------------------------------------------------------------------------
+# numpy wrappers
+
+
+def paper_orientation(theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = (0.0, 0.0, 0.0)) -> BlockOrientation:
+    """BlockOrientation of the paper's placement with gyro 3 at ``theta3_deg``."""
+    th3 = finite_array(theta3_deg, "theta3_deg", shape=(3,))
+    return BlockOrientation.paper(theta21_deg, th3, gyro1_deg)
+
+
+def _orientation_arg(theta21_deg: Any, theta3_deg: Any, orientation: BlockOrientation | None) -> BlockOrientation:
+    if orientation is not None:
+        if theta21_deg is not None or theta3_deg is not None:
+            raise InvalidParameterError("give either orientation or theta21_deg/theta3_deg, not both")
+        if not isinstance(orientation, BlockOrientation):
+            raise InvalidParameterError(f"orientation must be a BlockOrientation, got {type(orientation).__name__}")
+        return orientation
+    if theta21_deg is None or theta3_deg is None:
+        raise InvalidParameterError("theta21_deg and theta3_deg are required when orientation is not given")
+    return paper_orientation(theta21_deg, theta3_deg)
+
+
+def theta_rad(orientation: BlockOrientation) -> np.ndarray:
+    """(9,) radians, the ``theta`` input of the symbolic functions."""
+    return np.radians(orientation.angles_deg.reshape(9))
+
+
+def check_output_axes(orientation: BlockOrientation, name: str = "orientation") -> np.ndarray:
+    """Return M (output-axis matrix), raising :class:`SingularOrientationError` if it is singular."""
+    M = orientation.output_axes
+    smin = np.linalg.svd(M, compute_uv=False)[-1]
+    if smin < SINGULAR_M_TOL:
+        raise SingularOrientationError(
+            f"{name}: the output-axis matrix M is singular (smallest singular value {smin:.3g} < "
+            f"{SINGULAR_M_TOL:g}); the inverse problem (2) cannot be solved for x'. Expected output "
+            "axes that span the body frame (for the paper's placement: n^3_13 != 0)"
+        )
+    return M
+
+
+def linearized_F(theta21_deg: Any = None, theta3_deg: Any = None, *, orientation: BlockOrientation | None = None) -> np.ndarray:
+    """F of the linearized proper motion (4), identical gyros, tau = (H/A) t.
+
+    Parameters
+    ----------
+    theta21_deg : float
+        theta^2_1 of the paper's placement, degrees.
+    theta3_deg : array_like, shape (3,)
+        Euler angles of gyro 3, degrees.
+    orientation : BlockOrientation, optional
+        Any placement instead of the two angles above.
+
+    Returns
+    -------
+    F : ndarray, shape (3, 3)
+        ``y' = F y`` with ``F = -M^{-1} N_in``.
+
+    Raises
+    ------
+    SingularOrientationError
+        If the output-axis matrix is singular.
+    """
+    o = _orientation_arg(theta21_deg, theta3_deg, orientation)
+    check_output_axes(o)
+    return linearized_F_function()(theta_rad(o))[0].full()
+
+
+def linearized_F_t(orientation: BlockOrientation, params: GyroParams | Sequence[GyroParams] | None = None) -> np.ndarray:
+    """Jacobian of the proper motion (4) at y = 0 in seconds (general, non-identical gyros).
+
+    ``y' = -(diag(A) M)^{-1} diag(H) N_in y`` (1/s); derived from :func:`proper_motion_function`.
+    """
+    check_output_axes(orientation)
+    p = _zero_order_part(params)  # only H, A, B enter (4)
+    out = proper_motion_function().call({"theta": theta_rad(orientation), "p": p, "y": np.zeros(3)})
+    return out["F_t"].full()
+
+
+def _zero_order_part(params: GyroParams | Sequence[GyroParams] | None) -> np.ndarray:
+    gyros = as_gyro_triple(params)
+    return np.concatenate([[g.H, g.A, g.B, g.c, g.kappa, 0.0, 0.0] for g in gyros])
+
+
+def criterion_matrix(F: np.ndarray, weights: Any = (1.0, 1.0, 1.0)) -> np.ndarray:
+    """Integrand matrix of (8) along y' = F y: ``I + F^T diag(a) F``."""
+    W = as_weights(weights).diag
+    return np.eye(3) + F.T @ W @ F
+
+
+def cost_matrix(F: np.ndarray, weights: Any = (1.0, 1.0, 1.0)) -> np.ndarray:
+    """P with ``F^T P + P F + (I + F^T diag(a) F) = 0``, so that J(y0) = y0^T P y0 (notes, item 8).
+
+    Finite but meaningless for a non-Hurwitz F: callers must check stability (eigenvalues of F
+    in the open left half-plane, equivalently P > 0).
+    """
+    from scipy.linalg import solve_continuous_lyapunov
+
+    Q = criterion_matrix(F, weights)
+    P = solve_continuous_lyapunov(F.T, -Q)
+    return 0.5 * (P + P.T)
+
+
+@dataclass(frozen=True)
+class ReducedSystem:
+    """The reduced form (5)/(7): ``y' = C y + b U`` with ``U = k . y`` set by gyro 3.
+
+    Gyros 1 and 2 fix two rows of ``M F = -N_in``; every F they allow is ``C + b k^T`` with b the
+    unit vector orthogonal to their output axes and C the minimum-norm particular solution.
+    For the paper's placement C is the matrix of (7) and b = e3.
+
+    Criterion (8) along it: ``y^T Q y + 2 y^T N U + R U^2`` with ``Q = I + C^T W C``,
+    ``N = C^T W b``, ``R = b^T W b``, ``W = diag(a)``.
+    """
+
+    C: np.ndarray
+    b: np.ndarray
+    Q: np.ndarray
+    N: np.ndarray
+    R: float
+
+    @property
+    def W(self) -> np.ndarray:
+        """Controllability matrix W = [b, C b, C^2 b]."""
+        return np.column_stack([self.b, self.C @ self.b, self.C @ self.C @ self.b])
+
+    def gain(self, F: np.ndarray) -> np.ndarray:
+        """k with ``F = C + b k^T`` (F from the full model for some gyro 3)."""
+        return self.b @ (F - self.C)
+
+
+def reduced_system(orientation: BlockOrientation, weights: Any = (1.0, 1.0, 1.0)) -> ReducedSystem:
+    """The reduced system (7) of ``orientation`` with gyro 3 as the "control" (Sec. 2)."""
+    w = as_weights(weights)
+    # rows 1, 2 of M F = -N_in depend on gyros 1 and 2 only
+    Ns = [np.asarray(orientation.dcms[i]) for i in range(3)]
+    M12 = np.vstack([Ns[0][0], Ns[1][0]])
+    Nin12 = np.vstack([Ns[0][1], Ns[1][1]])
+    b = np.cross(M12[0], M12[1])
+    nb = np.linalg.norm(b)
+    if nb < SINGULAR_M_TOL:
+        raise SingularOrientationError(
+            "orientation: the output axes of gyros 1 and 2 are parallel; expected independent output axes"
+        )
+    b = b / nb
+    C = -np.linalg.pinv(M12) @ Nin12
+    Wd = w.diag
+    return ReducedSystem(C=C, b=b, Q=np.eye(3) + C.T @ Wd @ C, N=C.T @ Wd @ b, R=float(b @ Wd @ b))
+
+
+def controllability_rank(system: ReducedSystem, tol: float = 1e-9) -> int:
+    """rank W, W = [b, Cb, C^2 b] (Sec. 2), by singular values relative to ``tol``."""
+    s = np.linalg.svd(system.W, compute_uv=False)
+    return int(np.sum(s > tol * max(1.0, s[0])))
+
+
+def require_controllable(system: ReducedSystem, name: str = "theta21_deg", value: Any = None) -> None:
+    """Raise :class:`UncontrollableError` when rank W < 3."""
+    r = controllability_rank(system)
+    if r < 3:
+        raise UncontrollableError(
+            f"{name}={value!r}: the reduced system (7) is not controllable (rank W = {r} < 3; "
+            "for the paper's placement this happens at theta^2_1 = 0 or 180 deg); expected rank W = 3"
+        )

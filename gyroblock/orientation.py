@@ -1,0 +1,224 @@
+"""Orientation of the gyros in the block: direction-cosine matrices N^i, K(beta_i), inverse (12).
+
+Conventions (paper, Sec. 1)
+---------------------------
+* ``N^i`` maps body axes to case axes: ``(Z'_i1, Z'_i2, Z'_i3)^T = N^i (U1, U2, U3)^T``, so the rows
+  of ``N^i`` are the case axes written in the body frame U: row 1 the output (gimbal) axis,
+  row 2 the input axis, row 3 the spin axis (angular momentum).
+* ``N(t1, t2, t3) = R1(t1) R2(t2) R3(t3)`` (the 3-2-1 sequence), ``R_k`` the passive elementary
+  rotation about axis k.
+* Angles in the public API are in degrees; CasADi expressions work in radians.
+
+One definition serves floats, numpy arrays (any leading batch shape) and CasADi SX/MX symbols.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ._validate import finite_array, finite_scalar
+from .errors import InvalidParameterError, ShapeError
+
+__all__ = [
+    "dcm",
+    "dcm_rad",
+    "gimbal_matrix",
+    "euler_from_dcm",
+    "is_orthonormal",
+    "is_proper_rotation",
+    "BlockOrientation",
+    "PAPER_GYRO1_DEG",
+    "PAPER_PRINTED_GYRO1_DEG",
+]
+
+#: Gyro 1 of the paper's placement (Fig. 1): N^1 = I.
+PAPER_GYRO1_DEG = (0.0, 0.0, 0.0)
+#: Gyro 1 turned 180 deg about its output axis, N^1 = diag(1, -1, -1): the placement that
+#: realizes the paper-printed convention y1' = +y2 (reproduction-notes.md item 2b).
+PAPER_PRINTED_GYRO1_DEG = (180.0, 0.0, 0.0)
+
+
+def _is_symbolic(*xs: Any) -> bool:
+    return any(isinstance(x, (ca.SX, ca.MX, ca.DM)) for x in xs)
+
+
+def dcm_rad(t1: Any, t2: Any, t3: Any) -> Any:
+    """Direction-cosine matrix N(t1, t2, t3) = R1(t1) R2(t2) R3(t3), angles in radians.
+
+    Implements the matrix N^i of Sec. 1 of the paper. With CasADi arguments the result is a
+    3x3 CasADi matrix of the same type; with numpy arguments of a common shape ``S`` the result
+    has shape ``S + (3, 3)``.
+    """
+    if _is_symbolic(t1, t2, t3):
+        c1, s1, c2, s2, c3, s3 = ca.cos(t1), ca.sin(t1), ca.cos(t2), ca.sin(t2), ca.cos(t3), ca.sin(t3)
+        return ca.vertcat(
+            ca.horzcat(c2 * c3, c2 * s3, -s2),
+            ca.horzcat(s1 * s2 * c3 - c1 * s3, s1 * s2 * s3 + c1 * c3, s1 * c2),
+            ca.horzcat(c1 * s2 * c3 + s1 * s3, c1 * s2 * s3 - s1 * c3, c1 * c2),
+        )
+    t1, t2, t3 = np.broadcast_arrays(*(np.asarray(t, dtype=float) for t in (t1, t2, t3)))
+    c1, s1, c2, s2, c3, s3 = np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2), np.cos(t3), np.sin(t3)
+    rows = [
+        [c2 * c3, c2 * s3, -s2],
+        [s1 * s2 * c3 - c1 * s3, s1 * s2 * s3 + c1 * c3, s1 * c2],
+        [c1 * s2 * c3 + s1 * s3, c1 * s2 * s3 - s1 * c3, c1 * c2],
+    ]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def dcm(theta_deg: Any) -> np.ndarray:
+    """N for the angles ``theta_deg = (theta_1, theta_2, theta_3)`` in degrees.
+
+    Parameters
+    ----------
+    theta_deg : array_like, shape (3,) or (..., 3)
+        Euler angles (3-2-1 sequence) in degrees.
+
+    Returns
+    -------
+    N : ndarray, shape (3, 3) or (..., 3, 3)
+        Rows: output, input and spin axes of the gyro case in the body frame U.
+    """
+    th = finite_array(theta_deg, "theta_deg")
+    if th.ndim == 0 or th.shape[-1] != 3:
+        raise ShapeError(f"theta_deg must have shape (3,) or (..., 3), got shape {th.shape}")
+    r = np.radians(th)
+    return dcm_rad(r[..., 0], r[..., 1], r[..., 2])
+
+
+def gimbal_matrix(beta: Any) -> Any:
+    """K(beta): rotation of the gimbal frame Z^i relative to the case frame Z'^i about Z'_i1.
+
+    Paper, Sec. 1: ``(Z_i1, Z_i2, Z_i3)^T = K^i (Z'_i1, Z'_i2, Z'_i3)^T``; beta in radians.
+    """
+    if _is_symbolic(beta):
+        cb, sb = ca.cos(beta), ca.sin(beta)
+        return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, cb, sb), ca.horzcat(0, -sb, cb))
+    b = finite_scalar(beta, "beta")
+    cb, sb = np.cos(b), np.sin(b)
+    return np.array([[1.0, 0.0, 0.0], [0.0, cb, sb], [0.0, -sb, cb]])
+
+
+def _check_matrix(N: Any, name: str = "N") -> np.ndarray:
+    arr = finite_array(N, name)
+    if arr.shape != (3, 3):
+        raise ShapeError(f"{name} must have shape (3, 3), got shape {arr.shape}")
+    return arr
+
+
+def is_orthonormal(N: Any, tol: float = 1e-9) -> bool:
+    """True when ``N N^T = I`` within ``tol`` (max abs entry), i.e. conditions (6) hold."""
+    arr = _check_matrix(N)
+    return bool(np.max(np.abs(arr @ arr.T - np.eye(3))) <= tol)
+
+
+def is_proper_rotation(N: Any, tol: float = 1e-9) -> bool:
+    """True when ``N`` is orthonormal and right-handed (det N = +1)."""
+    arr = _check_matrix(N)
+    return is_orthonormal(arr, tol) and abs(np.linalg.det(arr) - 1.0) <= tol
+
+
+def euler_from_dcm(N: Any, tol: float = 1e-9, gimbal_lock_tol: float = 1e-10) -> np.ndarray:
+    """Euler angles (12) of a proper rotation N, in degrees.
+
+    ``theta_1 = atan2(n23, n33)``, ``theta_2 = -arcsin(n13)``, ``theta_3 = atan2(n12, n11)``, the
+    quadrant taken from the signs of numerator and denominator. theta_1 and theta_3 are returned
+    in [0, 360) deg, theta_2 in [-90, 90] deg (as the paper prints them).
+
+    Gimbal lock (|n13| = 1 within ``gimbal_lock_tol``): only theta_1 -/+ theta_3 is determined;
+    the convention is theta_1 = 0 and theta_3 = atan2(-n21, n22).
+
+    Raises
+    ------
+    InvalidParameterError
+        If N is not a proper rotation within ``tol``.
+    """
+    arr = _check_matrix(N)
+    if not is_proper_rotation(arr, tol):
+        raise InvalidParameterError(
+            f"N must be a proper rotation (N N^T = I, det N = +1 within {tol}), got det={np.linalg.det(arr):.6g}"
+        )
+    n13 = float(np.clip(arr[0, 2], -1.0, 1.0))
+    t2 = -np.arcsin(n13)
+    if abs(abs(n13) - 1.0) <= gimbal_lock_tol:
+        t1 = 0.0
+        t3 = np.arctan2(-arr[1, 0], arr[1, 1])
+    else:
+        t1 = np.arctan2(arr[1, 2], arr[2, 2])
+        t3 = np.arctan2(arr[0, 1], arr[0, 0])
+    deg = np.degrees([t1, t2, t3])
+    deg[0] = deg[0] % 360.0
+    deg[2] = deg[2] % 360.0
+    deg[np.isclose(deg, 360.0, rtol=0.0, atol=1e-12)] = 0.0
+    return deg
+
+
+def _angles3(value: Any, name: str) -> tuple[float, float, float]:
+    arr = finite_array(value, name, shape=(3,))
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+@dataclass(frozen=True)
+class BlockOrientation:
+    """Euler angles (degrees) of the three gyros of a block.
+
+    The default is the paper's placement (Fig. 1): gyro 1 with N^1 = I, gyro 2 at
+    (theta^2_1, 0, 90 deg), gyro 3 given by the design. Any placement is allowed.
+
+    Attributes
+    ----------
+    theta1_deg, theta2_deg, theta3_deg : tuple of 3 floats
+        (theta^i_1, theta^i_2, theta^i_3) of gyros 1, 2, 3, degrees.
+    """
+
+    theta1_deg: tuple[float, float, float] = PAPER_GYRO1_DEG
+    theta2_deg: tuple[float, float, float] = (140.0, 0.0, 90.0)
+    theta3_deg: tuple[float, float, float] = (0.0, 45.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for name in ("theta1_deg", "theta2_deg", "theta3_deg"):
+            object.__setattr__(self, name, _angles3(getattr(self, name), name))
+
+    @classmethod
+    def paper(cls, theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = PAPER_GYRO1_DEG) -> "BlockOrientation":
+        """The paper's placement: gyro 2 at (theta21_deg, 0, 90), gyro 3 at ``theta3_deg``."""
+        t21 = finite_scalar(theta21_deg, "theta21_deg")
+        return cls(tuple(gyro1_deg), (t21, 0.0, 90.0), tuple(np.asarray(theta3_deg, dtype=float).tolist()))
+
+    @property
+    def angles_deg(self) -> np.ndarray:
+        """(3, 3) array, row i = angles of gyro i+1, degrees."""
+        return np.array([self.theta1_deg, self.theta2_deg, self.theta3_deg])
+
+    @property
+    def dcms(self) -> np.ndarray:
+        """(3, 3, 3) array: ``dcms[i]`` is N^{i+1}."""
+        return dcm(self.angles_deg)
+
+    @property
+    def output_axes(self) -> np.ndarray:
+        """(3, 3) matrix M whose rows are the gyros' output axes n^i_1 in U."""
+        return self.dcms[:, 0, :]
+
+    @property
+    def input_axes(self) -> np.ndarray:
+        """(3, 3) matrix N_in whose rows are the gyros' input axes n^i_2 in U."""
+        return self.dcms[:, 1, :]
+
+    @property
+    def spin_axes(self) -> np.ndarray:
+        """(3, 3) matrix whose rows are the gyros' spin axes n^i_3 in U."""
+        return self.dcms[:, 2, :]
+
+    def with_gyro3(self, theta3_deg: Any) -> "BlockOrientation":
+        return BlockOrientation(self.theta1_deg, self.theta2_deg, tuple(np.asarray(theta3_deg, float).tolist()))
+
+
+def _validate_orientation(orientation: Any, name: str = "orientation") -> BlockOrientation:
+    if not isinstance(orientation, BlockOrientation):
+        raise InvalidParameterError(f"{name} must be a BlockOrientation, got {type(orientation).__name__}")
+    return orientation

@@ -1,0 +1,144 @@
+"""Gyro parameters and criterion weights, as frozen validated dataclasses.
+
+Units follow the paper's Section 3, where everything is normalized to the angular momentum H:
+H = 1, A = B = 1e-3 s, c = 0.144, kappa = 10 (so that h = H/A = 1000 1/s and tau = h t).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from ._validate import finite_array, finite_scalar, positive_scalar
+from .errors import InvalidParameterError, ShapeError
+
+__all__ = ["GyroParams", "Weights", "PAPER_GYRO", "as_weights", "as_gyro_triple"]
+
+
+def _coeffs(value: Any, name: str) -> tuple[float, ...]:
+    arr = finite_array(value, name)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ShapeError(f"{name} must be a non-empty 1-D sequence of coefficients, got shape {arr.shape}")
+    return tuple(float(v) for v in arr)
+
+
+@dataclass(frozen=True)
+class GyroParams:
+    """Parameters of one rate gyro, equation (1) and its feedback regulator.
+
+    The regulator under (1) is ``sum_{v=0..l} a_v Q^(v) = kappa sum_{n=0..m} b_n beta^(n)``, i.e.
+    the transfer function ``Q(s) = kappa * (b_0 + ... + b_m s^m) / (a_0 + ... + a_l s^l) beta(s)``.
+    It must be at most improper by one (``m <= l + 1``): the part of degree ``m - l`` uses beta
+    and beta', which are states of the gimbal; the strictly proper rest is realized in state space.
+
+    Attributes
+    ----------
+    H : float
+        Angular momentum of the rotor (> 0). Paper: 1 (normalized).
+    A : float
+        A_i = I_i + E_i, moment of inertia about the output axis (> 0). Paper: 1e-3 s.
+    B : float
+        B_i = F_i - D_i - I_i (any sign). Paper: 1e-3 s.
+    c : float
+        Damping coefficient about the output axis (>= 0). Paper: 0.144.
+    kappa : float
+        Feedback gain (> 0). Paper: 10.
+    reg_den : tuple of float
+        a_0, ..., a_l (a_l != 0). Paper: (1,).
+    reg_num : tuple of float
+        b_0, ..., b_m. Paper: (1,), so that Q = kappa beta.
+    """
+
+    H: float = 1.0
+    A: float = 1.0e-3
+    B: float = 1.0e-3
+    c: float = 0.144
+    kappa: float = 10.0
+    reg_den: tuple[float, ...] = (1.0,)
+    reg_num: tuple[float, ...] = (1.0,)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "H", positive_scalar(self.H, "H"))
+        object.__setattr__(self, "A", positive_scalar(self.A, "A"))
+        object.__setattr__(self, "B", finite_scalar(self.B, "B"))
+        object.__setattr__(self, "c", positive_scalar(self.c, "c", allow_zero=True))
+        object.__setattr__(self, "kappa", positive_scalar(self.kappa, "kappa"))
+        den = _coeffs(self.reg_den, "reg_den")
+        num = _coeffs(self.reg_num, "reg_num")
+        # trailing zeros do not raise the order
+        while len(den) > 1 and den[-1] == 0.0:
+            den = den[:-1]
+        while len(num) > 1 and num[-1] == 0.0:
+            num = num[:-1]
+        if den[-1] == 0.0:
+            raise InvalidParameterError("reg_den must have a non-zero coefficient, got all zeros")
+        if len(num) - 1 > len(den):
+            raise InvalidParameterError(
+                f"reg_num has degree {len(num) - 1} but reg_den degree {len(den) - 1}: expected "
+                "deg(reg_num) <= deg(reg_den) + 1 (the regulator may use beta and beta' only)"
+            )
+        object.__setattr__(self, "reg_den", den)
+        object.__setattr__(self, "reg_num", num)
+
+    @property
+    def h(self) -> float:
+        """h = H / A (1/s), the time scale of tau = h t in (5)."""
+        return self.H / self.A
+
+    @property
+    def regulator_order(self) -> int:
+        """Number of internal states of the regulator realization (= l = deg reg_den)."""
+        return len(self.reg_den) - 1
+
+    def replace(self, **changes: Any) -> "GyroParams":
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+
+#: The paper's Section 3 gyro (identical for the three gyros).
+PAPER_GYRO = GyroParams()
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weights a_j of criterion (8): ``J = int (sum y_j^2 + sum a_j y'_j^2) dtau``.
+
+    All a_j >= 0; a_3 > 0 is needed for the LQR problem of the paper route (R = a_3).
+    """
+
+    a: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        arr = finite_array(self.a, "weights", shape=(3,))
+        if np.any(arr < 0):
+            raise InvalidParameterError(f"weights must all be >= 0, got {tuple(arr)}")
+        object.__setattr__(self, "a", tuple(float(v) for v in arr))
+
+    @property
+    def diag(self) -> np.ndarray:
+        return np.diag(self.a)
+
+
+def as_weights(weights: Any) -> Weights:
+    """Accept a :class:`Weights` or a length-3 sequence."""
+    if isinstance(weights, Weights):
+        return weights
+    return Weights(tuple(np.asarray(finite_array(weights, "weights", shape=(3,))).tolist()))
+
+
+def as_gyro_triple(params: GyroParams | Sequence[GyroParams] | None) -> tuple[GyroParams, GyroParams, GyroParams]:
+    """One :class:`GyroParams` for three identical gyros, or a sequence of three."""
+    if params is None:
+        return (PAPER_GYRO,) * 3
+    if isinstance(params, GyroParams):
+        return (params,) * 3
+    try:
+        seq = tuple(params)
+    except TypeError as exc:
+        raise InvalidParameterError(f"params must be a GyroParams or a sequence of three, got {params!r}") from exc
+    if len(seq) != 3 or not all(isinstance(p, GyroParams) for p in seq):
+        raise ShapeError(f"params must be a GyroParams or a sequence of three GyroParams, got {params!r}")
+    return seq  # type: ignore[return-value]
