@@ -23,7 +23,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
-	$(PY) -m bench
+	$(PY) -m gyroblock.bench
 
 clean:
 	rm -rf results/ .pytest_cache .hypothesis
