@@ -100,7 +100,9 @@ def riccati_ode_solution(
 ) -> tuple[np.ndarray, float]:
     """Integrate (9) from A(0) = 0 to steady state, as the paper did.
 
-    Integration proceeds in segments of ``segment`` (tau units) until ``max |A'| < tol``.
+    Integration proceeds in segments of ``segment`` (tau units) until
+    ``max |A'| < tol * max(1, max |A|)^2`` (relative to the quadratic term of (9): near
+    rank W < 3 the entries of A grow large and A'= 0 is met only to rounding of |A|^2).
 
     Returns
     -------
@@ -127,9 +129,9 @@ def riccati_ode_solution(
         t += segment
         if not np.all(np.isfinite(v)):
             raise ConvergenceError(f"Riccati integration diverged by tau={t}")
-        if np.max(np.abs(f(t, v))) < tol:
+        if np.max(np.abs(f(t, v))) < tol * max(1.0, np.max(np.abs(v))) ** 2:
             return _sym_from_vec(v), t
-    raise ConvergenceError(f"Riccati equations (9) did not reach steady state (|A'| < {tol}) by tau={max_time}")
+    raise ConvergenceError(f"Riccati equations (9) did not reach steady state (|A'| < {tol} max|A|^2) by tau={max_time}")
 
 
 def riccati_are_solution(system: ReducedSystem) -> np.ndarray:
