@@ -1,0 +1,372 @@
+"""Notebook support: the registry of the project's notebooks, the papermill runner, small helpers.
+
+The notebooks under ``notebooks/`` (next to the package directory, the package being installed
+editable) are the project's reports. :data:`NOTEBOOKS` lists them with two sets of papermill
+parameters each: ``full`` for ``gyroblock run`` / ``make run`` and ``small`` for the tests.
+
+Adding a notebook is one entry in :data:`NOTEBOOKS`::
+
+    "02_direct_design": NotebookSpec(
+        file="02_direct_design.ipynb",
+        description="direct NLP design over theta^2_1",
+        full={"n_starts": 8},
+        small={"n_starts": 2},
+    ),
+
+Entries whose file does not exist yet are skipped by :func:`available_notebooks` (and by the CLI,
+with a message naming the missing file).
+
+Contract between the runner and a notebook
+------------------------------------------
+* The notebook has a cell tagged ``parameters``; every key of ``full`` and ``small`` must be
+  defined there (checked before execution, papermill itself would only warn).
+* The runner always sets the parameter ``out_dir`` to the absolute path of the results folder
+  (unless the caller passes one) and runs the kernel with that folder as working directory, so
+  relative paths in the notebook resolve inside it. Notebooks write figures into
+  ``out_dir/figures`` and tables into ``out_dir/tables``; the executed notebook itself goes to
+  ``out_dir/notebooks/<name>.ipynb``.
+* ``interactive`` is never set by the runner: widgets are for people opening the notebook.
+
+The helpers :func:`band_scan` and :func:`branch_table` only orchestrate
+:func:`gyroblock.paper_route.paper_route` calls and tabulate their results; all model logic stays
+in the package proper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from ._validate import choice, finite_array
+from .errors import GyroblockError, InvalidParameterError, UncontrollableError
+
+__all__ = [
+    "NotebookError",
+    "NotebookSpec",
+    "NOTEBOOKS",
+    "SIZES",
+    "notebooks_dir",
+    "notebook_path",
+    "available_notebooks",
+    "missing_notebooks",
+    "notebook_parameters",
+    "run_notebook",
+    "band_scan",
+    "realizable_intervals",
+    "branch_table",
+]
+
+#: the two parameter sets of a registry entry
+SIZES = ("full", "small")
+
+
+class NotebookError(GyroblockError, RuntimeError):
+    """A notebook is missing, badly parametrized, or failed while executing."""
+
+
+def _frozen(mapping: Mapping[str, Any]) -> Mapping[str, Any]:
+    return MappingProxyType(dict(mapping))
+
+
+@dataclass(frozen=True)
+class NotebookSpec:
+    """One registered notebook.
+
+    Attributes
+    ----------
+    file : str
+        File name inside ``notebooks/``.
+    description : str
+        One line, shown by ``gyroblock run``.
+    full : mapping
+        papermill parameters of the main job (``gyroblock run``, ``make run``).
+    small : mapping
+        papermill parameters of the tests (``gyroblock run --small``, tests/test_notebooks.py):
+        the same code paths, a few seconds of work.
+    """
+
+    file: str
+    description: str = ""
+    full: Mapping[str, Any] = field(default_factory=dict)
+    small: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.file.endswith(".ipynb") or Path(self.file).name != self.file:
+            raise InvalidParameterError(f"file must be a bare '*.ipynb' file name, got {self.file!r}")
+        object.__setattr__(self, "full", _frozen(self.full))
+        object.__setattr__(self, "small", _frozen(self.small))
+
+    def parameters(self, size: str = "full") -> dict[str, Any]:
+        """A fresh copy of the ``full`` or ``small`` parameters."""
+        choice(size, "size", SIZES)
+        return dict(self.full if size == "full" else self.small)
+
+
+#: name -> NotebookSpec; the executed copy is written to ``<out>/notebooks/<name>.ipynb``.
+NOTEBOOKS: dict[str, NotebookSpec] = {
+    "01_model_and_paper_route": NotebookSpec(
+        file="01_model_and_paper_route.ipynb",
+        description="linearized model, reduced system (7), Riccati (9), closed form (10)-(12), realizable bands",
+        full={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 0.5},
+        small={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 10.0},
+    ),
+}
+
+
+def notebooks_dir() -> Path:
+    """The repository's ``notebooks/`` folder (next to the package directory).
+
+    Raises
+    ------
+    NotebookError
+        If there is no such folder (e.g. the package was installed as a wheel, not editable).
+    """
+    path = Path(__file__).resolve().parent.parent / "notebooks"
+    if not path.is_dir():
+        raise NotebookError(
+            f"notebooks folder not found: expected {path} next to the gyroblock package "
+            "(install the repository editable: pip install -e .)"
+        )
+    return path
+
+
+def _spec(name: str) -> NotebookSpec:
+    if name not in NOTEBOOKS:
+        raise InvalidParameterError(f"name must be one of the registered notebooks {tuple(NOTEBOOKS)}, got {name!r}")
+    return NOTEBOOKS[name]
+
+
+def notebook_path(name: str) -> Path:
+    """Path of a registered notebook's source file (which may not exist yet)."""
+    return notebooks_dir() / _spec(name).file
+
+
+def available_notebooks() -> dict[str, NotebookSpec]:
+    """The registered notebooks whose file exists, in registry order."""
+    root = notebooks_dir()
+    return {n: s for n, s in NOTEBOOKS.items() if (root / s.file).is_file()}
+
+
+def missing_notebooks() -> dict[str, Path]:
+    """The registered notebooks whose file does not exist yet: name -> expected path."""
+    root = notebooks_dir()
+    return {n: root / s.file for n, s in NOTEBOOKS.items() if not (root / s.file).is_file()}
+
+
+def _jsonable(value: Any) -> Any:
+    """papermill writes parameters as Python literals: tuples and arrays become lists."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    return value
+
+
+def notebook_parameters(name: str) -> dict[str, Any]:
+    """The parameters defined in a notebook's ``parameters`` cell: name -> default (as source text).
+
+    Raises
+    ------
+    NotebookError
+        If the file is missing or has no cell tagged ``parameters``.
+    """
+    import nbformat
+    import papermill
+
+    path = notebook_path(name)
+    if not path.is_file():
+        raise NotebookError(f"notebook {name!r}: file {path} does not exist yet")
+    nb = nbformat.read(path, as_version=4)
+    if not any("parameters" in c.get("metadata", {}).get("tags", []) for c in nb.cells):
+        raise NotebookError(f"notebook {name!r}: no cell tagged 'parameters' in {path}")
+    return {k: v["default"] for k, v in papermill.inspect_notebook(str(path)).items()}
+
+
+def run_notebook(
+    name: str,
+    out_dir: str | Path,
+    parameters: Mapping[str, Any] | None = None,
+    kernel_name: str = "python3",
+    progress: bool = True,
+    size: str = "full",
+) -> Path:
+    """Execute a registered notebook with papermill.
+
+    Parameters
+    ----------
+    name : str
+        Key of :data:`NOTEBOOKS`.
+    out_dir : str or Path
+        Results folder. The executed notebook is written to ``out_dir/notebooks/<name>.ipynb``;
+        the kernel runs with ``out_dir`` as working directory and gets ``out_dir`` (absolute) as
+        its ``out_dir`` parameter unless ``parameters`` sets it.
+    parameters : mapping, optional
+        papermill parameters; default: the entry's ``size`` set. Tuples and arrays are passed as
+        lists. Every name must be defined in the notebook's ``parameters`` cell.
+    kernel_name : str
+        Jupyter kernel to run ("python3": the interpreter running this function).
+    progress : bool
+        Show papermill's per-cell progress bar (on stderr).
+    size : {"full", "small"}
+        Which registered parameter set to use when ``parameters`` is None.
+
+    Returns
+    -------
+    Path
+        The executed notebook.
+
+    Raises
+    ------
+    NotebookError
+        Missing file, unknown parameter, unknown kernel, or an error in a cell (the message
+        names the notebook, the failing cell and the exception; the partially executed notebook
+        is kept at the returned path for inspection).
+    OSError
+        ``out_dir`` cannot be created or written.
+    """
+    import papermill
+    from papermill.exceptions import PapermillExecutionError
+
+    spec = _spec(name)
+    choice(size, "size", SIZES)
+    src = notebook_path(name)
+    if not src.is_file():
+        raise NotebookError(f"notebook {name!r}: file {src} does not exist yet")
+    params = spec.parameters(size) if parameters is None else dict(parameters)
+    known = notebook_parameters(name)
+    unknown = sorted(set(params) - set(known))
+    if unknown:
+        raise NotebookError(
+            f"notebook {name!r}: parameters {unknown} are not defined in its 'parameters' cell; "
+            f"expected a subset of {sorted(known)}"
+        )
+    out = Path(out_dir).resolve()
+    (out / "notebooks").mkdir(parents=True, exist_ok=True)
+    params.setdefault("out_dir", str(out))
+    params = _jsonable(params)
+    target = out / "notebooks" / f"{name}.ipynb"
+    try:
+        papermill.execute_notebook(
+            str(src),
+            str(target),
+            parameters=params,
+            kernel_name=kernel_name,
+            progress_bar=progress,
+            cwd=str(out),
+        )
+    except PapermillExecutionError as exc:
+        first = (exc.source or "").strip().splitlines()
+        line = first[0] if first else ""
+        raise NotebookError(
+            f"notebook {name!r} failed in cell {exc.cell_index} (execution count {exc.exec_count}, "
+            f"starting {line!r}): {exc.ename}: {exc.evalue}; partial output in {target}"
+        ) from exc
+    except Exception as exc:  # kernel not found, kernel died, bad notebook JSON...
+        if isinstance(exc, (GyroblockError, OSError)):
+            raise
+        raise NotebookError(f"notebook {name!r} could not be executed: {type(exc).__name__}: {exc}") from exc
+    return target
+
+
+# --------------------------------------------------------------------------------------------
+# helpers for the notebooks (orchestration of paper_route calls only)
+
+
+def band_scan(theta21_deg: Iterable[float], convention: str = "physical", weights: Any = (1.0, 1.0, 1.0)):
+    """:func:`gyroblock.paper_route` over a grid of theta^2_1, as a DataFrame.
+
+    Angles where the reduced system is not controllable (multiples of 180 deg) are kept as rows
+    with ``controllable = False`` and NaN / False results.
+
+    Parameters
+    ----------
+    theta21_deg : iterable of float
+        Grid of theta^2_1, degrees.
+    convention : {"physical", "paper-printed"}
+    weights : sequence of 3 float
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``theta21_deg``, ``controllable``, ``J_lqr`` (trace A), ``sylvester``,
+        ``realizable``, ``n_admissible``, ``max_re_eig`` (LQR closed loop).
+    """
+    import pandas as pd
+
+    from .paper_route import CONVENTIONS, paper_route
+
+    choice(convention, "convention", CONVENTIONS)
+    grid = finite_array(list(theta21_deg), "theta21_deg")
+    if grid.ndim != 1 or grid.size == 0:
+        raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D grid of angles, got shape {grid.shape}")
+    rows = []
+    for t in grid:
+        try:
+            r = paper_route(float(t), convention, weights)
+        except UncontrollableError:
+            rows.append(dict(theta21_deg=float(t), controllable=False, J_lqr=math.nan, sylvester=False,
+                             realizable=False, n_admissible=0, max_re_eig=math.nan))
+            continue
+        rows.append(dict(theta21_deg=float(t), controllable=True, J_lqr=r.J_lqr, sylvester=r.sylvester,
+                         realizable=r.realizable, n_admissible=len(r.admissible_branches),
+                         max_re_eig=float(np.max(r.eigenvalues.real))))
+    return pd.DataFrame(rows)
+
+
+def realizable_intervals(scan, period: float = 360.0) -> list[tuple[float, float]]:
+    """Contiguous runs of ``realizable`` in a :func:`band_scan` table, as (first, last) angles.
+
+    The grid is read in increasing angle. Non-controllable points (0 or 180 deg) inside a run do
+    not break it and are never reported as an edge. When the grid covers the full circle, a run
+    touching both ends is joined across 0 deg and returned with first > last, e.g. (313, 47).
+    """
+    df = scan.sort_values("theta21_deg").reset_index(drop=True)
+    th = df["theta21_deg"].to_numpy(dtype=float)
+    real = df["realizable"].to_numpy(dtype=bool)
+    ctrl = df["controllable"].to_numpy(dtype=bool)
+    ok = real | ~ctrl
+    runs: list[list[int]] = []
+    for i in np.flatnonzero(ok):
+        if runs and runs[-1][1] == i - 1:
+            runs[-1][1] = int(i)
+        else:
+            runs.append([int(i), int(i)])
+    n = len(th)
+    step = float(np.min(np.diff(th))) if n > 1 else period
+    circle = n > 1 and th[-1] - th[0] + step >= period - 1e-9
+    if circle and len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n - 1:
+        runs = [[runs[-1][0], runs[0][1] + n]] + runs[1:-1]
+    out = []
+    for a, b in runs:
+        idx = [k % n for k in range(a, b + 1)]
+        idx = [k for k in idx if real[k]]
+        if idx:
+            out.append((float(th[idx[0]]), float(th[idx[-1]])))
+    return out
+
+
+def branch_table(result):
+    """The closed-form branches of a :class:`~gyroblock.paper_route.PaperRouteResult` as a DataFrame.
+
+    Columns ``theta3_1``, ``theta3_2``, ``theta3_3`` (degrees, NaN when improper), ``residual``,
+    ``residual_10``, ``residual_6``, ``proper``, ``F_gap``, ``admissible``, ``reason``.
+    """
+    import pandas as pd
+
+    rows = []
+    for b in result.branches:
+        rows.append(dict(theta3_1=b.theta3_deg[0], theta3_2=b.theta3_deg[1], theta3_3=b.theta3_deg[2],
+                         residual=b.residual, residual_10=b.residual_10, residual_6=b.residual_6,
+                         proper=b.proper, F_gap=b.F_gap, admissible=b.admissible, reason=b.reason))
+    columns = ["theta3_1", "theta3_2", "theta3_3", "residual", "residual_10", "residual_6", "proper", "F_gap",
+               "admissible", "reason"]
+    return pd.DataFrame(rows, columns=columns)
