@@ -43,12 +43,14 @@ For a step profile (constant w_j for t > 0), per body axis j:
 * settling ratio: ``max_i gyro settling / max_j settling of x`` (5 % and 2 % bands; the max over
   the gyros with a defined settling time);
 * static error of x: ``(x_j(t_end) - w_j) / w_j * 100`` (%), signed;
-* static error of the classic reading: ``(x*_i(t_end) - n^i_2 . w) / (n^i_2 . w) * 100`` (%),
-  signed, per gyro.
+* static error of the classic reading: ``(x*_i,ss - n^i_2 . w) / (n^i_2 . w) * 100`` (%), signed,
+  per gyro, at the gyro's exact steady state x*_i,ss (the gyro's own transient decays only as
+  exp(-c t / 2A), about 7e-4 of it is still there at 0.1 s for the paper's gyro).
 
 For other profiles the reference scale of axis j is ``max_t |w_j(t)|`` (and ``max_t |n^i_2.w|``
 for the gyros) instead of ``|w_j|``, the overshoot and the gyro settling times are NaN (no steady
-state), and the static errors are taken at t_end relative to those scales.
+state), and the static errors of x and of the classic readings are taken at t_end relative to
+those scales.
 
 An onboard model whose linearized inverse problem is not Hurwitz, an integration that fails, or
 an error |x - w| that grows, mark the simulation ``diverged``: it is still returned (the
@@ -396,7 +398,7 @@ def _dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, ...] |
     X = ca.vertcat(z, x)
     sig = ca.Function("signals", [X, s, P], [w, dw, Q, ddbeta], ["X", "s", "P"], ["w", "dw", "Q", "ddbeta"])
     return {"dae": {"x": X, "t": s, "p": P, "ode": T * ca.vertcat(dz, dx)}, "signals": sig, "nz": nz,
-            "npar": npar, "nob": nob, "npw": npw}
+            "npar": npar, "nob": nob, "npw": npw, "gyro_dae": {"x": z, "t": s, "p": P, "ode": T * dz}}
 
 
 def _beta_index(orders: tuple[int, int, int]) -> list[int]:
@@ -426,6 +428,15 @@ def _chunk(orders: tuple[int, int, int], structure: Any, m: int, rtol: float, at
     d = _dae(orders, structure)
     return ca.integrator(f"gyroblock_chunk{m}", "cvodes", d["dae"], 0.0, np.linspace(0.0, 1.0, m + 1),
                          _opts(rtol, atol, max_num_steps))
+
+
+@lru_cache(maxsize=16)
+def _gyro_integrator(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: float, atol: float,
+                     max_num_steps: int) -> ca.Function:
+    """The gyros (1) alone (they do not depend on the onboard algorithm): used when (2) blew up."""
+    d = _dae(orders, structure)
+    grid = np.linspace(0.0, 1.0, n_points)
+    return ca.integrator("gyroblock_gyros", "cvodes", d["gyro_dae"], 0.0, grid, _opts(rtol, atol, max_num_steps))
 
 
 @lru_cache(maxsize=64)
@@ -490,7 +501,7 @@ class Simulation:
     settling_ratio, settling_ratio_2pct : float
         ``max gyro settling / max settling of x``.
     static_error_pct, classic_error_pct : (3,) %
-        Signed, at t_end (see module docstring).
+        Signed; of x at t_end, of the classic readings at their steady state (module docstring).
     eigenvalues : (3,) complex, 1/s
         Of the onboard model's linearized inverse problem (4) (``linearized_F_t``).
     stable : bool
@@ -754,12 +765,17 @@ def simulate(
         wscale = float(np.max(np.abs(prof.evaluate(np.linspace(0.0, T, 201))[0])))
         bound = BLOWUP_FACTOR * max(wscale, float(np.max(np.abs(xx0))), 1e-12)
         X, failed_at = _integrate_until_failure(orders, structure, n, rtol, atol, int(max_num_steps), X0, P, T, bound)
+        if not np.all(np.isfinite(X[:nz])):
+            try:  # the gyros' own motion over the whole span, so that their signals stay available
+                X[:nz] = _gyro_integrator(orders, structure, n, rtol, atol, int(max_num_steps))(x0=z0, p=P)["xf"].full()
+            except RuntimeError:
+                pass
     wall = time.perf_counter() - tic
     s_grid = np.linspace(0.0, 1.0, n)
     t = T * s_grid
 
-    good = np.all(np.isfinite(X), axis=0)
-    Xs = np.where(good[None, :], X, 0.0)
+    good = np.all(np.isfinite(X[:nz]), axis=0)
+    Xs = np.where(np.isfinite(X), X, 0.0)
     sig = _signals_map(orders, structure, n)(Xs, s_grid[None, :], P)
     w, dw, Q, ddb = (np.asarray(v.full()).T for v in sig)
     # w, dw are known everywhere; the gyro signals only where the state is
@@ -885,7 +901,12 @@ def _finish(*, t, x, w, dw, beta, dbeta, ddb, Q, x_classic, omega_input, o, gyro
                              for i in range(3)])
             gts2 = np.array([last_exit_time(t, gerr[:, i], BAND_2PCT * abs(xc_ss[i])) if defined[i] else np.nan
                              for i in range(3)])
-    classic = _safe_div(x_classic[-1] - omega_input[-1], scale_g) * 100.0 if gfinite else nan3.copy()
+    if prof.is_step:
+        # the static error of a gyro is that of its steady state (exact, not the value at t_end, where the
+        # gyro's own slow transient may still be visible)
+        classic = _safe_div(xc_ss - omega_input[-1], scale_g) * 100.0
+    else:
+        classic = _safe_div(x_classic[-1] - omega_input[-1], scale_g) * 100.0 if gfinite else nan3.copy()
 
     ratio5 = _ratio(_gyro_max(gts5), _nanmax_or_nan(ts5))
     ratio2 = _ratio(_gyro_max(gts2), _nanmax_or_nan(ts2))
