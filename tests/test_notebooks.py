@@ -1,0 +1,247 @@
+"""Tests of the notebooks and their runner (gyroblock.notebooks).
+
+Every registered notebook whose file exists is executed with its ``small`` parameters; notebook
+01's recorded values are compared with direct gyroblock calls.
+"""
+
+import json
+import subprocess
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+
+import gyroblock as gb
+from gyroblock import notebooks as nbs
+from gyroblock.paper_route import CONVENTIONS
+
+REPO = Path(__file__).resolve().parent.parent
+NB_DIR = REPO / "notebooks"
+NB01 = "01_model_and_paper_route"
+
+
+def _code_cells(nb):
+    return [c for c in nb.cells if c.cell_type == "code"]
+
+
+def _check_clean(nb, label):
+    for i, c in enumerate(_code_cells(nb)):
+        assert c.get("outputs", []) == [], f"{label}: code cell {i} has outputs"
+        assert c.get("execution_count") is None, f"{label}: code cell {i} has an execution count"
+    tagged = [c for c in nb.cells if "parameters" in c.get("metadata", {}).get("tags", [])]
+    assert len(tagged) == 1, f"{label}: expected exactly one cell tagged 'parameters', found {len(tagged)}"
+    assert tagged[0].cell_type == "code"
+    assert nb.metadata.get("kernelspec", {}).get("language") == "python", f"{label}: kernelspec language is not python"
+
+
+ALL_FILES = sorted(NB_DIR.glob("*.ipynb"))
+
+
+@pytest.mark.parametrize("path", ALL_FILES, ids=[p.name for p in ALL_FILES])
+def test_notebook_files_are_clean_and_parametrized(path):
+    """Committed without outputs or execution counts, with one 'parameters' cell."""
+    _check_clean(nbformat.read(path, as_version=4), str(path.name))
+    rel = path.relative_to(REPO).as_posix()
+    shown = subprocess.run(["git", "-C", str(REPO), "show", f"HEAD:{rel}"], capture_output=True, text=True)
+    if shown.returncode == 0:  # tracked: the committed version must be clean too
+        _check_clean(nbformat.reads(shown.stdout, as_version=4), f"HEAD:{rel}")
+
+
+def test_notebook_01_exists_with_the_documented_parameters():
+    path = NB_DIR / nbs.NOTEBOOKS[NB01].file
+    nb = nbformat.read(path, as_version=4)
+    assert nb.metadata["kernelspec"]["name"] == "python3"
+    params = nbs.notebook_parameters(NB01)
+    assert params["theta21_deg"] == "140.0"
+    assert params["convention"] == '"paper-printed"'
+    assert params["weights"] == "(1.0, 1.0, 1.0)"
+    assert params["out_dir"] == '"."'
+    assert params["interactive"] == "False"
+
+
+# --------------------------------------------------------------------------------------------
+# registry
+
+
+def test_registry_entries_are_consistent():
+    files = [s.file for s in nbs.NOTEBOOKS.values()]
+    assert len(files) == len(set(files))
+    available = nbs.available_notebooks()
+    missing = nbs.missing_notebooks()
+    assert NB01 in available
+    assert set(available) | set(missing) == set(nbs.NOTEBOOKS) and not set(available) & set(missing)
+    for name, spec in available.items():
+        defined = set(nbs.notebook_parameters(name))
+        for size in nbs.SIZES:
+            assert set(spec.parameters(size)) <= defined, f"{name}: {size} parameters not in its parameters cell"
+
+
+def test_missing_entries_are_skipped(monkeypatch):
+    monkeypatch.setitem(nbs.NOTEBOOKS, "99_not_written", nbs.NotebookSpec(file="99_not_written.ipynb"))
+    assert "99_not_written" not in nbs.available_notebooks()
+    assert nbs.missing_notebooks()["99_not_written"] == NB_DIR / "99_not_written.ipynb"
+    with pytest.raises(nbs.NotebookError, match="99_not_written.*does not exist"):
+        nbs.run_notebook("99_not_written", "unused")
+
+
+def test_spec_validation_and_copies():
+    with pytest.raises(gb.InvalidParameterError, match="file"):
+        nbs.NotebookSpec(file="sub/x.ipynb")
+    with pytest.raises(gb.InvalidParameterError, match="file"):
+        nbs.NotebookSpec(file="x.py")
+    spec = nbs.NOTEBOOKS[NB01]
+    p = spec.parameters("small")
+    p["theta21_deg"] = -1.0
+    assert spec.parameters("small")["theta21_deg"] == 140.0
+    with pytest.raises(gb.InvalidParameterError, match="size"):
+        spec.parameters("tiny")
+
+
+def test_run_notebook_rejects_bad_arguments(tmp_path):
+    with pytest.raises(gb.InvalidParameterError, match="name"):
+        nbs.run_notebook("01", tmp_path)
+    with pytest.raises(nbs.NotebookError, match=r"\['theta_21'\].*not defined"):
+        nbs.run_notebook(NB01, tmp_path, parameters={"theta_21": 100.0})
+    with pytest.raises(gb.InvalidParameterError, match="size"):
+        nbs.run_notebook(NB01, tmp_path, size="medium")
+
+
+# --------------------------------------------------------------------------------------------
+# helpers
+
+
+def test_band_scan_matches_paper_route():
+    grid = [0.0, 140.0, 180.0, 230.0]
+    df = nbs.band_scan(grid, "paper-printed")
+    assert list(df.theta21_deg) == grid
+    assert list(df.controllable) == [False, True, False, True]
+    assert list(df.realizable) == [False, True, False, False]
+    r = gb.paper_route(140.0, "paper-printed")
+    row = df.iloc[1]
+    assert row.J_lqr == r.J_lqr and row.n_admissible == len(r.admissible_branches) == 4
+    assert row.max_re_eig == pytest.approx(np.max(r.eigenvalues.real), abs=0)
+    assert np.isnan(df.J_lqr[0]) and np.isnan(df.J_lqr[2])
+    with pytest.raises(gb.InvalidParameterError, match="convention"):
+        nbs.band_scan(grid, "printed")
+    with pytest.raises(gb.InvalidParameterError, match="theta21_deg"):
+        nbs.band_scan([140.0, np.nan])
+
+
+def _scan(th, ok, ctrl=None):
+    import pandas as pd
+
+    ctrl = [True] * len(th) if ctrl is None else ctrl
+    return pd.DataFrame(dict(theta21_deg=th, realizable=ok, controllable=ctrl))
+
+
+def test_realizable_intervals():
+    th = list(range(0, 360, 30))  # 0, 30, ..., 330: covers the circle
+    ok = [False, True, False, False, True, True, False, False, False, False, True, True]
+    ctrl = [False] + [True] * 5 + [False] + [True] * 5
+    # 0 deg is not controllable but lies inside the run 300..30: joined across 0
+    assert nbs.realizable_intervals(_scan(th, ok, ctrl)) == [(300.0, 30.0), (120.0, 150.0)]
+    # a grid that does not cover the circle is not joined
+    half = _scan([0.0, 10.0, 20.0, 30.0], [True, False, False, True])
+    assert nbs.realizable_intervals(half) == [(0.0, 0.0), (30.0, 30.0)]
+    # non-controllable points are never reported as edges; a run of them alone is no band
+    assert nbs.realizable_intervals(_scan([170.0, 180.0, 190.0], [True, False, True], [True, False, True])) == [(170.0, 190.0)]
+    assert nbs.realizable_intervals(_scan([180.0], [False], [False])) == []
+
+
+def test_branch_table():
+    r = gb.paper_route(140.0, "paper-printed")
+    t = nbs.branch_table(r)
+    assert len(t) == len(r.branches)
+    assert int(t.admissible.sum()) == len(r.admissible_branches)
+    adm = t[t.admissible]
+    got = adm[["theta3_1", "theta3_2", "theta3_3"]].to_numpy()
+    want = np.array([b.theta3_deg for b in r.admissible_branches])
+    np.testing.assert_array_equal(got, want)
+    assert (t.reason[~t.proper] != "").all() and (t.reason[t.admissible] == "").all()
+
+
+# --------------------------------------------------------------------------------------------
+# executing the notebooks
+
+
+@pytest.fixture(scope="module")
+def executed(tmp_path_factory):
+    """name -> (executed notebook path, out_dir), each registered notebook run once, small parameters."""
+    cache = {}
+
+    def run(name):
+        if name not in cache:
+            out = tmp_path_factory.mktemp(name)
+            cache[name] = (nbs.run_notebook(name, out, size="small", progress=False), out)
+        return cache[name]
+
+    return run
+
+
+def _assert_executed_without_errors(path):
+    nb = nbformat.read(path, as_version=4)
+    for i, c in enumerate(_code_cells(nb)):
+        assert c.execution_count is not None, f"{path.name}: code cell {i} was not executed"
+        errors = [o for o in c.outputs if o.output_type == "error"]
+        assert not errors, f"{path.name}: code cell {i} raised {errors[0].ename}: {errors[0].evalue}"
+    return nb
+
+
+AVAILABLE = list(nbs.available_notebooks())
+
+
+@pytest.mark.notebook
+@pytest.mark.parametrize("name", AVAILABLE)
+def test_registered_notebook_runs_with_small_parameters(name, executed):
+    path, out = executed(name)
+    assert path == out / "notebooks" / f"{name}.ipynb"
+    _assert_executed_without_errors(path)
+
+
+@pytest.mark.notebook
+def test_notebook_01_records_what_gyroblock_computes(executed):
+    path, out = executed(NB01)
+    small = nbs.NOTEBOOKS[NB01].parameters("small")
+    s = json.loads((out / "summary.json").read_text())
+    r = gb.paper_route(small["theta21_deg"], small["convention"], small["weights"], integrate=True)
+    np.testing.assert_allclose(s["A"], r.A, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s["A_ode"], r.A_ode, rtol=0, atol=1e-12)
+    assert s["J_lqr"] == pytest.approx(r.J_lqr, abs=1e-12)
+    assert s["realizable"] is r.realizable is True
+    assert s["n_admissible"] == len(r.admissible_branches) == 4
+    assert s["sylvester"] is True
+    # the printed orientations (N^3 at 140, theta^3 at 220) in both conventions: all unstable
+    assert s["printed_cases_unstable"] == 4
+    grid = np.arange(0.0, 360.0, small["band_step_deg"])
+    for c in CONVENTIONS:
+        want = nbs.realizable_intervals(nbs.band_scan(grid, c, small["weights"]))
+        assert [tuple(b) for b in s["realizable_bands_deg"][c]] == want
+    assert (out / "figures" / "01_band_scan.png").stat().st_size > 10_000
+    # the printed-A comparison cell shows the paper-printed agreement to the printed digits
+    nb = nbformat.read(path, as_version=4)
+    text = "".join(o.get("text", "") for c in _code_cells(nb) for o in c.outputs)
+    assert "paper-printed: max |computed - printed| = 1.72e-04" in text
+
+
+@pytest.mark.notebook
+def test_notebook_01_honours_its_parameters(tmp_path):
+    params = {"theta21_deg": 40.0, "convention": "physical", "weights": (1.0, 2.0, 0.5), "band_step_deg": 45.0}
+    path = nbs.run_notebook(NB01, tmp_path, parameters=params, progress=False)
+    _assert_executed_without_errors(path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    r = gb.paper_route(40.0, "physical", (1.0, 2.0, 0.5))
+    assert s["convention"] == "physical" and s["weights"] == [1.0, 2.0, 0.5]
+    np.testing.assert_allclose(s["A"], r.A, rtol=0, atol=1e-12)
+    assert s["n_admissible"] == len(r.admissible_branches)
+
+
+@pytest.mark.notebook
+def test_a_failing_cell_is_reported_with_notebook_and_cell(tmp_path):
+    # theta21 = 180 deg: the reduced system is not controllable, paper_route raises in a cell
+    with pytest.raises(nbs.NotebookError) as info:
+        nbs.run_notebook(NB01, tmp_path, parameters={"theta21_deg": 180.0, "band_step_deg": 90.0}, progress=False)
+    msg = str(info.value)
+    assert NB01 in msg and "failed in cell" in msg and "UncontrollableError" in msg
+    assert "\n" not in msg
+    assert (tmp_path / "notebooks" / f"{NB01}.ipynb").is_file()  # partial output kept
