@@ -1,0 +1,168 @@
+"""Figures (matplotlib): the paper's Fig. 2 and Fig. 3, step responses and static errors.
+
+Plain functions that take gyroblock results and return a :class:`matplotlib.figure.Figure`;
+:func:`save_figure` writes PNG and PDF. No computation happens here beyond unit conversion.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .errors import InvalidParameterError
+
+__all__ = [
+    "save_figure",
+    "plot_fig2",
+    "plot_fig3",
+    "plot_step_response",
+    "plot_static_errors",
+]
+
+_AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")
+
+
+def _plt():
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pdf"), dpi: int = 150) -> list[Path]:
+    """Save ``fig`` as ``path.<fmt>`` for each format (the suffix of ``path``, if any, is replaced).
+
+    Creates the parent directory. Returns the written paths.
+    """
+    p = Path(path)
+    p = p.with_suffix("") if p.suffix.lower() in {".png", ".pdf", ".svg"} else p
+    p.parent.mkdir(parents=True, exist_ok=True)
+    out = []
+    for fmt in formats:
+        f = p.with_name(p.name + "." + fmt)
+        fig.savefig(f, dpi=dpi, bbox_inches="tight")
+        out.append(f)
+    return out
+
+
+def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[float, float] | None = None) -> Any:
+    """Fig. 2: overshoots sigma_j (%) and their mean against theta^2_1 (deg).
+
+    Parameters
+    ----------
+    sweep : pandas.DataFrame
+        From :func:`gyroblock.simulate.overshoot_sweep` (gyro 3 J-optimal at each theta^2_1).
+        Rows without design or with a diverged simulation are left out (gaps in the curves).
+    ax : matplotlib Axes, optional
+    title : str, optional
+    ylim : (float, float), optional
+        The paper's axis is 0..120 %.
+    """
+    plt = _plt()
+    need = {"theta21_deg", "sigma_1_pct", "sigma_2_pct", "sigma_3_pct", "sigma_mean_pct"}
+    if not need.issubset(getattr(sweep, "columns", ())):
+        raise InvalidParameterError(f"sweep must be a DataFrame with columns {sorted(need)}")
+    df = sweep.sort_values("theta21_deg")
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7, 4.2))
+    else:
+        fig = ax.figure
+    th = df["theta21_deg"].to_numpy(float)
+    for j in range(3):
+        ax.plot(th, df[f"sigma_{j + 1}_pct"].to_numpy(float), "-", color=_AXIS_COLORS[j], lw=1.4,
+                label=rf"$\sigma_{j + 1}$")
+    ax.plot(th, df["sigma_mean_pct"].to_numpy(float), "k--", lw=2.0, label=r"mean $\sigma$")
+    ax.set_xlabel(r"$\theta^2_1$ (deg)")
+    ax.set_ylabel(r"overshoot $\sigma_j$ (%)")
+    if ylim is not None:
+        ax.set_ylim(*ylim)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    ax.set_title(title or r"Fig. 2: overshoot of $x_j$, $\theta^3$ J-optimal at each $\theta^2_1$")
+    return fig
+
+
+def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s: float = 6.0e-2) -> Any:
+    """Fig. 3: x_j(t) of the onboard algorithm beside the classic reading x*_i(t) of one gyro.
+
+    Two panels with their own time axes, as the paper drew them: x_j over 0..2.4e-2 s and the
+    gyro's classic reading -Q_i/H_i over 0..6e-2 s, each with the true rate dashed.
+
+    Parameters
+    ----------
+    sim : Simulation
+        A step response (:func:`gyroblock.simulate.simulate_step`).
+    gyro : int
+        0-based index of the gyro shown (the paper shows one gyro, x*_1).
+    """
+    plt = _plt()
+    if gyro not in (0, 1, 2):
+        raise InvalidParameterError(f"gyro must be 0, 1 or 2, got {gyro!r}")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.0))
+    t = np.asarray(sim.t)
+    k1 = t <= x_window_s * (1 + 1e-12)
+    k2 = t <= gyro_window_s * (1 + 1e-12)
+    for j in range(3):
+        a1.plot(t[k1] * 1e3, sim.x[k1, j], color=_AXIS_COLORS[j], lw=1.4, label=rf"$x_{j + 1}$")
+        a1.plot(t[k1] * 1e3, sim.omega[k1, j], ":", color=_AXIS_COLORS[j], lw=1.0)
+    a1.set_xlabel("t (ms)")
+    a1.set_ylabel(r"$x_j$ (rad/s)")
+    a1.set_title("onboard algorithm (2): $x_j(t)$ (dotted: $\\omega_j$)")
+    a1.grid(True, alpha=0.3)
+    a1.legend(fontsize=9)
+    a2.plot(t[k2] * 1e3, sim.x_classic[k2, gyro], "k", lw=1.4, label=rf"$x^*_{gyro + 1} = -Q_{gyro + 1}/H$")
+    a2.plot(t[k2] * 1e3, sim.omega_input[k2, gyro], "r--", lw=1.0, label=rf"$n^{gyro + 1}_2 \cdot \omega$")
+    a2.set_xlabel("t (ms)")
+    a2.set_ylabel(rf"$x^*_{gyro + 1}$ (rad/s)")
+    a2.set_title(f"classic reading of gyro {gyro + 1}")
+    a2.grid(True, alpha=0.3)
+    a2.legend(fontsize=9)
+    fig.suptitle(r"Fig. 3: step of $\omega$ = %.5g rad/s on each axis" % float(np.max(np.abs(sim.omega[-1]))))
+    fig.tight_layout()
+    return fig
+
+
+def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
+    """x_j against w_j (top), the classic readings against n^i_2 . w (middle), gimbal angles (bottom)."""
+    plt = _plt()
+    t = np.asarray(sim.t)
+    k = slice(None) if t_max_s is None else t <= t_max_s
+    fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    for j in range(3):
+        c = _AXIS_COLORS[j]
+        axs[0].plot(t[k] * 1e3, sim.x[k, j], color=c, label=rf"$x_{j + 1}$")
+        axs[0].plot(t[k] * 1e3, sim.omega[k, j], ":", color=c)
+        axs[1].plot(t[k] * 1e3, sim.x_classic[k, j], color=c, label=rf"$x^*_{j + 1}$")
+        axs[1].plot(t[k] * 1e3, sim.omega_input[k, j], ":", color=c)
+        axs[2].plot(t[k] * 1e3, np.degrees(sim.beta[k, j]), color=c, label=rf"$\beta_{j + 1}$")
+    axs[0].set_ylabel(r"$x_j$ (rad/s)")
+    axs[1].set_ylabel(r"$x^*_i = -Q_i/H_i$ (rad/s)")
+    axs[2].set_ylabel(r"$\beta_i$ (deg)")
+    axs[2].set_xlabel("t (ms)")
+    for a in axs:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8, loc="best")
+    axs[0].set_title("step response (dotted: true rates)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_static_errors(sim: Any) -> Any:
+    """|static error| (%) of x_j and of the classic readings x*_i, log scale."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    xs = np.abs(np.asarray(sim.static_error_pct, float))
+    cs = np.abs(np.asarray(sim.classic_error_pct, float))
+    floor = 1e-16
+    idx = np.arange(3)
+    ax.bar(idx - 0.2, np.maximum(xs, floor), 0.4, label=r"onboard $x_j$ (2)")
+    ax.bar(idx + 0.2, np.maximum(cs, floor), 0.4, label=r"classic $x^*_i = -Q_i/H_i$")
+    ax.set_yscale("log")
+    ax.set_xticks(idx, ["axis / gyro 1", "axis / gyro 2", "axis / gyro 3"])
+    ax.set_ylabel("|static error| (%)")
+    ax.set_title(f"static errors (rtol {sim.rtol:g}, atol {sim.atol:g})")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=9)
+    fig.tight_layout()
+    return fig
