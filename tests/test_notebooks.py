@@ -237,6 +237,25 @@ def test_notebook_01_honours_its_parameters(tmp_path):
 
 
 @pytest.mark.notebook
+def test_notebook_01_interactive_controls_only_on_request(tmp_path, executed):
+    # the registered runs are non-interactive: no widget in the executed notebook
+    plain = nbformat.read(executed(NB01)[0], as_version=4)
+    assert "widgets" not in plain.metadata
+    # interactive=True: a theta21 slider and a convention dropdown driving paper_route; a grid so
+    # coarse that no paper-printed point is realizable must not break the band cell either
+    params = {"interactive": True, "band_step_deg": 45.0}
+    nb = _assert_executed_without_errors(nbs.run_notebook(NB01, tmp_path, parameters=params, progress=False))
+    state = nb.metadata["widgets"]["application/vnd.jupyter.widget-state+json"]["state"]
+    models = {v["model_name"]: v["state"] for v in state.values()}
+    assert models["FloatSliderModel"]["value"] == 140.0
+    assert models["DropdownModel"]["_options_labels"] == list(CONVENTIONS)
+    shown = json.dumps(models["OutputModel"]["outputs"])
+    assert f"J_lqr = {gb.paper_route(140.0, 'paper-printed').J_lqr:.6f}" in shown
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["realizable_bands_deg"]["paper-printed"] == []
+
+
+@pytest.mark.notebook
 def test_a_failing_cell_is_reported_with_notebook_and_cell(tmp_path):
     # theta21 = 180 deg: the reduced system is not controllable, paper_route raises in a cell
     with pytest.raises(nbs.NotebookError) as info:
