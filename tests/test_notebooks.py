@@ -218,6 +218,18 @@ def test_notebook_01_records_what_gyroblock_computes(executed):
         want = nbs.realizable_intervals(nbs.band_scan(grid, c, small["weights"]))
         assert [tuple(b) for b in s["realizable_bands_deg"][c]] == want
     assert (out / "figures" / "01_band_scan.png").stat().st_size > 10_000
+    # tables: the band scan as band_scan computes it, the branches as branch_table lists them
+    import pandas as pd
+
+    scan = pd.read_csv(out / "tables" / "01_band_scan.csv")
+    for c in CONVENTIONS:
+        want = nbs.band_scan(grid, c, small["weights"])
+        got = scan[scan.convention == c].drop(columns="convention").reset_index(drop=True)
+        pd.testing.assert_frame_equal(got, want, check_dtype=False, rtol=1e-12)
+    branches = pd.read_csv(out / "tables" / "01_branches.csv", keep_default_na=False, na_values=[""])
+    assert list(branches.admissible) == [b.admissible for b in r.branches]
+    orient = pd.read_csv(out / "tables" / "01_printed_orientations.csv")
+    assert len(orient) == 4 and not orient.stable.any()
     # the printed-A comparison cell shows the paper-printed agreement to the printed digits
     nb = nbformat.read(path, as_version=4)
     text = "".join(o.get("text", "") for c in _code_cells(nb) for o in c.outputs)
