@@ -1205,8 +1205,10 @@ def claims_table(sim: Simulation, gyro: int = 0) -> "Any":
          "'practically exact' is not quantified in the paper; the error at 1.31e-2 s follows from the same decay rate."),
         ("static error of x ~ 1e-7 %", f"{pdat.STATIC_ERROR_PCT_CLAIM:g} %",
          f"max |static error| = {np.nanmax(np.abs(sim.static_error_pct)):.2g} % (rtol {sim.rtol:g}, atol {sim.atol:g})",
-         "with exact signals x = w solves (2), so the static error is the integration error only: it scales with "
-         "the tolerances, as the paper's 'only computational' says."),
+         "with exact signals x = w solves (2), so the static error is the integration error only (the paper's "
+         "'only computational'): bounded by the tolerances, and at round-off for rtol <= 1e-8 because the error "
+         "dynamics (3) are contracting, so errors made during the transient decay. The paper's number reflects its "
+         "integrator, not the method."),
         (f"classic reading error 3.3 % (gyro {gyro + 1})", f"{pdat.CLASSIC_ERROR_PCT_CLAIM:g} %",
          f"{sim.classic_error_pct[gyro]:.3g} % (gyros: " + ", ".join(f"{v:.3g}" for v in sim.classic_error_pct) + " %)",
          f"steady gimbal angle beta = {np.degrees(beta_ss):.3f} deg tilts the input axis towards the spin axis: "
