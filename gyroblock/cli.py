@@ -257,6 +257,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     for name, path in nbs.missing_notebooks().items():
         if not args.only or name in args.only:
             print(f"skipping {name}: {path} does not exist yet", file=sys.stderr)
+    for path in nbs.unregistered_notebooks():
+        print(f"not running {path.name}: it has no entry in gyroblock.notebooks.NOTEBOOKS", file=sys.stderr)
     names = [n for n in available if not args.only or n in args.only]
     if not names:
         raise nbs.NotebookError("no notebook to run: none of the selected registered notebooks exists")

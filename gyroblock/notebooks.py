@@ -26,6 +26,10 @@ Contract between the runner and a notebook
   ``out_dir/figures`` and tables into ``out_dir/tables``; the executed notebook itself goes to
   ``out_dir/notebooks/<name>.ipynb``.
 * ``interactive`` is never set by the runner: widgets are for people opening the notebook.
+* Files a notebook writes are prefixed with its number (``figures/01_band_scan.png``,
+  ``tables/01_branches.csv``) so that notebooks sharing ``out_dir`` never overwrite each other;
+  the one unprefixed file, ``summary.json`` at the top of ``out_dir``, belongs to notebook 01.
+* A ``notebooks/*.ipynb`` file that is not registered is not run (``gyroblock run`` says so).
 
 The helpers :func:`band_scan` and :func:`branch_table` only orchestrate
 :func:`gyroblock.paper_route.paper_route` calls and tabulate their results; all model logic stays
@@ -54,6 +58,7 @@ __all__ = [
     "notebook_path",
     "available_notebooks",
     "missing_notebooks",
+    "unregistered_notebooks",
     "notebook_parameters",
     "run_notebook",
     "band_scan",
@@ -156,6 +161,12 @@ def missing_notebooks() -> dict[str, Path]:
     """The registered notebooks whose file does not exist yet: name -> expected path."""
     root = notebooks_dir()
     return {n: root / s.file for n, s in NOTEBOOKS.items() if not (root / s.file).is_file()}
+
+
+def unregistered_notebooks() -> list[Path]:
+    """``notebooks/*.ipynb`` files that no registry entry names (they are not run)."""
+    known = {s.file for s in NOTEBOOKS.values()}
+    return sorted(p for p in notebooks_dir().glob("*.ipynb") if p.name not in known)
 
 
 def _jsonable(value: Any) -> Any:

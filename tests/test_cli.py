@@ -128,11 +128,13 @@ def test_help_and_version(capsys):
 @pytest.mark.slow
 def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, monkeypatch):
     monkeypatch.setitem(nbs.NOTEBOOKS, "99_not_written", nbs.NotebookSpec(file="99_not_written.ipynb"))
+    monkeypatch.setattr(nbs, "unregistered_notebooks", lambda: [nbs.notebooks_dir() / "98_stray.ipynb"])
     out_dir = tmp_path / "results"
     rc, out, err = run_cli(capsys, "run", "--out", str(out_dir), "--small", "--no-progress",
                            "--only", NB01, "99_not_written")
     assert rc == 0, err
     assert "skipping 99_not_written" in err and "does not exist yet" in err
+    assert "not running 98_stray.ipynb: it has no entry" in err
     for sub in ("notebooks", "tables", "figures"):
         assert (out_dir / sub).is_dir()
         assert str(out_dir / sub) in out

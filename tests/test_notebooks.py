@@ -85,6 +85,12 @@ def test_missing_entries_are_skipped(monkeypatch):
         nbs.run_notebook("99_not_written", "unused")
 
 
+def test_unregistered_notebooks(monkeypatch):
+    assert all(p.name not in {s.file for s in nbs.NOTEBOOKS.values()} for p in nbs.unregistered_notebooks())
+    monkeypatch.delitem(nbs.NOTEBOOKS, NB01)
+    assert NB_DIR / nbs.NotebookSpec(file=f"{NB01}.ipynb").file in nbs.unregistered_notebooks()
+
+
 def test_spec_validation_and_copies():
     with pytest.raises(gb.InvalidParameterError, match="file"):
         nbs.NotebookSpec(file="sub/x.ipynb")
