@@ -16,15 +16,16 @@ import json
 import math
 import sys
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from .errors import GyroblockError
 
-__all__ = ["main", "build_parser", "subcommand", "COMMANDS"]
+__all__ = ["COMMANDS", "build_parser", "main", "subcommand"]
 
 PROG = "gyroblock"
 

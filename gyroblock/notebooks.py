@@ -39,10 +39,11 @@ in the package proper.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -50,20 +51,20 @@ from ._validate import choice, finite_array
 from .errors import GyroblockError, InvalidParameterError, UncontrollableError
 
 __all__ = [
-    "NotebookError",
-    "NotebookSpec",
     "NOTEBOOKS",
     "SIZES",
-    "notebooks_dir",
-    "notebook_path",
+    "NotebookError",
+    "NotebookSpec",
     "available_notebooks",
-    "missing_notebooks",
-    "unregistered_notebooks",
-    "notebook_parameters",
-    "run_notebook",
     "band_scan",
-    "realizable_intervals",
     "branch_table",
+    "missing_notebooks",
+    "notebook_parameters",
+    "notebook_path",
+    "notebooks_dir",
+    "realizable_intervals",
+    "run_notebook",
+    "unregistered_notebooks",
 ]
 
 #: the two parameter sets of a registry entry
@@ -324,12 +325,12 @@ def band_scan(theta21_deg: Iterable[float], convention: str = "physical", weight
         try:
             r = paper_route(float(t), convention, weights)
         except UncontrollableError:
-            rows.append(dict(theta21_deg=float(t), controllable=False, J_lqr=math.nan, sylvester=False,
-                             realizable=False, n_admissible=0, max_re_eig=math.nan))
+            rows.append({"theta21_deg": float(t), "controllable": False, "J_lqr": math.nan, "sylvester": False,
+                             "realizable": False, "n_admissible": 0, "max_re_eig": math.nan})
             continue
-        rows.append(dict(theta21_deg=float(t), controllable=True, J_lqr=r.J_lqr, sylvester=r.sylvester,
-                         realizable=r.realizable, n_admissible=len(r.admissible_branches),
-                         max_re_eig=float(np.max(r.eigenvalues.real))))
+        rows.append({"theta21_deg": float(t), "controllable": True, "J_lqr": r.J_lqr, "sylvester": r.sylvester,
+                         "realizable": r.realizable, "n_admissible": len(r.admissible_branches),
+                         "max_re_eig": float(np.max(r.eigenvalues.real))})
     return pd.DataFrame(rows)
 
 
@@ -375,9 +376,9 @@ def branch_table(result):
 
     rows = []
     for b in result.branches:
-        rows.append(dict(theta3_1=b.theta3_deg[0], theta3_2=b.theta3_deg[1], theta3_3=b.theta3_deg[2],
-                         residual=b.residual, residual_10=b.residual_10, residual_6=b.residual_6,
-                         proper=b.proper, F_gap=b.F_gap, admissible=b.admissible, reason=b.reason))
+        rows.append({"theta3_1": b.theta3_deg[0], "theta3_2": b.theta3_deg[1], "theta3_3": b.theta3_deg[2],
+                         "residual": b.residual, "residual_10": b.residual_10, "residual_6": b.residual_6,
+                         "proper": b.proper, "F_gap": b.F_gap, "admissible": b.admissible, "reason": b.reason})
     columns = ["theta3_1", "theta3_2", "theta3_3", "residual", "residual_10", "residual_6", "proper", "F_gap",
                "admissible", "reason"]
     return pd.DataFrame(rows, columns=columns)

@@ -100,7 +100,7 @@ def test_bad_input_is_one_line_on_stderr(capsys, tmp_path, argv, fragment):
 
 
 def test_python_m_gyroblock_bad_input_has_no_traceback():
-    p = subprocess.run([sys.executable, "-m", "gyroblock", "paper-route", "180"], capture_output=True, text=True)
+    p = subprocess.run([sys.executable, "-m", "gyroblock", "paper-route", "180"], check=False, capture_output=True, text=True)
     assert p.returncode == 1 and p.stdout == ""
     assert p.stderr.startswith("gyroblock: error: ") and p.stderr.count("\n") == 1
     assert "Traceback" not in p.stderr
@@ -111,7 +111,7 @@ def test_console_script_entry_point():
     if not script.exists():
         pytest.skip("console script not installed (pip install -e .)")
     p = subprocess.run([str(script), "paper-route", "140", "--convention", "paper-printed", "--json"],
-                       capture_output=True, text=True)
+                       check=False, capture_output=True, text=True)
     assert p.returncode == 0
     np.testing.assert_allclose(json.loads(p.stdout)["A"], gb.paper_route(140.0, "paper-printed").A, atol=1e-12)
 

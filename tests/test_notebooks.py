@@ -43,7 +43,7 @@ def test_notebook_files_are_clean_and_parametrized(path):
     """Committed without outputs or execution counts, with one 'parameters' cell."""
     _check_clean(nbformat.read(path, as_version=4), str(path.name))
     rel = path.relative_to(REPO).as_posix()
-    shown = subprocess.run(["git", "-C", str(REPO), "show", f"HEAD:{rel}"], capture_output=True, text=True)
+    shown = subprocess.run(["git", "-C", str(REPO), "show", f"HEAD:{rel}"], check=False, capture_output=True, text=True)
     if shown.returncode == 0:  # tracked: the committed version must be clean too
         _check_clean(nbformat.reads(shown.stdout, as_version=4), f"HEAD:{rel}")
 
@@ -138,7 +138,7 @@ def _scan(th, ok, ctrl=None):
     import pandas as pd
 
     ctrl = [True] * len(th) if ctrl is None else ctrl
-    return pd.DataFrame(dict(theta21_deg=th, realizable=ok, controllable=ctrl))
+    return pd.DataFrame({"theta21_deg": th, "realizable": ok, "controllable": ctrl})
 
 
 def test_realizable_intervals():
