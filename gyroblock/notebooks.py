@@ -121,6 +121,12 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         full={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 0.5},
         small={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 10.0},
     ),
+    "03_simulation": NotebookSpec(
+        file="03_simulation.ipynb",
+        description="Section 3: step responses of the gyros and the onboard algorithm, Fig. 2 sweep, Fig. 3, static errors",
+        full={},  # the notebook's own defaults are the main job
+        small={"theta21_step_deg": 10.0, "n_points": 1001, "t_end": 0.08, "rtol": 1e-9, "atol": 1e-11},
+    ),
 }
 
 
