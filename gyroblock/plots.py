@@ -6,19 +6,20 @@ Plain functions that take gyroblock results and return a :class:`matplotlib.figu
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from .errors import InvalidParameterError
 
 __all__ = [
-    "save_figure",
     "plot_fig2",
     "plot_fig3",
-    "plot_step_response",
     "plot_static_errors",
+    "plot_step_response",
+    "save_figure",
 ]
 
 _AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")

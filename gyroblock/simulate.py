@@ -60,9 +60,10 @@ trajectory up to the failure, NaN after it), and every metric of x is NaN.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import Any, Callable, Sequence
+from functools import cache, lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -82,22 +83,22 @@ from .params import GyroParams, as_gyro_triple
 
 __all__ = [
     "PAPER_STEP_RAD_S",
-    "Sine",
-    "Profile",
-    "step_profile",
-    "ramp_profile",
-    "sine_profile",
-    "sampled_profile",
-    "as_profile",
-    "Simulation",
-    "simulate",
-    "simulate_step",
     "DesignPoint",
-    "paper_route_design",
-    "default_design",
-    "overshoot_sweep",
+    "Profile",
+    "Simulation",
+    "Sine",
+    "as_profile",
     "auto_t_end",
     "claims_table",
+    "default_design",
+    "overshoot_sweep",
+    "paper_route_design",
+    "ramp_profile",
+    "sampled_profile",
+    "simulate",
+    "simulate_step",
+    "sine_profile",
+    "step_profile",
 ]
 
 #: The paper's step of the angular velocity on each axis (Sec. 3), rad/s (6 deg/s).
@@ -204,7 +205,7 @@ class Profile:
             object.__setattr__(self, "samples_t_s", tuple(float(v) for v in t))
             object.__setattr__(self, "samples_w_rad_s", tuple(tuple(float(v) for v in r) for r in w))
 
-    def __add__(self, other: "Profile") -> "Profile":
+    def __add__(self, other: Profile) -> Profile:
         if not isinstance(other, Profile):
             return NotImplemented
         if self.samples_t_s is not None and other.samples_t_s is not None:
@@ -365,7 +366,7 @@ def _onboard_vector(params: Sequence[GyroParams]) -> np.ndarray:
     return np.concatenate([[g.H, g.A, g.B, g.c, g.kappa, 0.0, 0.0] for g in params])
 
 
-@lru_cache(maxsize=None)
+@cache
 def _dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, ...] | None]) -> dict[str, Any]:
     """Gyros (1) + onboard algorithm (2) in normalized time s in [0, 1], t = t0 + T s.
 
@@ -444,7 +445,7 @@ def _signals_map(orders: tuple[int, int, int], structure: Any, n_points: int) ->
     return _dae(orders, structure)["signals"].map(n_points)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _steady_state_solver(orders: tuple[int, int, int]) -> ca.Function:
     """Newton solver of dz = 0 in (1) for a constant w: the gyros' steady state."""
     gyro = gyro_dynamics_function(orders)
@@ -453,7 +454,7 @@ def _steady_state_solver(orders: tuple[int, int, int]) -> ca.Function:
     theta = ca.SX.sym("theta", 9)
     p = ca.SX.sym("p", gyro.size1_in(1))
     w = ca.SX.sym("w", 3)
-    dz, Q, _ = gyro(theta, p, z, w, ca.SX.zeros(3))
+    dz = gyro(theta, p, z, w, ca.SX.zeros(3))[0]
     g = ca.Function("g", [z, ca.vertcat(theta, p, w)], [dz])
     rf = ca.rootfinder("gyro_steady_state", "newton", g, {"abstol": 1e-14, "max_iter": 50, "error_on_fail": False})
     zq = ca.SX.sym("z0", nz)
@@ -863,7 +864,8 @@ def _finish(*, t, x, w, dw, beta, dbeta, ddb, Q, x_classic, omega_input, o, gyro
     elif not stable:
         status = "diverged: the onboard inverse problem is unstable (eigenvalue with Re >= 0)"
     elif grew:
-        status = "diverged: |x - w| at t_end exceeds its initial value and the size of w"
+        status = ("diverged: |x - w| at t_end exceeds its initial value and the size of w (x did not converge "
+                  "to w: (2) is quadratic in x through the B term and can have other equilibria)")
     else:
         status = "ok"
 
@@ -1002,7 +1004,7 @@ def _call_design(design: Callable[..., Any], theta21_deg: float) -> tuple[Any, s
         return design(theta21_deg=theta21_deg), ""
     except TypeError:
         raise
-    except Exception as exc:  # a design that cannot be made at this theta21 is a row without design
+    except Exception as exc:  # noqa: BLE001 - a design that cannot be made at this theta21 is a row without design
         return None, f"{type(exc).__name__}: {exc}"
 
 
@@ -1083,7 +1085,7 @@ def overshoot_sweep(
     rtol: float = 1e-8,
     atol: float = 1e-11,
     progress: bool = False,
-) -> "Any":
+) -> Any:
     """Fig. 2: overshoots sigma_j and their mean against theta^2_1, gyro 3 J-optimal at each point.
 
     Parameters
@@ -1157,7 +1159,7 @@ def overshoot_sweep(
 # the paper's claims beside the project's numbers
 
 
-def claims_table(sim: Simulation, gyro: int = 0) -> "Any":
+def claims_table(sim: Simulation, gyro: int = 0) -> Any:
     """The paper's Sec. 3 claims beside what ``sim`` (a step response) gives, with the reasons.
 
     Parameters

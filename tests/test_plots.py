@@ -6,14 +6,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import pytest  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
 
-import gyroblock as gb  # noqa: E402
-from gyroblock import plots  # noqa: E402
-from tests.conftest import module  # noqa: E402
+import gyroblock as gb
+from gyroblock import plots
+from tests.conftest import module
 
 sim = module("simulate")
 

@@ -429,8 +429,7 @@ def test_overshoot_sweep_accepts_any_design_callable():
 def test_default_design_is_gyroblock_design_or_the_paper_route():
     d = sim.default_design()
     try:
-        import gyroblock.design as gd  # noqa: F401
-
+        gd = module("design")  # the submodule (gyroblock.design may be shadowed by the function)
         assert d is gd.design
     except ImportError:
         assert d is sim.paper_route_design
