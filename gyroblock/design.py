@@ -434,7 +434,7 @@ def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[
     S = _phase1_solver()
     best_s = np.inf
     cands = [np.asarray(x, float) for x in phase1_from]
-    cands += [ang[k] for k in np.argsort(max_real)[: 2 * n] if np.isfinite(max_real[k])]
+    cands += [ang[k] for k in np.argsort(max_real)[: max(2, n // 2)] if np.isfinite(max_real[k])]
     for c in cands:
         F = linearized_F_function()(np.radians(c))[0].full()
         if not np.all(np.isfinite(F)):

@@ -135,8 +135,29 @@ def riccati_ode_solution(
 
 
 def riccati_are_solution(system: ReducedSystem) -> np.ndarray:
-    """Stabilizing solution of the algebraic Riccati equation (9) with A' = 0 (scipy)."""
-    A = sla.solve_continuous_are(system.C, system.b[:, None], system.Q, np.array([[system.R]]), s=system.N[:, None])
+    """Stabilizing solution of the algebraic Riccati equation (9) with A' = 0.
+
+    Laub's Schur method on the Hamiltonian ``[[C~, -b b^T / R], [-Q~, -C~^T]]`` with the cross
+    term removed (``C~ = C - b N^T / R``, ``Q~ = Q - N N^T / R``): ``A = U_2 U_1^{-1}`` from the
+    stable invariant subspace. (Written here rather than calling
+    ``scipy.linalg.solve_continuous_are``, whose small triangular solves take milliseconds with
+    a multi-threaded OpenBLAS; the tests compare the two.)
+
+    Raises
+    ------
+    ConvergenceError
+        If the Hamiltonian has eigenvalues on the imaginary axis (no stabilizing solution).
+    """
+    b = system.b[:, None]
+    R = system.R
+    Ct = system.C - b @ system.N[None, :] / R
+    Qt = system.Q - np.outer(system.N, system.N) / R
+    H = np.block([[Ct, -(b @ b.T) / R], [-Qt, -Ct.T]])
+    T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    if sdim != 3:
+        raise ConvergenceError(f"the Hamiltonian of (9) has {sdim} stable eigenvalues, expected 3: no stabilizing solution")
+    U1, U2 = Z[:3, :3], Z[3:, :3]
+    A = np.linalg.solve(U1.T, U2.T).T
     return 0.5 * (A + A.T)
 
 

@@ -73,6 +73,18 @@ def test_riccati_ode_agrees_with_are(convention, t21):
     assert np.all(r.eigenvalues.real < 0)
 
 
+@pytest.mark.parametrize("convention", pr.CONVENTIONS)
+@pytest.mark.parametrize("t21", [1.0, 40.0, 140.0, 179.0, 260.0])
+def test_are_agrees_with_scipy(convention, t21):
+    import scipy.linalg as sla
+
+    r = pr.paper_route(t21, convention, weights=(0.5, 2.0, 1.5))
+    s = r.system
+    ref = sla.solve_continuous_are(s.C, s.b[:, None], s.Q, np.array([[s.R]]), s=s.N[:, None])
+    # both backward stable; the ARE's condition number grows like |A| near theta = 0, 180 deg
+    np.testing.assert_allclose(r.A, ref, rtol=1e-9, atol=1e-9)
+
+
 def test_sylvester_criterion():
     assert pr.sylvester(np.diag([1.0, 2.0, 3.0]))
     assert not pr.sylvester(np.diag([1.0, -2.0, 3.0]))
