@@ -39,7 +39,7 @@ from .model import controllability_rank, cost_matrix, linearized_F_function, red
 from .orientation import BlockOrientation, dcm, euler_from_dcm
 from .params import as_weights
 
-__all__ = ["FREE_SETS", "DesignResult", "design", "sweep", "stable_start_grid", "batch_cost"]
+__all__ = ["FREE_SETS", "DesignResult", "design", "sweep", "conditioning_tradeoff", "stable_start_grid", "batch_cost"]
 
 FREE_SETS = ("theta3", "theta21+theta3", "gyro2+gyro3")
 DEFAULT_MIN_SV_FREE = 0.3  # default conditioning bound of free="gyro2+gyro3"
@@ -127,6 +127,7 @@ _IPOPT = {
     "ipopt.max_iter": 1000,
     "error_on_fail": False,
     "show_eval_warnings": False,  # NaN outside the stable set is the barrier, not an error
+    "calc_lam_p": False,  # parameter multipliers are not used (and fail at NaN-cut iterates)
 }
 
 
@@ -151,7 +152,7 @@ def _phase1_solver() -> ca.Function:
     P = _lyap_sym(F - s * ca.SX.eye(3), ca.SX.eye(3))
     f = s - 1e-6 * ca.sum1(ca.log(ca.vertcat(*_sym_minors(P))))
     opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-8,
-            "ipopt.max_iter": 200, "error_on_fail": False, "show_eval_warnings": False}
+            "ipopt.max_iter": 200, "error_on_fail": False, "show_eval_warnings": False, "calc_lam_p": False}
     return ca.nlpsol("gyroblock_phase1", "ipopt", {"x": ca.vertcat(x, s), "p": theta_p, "f": f}, opts)
 
 
@@ -605,6 +606,7 @@ def design(
     gyro1_deg: Any = (0.0, 0.0, 0.0),
     grid_step_deg: float = 15.0,
     exhaustive: bool = False,
+    conditioning: bool = True,
 ) -> DesignResult:
     """Minimize the transient cost J over the orientation (direct NLP, IPOPT).
 
@@ -632,6 +634,9 @@ def design(
         Gyro 1's angles ((180, 0, 0) with weights a_1 = 0 gives the paper-printed convention).
     grid_step_deg : float
         Step of the deterministic start grid over gyro 3's angles.
+    conditioning : bool
+        False drops every conditioning constraint (to show the degenerate designs they prevent,
+        reproduction-notes item 7c); the bounds above must then be left at None.
     exhaustive : bool
         Where the start grid and phase 1 find no stable orientation, also scan a 6 deg grid
         (about 0.6 s a point): finds the thin slivers of the stable set near n13 = 0.
@@ -663,7 +668,12 @@ def design(
         raise InvalidParameterError(f"n_starts must be an integer >= 1, got {n_starts!r}")
     extra = None if x0_deg is None else finite_array(x0_deg, "x0_deg", shape=(3,))
     Wj = _objective_matrix(y0, objective_matrix)
-    b_out, b_in = _conditioning(free, min_singular_value, min_sv_output, min_sv_input)
+    if conditioning:
+        b_out, b_in = _conditioning(free, min_singular_value, min_sv_output, min_sv_input)
+    elif any(v is not None for v in (min_singular_value, min_sv_output, min_sv_input)):
+        raise InvalidParameterError("conditioning=False takes no min_singular_value/min_sv_output/min_sv_input")
+    else:
+        b_out = b_in = 0.0
     th2 = np.array([t21, 0.0, 90.0])
 
     if free == "theta3":
@@ -750,6 +760,29 @@ def _continuation(thetas, w, th1, n_starts, grid_step, warm_starts, b_out, b_in,
         if on_point is not None:
             on_point(1)
     return out
+
+
+def conditioning_tradeoff(bounds: Sequence[float] = (0.5, 0.4, 0.3, 0.2, 0.1, 0.05), weights: Any = (1.0, 1.0, 1.0),
+                          theta21_deg: float = 40.0, include_unconstrained: bool = True) -> pd.DataFrame:
+    """Free six-angle designs (free="gyro2+gyro3") for a range of conditioning bounds.
+
+    One row per bound (and one without any conditioning constraint): the bound, J, the smallest
+    singular values of M and N_in, the angles and the status. Shows how J falls as the block is
+    allowed to degenerate (gyros nearly parallel, reproduction-notes item 7c).
+    """
+    rows = []
+    cases: list[tuple[float | None, bool]] = [(float(b), True) for b in bounds]
+    if include_unconstrained:
+        cases.append((None, False))
+    for b, cond in cases:
+        d = design(theta21_deg, "gyro2+gyro3", weights, min_singular_value=b, conditioning=cond)
+        rows.append(dict(
+            min_singular_value=b if cond else 0.0, constrained=cond, J=d.J, sigma_min_output=d.sigma_min_output,
+            sigma_min_input=d.sigma_min_input, theta2_1_deg=d.theta2_deg[0], theta2_2_deg=d.theta2_deg[1],
+            theta2_3_deg=d.theta2_deg[2], theta3_1_deg=d.theta3_deg[0], theta3_2_deg=d.theta3_deg[1],
+            theta3_3_deg=d.theta3_deg[2], success=d.success, status=d.status,
+        ))
+    return pd.DataFrame(rows)
 
 
 # ------------------------------------------------------------------------------------------

@@ -15,6 +15,9 @@ import numpy as np
 from .errors import InvalidParameterError
 
 __all__ = [
+    "plot_J_landscape",
+    "plot_design_angles",
+    "plot_conditioning_tradeoff",
     "plot_fig2",
     "plot_fig3",
     "plot_static_errors",
@@ -166,4 +169,111 @@ def plot_static_errors(sim: Any) -> Any:
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize=9)
     fig.tight_layout()
+    return fig
+
+
+def _bands(theta: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
+    """Contiguous runs of True in ``mask`` along sorted ``theta`` as (first, last) pairs."""
+    out, start = [], None
+    for t, m in zip(theta, mask):
+        if m and start is None:
+            start = t
+        if not m and start is not None:
+            out.append((start, prev))
+            start = None
+        prev = t
+    if start is not None:
+        out.append((start, prev))
+    return out
+
+
+def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool = True) -> Any:
+    """J of the NLP optimum and the LQR bound J_lqr against theta^2_1.
+
+    Parameters
+    ----------
+    sweep : pandas.DataFrame
+        From :func:`gyroblock.design.sweep`. The realizable band (closed form exists, J = J_lqr)
+        is shaded; points without a stable orientation are marked on the axis.
+    joint : DesignResult, optional
+        The joint optimum (free="theta21+theta3"), drawn as a star.
+    """
+    plt = _plt()
+    need = {"theta21_deg", "J", "J_lqr", "success", "realizable"}
+    if not need.issubset(getattr(sweep, "columns", ())):
+        raise InvalidParameterError(f"sweep must be a DataFrame with columns {sorted(need)}")
+    df = sweep.sort_values("theta21_deg")
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 4.2))
+    else:
+        fig = ax.figure
+    th = df["theta21_deg"].to_numpy(float)
+    J = np.where(df["success"].to_numpy(bool), df["J"].to_numpy(float), np.nan)
+    ax.plot(th, df["J_lqr"].to_numpy(float), "k--", lw=1.2, label=r"LQR bound $J_{lqr}$ = tr $A$")
+    ax.plot(th, J, "-", color="tab:blue", lw=1.8, label=r"NLP optimum $J$ = tr $P$")
+    for k, (a, b) in enumerate(_bands(th, df["realizable"].to_numpy(bool))):
+        ax.axvspan(a - 0.5, b + 0.5, color="tab:green", alpha=0.12, label="closed form realizable" if k == 0 else None)
+    fail = ~df["success"].to_numpy(bool)
+    if fail.any():
+        ax.plot(th[fail], np.full(fail.sum(), np.nanmin(df["J_lqr"].to_numpy(float))), "|", color="tab:red",
+                ms=8, label="no stable orientation / rank W < 3")
+    if joint is not None and getattr(joint, "success", False):
+        ax.plot([joint.theta21_deg], [joint.J], "*", color="tab:orange", ms=14,
+                label=rf"joint optimum ({joint.theta21_deg:.1f} deg, J = {joint.J:.3f})")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(r"$\theta^2_1$ (deg)")
+    ax.set_ylabel(r"$J$ = tr $P$ (tau units)")
+    ax.set_title("Transient cost of the J-optimal gyro 3 against the LQR bound")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper center")
+    return fig
+
+
+def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
+    """The optimal Euler angles theta^3_j (deg) against theta^2_1 (deg)."""
+    plt = _plt()
+    df = sweep.sort_values("theta21_deg")
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(8, 3.6))
+    else:
+        fig = ax.figure
+    th = df["theta21_deg"].to_numpy(float)
+    for j in range(3):
+        ax.plot(th, df[f"theta3_{j + 1}_deg"].to_numpy(float), ".", ms=3, color=_AXIS_COLORS[j],
+                label=rf"$\theta^3_{j + 1}$")
+    ax.set_xlabel(r"$\theta^2_1$ (deg)")
+    ax.set_ylabel("angle (deg)")
+    ax.set_title("J-optimal orientation of gyro 3")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=9, ncol=3)
+    return fig
+
+
+def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
+    """J of the free six-angle design against its conditioning bound.
+
+    ``table`` from :func:`gyroblock.design.conditioning_tradeoff`; the achieved smallest singular
+    values of M and N_in on a second axis.
+    """
+    plt = _plt()
+    df = table[table["constrained"] & table["success"]].sort_values("min_singular_value")
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(6.5, 4.0))
+    else:
+        fig = ax.figure
+    s = df["min_singular_value"].to_numpy(float)
+    ax.plot(s, df["J"].to_numpy(float), "o-", color="tab:blue", label="J (free gyros 2 and 3)")
+    ax.set_xlabel(r"conditioning bound on $\sigma_{min}(M)$, $\sigma_{min}(N_{in})$")
+    ax.set_ylabel(r"$J$ = tr $P$")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax2 = ax.twinx()
+    ax2.plot(s, df["sigma_min_output"].to_numpy(float), "s:", color="tab:gray", ms=4, label=r"$\sigma_{min}(M)$")
+    ax2.plot(s, df["sigma_min_input"].to_numpy(float), "^:", color="tab:red", ms=4, label=r"$\sigma_{min}(N_{in})$")
+    ax2.set_ylabel("achieved smallest singular value")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
+    ax.set_title("Lower J costs conditioning (reproduction-notes item 7c)")
     return fig

@@ -190,3 +190,32 @@ def test_sweep_bad_input():
         gb.sweep([40.0], free="gyro2+gyro3")
     with pytest.raises(gb.InvalidParameterError, match="theta21_deg"):
         gb.sweep([40.0, np.nan])
+
+
+def test_conditioning_tradeoff_is_monotone():
+    t = dm.conditioning_tradeoff(bounds=(0.4, 0.3, 0.2), include_unconstrained=False)
+    assert list(t.min_singular_value) == [0.4, 0.3, 0.2] and t.success.all()
+    # a looser bound can only lower the optimum (nested feasible sets); 1e-9 for solver rounding
+    assert t.J.is_monotonic_decreasing
+    assert (t[["sigma_min_output", "sigma_min_input"]].min(axis=1) >= t.min_singular_value - 1e-6).all()
+
+
+def test_conditioning_false_rejects_bounds():
+    with pytest.raises(gb.InvalidParameterError, match="conditioning=False"):
+        gb.design(free="gyro2+gyro3", conditioning=False, min_singular_value=0.3)
+
+
+def test_design_plots(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from gyroblock import plots
+
+    tab = dm.sweep(np.arange(20.0, 80.0, 10.0), progress=False)
+    fig = plots.plot_J_landscape(tab, gb.design(40.0))
+    paths = plots.save_figure(fig, tmp_path / "land")
+    assert all(p.stat().st_size > 1000 for p in paths)
+    assert fig.axes[0].get_yscale() == "log"
+    plots.plot_design_angles(tab)
+    with pytest.raises(gb.InvalidParameterError, match="sweep"):
+        plots.plot_J_landscape(tab.drop(columns=["J_lqr"]))
