@@ -120,11 +120,11 @@ _IPOPT = {
     "ipopt.sb": "yes",
     "print_time": False,
     # tol 1e-10 converges well-conditioned points to J/J_lqr - 1 ~ 1e-12; near-singular
-    # optima (n13 -> 0, J ~ 1e3) need the acceptable exit (measured: 40-80 iterations)
+    # optima (n13 -> 0, J ~ 1e3) need the acceptable exit (measured: 40-80 iterations);
     "ipopt.tol": 1e-10,
     "ipopt.acceptable_tol": 1e-7,
     "ipopt.acceptable_iter": 5,
-    "ipopt.max_iter": 1000,
+    "ipopt.max_iter": 150,  # measured: the slowest successful solves take ~80 iterations
     "error_on_fail": False,
     "show_eval_warnings": False,  # NaN outside the stable set is the barrier, not an error
     "calc_lam_p": False,  # parameter multipliers are not used (and fail at NaN-cut iterates)
@@ -168,9 +168,12 @@ def _mapped_F(n: int) -> ca.Function:
     return linearized_F_function().map(n)
 
 
-def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective_matrix: np.ndarray | None = None
-               ) -> tuple[np.ndarray, np.ndarray]:
+def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective_matrix: np.ndarray | None = None,
+               max_real: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """J = trace(W P) of many orientations at once.
+
+    Stability by the Routh-Hurwitz conditions on det(sI - F) = s^3 + c2 s^2 + c1 s + c0
+    (c2 > 0, c0 > 0, c2 c1 > c0); P of the stable ones by one batched 9x9 solve.
 
     Parameters
     ----------
@@ -179,34 +182,43 @@ def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective
     weights : sequence of 3 float
     objective_matrix : (3, 3) ndarray, optional
         W (default I).
+    max_real : bool
+        Also return the spectral abscissa (costs an eigenvalue computation per point).
 
     Returns
     -------
     J : (n,) ndarray
         Cost, ``inf`` where F is not Hurwitz or M is singular.
-    max_real : (n,) ndarray
-        Largest real part of the eigenvalues of F (tau units).
+    max_real : (n,) ndarray or None
+        Largest real part of the eigenvalues of F (tau units); inf where M is singular.
     """
     a = as_weights(weights).diag
     Wj = np.eye(3) if objective_matrix is None else objective_matrix
     n = angles_deg.shape[0]
-    Fm = _mapped_F(n)
-    F = np.asarray(Fm(np.radians(angles_deg).T)[0].full()).reshape(3, n, 3).transpose(1, 0, 2)
+    F = np.asarray(_mapped_F(n)(np.radians(angles_deg).T)[0].full()).reshape(3, n, 3).transpose(1, 0, 2)
     ok = np.all(np.isfinite(F), axis=(1, 2))
     F = np.where(ok[:, None, None], F, 0.0)
-    ev = np.linalg.eigvals(F)
-    max_real = np.where(ok, ev.real.max(axis=1), np.inf)
-    Ft = np.transpose(F, (0, 2, 1))
-    Q = np.eye(3) + Ft @ a @ F
-    I3 = np.eye(3)
-    # vec(F^T P + P F) = (F^T kron I + I kron F^T) vec(P) (row-major vec)
-    L = np.einsum("ij,nkl->nikjl", I3, Ft).reshape(n, 9, 9) + np.einsum("nij,kl->nikjl", Ft, I3).reshape(n, 9, 9)
-    stable = ok & (max_real < -1e-9)
+    c2 = -np.trace(F, axis1=1, axis2=2)
+    c1 = (F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0] + F[:, 0, 0] * F[:, 2, 2] - F[:, 0, 2] * F[:, 2, 0]
+          + F[:, 1, 1] * F[:, 2, 2] - F[:, 1, 2] * F[:, 2, 1])
+    c0 = -np.linalg.det(F)
+    margin = 1e-12 * (1.0 + np.abs(c2 * c1))
+    stable = ok & (c2 > 0) & (c0 > 0) & (c2 * c1 - c0 > margin)
     J = np.full(n, np.inf)
     if np.any(stable):
-        P = np.linalg.solve(L[stable], -Q[stable].reshape(-1, 9, 1)).reshape(-1, 3, 3)
+        Ft = np.transpose(F[stable], (0, 2, 1))
+        m = Ft.shape[0]
+        Q = np.eye(3) + Ft @ a @ F[stable]
+        I3 = np.eye(3)
+        # vec(F^T P + P F) = (F^T kron I + I kron F^T) vec(P) (row-major vec)
+        L = np.einsum("ij,nkl->nikjl", I3, Ft).reshape(m, 9, 9) + np.einsum("nij,kl->nikjl", Ft, I3).reshape(m, 9, 9)
+        P = np.linalg.solve(L, -Q.reshape(m, 9, 1)).reshape(m, 3, 3)
         J[stable] = np.einsum("ij,nij->n", Wj, P)
-    return J, max_real
+    mr = None
+    if max_real:
+        mr = np.full(n, np.inf)
+        mr[ok] = np.linalg.eigvals(F[ok]).real.max(axis=1)
+    return J, mr
 
 
 @lru_cache(maxsize=None)
@@ -401,12 +413,12 @@ def _verify(prob: _Problem, x_deg: np.ndarray) -> tuple[bool, str, dict[str, Any
     return True, "", info
 
 
-def _grid_candidates(prob: _Problem, step_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _grid_candidates(prob: _Problem, step_deg: float) -> tuple[np.ndarray, np.ndarray]:
     g = stable_start_grid(step_deg)
     base = np.concatenate([prob.theta1, prob.theta2])
     ang = np.hstack([np.broadcast_to(base, (g.shape[0], 6)), g])
-    J, max_real = batch_cost(ang, prob.weights, prob.Wj)
-    return ang, J, max_real
+    J, _ = batch_cost(ang, prob.weights, prob.Wj, max_real=False)
+    return ang, J
 
 
 def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[np.ndarray] = (),
@@ -417,7 +429,7 @@ def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[
     a sweep, just outside the moving stable set) and from the least unstable grid points.
     Returns the starts and a note on how they were found ("" for the grid).
     """
-    ang, J, max_real = _grid_candidates(prob, step_deg)
+    ang, J = _grid_candidates(prob, step_deg)
     order = np.argsort(J)
     starts: list[np.ndarray] = []
     Js: list[float] = []
@@ -432,6 +444,7 @@ def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[
     if starts:
         return starts, ""
     # no stable grid point: minimize the spectral abscissa from the least unstable ones
+    max_real = batch_cost(ang, prob.weights, prob.Wj)[1]
     S = _phase1_solver()
     best_s = np.inf
     cands = [np.asarray(x, float) for x in phase1_from]
@@ -459,7 +472,7 @@ def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[
         found: list[tuple[float, np.ndarray]] = []
         for k in range(0, fine.shape[0], 40000):
             ang = np.hstack([np.broadcast_to(base, (min(40000, fine.shape[0] - k), 6)), fine[k : k + 40000]])
-            J, _ = batch_cost(ang, prob.weights, prob.Wj)
+            J, _ = batch_cost(ang, prob.weights, prob.Wj, max_real=False)
             found += [(float(J[i]), ang[i]) for i in np.argsort(J)[:n] if np.isfinite(J[i])]
         found.sort(key=lambda f: f[0])
         starts = [a for _, a in found[:n]]

@@ -219,3 +219,17 @@ def test_design_plots(tmp_path):
     plots.plot_design_angles(tab)
     with pytest.raises(gb.InvalidParameterError, match="sweep"):
         plots.plot_J_landscape(tab.drop(columns=["J_lqr"]))
+
+
+def test_batch_cost_matches_pointwise_cost_and_eigenvalues():
+    g = dm.stable_start_grid(30.0)
+    base = np.array([0, 0, 0, 40.0, 0, 90.0])
+    ang = np.hstack([np.broadcast_to(base, (g.shape[0], 6)), g])
+    J, mr = dm.batch_cost(ang, (1.0, 2.0, 0.5))
+    assert np.isfinite(J).sum() > 10
+    # Routh-Hurwitz agrees with the eigenvalues away from the boundary (|max Re| > 1e-6)
+    clear = np.isfinite(mr) & (np.abs(mr) > 1e-6)
+    np.testing.assert_array_equal(np.isfinite(J[clear]), mr[clear] < 0)
+    for k in np.flatnonzero(np.isfinite(J))[:20]:
+        F = gb.linearized_F(40.0, ang[k, 6:])
+        assert J[k] == pytest.approx(np.trace(gb.cost_matrix(F, (1.0, 2.0, 0.5))), rel=1e-9)
