@@ -35,7 +35,7 @@ import pandas as pd
 
 from ._validate import choice, finite_array, finite_scalar
 from .errors import InvalidParameterError, UncontrollableError
-from .model import controllability_rank, cost_matrix, linearized_F_function, reduced_system
+from .model import SINGULAR_M_TOL, controllability_rank, cost_matrix, linearized_F_function, reduced_system
 from .orientation import BlockOrientation, dcm, euler_from_dcm
 from .params import as_weights
 
@@ -388,17 +388,14 @@ def _solve_one(prob: _Problem, x0_deg: np.ndarray) -> tuple[np.ndarray, float, s
 
 
 def _verify(prob: _Problem, x_deg: np.ndarray) -> tuple[bool, str, dict[str, Any]]:
-    o = BlockOrientation(tuple(x_deg[:3]), tuple(x_deg[3:6]), tuple(x_deg[6:]))
-    M, Nin = o.output_axes, o.input_axes
+    """Check an IPOPT result independently: M non-singular, F Hurwitz, bounds met; J in numpy."""
+    F, M, Nin = (v.full() for v in linearized_F_function()(np.radians(x_deg)))
     info: dict[str, Any] = {
         "sigma_min_output": float(np.linalg.svd(M, compute_uv=False)[-1]),
         "sigma_min_input": float(np.linalg.svd(Nin, compute_uv=False)[-1]),
     }
-    if info["sigma_min_output"] < 1e-9:
+    if info["sigma_min_output"] < SINGULAR_M_TOL or not np.all(np.isfinite(F)):
         return False, "singular output-axis matrix", info
-    from .model import linearized_F
-
-    F = linearized_F(orientation=o)
     ev = np.linalg.eigvals(F)
     info.update(F=F, eigenvalues=ev)
     if not np.all(ev.real < 0):
