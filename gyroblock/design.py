@@ -22,12 +22,12 @@ The LQR bound ``J_lqr`` is trace(W A) of the stabilizing Riccati solution of the
 
 from __future__ import annotations
 
-import math
 import time
 from concurrent.futures import Executor
-from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import Any, Callable, Sequence
+from dataclasses import dataclass
+from functools import lru_cache, cache
+from typing import Any
+from collections.abc import Callable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -89,7 +89,7 @@ def _angles(free: str) -> tuple[ca.SX, ca.SX, ca.SX]:
     return x, theta_p, ca.vertcat(*th)
 
 
-@lru_cache(maxsize=None)
+@cache
 def _nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, Any]:
     """The NLP over the free angles (radians); the other angles, weights and bounds in ``p``."""
     x, theta_p, theta = _angles(free)
@@ -131,7 +131,7 @@ _IPOPT = {
 }
 
 
-@lru_cache(maxsize=None)
+@cache
 def _solver(free: str = "theta3", conditioning: bool = False) -> ca.Function:
     """The IPOPT solver of a free set, built once per process."""
     parts = _nlp_parts(free, conditioning)
@@ -139,7 +139,7 @@ def _solver(free: str = "theta3", conditioning: bool = False) -> ca.Function:
     return ca.nlpsol(f"gyroblock_design_{free.replace('+', '_')}", "ipopt", nlp, dict(_IPOPT))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _phase1_solver() -> ca.Function:
     """Phase 1: find a stable orientation of gyro 3 by minimizing the spectral abscissa.
 
@@ -221,7 +221,7 @@ def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective
     return J, mr
 
 
-@lru_cache(maxsize=None)
+@cache
 def stable_start_grid(step_deg: float = 15.0) -> np.ndarray:
     """Deterministic grid over one gyro's Euler angles: (n, 3) degrees.
 

@@ -16,8 +16,9 @@ z : gyro states, per gyro (beta, beta', xi_1..xi_l), stacked.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
-from typing import Any, Sequence
+from functools import cache
+from typing import Any
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
@@ -25,7 +26,7 @@ import numpy as np
 from ._validate import finite_array
 from .errors import InvalidParameterError, SingularOrientationError, UncontrollableError
 from .orientation import BlockOrientation, dcm_rad, gimbal_matrix
-from .params import GyroParams, Weights, as_gyro_triple, as_weights
+from .params import GyroParams, as_gyro_triple, as_weights
 
 __all__ = [
     "param_vector",
@@ -128,7 +129,7 @@ def _dcms(theta: ca.SX) -> list[ca.SX]:
 # symbolic functions
 
 
-@lru_cache(maxsize=None)
+@cache
 def linearized_F_function() -> ca.Function:
     """Linearized proper motion (4) of identical gyros: ``y' = F y`` in tau = (H/A) t.
 
@@ -150,7 +151,7 @@ def _rows_D(N: ca.SX, beta: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
     return D[0, :].T, D[1, :].T, D[2, :].T
 
 
-@lru_cache(maxsize=None)
+@cache
 def gyro_dynamics_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Function:
     """Nonlinear gimbal dynamics (1) of the three gyros with their regulators.
 
@@ -197,7 +198,7 @@ def gyro_dynamics_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Funct
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def inverse_problem_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Function:
     """Inverse problem (2): the ODE of the onboard estimate x of the angular velocity.
 
@@ -231,7 +232,7 @@ def inverse_problem_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Fun
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def perturbed_motion_function() -> ca.Function:
     """Perturbed motion (3): x = x0 + y in (2) with exact signals, and its linearization.
 
@@ -256,7 +257,7 @@ def perturbed_motion_function() -> ca.Function:
     return ca.Function("perturbed_motion", [theta, p, x0, y, beta], [dy, Jy], ["theta", "p", "x0", "y", "beta"], ["dy", "J_y"])
 
 
-@lru_cache(maxsize=None)
+@cache
 def proper_motion_function() -> ca.Function:
     """Proper motion (4): (3) at beta = 0 and x0 = 0, nonlinear, s^-1 units.
 

@@ -14,7 +14,7 @@ One definition serves floats, numpy arrays (any leading batch shape) and CasADi 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -184,7 +184,7 @@ class BlockOrientation:
             object.__setattr__(self, name, _angles3(getattr(self, name), name))
 
     @classmethod
-    def paper(cls, theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = PAPER_GYRO1_DEG) -> "BlockOrientation":
+    def paper(cls, theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = PAPER_GYRO1_DEG) -> BlockOrientation:
         """The paper's placement: gyro 2 at (theta21_deg, 0, 90), gyro 3 at ``theta3_deg``."""
         t21 = finite_scalar(theta21_deg, "theta21_deg")
         return cls(tuple(gyro1_deg), (t21, 0.0, 90.0), tuple(np.asarray(theta3_deg, dtype=float).tolist()))
@@ -214,7 +214,7 @@ class BlockOrientation:
         """(3, 3) matrix whose rows are the gyros' spin axes n^i_3 in U."""
         return self.dcms[:, 2, :]
 
-    def with_gyro3(self, theta3_deg: Any) -> "BlockOrientation":
+    def with_gyro3(self, theta3_deg: Any) -> BlockOrientation:
         return BlockOrientation(self.theta1_deg, self.theta2_deg, tuple(np.asarray(theta3_deg, float).tolist()))
 
 

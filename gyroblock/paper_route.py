@@ -36,7 +36,6 @@ from .orientation import (
     PAPER_PRINTED_GYRO1_DEG,
     BlockOrientation,
     euler_from_dcm,
-    is_proper_rotation,
 )
 from .params import Weights, as_weights
 

@@ -7,7 +7,8 @@ H = 1, A = B = 1e-3 s, c = 0.144, kappa = 10 (so that h = H/A = 1000 1/s and tau
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -92,7 +93,7 @@ class GyroParams:
         """Number of internal states of the regulator realization (= l = deg reg_den)."""
         return len(self.reg_den) - 1
 
-    def replace(self, **changes: Any) -> "GyroParams":
+    def replace(self, **changes: Any) -> GyroParams:
         from dataclasses import replace
 
         return replace(self, **changes)

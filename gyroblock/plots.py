@@ -34,6 +34,20 @@ def _plt():
     return plt
 
 
+def _sorted(table: Any, need: set[str], name: str = "sweep") -> Any:
+    """``table`` sorted by theta^2_1, after checking it has the ``need`` columns."""
+    if not need.issubset(getattr(table, "columns", ())):
+        raise InvalidParameterError(f"{name} must be a DataFrame with columns {sorted(need)}")
+    return table.sort_values("theta21_deg")
+
+
+def _axes(ax: Any, figsize: tuple[float, float]) -> tuple[Any, Any]:
+    """(figure, axes): a new figure unless ``ax`` is given."""
+    if ax is None:
+        return _plt().subplots(figsize=figsize)
+    return ax.figure, ax
+
+
 def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pdf"), dpi: int = 150) -> list[Path]:
     """Save ``fig`` as ``path.<fmt>`` for each format (the suffix of ``path``, if any, is replaced).
 
@@ -63,15 +77,8 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
     ylim : (float, float), optional
         The paper's axis is 0..120 %.
     """
-    plt = _plt()
-    need = {"theta21_deg", "sigma_1_pct", "sigma_2_pct", "sigma_3_pct", "sigma_mean_pct"}
-    if not need.issubset(getattr(sweep, "columns", ())):
-        raise InvalidParameterError(f"sweep must be a DataFrame with columns {sorted(need)}")
-    df = sweep.sort_values("theta21_deg")
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(7, 4.2))
-    else:
-        fig = ax.figure
+    df = _sorted(sweep, {"theta21_deg", "sigma_1_pct", "sigma_2_pct", "sigma_3_pct", "sigma_mean_pct"})
+    fig, ax = _axes(ax, (7, 4.2))
     th = df["theta21_deg"].to_numpy(float)
     for j in range(3):
         ax.plot(th, df[f"sigma_{j + 1}_pct"].to_numpy(float), "-", color=_AXIS_COLORS[j], lw=1.4,
@@ -198,15 +205,8 @@ def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool =
     joint : DesignResult, optional
         The joint optimum (free="theta21+theta3"), drawn as a star.
     """
-    plt = _plt()
-    need = {"theta21_deg", "J", "J_lqr", "success", "realizable"}
-    if not need.issubset(getattr(sweep, "columns", ())):
-        raise InvalidParameterError(f"sweep must be a DataFrame with columns {sorted(need)}")
-    df = sweep.sort_values("theta21_deg")
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(8, 4.2))
-    else:
-        fig = ax.figure
+    df = _sorted(sweep, {"theta21_deg", "J", "J_lqr", "success", "realizable"})
+    fig, ax = _axes(ax, (8, 4.2))
     th = df["theta21_deg"].to_numpy(float)
     J = np.where(df["success"].to_numpy(bool), df["J"].to_numpy(float), np.nan)
     ax.plot(th, df["J_lqr"].to_numpy(float), "k--", lw=1.2, label=r"LQR bound $J_{lqr}$ = tr $A$")
@@ -232,12 +232,8 @@ def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool =
 
 def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
     """The optimal Euler angles theta^3_j (deg) against theta^2_1 (deg)."""
-    plt = _plt()
-    df = sweep.sort_values("theta21_deg")
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(8, 3.6))
-    else:
-        fig = ax.figure
+    df = _sorted(sweep, {"theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg"})
+    fig, ax = _axes(ax, (8, 3.6))
     th = df["theta21_deg"].to_numpy(float)
     for j in range(3):
         ax.plot(th, df[f"theta3_{j + 1}_deg"].to_numpy(float), ".", ms=3, color=_AXIS_COLORS[j],
@@ -256,12 +252,8 @@ def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
     ``table`` from :func:`gyroblock.design.conditioning_tradeoff`; the achieved smallest singular
     values of M and N_in on a second axis.
     """
-    plt = _plt()
     df = table[table["constrained"] & table["success"]].sort_values("min_singular_value")
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6.5, 4.0))
-    else:
-        fig = ax.figure
+    fig, ax = _axes(ax, (6.5, 4.0))
     s = df["min_singular_value"].to_numpy(float)
     ax.plot(s, df["J"].to_numpy(float), "o-", color="tab:blue", label="J (free gyros 2 and 3)")
     ax.set_xlabel(r"conditioning bound on $\sigma_{min}(M)$, $\sigma_{min}(N_{in})$")
