@@ -1,0 +1,286 @@
+"""Tests of gyroblock.robust: reproduction of the exact simulation, first-order theory, executors."""
+
+import importlib
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import gyroblock as gb
+from gyroblock.errors import InvalidParameterError
+from gyroblock.orientation import BlockOrientation
+
+robust = importlib.import_module("gyroblock.robust")
+from gyroblock.robust import (  # noqa: E402
+    ARCMIN,
+    PARAM_NAMES,
+    SensorNoise,
+    monte_carlo,
+    noise_amplification,
+    pareto_front,
+    robust_design,
+    sampled_onboard,
+    static_error_sensitivity,
+)
+
+T21 = 40.0
+
+
+@pytest.fixture(scope="module")
+def th3():
+    return gb.design(T21).theta3_deg
+
+
+@pytest.fixture(scope="module")
+def orient(th3):
+    return BlockOrientation.paper(T21, th3)
+
+
+def _metric_cols():
+    return ["sigma_1_pct", "sigma_2_pct", "sigma_3_pct", "settling_time_s_1", "settling_time_s_2", "settling_time_s_3"]
+
+
+def test_zero_spreads_equal_simulate_step_row_for_row(th3):
+    mc = monte_carlo(T21, th3, runs=2)
+    ref = gb.simulate_step(T21, th3).metrics()
+    assert len(mc) == 2 and list(mc["run"]) == [0, 1]
+    for _, row in mc.iterrows():
+        for k, v in ref.items():
+            if isinstance(v, float) and np.isnan(v):
+                assert np.isnan(row[k]), k
+            else:
+                assert row[k] == v, k  # exactly: the same simulate call
+    # the drawn errors are recorded (and are zero here)
+    assert np.all(mc.filter(like="mis_").to_numpy() == 0.0)
+    assert np.all(mc.filter(regex=r"^d(H|A|B|c|kappa)_").to_numpy() == 0.0)
+
+
+def test_high_rate_reproduces_the_exact_metrics(th3):
+    ref = gb.simulate_step(T21, th3)
+    mc = monte_carlo(T21, th3, runs=1, rate_hz=1e5, method="trapezoidal")
+    r = mc.iloc[0]
+    assert r["status"] == "ok"
+    # trapezoidal integration, first-order differences: measured 0.12 % relative on the overshoot
+    # and 0.15 % on the settling times at 100 kHz (O(h) from the h/2 delay of the differences)
+    np.testing.assert_allclose([r[f"sigma_{j}_pct"] for j in (1, 2, 3)], ref.overshoot_pct, rtol=5e-3)
+    np.testing.assert_allclose([r[f"settling_time_s_{j}"] for j in (1, 2, 3)], ref.settling_time_s, rtol=5e-3)
+    # static error limited by the differentiation delay on the gyros' slow tail: O(h), ~6e-5 % here
+    assert np.max(np.abs([r[f"static_error_pct_{j}"] for j in (1, 2, 3)])) < 1e-3
+    # a low rate does not reproduce them: the test can fail
+    lo = monte_carlo(T21, th3, runs=1, rate_hz=1000.0, method="trapezoidal").iloc[0]
+    assert abs(lo["settling_time_s_1"] / ref.settling_time_s[0] - 1) > 0.2
+
+
+def test_backward_euler_converges_at_first_order(th3):
+    ref = gb.simulate_step(T21, th3).overshoot_pct
+    e = []
+    for rate in (1e4, 4e4):
+        r = monte_carlo(T21, th3, runs=1, rate_hz=rate).iloc[0]
+        e.append(np.max(np.abs(np.array([r[f"sigma_{j}_pct"] for j in (1, 2, 3)]) - ref)))
+    # error ratio ~ 4 for a first-order method when h is divided by 4 (measured 3.9)
+    assert 2.5 < e[0] / e[1] < 6
+
+
+def test_explicit_euler_is_unstable_at_1khz_and_stable_when_fast(th3):
+    bad = monte_carlo(T21, th3, runs=1, rate_hz=1000.0, method="forward_euler").iloc[0]
+    assert bad["diverged"] and bad["status"].startswith("diverged")
+    assert np.isnan(bad["sigma_1_pct"])
+    # |1 + h lambda| < 1 for every eigenvalue of (H/A) F needs h < 2 |Re l| / |l|^2 ~ 0.94 ms for
+    # the complex pair -469 +- 883j 1/s: fine at 4 kHz
+    ev = gb.simulate_step(T21, th3).eigenvalues
+    assert np.all(np.abs(1 + ev / 4000.0) < 1) and np.any(np.abs(1 + ev / 1000.0) > 1)
+    good = monte_carlo(T21, th3, runs=1, rate_hz=4000.0, method="forward_euler").iloc[0]
+    assert not good["diverged"]
+    be = monte_carlo(T21, th3, runs=1, rate_hz=1000.0).iloc[0]  # implicit: stable at any rate
+    assert not be["diverged"]
+
+
+def test_static_error_follows_first_order_theory(orient, th3):
+    S = static_error_sensitivity(orient)
+    for arcmin in (0.25, 1.0):
+        mc = monte_carlo(T21, th3, runs=6, misalignment_arcmin=arcmin, seed=3)
+        d = mc[[f"mis_{i}_{a}_arcmin" for i in (1, 2, 3) for a in ("out", "in", "spin")]].to_numpy() * ARCMIN
+        act = mc[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
+        pred = d @ S.misalignment.T
+        # second-order remainder ~ delta ~ 3e-4 rad relative: measured 2e-4 at 0.5 arcmin
+        assert np.max(np.abs(act - pred)) <= 2e-3 * np.max(np.abs(act)) + 1e-12
+    # common random numbers: the errors scale linearly with the spread, and so does the static error
+    a = monte_carlo(T21, th3, runs=3, misalignment_arcmin=0.5, seed=1)
+    b = monte_carlo(T21, th3, runs=3, misalignment_arcmin=1.0, seed=1)
+    np.testing.assert_allclose(b.filter(like="mis_").to_numpy(), 2 * a.filter(like="mis_").to_numpy(), rtol=1e-12)
+    ea = a[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
+    eb = b[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
+    np.testing.assert_allclose(eb, 2 * ea, rtol=2e-3)
+    # the slope is not zero: misalignment does cost static error
+    assert np.max(np.abs(ea)) > 1e-3
+
+
+def test_parameter_sensitivity_H_dominates(orient, th3):
+    S = static_error_sensitivity(orient)
+    mc = monte_carlo(T21, th3, runs=4, param_spread=1e-3, seed=2)
+    d = mc[[f"d{n}_{i}" for i in (1, 2, 3) for n in PARAM_NAMES]].to_numpy()
+    act = mc[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
+    # d = exp(s z) - 1 is first order in s; remainder measured 2.4e-3 relative
+    assert np.max(np.abs(d @ S.params.T - act)) <= 1e-2 * np.max(np.abs(act))
+    # A, c and kappa do not enter the steady state of (2) (beta' = beta'' = 0, Q measured)
+    cols = np.array([[k for k in range(15) if PARAM_NAMES[k % 5] == n] for n in ("A", "c", "kappa")]).ravel()
+    assert np.max(np.abs(S.params[:, cols])) < 1e-9
+    assert np.max(np.abs(S.params[:, [0, 5, 10]])) > 10  # H: ~1 % static error per 1 % of H
+
+
+def test_serial_and_process_pool_identical(th3):
+    kw = dict(runs=5, misalignment_arcmin=2.0, param_spread=0.01, noise={"beta_rad": 1e-6, "Q": 1e-6},
+              rate_hz=2000.0, seed=7)
+    serial = monte_carlo(T21, th3, **kw)
+    with ProcessPoolExecutor(2) as ex:
+        pooled = monte_carlo(T21, th3, executor=ex, chunk_size=2, **kw)
+    cols = [c for c in serial.columns if c != "wall_time_s"]
+    pd.testing.assert_frame_equal(serial[cols], pooled[cols])
+    # another seed gives other numbers
+    other = monte_carlo(T21, th3, **{**kw, "seed": 8})
+    assert not np.allclose(other["static_error_pct_1"], serial["static_error_pct_1"])
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_identical_to_serial(th3):
+    distributed = pytest.importorskip("distributed")
+    kw = dict(runs=4, misalignment_arcmin=2.0, param_spread=0.01, noise={"beta_rad": 1e-6}, rate_hz=2000.0, seed=11)
+    serial = monte_carlo(T21, th3, **kw)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
+            distributed.Client(cl) as client:
+        dask = monte_carlo(T21, th3, executor=client.get_executor(), chunk_size=1, **kw)
+    cols = [c for c in serial.columns if c != "wall_time_s"]
+    pd.testing.assert_frame_equal(serial[cols], dask[cols])
+
+
+def test_noise_amplification_definitions(orient, th3):
+    nz = SensorNoise(beta_rad=1e-6, Q=1e-6)
+    na = noise_amplification(orient, 2000.0, nz, n_samples=4000)
+    # classic reading: Q noise / H over sigma_in = sqrt((kappa s_b/H)^2 + (s_Q/H)^2) = 1/sqrt(101)
+    assert abs(na["classic_noise_amplification"] - 1 / np.sqrt(101)) < 0.05 / np.sqrt(101)
+    # x contains -M^{-1} beta' with beta' noise ~ sqrt(2) s/h: the onboard estimate is far noisier
+    assert na["noise_amplification"] > 50
+    hi = noise_amplification(orient, 8000.0, nz, n_samples=4000)
+    assert hi["noise_amplification"] > 2 * na["noise_amplification"]  # faster sampling, more noise
+    # Q noise alone is not amplified by differentiation: a gain of order 1
+    q = noise_amplification(orient, 2000.0, SensorNoise(Q=1e-6), n_samples=4000)
+    assert q["noise_amplification"] < 5
+    # Monte Carlo rows carry the same definition (steady window of a transient run)
+    mc = monte_carlo(T21, th3, runs=2, noise=nz, rate_hz=2000.0)
+    np.testing.assert_allclose(mc["noise_amplification"], na["noise_amplification"], rtol=0.25)
+    np.testing.assert_allclose(mc["classic_noise_amplification"], 1 / np.sqrt(101), rtol=0.25)
+
+
+def test_quantization_of_a_constant_is_a_bias_not_noise(orient):
+    # without noise, a quantized constant is constant: no noise at all (the q^2/12 of sigma_in is
+    # the white-noise model of quantization, valid only for signals that move across the steps)
+    na = noise_amplification(orient, 2000.0, SensorNoise(beta_quant_rad=1e-6), n_samples=2000)
+    assert na["noise_rms_rad_s"] < 1e-12 and na["sigma_in_rad_s"] > 0
+    dith = noise_amplification(orient, 2000.0, SensorNoise(beta_rad=1e-6, beta_quant_rad=1e-6), n_samples=2000)
+    plain = noise_amplification(orient, 2000.0, SensorNoise(beta_rad=1e-6), n_samples=2000)
+    assert dith["noise_rms_rad_s"] > plain["noise_rms_rad_s"]  # quantizing a noisy signal adds noise
+
+
+def test_sampled_onboard_tracks_exact_constant_signals(orient):
+    s = gb.simulate_step(T21, orient.theta3_deg)
+    zs = robust._steady_gyros(gb.model.theta_rad(orient), gb.model.param_vector(None)[0], np.full(3, 0.10472))
+    b = np.tile(zs[[0, 2, 4]], (200, 1))  # 0.1 s: the transient from x = 0 decays as exp(-469 t)
+    x, res = sampled_onboard(orient, None, 2000.0, b, 10.0 * b, x0=np.zeros(3), dbeta0=np.zeros(3))
+    assert res < 1e-12
+    np.testing.assert_allclose(x[-1], s.omega[-1], rtol=1e-9)  # the fixed point of the scheme is w
+
+
+def test_robust_design_improves_its_objective():
+    r = robust_design(40.0, misalignment_arcmin=60.0, n_scenarios=8)
+    assert r.success
+    # in sample it can only improve (the nominal design is a feasible start); out of sample it is
+    # about the same: J moves by O(delta^2) ~ 0.1 % at 1 deg
+    assert r.EJ_robust_design <= r.EJ_nominal_design + 1e-9
+    assert r.J_robust_design >= r.J_nominal_design - 1e-9  # nominal J-optimum is optimal nominally
+    assert abs(r.EJ_test_robust / r.EJ_test_nominal - 1) < 0.01
+    p = robust_design(40.0, misalignment_arcmin=60.0, n_scenarios=1, penalty=1.0)
+    assert p.M_inv_fro_robust < p.M_inv_fro_nominal and p.J_robust_design > p.J_nominal_design
+
+
+def test_pareto_front_trades_J_for_noise():
+    pf = pareto_front((0.2, 0.4), penalties=(2.0,), rate_hz=2000.0)
+    ok = pf[pf["success"]]
+    assert len(ok) >= 2 and pf["pareto"].any()
+    sv = ok[ok["kind"] == "min_singular_value"].sort_values("value")
+    # a tighter conditioning bound costs J and buys less noise
+    assert sv["J"].is_monotonic_increasing and sv["noise_amplification"].is_monotonic_decreasing
+
+
+def test_candidates_and_summary(orient):
+    cs = robust.candidates(include_joint=False)
+    assert [c.name for c in cs] == ["paper", "J-optimal", "free6"]
+    for c in cs:
+        assert np.all(np.linalg.eigvals(gb.linearized_F(orientation=c.orientation)).real < 0)
+    mc = robust.compare_candidates(cs, runs=3, misalignment_arcmin=2.0, param_spread=0.01,
+                                   noise=SensorNoise(1e-6, 1e-6), rate_hz=2000.0)
+    s = robust.summarize(mc)
+    assert list(s["candidate"]) == ["paper", "J-optimal", "free6"]
+    t = robust.recommendation_table(s)
+    assert t["verdict"].iloc[0].startswith("RECOMMENDED") and list(t["rank"]) == [1, 2, 3]
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(runs=0), "runs must be an integer >= 1"),
+        (dict(runs=2.5), "runs must be an integer >= 1"),
+        (dict(misalignment_arcmin=-1.0), "misalignment_arcmin must be >= 0"),
+        (dict(param_spread=-0.01), "param_spread must be >= 0"),
+        (dict(rate_hz=-10.0), "rate_hz must be > 0"),
+        (dict(rate_hz=0.0), "rate_hz must be > 0"),
+        (dict(noise={"beta_rad": 1e-6}), "noise needs rate_hz"),
+        (dict(noise={"beta": 1e-6}, rate_hz=2000.0), "unknown keys"),
+        (dict(noise={"beta_rad": -1.0}, rate_hz=2000.0), "noise.beta_rad must be >= 0"),
+        (dict(method="rk4", rate_hz=2000.0), "method must be one of"),
+        (dict(executor="threads"), "executor must be"),
+        (dict(seed=-1), "seed must be an integer >= 0"),
+        (dict(rate_hz=10.0), "rate_hz \\* t_end must be >= 10"),
+    ],
+)
+def test_bad_input(th3, kw, match):
+    args = dict(theta21_deg=T21, theta3_deg=th3, runs=1)
+    args.update(kw)
+    with pytest.raises(InvalidParameterError, match=match):
+        monte_carlo(**args)
+
+
+def test_bad_input_other_functions(orient):
+    with pytest.raises(InvalidParameterError, match="rate_hz must be > 0"):
+        noise_amplification(orient, -1.0)
+    with pytest.raises(InvalidParameterError, match="misalignment_arcmin must be > 0"):
+        robust_design(40.0, misalignment_arcmin=0.0)
+    with pytest.raises(InvalidParameterError, match="min_singular_values must be in"):
+        pareto_front((1.5,))
+    with pytest.raises(InvalidParameterError, match="theta21_deg and theta3_deg are required"):
+        monte_carlo(runs=1)
+
+
+@pytest.mark.notebook
+def test_notebook_06(tmp_path):
+    import json
+
+    from gyroblock import notebooks as nbm
+
+    params = dict(runs=6, misalignment_arcmin=2.0, param_spread=0.01, rate_hz=2000.0, seed=0)
+    if "06_robustness" in nbm.NOTEBOOKS:
+        nbm.run_notebook("06_robustness", tmp_path, parameters=params, progress=False)
+    else:  # the registry entry is added by another change: run papermill on the file directly
+        import papermill
+
+        (tmp_path / "notebooks").mkdir()
+        papermill.execute_notebook(str(nbm.notebooks_dir() / "06_robustness.ipynb"),
+                                   str(tmp_path / "notebooks" / "06_robustness.ipynb"),
+                                   parameters={**params, "out_dir": str(tmp_path)}, kernel_name="python3",
+                                   progress_bar=False, cwd=str(tmp_path))
+    summary = json.loads((tmp_path / "06_summary.json").read_text())
+    assert summary["runs"] == 6
+    assert summary["zero_spread_max_rel_diff"] < 5e-3
+    assert (tmp_path / "tables" / "06_recommendation.csv").is_file()
+    assert (tmp_path / "figures" / "06_distributions.png").is_file()
+    assert (tmp_path / "figures" / "06_pareto.png").is_file()
