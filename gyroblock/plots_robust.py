@@ -52,7 +52,8 @@ def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mea
             if col == "noise_amplification":
                 ax.set_yscale("log")
         data = [d[np.isfinite(d)] for d in data]
-        ax.boxplot(data, labels=labels)
+        ax.boxplot(data)
+        ax.set_xticks(range(1, len(labels) + 1), labels)
         ax.tick_params(axis="x", labelsize=7, rotation=45)
         ax.grid(alpha=0.3)
     fig.tight_layout()
