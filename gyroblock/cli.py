@@ -6,7 +6,12 @@ adding a command is writing one such function. Every function takes the parsed
 
 Errors on bad input (unknown command, an angle outside its domain, an unwritable folder) are
 printed as one line ``gyroblock: error: ...`` on stderr with a non-zero exit status, without a
-traceback: :class:`gyroblock.errors.GyroblockError` and :class:`OSError` are caught at the top.
+traceback: :class:`gyroblock.errors.GyroblockError`, :class:`OSError` and :class:`ValueError` are
+caught at the top. Commands that write files check the output folder before computing anything
+and write every file atomically (:func:`gyroblock.tables.atomic_write`), so a failure leaves no
+partial file.
+
+Commands: ``paper-route``, ``design``, ``sweep``, ``simulate``, ``tables``, ``run``.
 """
 
 from __future__ import annotations
@@ -119,7 +124,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         return int(args._run(args))
-    except (GyroblockError, OSError) as exc:
+    except (GyroblockError, OSError, ValueError) as exc:
         return _fail(_one_line(exc), EXIT_FAILURE)
     except KeyboardInterrupt:
         return _fail("interrupted", 130)
@@ -228,19 +233,257 @@ def cmd_paper_route(args: argparse.Namespace) -> int:
     return 0
 
 
+
+def _t_end(text: str) -> float | str:
+    """argparse type of --t-end: a float in seconds or 'auto'."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds (a float) or 'auto', got {text!r}") from None
+
+
+def design_record(d: Any) -> dict[str, Any]:
+    """A :class:`~gyroblock.design.DesignResult` as a JSON-ready dict (``--json``)."""
+    return _json_value(
+        {
+            "theta21_deg": d.theta21_deg, "theta1_deg": d.theta1_deg, "theta2_deg": d.theta2_deg,
+            "theta3_deg": d.theta3_deg, "N3": d.N3, "free": d.free, "weights": list(d.weights), "J": d.J,
+            "J_lqr": d.J_lqr, "closed_form_gap": d.closed_form_gap, "P": d.P, "F": d.F,
+            "eigenvalues": [[float(z.real), float(z.imag)] for z in np.asarray(d.eigenvalues, complex)],
+            "success": d.success, "status": d.status, "sigma_min_output": d.sigma_min_output,
+            "sigma_min_input": d.sigma_min_input, "min_singular_value": d.min_singular_value,
+            "n_starts": d.n_starts, "n_distinct": d.n_distinct, "iterations": d.iterations,
+            "solve_time_s": d.solve_time_s,
+        }
+    )
+
+
+def _angles(v: Any) -> str:
+    return "(" + ", ".join(f"{x:.4f}" for x in np.asarray(v, float)) + ") deg"
+
+
+@subcommand(
+    "design",
+    "direct NLP design: the orientation minimizing J at theta^2_1 (physical convention)",
+    arg("theta21", type=float, nargs="?", default=40.0, metavar="THETA21",
+        help="theta^2_1 in degrees, not a multiple of 180 (default 40; the start for --free gyro2+gyro3, ignored "
+             "for theta21+theta3)"),
+    arg("--free", choices=("theta3", "theta21+theta3", "gyro2+gyro3"), default="theta3",
+        help="free angles (default theta3: gyro 3 only)"),
+    arg("--weights", type=float, nargs=3, default=(1.0, 1.0, 1.0), metavar=("A1", "A2", "A3"),
+        help="weights a_j of criterion (8) (default 1 1 1)"),
+    arg("--min-singular-value", type=float, default=None, metavar="S",
+        help="lower bound in (0, 1) on the smallest singular values of the output- and input-axis matrices "
+             "(default: 0.3 for gyro2+gyro3, off otherwise)"),
+    arg("--n-starts", type=int, default=4, metavar="N", help="starts of the NLP (default 4)"),
+    arg("--json", action="store_true", help="print the result as JSON"),
+)
+def cmd_design(args: argparse.Namespace) -> int:
+    """``gyroblock design [THETA21] [--free F] [--weights a1 a2 a3] [--min-singular-value S] [--json]``."""
+    from .design import design
+
+    d = design(args.theta21, free=args.free, weights=tuple(args.weights), n_starts=args.n_starts,
+               min_singular_value=args.min_singular_value)
+    if args.json:
+        print(json.dumps(design_record(d), indent=2, allow_nan=False))
+    else:
+        print(f"free = {d.free}, weights = {d.weights}, theta21 = {d.theta21_deg:.4f} deg")
+        print(f"gyro 2: {_angles(d.theta2_deg)}   gyro 3: {_angles(d.theta3_deg)}")
+        print(f"J = {d.J:.6f}   J_lqr = {d.J_lqr:.6f}   J/J_lqr - 1 = {d.closed_form_gap:.3g}")
+        print("eigenvalues of F (tau units): " + "  ".join(f"{z:.5f}" for z in np.asarray(d.eigenvalues, complex)))
+        print(f"sigma_min(M) = {d.sigma_min_output:.4f}   sigma_min(N_in) = {d.sigma_min_input:.4f}   "
+              f"(bound {d.min_singular_value:g})")
+        print(f"status: {d.status}; {d.n_starts} starts, {d.n_distinct} distinct optima, {d.solve_time_s:.2f} s")
+    if not d.success:
+        return _fail(f"no verified design at theta21 = {d.theta21_deg:g} deg: {d.status}", EXIT_FAILURE)
+    return 0
+
+
+@subcommand(
+    "sweep",
+    "optimal gyro-3 orientation over a theta^2_1 grid (gb.sweep), optionally written to CSV or JSON",
+    arg("--start", type=float, default=0.0, help="first theta^2_1, degrees (default 0)"),
+    arg("--stop", type=float, default=360.0, help="end of the grid, degrees, excluded (default 360)"),
+    arg("--step", type=float, default=1.0, help="grid step, degrees (> 0, default 1)"),
+    arg("--weights", type=float, nargs=3, default=(1.0, 1.0, 1.0), metavar=("A1", "A2", "A3"),
+        help="weights a_j of criterion (8) (default 1 1 1)"),
+    arg("--n-starts", type=int, default=4, metavar="N", help="starts at each block's first point (default 4)"),
+    arg("--out", metavar="FILE", help="write the rows to FILE.csv or FILE.json (atomically)"),
+    arg("--json", action="store_true", help="print the table as JSON (metadata and rows) on stdout"),
+    arg("--no-progress", action="store_true", help="no progress bar"),
+)
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``gyroblock sweep [--start A --stop B --step H] [--weights ...] [--out FILE] [--json]``."""
+    from .design import sweep
+    from .errors import InvalidParameterError
+    from .tables import check_writable, table_metadata, to_json_text, write_table
+
+    grid = _grid(args.start, args.stop, args.step)
+    out = None
+    if args.out:
+        out = Path(args.out).expanduser()
+        if out.suffix not in (".csv", ".json"):
+            raise InvalidParameterError(f"--out must end in .csv or .json, got {args.out!r}")
+        check_writable(out.parent)
+    weights = tuple(args.weights)
+    df = sweep(grid, weights=weights, n_starts=args.n_starts, progress=False if args.no_progress else None)
+    params = {"theta21_deg": {"start": args.start, "stop": args.stop, "step": args.step, "n": int(grid.size)},
+              "n_starts": args.n_starts, "free": "theta3"}
+    meta = table_metadata(df, "sweep", params, "physical", weights)
+    if out is not None:
+        write_table(df, out.parent, out.stem, (out.suffix[1:],), metadata=meta)
+    if args.json:
+        print(to_json_text(df, meta), end="")
+        return 0
+    ok = df[df.success]
+    print(f"{len(df)} points ({args.start:g} .. {args.stop:g} deg, step {args.step:g}), {len(ok)} with a design, "
+          f"{int(df.realizable.sum())} realizable (J = J_lqr)")
+    if len(ok):
+        best = ok.loc[ok.J.idxmin()]
+        print(f"smallest J = {best.J:.6f} at theta21 = {best.theta21_deg:g} deg, theta3 = "
+              f"{_angles([best.theta3_1_deg, best.theta3_2_deg, best.theta3_3_deg])}")
+    if out is not None:
+        print(f"rows written to {out.resolve()}")
+    return 0
+
+
+def _grid(start: float, stop: float, step: float) -> np.ndarray:
+    from .tables import theta21_grid
+
+    return theta21_grid(start, stop, step)
+
+
+def simulation_record(s: Any) -> dict[str, Any]:
+    """A :class:`~gyroblock.simulate.Simulation` summary as a JSON-ready dict (``--json``)."""
+    o = s.orientation
+    return _json_value({
+        "gyro_angles_deg": {"gyro1": list(o.theta1_deg), "gyro2": list(o.theta2_deg), "gyro3": list(o.theta3_deg)},
+        "t_end_s": s.t_end, "n_points": int(s.t.size), "rtol": s.rtol, "atol": s.atol,
+        "step_rad_s": s.omega[-1], "eigenvalues_1_s": [[float(z.real), float(z.imag)] for z in s.eigenvalues],
+        "stable": s.stable, "diverged": s.diverged, "status": s.status, "metrics": s.metrics(),
+        "x_classic_steady_rad_s": s.x_classic_steady, "wall_time_s": s.wall_time_s,
+    })
+
+
+@subcommand(
+    "simulate",
+    "the paper's step response (Sec. 3): gyros (1) + onboard algorithm (2) at theta^2_1",
+    arg("theta21", type=float, nargs="?", default=40.0, metavar="THETA21",
+        help="theta^2_1 in degrees (default 40)"),
+    arg("--theta3", type=float, nargs=3, metavar=("T1", "T2", "T3"),
+        help="gyro 3's Euler angles, degrees (default: the J-optimal design at THETA21)"),
+    arg("--step", type=float, default=0.10472, metavar="W", help="step of w on each axis, rad/s (default 0.10472)"),
+    arg("--t-end", type=_t_end, default=0.1, metavar="T",
+        help="simulated span in s, or 'auto' (12 time constants of the slowest eigenvalue; default 0.1)"),
+    arg("--n-points", type=int, default=4001, metavar="N", help="output points (default 4001)"),
+    arg("--rtol", type=float, default=1e-10, help="CVODES relative tolerance (default 1e-10)"),
+    arg("--atol", type=float, default=1e-12, help="CVODES absolute tolerance (default 1e-12)"),
+    arg("--json", action="store_true", help="print the metrics as JSON"),
+)
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """``gyroblock simulate [THETA21] [--theta3 t1 t2 t3] [--t-end T|auto] [--json]``."""
+    from .errors import InvalidParameterError
+    from .orientation import BlockOrientation
+    from .simulate import auto_t_end, simulate_step
+
+    if args.theta3 is None:
+        from .design import design
+
+        d = design(args.theta21)
+        if not d.success:
+            raise InvalidParameterError(
+                f"theta21={args.theta21!r}: no J-optimal design of gyro 3 ({d.status}); give --theta3 or another theta21"
+            )
+        theta3 = np.asarray(d.theta3_deg, float)
+    else:
+        theta3 = np.asarray(args.theta3, float)
+    T = args.t_end
+    if T == "auto":
+        T = auto_t_end(BlockOrientation.paper(args.theta21, theta3))
+    s = simulate_step(args.theta21, theta3, amplitude=args.step, t_end=T, n_points=args.n_points, rtol=args.rtol,
+                      atol=args.atol)
+    if args.json:
+        rec = simulation_record(s)
+        rec["theta21_deg"] = float(args.theta21)
+        rec["theta3_deg"] = theta3.tolist()
+        print(json.dumps(rec, indent=2, allow_nan=False))
+        return 0
+    print(f"theta21 = {args.theta21:g} deg, theta3 = {_angles(theta3)}, step {args.step:g} rad/s, t_end = {T:g} s")
+    print("eigenvalues of the linearized inverse problem (1/s): "
+          + "  ".join(f"{z:.2f}" for z in np.asarray(s.eigenvalues, complex)))
+    print(f"status: {s.status}")
+    rows = (("overshoot sigma_j (%)", s.overshoot_pct, 1.0), ("settling x_j 5 % (ms)", s.settling_time_s, 1e3),
+            ("settling x_j 2 % (ms)", s.settling_time_2pct_s, 1e3),
+            ("settling gyro i 5 % (ms)", s.gyro_settling_time_s, 1e3),
+            ("static error x_j (%)", s.static_error_pct, 1.0), ("classic error gyro i (%)", s.classic_error_pct, 1.0))
+    for label, v, k in rows:
+        print(f"  {label:<26}" + "".join(f"{x * k:>14.6g}" for x in np.asarray(v, float)))
+    print(f"  settling ratio gyros / x: {s.settling_ratio:.3f} (5 %), {s.settling_ratio_2pct:.3f} (2 %)")
+    return 0
+
+
+@subcommand(
+    "tables",
+    "compute the export tables (orientation over theta^2_1, named designs) and write them to DIR",
+    arg("--out", default="results/tables", metavar="DIR", help="output folder (default results/tables)"),
+    arg("--step", type=float, default=1.0, help="theta^2_1 step of the orientation table, degrees (default 1)"),
+    arg("--formats", nargs="+", choices=("csv", "json", "tex", "md"), default=["csv", "json", "tex", "md"],
+        help="file formats (default: all four)"),
+    arg("--designs", nargs="+", metavar="NAME", help="named designs to include (default: all)"),
+    arg("--only", choices=("orientation", "designs"), help="write only one of the two tables"),
+    arg("--no-simulation", action="store_true", help="skip the step-response columns (faster)"),
+    arg("--no-progress", action="store_true", help="no progress bars"),
+)
+def cmd_tables(args: argparse.Namespace) -> int:
+    """``gyroblock tables [--out DIR] [--step H] [--formats csv json tex md] [--designs NAME ...]``."""
+    from . import tables as tb
+
+    res = tb.write_tables(
+        args.out, step=args.step, formats=args.formats, designs=args.designs, simulate=not args.no_simulation,
+        progress=False if args.no_progress else None, tables=(args.only,) if args.only else ("orientation", "designs"),
+    )
+    _print_tables(res)
+    return 0
+
+
+def _print_tables(res: Any) -> None:
+    for name, files in res.files.items():
+        df = res.tables[name]
+        print(f"{name} table: {len(df)} rows, {int(df['success'].sum())} with a design -> "
+              + ", ".join(p.name for p in files.values()))
+    print(f"tables written to {Path(res.folder).resolve()}")
+
+
+TABLES_NOTEBOOK = "04_tables"
+
+
+def _export_parameters(size: str) -> dict[str, Any]:
+    """write_tables arguments equivalent to notebook 04's registered parameters."""
+    from . import notebooks as nbs
+
+    p = nbs.NOTEBOOKS[TABLES_NOTEBOOK].parameters(size) if TABLES_NOTEBOOK in nbs.NOTEBOOKS else {}
+    designs = p.get("designs", "all")
+    return {"step": float(p.get("theta21_step", 1.0)), "designs": None if designs == "all" else list(designs)}
+
+
 @subcommand(
     "run",
-    "execute every available notebook into OUT/notebooks (figures and tables under OUT)",
-    arg("--out", required=True, metavar="DIR", help="results folder (created if absent)"),
+    "the main job: execute every available notebook into OUT/notebooks, tables into OUT/tables, figures into OUT/figures",
+    arg("--out", default="results", metavar="DIR", help="results folder (created if absent; default results)"),
     arg("--small", action="store_true", help="use each notebook's small (test) parameters"),
     arg("--only", nargs="+", metavar="NAME", help="run only these registered notebooks"),
     arg("--kernel", default="python3", help="Jupyter kernel name (default python3)"),
+    arg("--no-tables", action="store_true",
+        help=f"do not write the export tables when notebook {TABLES_NOTEBOOK} (which writes them) is not run"),
     arg("--no-progress", action="store_true", help="no per-cell progress bar"),
 )
 def cmd_run(args: argparse.Namespace) -> int:
-    """``gyroblock run --out DIR [--small] [--only NAME ...] [--kernel K] [--no-progress]``."""
+    """``gyroblock run [--out DIR] [--small] [--only NAME ...] [--kernel K] [--no-tables] [--no-progress]``."""
     from . import notebooks as nbs
     from .errors import InvalidParameterError
+    from .tables import check_writable
 
     if args.only:
         unknown = [n for n in args.only if n not in nbs.NOTEBOOKS]
@@ -248,11 +491,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             raise InvalidParameterError(f"--only: unknown notebooks {unknown}; expected names from {tuple(nbs.NOTEBOOKS)}")
     out = Path(args.out).expanduser().resolve()
     folders = {k: out / k for k in ("notebooks", "tables", "figures")}
+    check_writable(out)  # fails early (OSError) if the folder cannot be created or written
     for folder in folders.values():
         folder.mkdir(parents=True, exist_ok=True)
-    probe = out / ".gyroblock-write-test"
-    probe.write_text("ok")  # fails early (OSError) if the folder is not writable
-    probe.unlink()
 
     available = nbs.available_notebooks()
     for name, path in nbs.missing_notebooks().items():
@@ -271,9 +512,19 @@ def cmd_run(args: argparse.Namespace) -> int:
         path = nbs.run_notebook(name, out, kernel_name=args.kernel, progress=not args.no_progress, size=size)
         print(f"[{i}/{len(names)}] {name} done in {time.perf_counter() - t0:.1f} s -> {path}", flush=True)
         done.append(path)
+    if TABLES_NOTEBOOK not in names and not args.no_tables:
+        from . import tables as tb
+
+        print(f"export tables ({size} parameters; notebook {TABLES_NOTEBOOK} was not run) ...", flush=True)
+        t0 = time.perf_counter()
+        res = tb.write_tables(folders["tables"], **_export_parameters(size), progress=not args.no_progress)
+        print(f"export tables done in {time.perf_counter() - t0:.1f} s", flush=True)
+        _print_tables(res)
+    n_tables = len([p for p in folders["tables"].iterdir() if p.is_file()])
+    n_figures = len([p for p in folders["figures"].iterdir() if p.is_file()])
     print(f"ran {len(done)} notebook(s) in {time.perf_counter() - t_all:.1f} s")
     print(f"  executed notebooks: {folders['notebooks']}")
-    print(f"  figures:            {folders['figures']}")
-    print(f"  tables:             {folders['tables']}")
+    print(f"  figures:            {folders['figures']} ({n_figures} files)")
+    print(f"  tables:             {folders['tables']} ({n_tables} files)")
     print(f"  other outputs (e.g. summary.json): {out}")
     return 0

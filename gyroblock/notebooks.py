@@ -27,8 +27,11 @@ Contract between the runner and a notebook
   ``out_dir/notebooks/<name>.ipynb``.
 * ``interactive`` is never set by the runner: widgets are for people opening the notebook.
 * Files a notebook writes are prefixed with its number (``figures/01_band_scan.png``,
-  ``tables/01_branches.csv``) so that notebooks sharing ``out_dir`` never overwrite each other;
-  the one unprefixed file, ``summary.json`` at the top of ``out_dir``, belongs to notebook 01.
+  ``tables/01_branches.csv``) so that notebooks sharing ``out_dir`` never overwrite each other.
+  The unprefixed files: ``summary.json`` at the top of ``out_dir`` belongs to notebook 01; the
+  export tables ``tables/orientation_table.*`` and ``tables/named_designs.*``
+  (:data:`gyroblock.tables.TABLE_STEMS`) to notebook 04 (``gyroblock run`` writes them itself
+  when notebook 04 is not run); notebook 03 also writes ``fig2_*``/``fig3_*`` figures and table.
 * A ``notebooks/*.ipynb`` file that is not registered is not run (``gyroblock run`` says so).
 
 The helpers :func:`band_scan` and :func:`branch_table` only orchestrate
@@ -121,11 +124,38 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         full={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 0.5},
         small={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 10.0},
     ),
+    "02_direct_design": NotebookSpec(
+        file="02_direct_design.ipynb",
+        description="direct NLP design over theta^2_1: J against the LQR bound, joint and free designs, conditioning",
+        full={"theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "free": "theta3",
+              "weights": [1.0, 1.0, 1.0], "min_singular_value": 0.3},
+        small={"theta21_step": 30.0},
+    ),
     "03_simulation": NotebookSpec(
         file="03_simulation.ipynb",
         description="Section 3: step responses of the gyros and the onboard algorithm, Fig. 2 sweep, Fig. 3, static errors",
         full={},  # the notebook's own defaults are the main job
         small={"theta21_step_deg": 10.0, "n_points": 1001, "t_end": 0.08, "rtol": 1e-9, "atol": 1e-11},
+    ),
+    "04_tables": NotebookSpec(
+        file="04_tables.ipynb",
+        description="export tables (orientation over theta^2_1, named designs) in CSV, JSON, LaTeX, Markdown",
+        full={"theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "designs": "all"},
+        small={"theta21_step": 45.0,
+               "designs": ["printed_N3_140", "printed_theta3_220", "paper_printed_140", "band_edge_upper",
+                           "physical_220", "free_six_angle"]},
+    ),
+    "05_reproduction_audit": NotebookSpec(
+        file="05_reproduction_audit.ipynb",
+        description="reproduction audit: every printed number beside the project's, both conventions, status and why",
+        full={"band_step_deg": 1.0, "n_points": 4001},
+        small={"band_step_deg": 10.0, "n_points": 1001},
+    ),
+    "06_robustness": NotebookSpec(
+        file="06_robustness.ipynb",
+        description="robustness: Monte Carlo over misalignment and parameter spread, sampled sensors",
+        full={"runs": 200, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0},
+        small={"runs": 6, "rate_hz": 2000.0},
     ),
 }
 

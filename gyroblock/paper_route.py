@@ -23,11 +23,12 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 
 from ._validate import choice, finite_array, finite_scalar
-from .errors import ConvergenceError, SingularOrientationError
+from .errors import ConvergenceError
 from .model import (
+    SINGULAR_M_TOL,
     ReducedSystem,
-    check_output_axes,
     linearized_F,
+    linearized_F_function,
     reduced_system,
     require_controllable,
 )
@@ -305,6 +306,8 @@ def closed_form_branches(
     S = 0.5 * (F_star + F_star.T)
     G = F_star @ F_star.T
     sylv = True if A is None else sylvester(A)
+    Ffun = linearized_F_function()
+    base12 = np.concatenate([base.theta1_deg, base.theta2_deg])
     branches = []
     for x in _intersect_unit_conics(S, G):
         for s1 in (1.0, -1.0):
@@ -326,14 +329,14 @@ def closed_form_branches(
                     reason = f"residual {resid:.2e} >= {BRANCH_TOL:g}"
                 else:
                     theta3 = euler_from_dcm(N3, tol=1e-9)
-                    o = base.with_gyro3(theta3)
-                    try:
-                        check_output_axes(o)
-                        gap = float(np.max(np.abs(linearized_F(orientation=o) - F_star)))
+                    # substitute back into the full linearized model (4)
+                    F, M, _ = (v.full() for v in Ffun(np.radians(np.concatenate([base12, theta3]))))
+                    if np.linalg.svd(M, compute_uv=False)[-1] < SINGULAR_M_TOL:
+                        reason = "output-axis matrix singular (n^3_1 orthogonal to b)"
+                    else:
+                        gap = float(np.max(np.abs(F - F_star)))
                         if gap >= 1e-8:
                             reason = f"full model F differs from F* by {gap:.2e}"
-                    except SingularOrientationError:
-                        reason = "output-axis matrix singular (n^3_1 orthogonal to b)"
                     if not reason and not sylv:
                         reason = "A fails Sylvester's criterion"
                 branches.append(
