@@ -23,7 +23,17 @@ from .orientation import BlockOrientation, dcm, euler_from_dcm, gimbal_matrix, i
 from .paper_route import evaluate_orientation, paper_route
 from .design import DesignResult, design, sweep
 from .simulate import Simulation, overshoot_sweep, simulate, simulate_step
+from .robust import SensorNoise, candidates, monte_carlo, noise_amplification, pareto_front, robust_design
 from .params import PAPER_GYRO, GyroParams, Weights
 
 __version__ = "0.1.0"
+
+__all__ = [
+    "BlockOrientation", "ConvergenceError", "DesignResult", "GyroParams", "GyroblockError", "InvalidParameterError",
+    "PAPER_GYRO", "SensorNoise", "ShapeError", "Simulation", "SingularOrientationError", "UncontrollableError",
+    "Weights", "candidates", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",
+    "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",
+    "linearized_F_t", "monte_carlo", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
+    "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",
+]
 

@@ -35,7 +35,15 @@ import pandas as pd
 
 from ._validate import choice, finite_array, finite_scalar
 from .errors import InvalidParameterError, UncontrollableError
-from .model import SINGULAR_M_TOL, controllability_rank, cost_matrix, linearized_F_function, reduced_system
+from .model import (
+    SINGULAR_M_TOL,
+    controllability_rank,
+    cost_matrix,
+    linearized_F_function,
+    lyapunov_sym,
+    reduced_system,
+    sylvester_minors_sym,
+)
 from .orientation import BlockOrientation, dcm, euler_from_dcm
 from .params import as_weights
 
@@ -48,30 +56,6 @@ _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 # ------------------------------------------------------------------------------------------
 # the NLP, built once
-
-
-def _sym_minors(S: ca.SX) -> list[ca.SX]:
-    return [S[0, 0], S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0], ca.det(S)]
-
-
-_IU = [(i, j) for i in range(3) for j in range(i, 3)]
-
-
-def _lyap_sym(F: ca.SX, Q: ca.SX) -> ca.SX:
-    """Symbolic P with F^T P + P F + Q = 0 (the Lyapunov operator on symmetric P, 6x6 solve)."""
-    cols = []
-    for i, j in _IU:
-        E = ca.SX.zeros(3, 3)
-        E[i, j] = 1
-        E[j, i] = 1
-        L = ca.mtimes(F.T, E) + ca.mtimes(E, F)
-        cols.append(ca.vertcat(*[L[k, l] for k, l in _IU]))
-    p6 = ca.solve(ca.horzcat(*cols), -ca.vertcat(*[Q[k, l] for k, l in _IU]))
-    P = ca.SX.zeros(3, 3)
-    for v, (i, j) in enumerate(_IU):
-        P[i, j] = p6[v]
-        P[j, i] = p6[v]
-    return P
 
 
 #: indices, in the 9 stacked angles, of the free variables of each free set
@@ -100,16 +84,16 @@ def _nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, An
     mu = ca.SX.sym("mu")
     F, M, Nin = linearized_F_function()(theta)
     Q = ca.SX.eye(3) + ca.mtimes([F.T, ca.diag(a), F])
-    P = _lyap_sym(F, Q)
+    P = lyapunov_sym(F, Q)
     J = ca.sum1(ca.sum2(Wj * P))
     # The stability constraint as a barrier: the log of P's Sylvester minors is NaN outside the
     # stable set (and where M is singular), so IPOPT's line search cuts back every step that
     # would leave it and the iterates stay Hurwitz. Its weight mu (1e-12) moves J by far less
     # than the solver tolerance. Every result is verified again in numpy (:func:`_verify`).
-    barrier = -mu * ca.sum1(ca.log(ca.vertcat(*_sym_minors(P))))
+    barrier = -mu * ca.sum1(ca.log(ca.vertcat(*sylvester_minors_sym(P))))
     g = ca.vertcat(
-        *_sym_minors(ca.mtimes(M, M.T) - s_out**2 * ca.SX.eye(3)),
-        *_sym_minors(ca.mtimes(Nin, Nin.T) - s_in**2 * ca.SX.eye(3)),
+        *sylvester_minors_sym(ca.mtimes(M, M.T) - s_out**2 * ca.SX.eye(3)),
+        *sylvester_minors_sym(ca.mtimes(Nin, Nin.T) - s_in**2 * ca.SX.eye(3)),
     ) if conditioning else ca.SX(0, 1)
     p = ca.vertcat(theta_p, a, ca.vec(Wj), s_out, s_in, mu)
     return {"x": x, "p": p, "J": J, "f": J + barrier, "g": g, "P": P, "F": F}
@@ -149,8 +133,8 @@ def _phase1_solver() -> ca.Function:
     x, theta_p, theta = _angles("theta3")
     s = ca.SX.sym("s")
     F = linearized_F_function()(theta)[0]
-    P = _lyap_sym(F - s * ca.SX.eye(3), ca.SX.eye(3))
-    f = s - 1e-6 * ca.sum1(ca.log(ca.vertcat(*_sym_minors(P))))
+    P = lyapunov_sym(F - s * ca.SX.eye(3), ca.SX.eye(3))
+    f = s - 1e-6 * ca.sum1(ca.log(ca.vertcat(*sylvester_minors_sym(P))))
     opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-8,
             "ipopt.max_iter": 200, "error_on_fail": False, "show_eval_warnings": False, "calc_lam_p": False}
     return ca.nlpsol("gyroblock_phase1", "ipopt", {"x": ca.vertcat(x, s), "p": theta_p, "f": f}, opts)

@@ -45,6 +45,8 @@ __all__ = [
     "reduced_system",
     "controllability_rank",
     "paper_orientation",
+    "lyapunov_sym",
+    "sylvester_minors_sym",
 ]
 
 #: smallest singular value of the output-axis matrix M below which (2) is declared unsolvable
@@ -273,6 +275,35 @@ def proper_motion_function() -> ca.Function:
     return ca.Function("proper_motion", [theta, p, y], [dy, Jy], ["theta", "p", "y"], ["dy", "F_t"])
 
 
+_IU = [(i, j) for i in range(3) for j in range(i, 3)]
+
+
+def lyapunov_sym(F: ca.SX, Q: ca.SX) -> ca.SX:
+    """Symbolic P with ``F^T P + P F + Q = 0`` (reproduction-notes item 8).
+
+    The Lyapunov operator on the six unknowns of the symmetric P, solved as a 6x6 linear system
+    (CasADi ``solve``), so J = trace(P) is an explicit expression of the orientation.
+    """
+    cols = []
+    for i, j in _IU:
+        E = ca.SX.zeros(3, 3)
+        E[i, j] = 1
+        E[j, i] = 1
+        L = ca.mtimes(F.T, E) + ca.mtimes(E, F)
+        cols.append(ca.vertcat(*[L[k, l] for k, l in _IU]))
+    p6 = ca.solve(ca.horzcat(*cols), -ca.vertcat(*[Q[k, l] for k, l in _IU]))
+    P = ca.SX.zeros(3, 3)
+    for v, (i, j) in enumerate(_IU):
+        P[i, j] = p6[v]
+        P[j, i] = p6[v]
+    return P
+
+
+def sylvester_minors_sym(S: ca.SX) -> list[ca.SX]:
+    """Leading principal minors of a symbolic 3x3 matrix (Sylvester's criterion)."""
+    return [S[0, 0], S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0], ca.det(S)]
+
+
 # --------------------------------------------------------------------------------------------
 # numpy wrappers
 
@@ -283,7 +314,9 @@ def paper_orientation(theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = (0.0
     return BlockOrientation.paper(theta21_deg, th3, gyro1_deg)
 
 
-def _orientation_arg(theta21_deg: Any, theta3_deg: Any, orientation: BlockOrientation | None) -> BlockOrientation:
+def _orientation_arg(theta21_deg: Any, theta3_deg: Any, orientation: BlockOrientation | None,
+                     gyro1_deg: Any = (0.0, 0.0, 0.0)) -> BlockOrientation:
+    """``orientation``, or the paper's placement built from theta21_deg and theta3_deg (not both)."""
     if orientation is not None:
         if theta21_deg is not None or theta3_deg is not None:
             raise InvalidParameterError("give either orientation or theta21_deg/theta3_deg, not both")
@@ -292,7 +325,7 @@ def _orientation_arg(theta21_deg: Any, theta3_deg: Any, orientation: BlockOrient
         return orientation
     if theta21_deg is None or theta3_deg is None:
         raise InvalidParameterError("theta21_deg and theta3_deg are required when orientation is not given")
-    return paper_orientation(theta21_deg, theta3_deg)
+    return paper_orientation(theta21_deg, theta3_deg, tuple(finite_array(gyro1_deg, "gyro1_deg", shape=(3,))))
 
 
 def theta_rad(orientation: BlockOrientation) -> np.ndarray:

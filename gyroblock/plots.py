@@ -181,17 +181,10 @@ def plot_static_errors(sim: Any) -> Any:
 
 def _bands(theta: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
     """Contiguous runs of True in ``mask`` along sorted ``theta`` as (first, last) pairs."""
-    out, start = [], None
-    for t, m in zip(theta, mask):
-        if m and start is None:
-            start = t
-        if not m and start is not None:
-            out.append((start, prev))
-            start = None
-        prev = t
-    if start is not None:
-        out.append((start, prev))
-    return out
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]]).astype(int)
+    starts = np.flatnonzero(np.diff(m) == 1)
+    ends = np.flatnonzero(np.diff(m) == -1) - 1
+    return [(float(theta[i]), float(theta[j])) for i, j in zip(starts, ends)]
 
 
 def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool = True) -> Any:

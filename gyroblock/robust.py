@@ -80,7 +80,7 @@ import math
 import os
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass
 from functools import lru_cache
 from typing import Any, Mapping, Sequence
 
@@ -91,12 +91,14 @@ from ._validate import choice, finite_array, finite_scalar, positive_scalar
 from .errors import InvalidParameterError
 from .model import (
     _gyro_param_len,
+    _orientation_arg,
     check_output_axes,
     gyro_dynamics_function,
     inverse_problem_function,
     linearized_F,
-    linearized_F_function,
+    lyapunov_sym,
     param_vector,
+    sylvester_minors_sym,
     theta_rad,
 )
 from .orientation import BlockOrientation, dcm_rad, euler_from_dcm
@@ -513,7 +515,6 @@ def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
 
 def _sampled_metrics(spec, sim, row, nb, nq, last_exit_time, band5, band2) -> None:
     noise = spec.noise
-    h = 1.0 / spec.rate_hz
     beta, Q = np.asarray(sim.beta, float), np.asarray(sim.Q, float)
     bm, qm = beta.copy(), Q.copy()
     if noise is not None:
@@ -593,19 +594,6 @@ def _run_chunk(spec: MonteCarloSpec, indices: Sequence[int]) -> list[dict[str, A
 def default_executor(n_workers: int | None = None) -> ProcessPoolExecutor:
     """The process pool that ``executor="process"`` stands for (``n_workers`` default os.cpu_count())."""
     return ProcessPoolExecutor(max_workers=n_workers or os.cpu_count() or 1)
-
-
-def _orientation(theta21_deg: Any, theta3_deg: Any, orientation: Any, gyro1_deg: Any) -> BlockOrientation:
-    if orientation is not None:
-        if theta21_deg is not None or theta3_deg is not None:
-            raise InvalidParameterError("give either orientation or theta21_deg/theta3_deg, not both")
-        if not isinstance(orientation, BlockOrientation):
-            raise InvalidParameterError(f"orientation must be a BlockOrientation, got {type(orientation).__name__}")
-        return orientation
-    if theta21_deg is None or theta3_deg is None:
-        raise InvalidParameterError("theta21_deg and theta3_deg are required when orientation is not given")
-    return BlockOrientation.paper(theta21_deg, finite_array(theta3_deg, "theta3_deg", shape=(3,)),
-                                  tuple(finite_array(gyro1_deg, "gyro1_deg", shape=(3,))))
 
 
 def _execute(spec: MonteCarloSpec, runs: int, executor: Any, n_workers: int | None, chunk_size: int | None,
@@ -754,7 +742,7 @@ def monte_carlo(
     T = positive_scalar(t_end, "t_end")
     if rate is not None and rate * T < 10:
         raise InvalidParameterError(f"rate_hz * t_end must be >= 10 samples, got rate_hz={rate!r}, t_end={T!r}")
-    o = _orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
+    o = _orientation_arg(theta21_deg, theta3_deg, orientation, gyro1_deg)
     check_output_axes(o)
     spec = MonteCarloSpec(o, as_gyro_triple(params), _vec3(amplitude, "amplitude"), T, mis, ps, nz, rate, int(seed),
                           method, float(rtol), float(atol), start)
@@ -841,7 +829,7 @@ def static_error_sensitivity(orientation: BlockOrientation, params: Any = None, 
         Nt = ca.mtimes(dcm_rad(d[3 * i], d[3 * i + 1], d[3 * i + 2]), ca.DM(N[i]))
         th += _sym_euler(Nt)
     theta_true = ca.vertcat(*th)
-    npg = _gyro_param_len(0)
+
     scale = []
     for i in range(3):
         scale += [1 + r[5 * i + k] for k in range(5)] + [1, 1]  # H, A, B, c, kappa; q0, q1 unchanged
@@ -1109,30 +1097,6 @@ def recommendation_table(summary):
 # robust design (scenario approach) and the Pareto front
 
 
-_IU = [(i, j) for i in range(3) for j in range(i, 3)]
-
-
-def _lyap(F: ca.SX, Qm: ca.SX) -> ca.SX:
-    """Symbolic P with F^T P + P F + Q = 0 (6 unknowns of the symmetric P)."""
-    cols = []
-    for i, j in _IU:
-        E = ca.SX.zeros(3, 3)
-        E[i, j] = 1
-        E[j, i] = 1
-        L = ca.mtimes(F.T, E) + ca.mtimes(E, F)
-        cols.append(ca.vertcat(*[L[k, l] for k, l in _IU]))
-    p6 = ca.solve(ca.horzcat(*cols), -ca.vertcat(*[Qm[k, l] for k, l in _IU]))
-    P = ca.SX.zeros(3, 3)
-    for v, (i, j) in enumerate(_IU):
-        P[i, j] = p6[v]
-        P[j, i] = p6[v]
-    return P
-
-
-def _minors(S: ca.SX) -> list[ca.SX]:
-    return [S[0, 0], S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0], ca.det(S)]
-
-
 @lru_cache(maxsize=8)
 def _robust_solver(n_scen: int, free6: bool) -> ca.Function:
     """IPOPT over gyro 3 (or gyros 2 and 3): mean trace(P) over the scenarios + penalty.
@@ -1157,15 +1121,15 @@ def _robust_solver(n_scen: int, free6: bool) -> ca.Function:
         M = ca.vertcat(*[N[0, :] for N in Nk])
         Nin = ca.vertcat(*[N[1, :] for N in Nk])
         F = -ca.solve(M, Nin)
-        P = _lyap(F, ca.SX.eye(3) + ca.mtimes(F.T, F))
+        P = lyapunov_sym(F, ca.SX.eye(3) + ca.mtimes(F.T, F))
         Jsum += ca.trace(P)
-        bar += ca.sum1(ca.log(ca.vertcat(*_minors(P))))
+        bar += ca.sum1(ca.log(ca.vertcat(*sylvester_minors_sym(P))))
     M0 = ca.vertcat(*[N[0, :] for N in Ns])
     cond = ca.trace(ca.inv(ca.mtimes(M0, M0.T)))  # ||M^{-1}||_F^2: the noise gain of the beta' part
     Jmean = Jsum / n_scen
     f = Jmean + rho * cond - mu * bar
-    g = ca.vertcat(*_minors(ca.mtimes(M0, M0.T) - 0.3**2 * ca.SX.eye(3)),
-                   *_minors(ca.mtimes(ca.vertcat(*[N[1, :] for N in Ns]), ca.vertcat(*[N[1, :] for N in Ns]).T)
+    g = ca.vertcat(*sylvester_minors_sym(ca.mtimes(M0, M0.T) - 0.3**2 * ca.SX.eye(3)),
+                   *sylvester_minors_sym(ca.mtimes(ca.vertcat(*[N[1, :] for N in Ns]), ca.vertcat(*[N[1, :] for N in Ns]).T)
                             - 0.3**2 * ca.SX.eye(3))) if free6 else ca.SX(0, 1)
     opts = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False, "ipopt.tol": 1e-9,
             "ipopt.max_iter": 500, "error_on_fail": False, "show_eval_warnings": False}
