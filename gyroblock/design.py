@@ -153,7 +153,7 @@ def _mapped_F(n: int) -> ca.Function:
 
 
 def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective_matrix: np.ndarray | None = None,
-               max_real: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+               max_real: bool = True, preselect: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """J = trace(W P) of many orientations at once.
 
     Stability by the Routh-Hurwitz conditions on det(sI - F) = s^3 + c2 s^2 + c1 s + c0
@@ -168,6 +168,10 @@ def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective
         W (default I).
     max_real : bool
         Also return the spectral abscissa (costs an eigenvalue computation per point).
+    preselect : int, optional
+        With ``max_real``, compute eigenvalues only for the ``preselect`` points closest to
+        stability by the normalized Routh-Hurwitz margin (the others get inf): enough to rank
+        the least unstable points.
 
     Returns
     -------
@@ -201,7 +205,14 @@ def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective
     mr = None
     if max_real:
         mr = np.full(n, np.inf)
-        mr[ok] = np.linalg.eigvals(F[ok]).real.max(axis=1)
+        pick = ok
+        if preselect is not None and ok.sum() > preselect:
+            scale = 1.0 + np.abs(c2) + np.abs(c1) + np.abs(c0)
+            rh = np.minimum(np.minimum(c2, c0), c2 * c1 - c0) / scale
+            rh = np.where(ok, rh, -np.inf)
+            pick = np.zeros(n, bool)
+            pick[np.argsort(-rh)[:preselect]] = True
+        mr[pick] = np.linalg.eigvals(F[pick]).real.max(axis=1)
     return J, mr
 
 
@@ -425,7 +436,7 @@ def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[
     if starts:
         return starts, ""
     # no stable grid point: minimize the spectral abscissa from the least unstable ones
-    max_real = batch_cost(ang, prob.weights, prob.Wj)[1]
+    max_real = batch_cost(ang, prob.weights, prob.Wj, preselect=256)[1]
     S = _phase1_solver()
     best_s = np.inf
     cands = [np.asarray(x, float) for x in phase1_from]

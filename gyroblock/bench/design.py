@@ -68,10 +68,19 @@ def main(points: np.ndarray | None = None) -> float:
     t0 = time.perf_counter()
     tab = dm.sweep(np.arange(0.0, 360.0, 1.0), progress=False)
     t_sweep = time.perf_counter() - t0
-    first = tab.theta21_deg.to_numpy() % dm.SWEEP_BLOCK != 0
-    warm = tab[tab.success & first & (tab.n_starts <= 3)]
+    # warm-started points: not the first of a continuation block (those start from the grid)
+    not_first = np.arange(len(tab)) % dm.SWEEP_BLOCK != 0
+    warm = tab[tab.success & not_first]
     print(f"warm-started sweep point (IPOPT time): median {1e3 * warm.solve_time_s.median():.2f} ms over {len(warm)} points")
-    print(f"full 1 deg sweep: {t_sweep:.2f} s for 360 points, {int(tab.success.sum())} succeeded")
+    print(f"full 1 deg sweep, serial: {t_sweep:.2f} s for 360 points, {int(tab.success.sum())} succeeded")
+    from concurrent.futures import ProcessPoolExecutor
+
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(2) as ex:
+        tab2 = dm.sweep(np.arange(0.0, 360.0, 1.0), progress=False, executor=ex)
+    t_par = time.perf_counter() - t0
+    same = bool((tab2.J.fillna(-1) == tab.J.fillna(-1)).all())
+    print(f"full 1 deg sweep, 2 processes (pool start-up included): {t_par:.2f} s, rows identical to serial: {same}")
     speedup = med_sp / med_nlp
     print(f"design speedup: {speedup:.1f}x")
     return speedup
