@@ -445,6 +445,12 @@ def to_csv_text(df: pd.DataFrame) -> str:
     return out.to_csv(index=False, lineterminator="\n")
 
 
+def _numeric(df: pd.DataFrame, col: str) -> bool:
+    """Right-aligned in LaTeX / Markdown: numeric, not boolean."""
+    s = df[col]
+    return bool(pd.api.types.is_numeric_dtype(s) and not pd.api.types.is_bool_dtype(s))
+
+
 def _latex_escape(text: str) -> str:
     repl = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{",
             "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
@@ -461,7 +467,7 @@ def to_latex_text(df: pd.DataFrame, columns: Sequence[str] | None = None, captio
     """
     cols = [c for c in (columns or list(df.columns)) if c in df.columns]
     long = len(df) > 40 if longtable is None else bool(longtable)
-    align = "".join("l" if c in _STR_COLUMNS or c in _BOOL_COLUMNS else "r" for c in cols)
+    align = "".join("r" if _numeric(df, c) else "l" for c in cols)
     head = " & ".join(_LATEX_LABELS.get(c, _latex_escape(c)) for c in cols) + r" \\"
     lines = []
     if long:
@@ -493,7 +499,7 @@ def to_markdown_text(df: pd.DataFrame, columns: Sequence[str] | None = None, cap
 
     lines = [f"{caption}", ""] if caption else []
     lines.append("| " + " | ".join(cell(_MD_LABELS.get(c, c)) for c in cols) + " |")
-    lines.append("|" + "|".join("---" if c in _STR_COLUMNS or c in _BOOL_COLUMNS else "---:" for c in cols) + "|")
+    lines.append("|" + "|".join("---:" if _numeric(df, c) else "---" for c in cols) + "|")
     for rec in df[cols].itertuples(index=False, name=None):
         lines.append("| " + " | ".join(cell(_fmt_cell(c, v)) for c, v in zip(cols, rec)) + " |")
     return "\n".join(lines) + "\n"
@@ -625,7 +631,7 @@ def read_csv_table(path: str | Path) -> pd.DataFrame:
 
     Empty cells are NaN in numeric columns and '' in text columns.
     """
-    df = pd.read_csv(path, keep_default_na=False, na_values=[""], float_precision="round_trip")
+    df = pd.read_csv(path, keep_default_na=False, na_values=[""])
     kinds = {}
     for c in df.columns:
         if c in COMPLEX_COLUMNS:

@@ -80,9 +80,28 @@ BAD = [
     (["paper-route"], "THETA21"),
     (["bogus"], "invalid choice"),
     ([], "COMMAND"),
-    (["run"], "--out"),
+    (["run", "--only"], "--only"),
     (["run", "--out", "{tmp}", "--only", "02_nope"], "--only"),
-    (["run", "--out", "{file}/sub"], "Not a directory"),
+    (["run", "--out", "{file}/sub"], "is a file, not a folder"),
+    (["design", "0"], "rank W"),
+    (["design", "180"], "rank W"),
+    (["design", "nan"], "theta21_deg must be finite"),
+    (["design", "40", "--free", "theta2"], "--free"),
+    (["design", "40", "--min-singular-value", "1.5"], "min_singular_value"),
+    (["design", "40", "--weights", "1", "1", "-1"], "weights"),
+    (["sweep", "--step", "0"], "step must be > 0"),
+    (["sweep", "--start", "10", "--stop", "5"], "stop must be > start"),
+    (["sweep", "--start", "nan"], "start must be finite"),
+    (["sweep", "--out", "{tmp}/rows.txt"], "--out must end in .csv or .json"),
+    (["sweep", "--out", "{file}/rows.csv"], "is a file, not a folder"),
+    (["simulate", "180"], "rank W"),
+    (["simulate", "40", "--theta3", "1", "2"], "--theta3"),
+    (["simulate", "40", "--theta3", "0", "45", "0", "--t-end", "-1"], "t_end"),
+    (["simulate", "40", "--t-end", "soon"], "--t-end"),
+    (["tables", "--out", "{file}/sub"], "is a file, not a folder"),
+    (["tables", "--out", "{tmp}", "--step", "0"], "step must be > 0"),
+    (["tables", "--out", "{tmp}", "--formats", "xls"], "--formats"),
+    (["tables", "--out", "{tmp}", "--designs", "nope"], "designs must be names"),
 ]
 
 
@@ -97,6 +116,8 @@ def test_bad_input_is_one_line_on_stderr(capsys, tmp_path, argv, fragment):
     lines = err.splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith("gyroblock: error: ") and fragment in lines[0]
+    # nothing written anywhere: no results folder, no partial or temporary file
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["a_file"]
 
 
 def test_python_m_gyroblock_bad_input_has_no_traceback():
@@ -132,6 +153,15 @@ def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, mo
     out_dir = tmp_path / "results"
     rc, out, err = run_cli(capsys, "run", "--out", str(out_dir), "--small", "--no-progress",
                            "--only", NB01, "99_not_written")
+    # notebook 04 was not run: run wrote the export tables itself, with 04's small parameters
+    from gyroblock import tables as tb
+
+    for stem in tb.TABLE_STEMS.values():
+        for fmt in tb.FORMATS:
+            assert (out_dir / "tables" / f"{stem}.{fmt}").is_file()
+    orient = tb.read_json_table(out_dir / "tables" / "orientation_table.json")
+    assert orient.attrs["metadata"]["parameters"]["theta21_deg"]["step"] == nbs.NOTEBOOKS["04_tables"].small["theta21_step"]
+    assert "export tables (small parameters" in out
     assert rc == 0, err
     assert "skipping 99_not_written" in err and "does not exist yet" in err
     assert "not running 98_stray.ipynb: it has no entry" in err
@@ -146,3 +176,119 @@ def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, mo
     s = json.loads((out_dir / "summary.json").read_text())
     assert s["band_step_deg"] == nbs.NOTEBOOKS[NB01].small["band_step_deg"]
     assert "[1/1] " + NB01 in out and "ran 1 notebook(s)" in out
+
+
+# --------------------------------------------------------------------------------------------
+# design, sweep, simulate, tables
+
+
+def test_every_command_has_help(capsys):
+    for name in ("design", "sweep", "simulate", "tables", "run", "paper-route"):
+        rc, out, err = run_cli(capsys, name, "--help")
+        assert rc == 0 and f"usage: gyroblock {name}" in out, name
+
+
+def test_design_json_matches_the_api(capsys):
+    rc, out, err = run_cli(capsys, "design", "47", "--json")
+    assert rc == 0 and err == ""
+    d = json.loads(out)
+    ref = gb.design(47.0)
+    assert d["success"] is True and d["free"] == "theta3" and d["status"] == ref.status
+    assert d["J"] == pytest.approx(ref.J, rel=1e-10) and d["J_lqr"] == pytest.approx(ref.J_lqr, rel=1e-12)
+    np.testing.assert_allclose(d["theta3_deg"], ref.theta3_deg, atol=1e-8)
+    np.testing.assert_allclose(d["N3"], ref.N3, atol=1e-10)
+    assert len(d["eigenvalues"]) == 3 and all(len(p) == 2 for p in d["eigenvalues"])
+
+
+def test_design_text_and_free_sets(capsys):
+    rc, out, _ = run_cli(capsys, "design", "40")
+    assert rc == 0 and "J = " in out and "status: Solve_Succeeded" in out
+    rc, out, _ = run_cli(capsys, "design", "--free", "gyro2+gyro3", "--min-singular-value", "0.3", "--json")
+    d = json.loads(out)
+    assert rc == 0 and d["free"] == "gyro2+gyro3" and min(d["sigma_min_output"], d["sigma_min_input"]) >= 0.3 - 1e-6
+    assert d["J_lqr"] is None  # NaN -> null
+
+
+@pytest.mark.parametrize("suffix", ["csv", "json"])
+def test_sweep_writes_a_table_that_reads_back(capsys, tmp_path, suffix):
+    from gyroblock import tables as tb
+
+    target = tmp_path / "sub" / f"rows.{suffix}"
+    rc, out, err = run_cli(capsys, "sweep", "--start", "30", "--stop", "60", "--step", "10", "--out", str(target),
+                           "--no-progress")
+    assert rc == 0 and "3 points" in out and str(target) in out
+    back = tb.read_table(target)
+    ref = gb.sweep([30.0, 40.0, 50.0], progress=False)
+    assert list(back.theta21_deg) == [30.0, 40.0, 50.0]
+    np.testing.assert_allclose(back.J, ref.J, rtol=1e-10)
+    assert list(back.success) == list(ref.success) and list(back.status) == list(ref.status)
+    assert sorted(p.name for p in target.parent.iterdir()) == [target.name]
+
+
+def test_sweep_json_on_stdout(capsys):
+    rc, out, _ = run_cli(capsys, "sweep", "--start", "170", "--stop", "190", "--step", "10", "--json", "--no-progress")
+    assert rc == 0
+    d = json.loads(out)
+    assert d["metadata"]["convention"] == "physical" and d["metadata"]["parameters"]["theta21_deg"]["n"] == 2
+    row180 = d["rows"][1]
+    assert row180["theta21_deg"] == 180.0 and row180["success"] is False and row180["J"] is None
+    assert "rank W" in row180["status"]
+
+
+def test_simulate(capsys):
+    rc, out, err = run_cli(capsys, "simulate", "40", "--n-points", "1001", "--rtol", "1e-9", "--atol", "1e-11", "--json")
+    assert rc == 0 and err == ""
+    d = json.loads(out)
+    from gyroblock.simulate import paper_route_design, simulate_step
+
+    th = gb.design(40.0).theta3_deg
+    s = simulate_step(40.0, th, n_points=1001, rtol=1e-9, atol=1e-11)
+    assert d["status"] == s.status == "ok" and d["diverged"] is False
+    assert d["metrics"]["sigma_mean_pct"] == pytest.approx(s.overshoot_mean_pct, rel=1e-9)
+    np.testing.assert_allclose(d["theta3_deg"], th, atol=1e-8)
+    # the default design is the J optimum: the same closed loop as the closed form (10)-(12)
+    F = gb.linearized_F(40.0, d["theta3_deg"])
+    np.testing.assert_allclose(F, gb.linearized_F(40.0, paper_route_design(40.0).theta3_deg), atol=1e-6)
+    rc, out, _ = run_cli(capsys, "simulate", "140", "--theta3", "170.627", "36.917", "230.125", "--n-points", "501")
+    assert rc == 0 and "status: diverged" in out  # the printed orientation, unstable as printed
+    rc, out, _ = run_cli(capsys, "simulate", "40", "--t-end", "auto", "--n-points", "501")
+    assert rc == 0 and "t_end = 0.1 s" in out
+
+
+def test_tables_command(capsys, tmp_path):
+    from gyroblock import tables as tb
+
+    out_dir = tmp_path / "t"
+    rc, out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "90", "--formats", "csv", "json",
+                           "--designs", "printed_N3_140", "band_edge_upper", "--no-progress")
+    assert rc == 0, err
+    assert sorted(p.name for p in out_dir.iterdir()) == sorted(
+        f"{s}.{f}" for s in tb.TABLE_STEMS.values() for f in ("csv", "json"))
+    orient = tb.read_csv_table(out_dir / "orientation_table.csv")
+    assert list(orient.theta21_deg) == [0.0, 90.0, 180.0, 270.0]
+    named = tb.read_json_table(out_dir / "named_designs.json")
+    assert list(named.name) == ["printed_N3_140", "band_edge_upper"]
+    assert "orientation table: 4 rows" in out and str(out_dir) in out
+
+
+def test_tables_interrupted_by_a_serialization_error_leaves_no_file(capsys, tmp_path, monkeypatch):
+    from gyroblock import tables as tb
+
+    def broken(*args, **kwargs):
+        raise ValueError("cannot serialize this table")
+
+    monkeypatch.setattr(tb, "to_json_text", broken)
+    out_dir = tmp_path / "t"
+    rc, out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "180", "--only", "orientation",
+                           "--no-simulation", "--no-progress")
+    assert rc == 1 and err.count("\n") == 1 and "cannot serialize" in err
+    assert list(out_dir.iterdir()) == []
+
+
+def test_run_rejects_an_unwritable_folder_before_running(capsys, tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(nbs, "run_notebook", lambda *a, **k: calls.append(a))
+    f = tmp_path / "f"
+    f.write_text("x")
+    rc, out, err = run_cli(capsys, "run", "--out", str(f / "results"))
+    assert rc == 1 and not calls and err.count("\n") == 1
