@@ -184,7 +184,7 @@ def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, mo
 
 def test_every_command_has_help(capsys):
     for name in ("design", "sweep", "simulate", "tables", "run", "paper-route"):
-        rc, out, err = run_cli(capsys, name, "--help")
+        rc, out, _err = run_cli(capsys, name, "--help")
         assert rc == 0 and f"usage: gyroblock {name}" in out, name
 
 
@@ -214,7 +214,7 @@ def test_sweep_writes_a_table_that_reads_back(capsys, tmp_path, suffix):
     from gyroblock import tables as tb
 
     target = tmp_path / "sub" / f"rows.{suffix}"
-    rc, out, err = run_cli(capsys, "sweep", "--start", "30", "--stop", "60", "--step", "10", "--out", str(target),
+    rc, out, _err = run_cli(capsys, "sweep", "--start", "30", "--stop", "60", "--step", "10", "--out", str(target),
                            "--no-progress")
     assert rc == 0 and "3 points" in out and str(target) in out
     back = tb.read_table(target)
@@ -279,7 +279,7 @@ def test_tables_interrupted_by_a_serialization_error_leaves_no_file(capsys, tmp_
 
     monkeypatch.setattr(tb, "to_json_text", broken)
     out_dir = tmp_path / "t"
-    rc, out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "180", "--only", "orientation",
+    rc, _out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "180", "--only", "orientation",
                            "--no-simulation", "--no-progress")
     assert rc == 1 and err.count("\n") == 1 and "cannot serialize" in err
     assert list(out_dir.iterdir()) == []
@@ -290,5 +290,5 @@ def test_run_rejects_an_unwritable_folder_before_running(capsys, tmp_path, monke
     monkeypatch.setattr(nbs, "run_notebook", lambda *a, **k: calls.append(a))
     f = tmp_path / "f"
     f.write_text("x")
-    rc, out, err = run_cli(capsys, "run", "--out", str(f / "results"))
+    rc, _out, err = run_cli(capsys, "run", "--out", str(f / "results"))
     assert rc == 1 and not calls and err.count("\n") == 1

@@ -282,3 +282,80 @@ def test_a_failing_cell_is_reported_with_notebook_and_cell(tmp_path):
     assert NB01 in msg and "failed in cell" in msg and "UncontrollableError" in msg
     assert "\n" not in msg
     assert (tmp_path / "notebooks" / f"{NB01}.ipynb").is_file()  # partial output kept
+
+
+# --------------------------------------------------------------------------------------------
+# notebooks 04 (export tables) and 05 (reproduction audit)
+
+NB04 = "04_tables"
+NB05 = "05_reproduction_audit"
+
+
+def test_registry_has_the_documented_parameter_sets():
+    assert nbs.NOTEBOOKS["02_direct_design"].full == {
+        "theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "free": "theta3",
+        "weights": [1.0, 1.0, 1.0], "min_singular_value": 0.3}
+    assert nbs.NOTEBOOKS["02_direct_design"].small == {"theta21_step": 30.0}
+    assert nbs.NOTEBOOKS["06_robustness"].full == {
+        "runs": 200, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0}
+    assert nbs.NOTEBOOKS["06_robustness"].small == {"runs": 6, "rate_hz": 2000.0}
+    from gyroblock.tables import NAMED_DESIGNS
+
+    for size in nbs.SIZES:
+        d = nbs.NOTEBOOKS[NB04].parameters(size).get("designs", "all")
+        assert d == "all" or set(d) <= set(NAMED_DESIGNS)
+    for name in nbs.available_notebooks():  # every notebook takes out_dir and interactive
+        assert {"out_dir", "interactive"} <= set(nbs.notebook_parameters(name)), name
+
+
+@pytest.mark.notebook
+def test_notebook_04_writes_the_export_tables(executed):
+    import pandas as pd
+
+    from gyroblock import tables as tb
+
+    path, out = executed(NB04)
+    small = nbs.NOTEBOOKS[NB04].parameters("small")
+    for stem in tb.TABLE_STEMS.values():
+        for fmt in tb.FORMATS:
+            assert (out / "tables" / f"{stem}.{fmt}").stat().st_size > 100
+    assert (out / "figures" / "04_orientation_overshoot.png").stat().st_size > 10_000
+    s = json.loads((out / "tables" / "04_tables_summary.json").read_text())
+    assert s["roundtrip"] == {f"{t}.{f}": True for t in ("orientation", "designs") for f in ("json", "csv")}
+    orient = tb.read_json_table(out / "tables" / "orientation_table.json")
+    grid = tb.theta21_grid(0.0, 360.0, small["theta21_step"])
+    assert list(orient.theta21_deg) == list(grid) and s["rows"] == len(grid)
+    assert s["rows_with_design"] == int(orient.success.sum())
+    # the recorded numbers are gyroblock's
+    ref = gb.sweep(grid, progress=False)
+    pd.testing.assert_series_equal(orient.success, ref.success, check_names=False)
+    np.testing.assert_allclose(orient.J, ref.J, rtol=1e-9)
+    named = tb.read_csv_table(out / "tables" / "named_designs.csv")
+    assert list(named.name) == small["designs"]
+    assert s["designs"]["paper_printed_140"]["J"] == pytest.approx(gb.design(140.0, weights=(0, 1, 1),
+                                                                            gyro1_deg=(180, 0, 0)).J, rel=1e-9)
+    assert s["designs"]["printed_N3_140"]["success"] is False
+    assert s["designs"]["printed_N3_140"]["sim_status"].startswith("diverged")
+    meta = orient.attrs["metadata"]
+    assert meta["convention"] == "physical" and meta["versions"]["gyroblock"] == gb.__version__
+
+
+@pytest.mark.notebook
+def test_notebook_05_records_the_audit(executed):
+    from gyroblock import tables as tb
+    from gyroblock.audit import audit, status_counts
+
+    path, out = executed(NB05)
+    small = nbs.NOTEBOOKS[NB05].parameters("small")
+    s = json.loads((out / "tables" / "05_audit_summary.json").read_text())
+    ref = audit(**small)
+    assert s["counts"] == status_counts(ref.table)
+    assert s["status"] == {f"{r.section} | {r.quantity}": r.status for r in ref.table.itertuples()}
+    assert s["relabelling"]["distance"] < 1e-4
+    back = tb.read_json_table(out / "tables" / "05_audit.json")
+    assert list(back.status) == list(ref.table.status)
+    np.testing.assert_allclose(back.paper_printed, ref.table.paper_printed, rtol=1e-9)
+    for f in ("05_fig3_physical", "05_fig3_paper_printed"):
+        assert (out / "figures" / f"{f}.png").stat().st_size > 10_000
+    for fmt in tb.FORMATS:
+        assert (out / "tables" / f"05_audit.{fmt}").is_file()
