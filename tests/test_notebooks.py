@@ -314,7 +314,7 @@ def test_notebook_04_writes_the_export_tables(executed):
 
     from gyroblock import tables as tb
 
-    path, out = executed(NB04)
+    _path, out = executed(NB04)
     small = nbs.NOTEBOOKS[NB04].parameters("small")
     for stem in tb.TABLE_STEMS.values():
         for fmt in tb.FORMATS:
@@ -345,7 +345,7 @@ def test_notebook_05_records_the_audit(executed):
     from gyroblock import tables as tb
     from gyroblock.audit import audit, status_counts
 
-    path, out = executed(NB05)
+    _path, out = executed(NB05)
     small = nbs.NOTEBOOKS[NB05].parameters("small")
     s = json.loads((out / "tables" / "05_audit_summary.json").read_text())
     ref = audit(**small)
