@@ -359,3 +359,56 @@ def test_notebook_05_records_the_audit(executed):
         assert (out / "figures" / f"{f}.png").stat().st_size > 10_000
     for fmt in tb.FORMATS:
         assert (out / "tables" / f"05_audit.{fmt}").is_file()
+
+
+# --------------------------------------------------------------------------------------------
+# values recorded by notebooks 02, 03 and 06 (each notebook is executed once, by `executed`)
+
+
+@pytest.mark.notebook
+def test_notebook_02_records_the_design(executed):
+    _, out = executed("02_direct_design")
+    s = json.loads((out / "02_summary.json").read_text())
+    assert s["points"] == 12 and s["succeeded"] >= 9  # 0, 180 (rank W < 3) and ~150 may fail
+    assert s["realizable"] >= 2 and s["max_gap_in_band"] < 1e-8
+    assert s["min_J_minus_Jlqr"] >= -1e-9
+    assert s["joint"]["success"] and s["joint"]["J"] <= s["best_sweep_J"] + 1e-9
+    assert s["free6"]["success"] and min(s["free6"]["sigma_min_output"], s["free6"]["sigma_min_input"]) >= 0.3 - 1e-6
+    for f in ("02_J_landscape", "02_theta3", "02_conditioning"):
+        assert (out / "figures" / f"{f}.png").stat().st_size > 1000
+    assert (out / "tables" / "02_sweep.csv").exists()
+
+
+@pytest.mark.notebook
+def test_notebook_03_records_the_simulation(executed):
+    from gyroblock.simulate import paper_route_design, simulate_step
+
+    _, out = executed("03_simulation")
+    small = nbs.NOTEBOOKS["03_simulation"].parameters("small")
+    rec = json.loads((out / "tables" / "03_simulation_summary.json").read_text())
+    for f in ("fig2_overshoot", "fig3_step_response"):
+        assert (out / "figures" / f"{f}.png").stat().st_size > 1000
+        assert (out / "figures" / f"{f}.pdf").stat().st_size > 1000
+    # the notebook's numbers are gyroblock's (same call outside the notebook)
+    d = paper_route_design(40.0)
+    s = simulate_step(40.0, d.theta3_deg, t_end=small["t_end"], n_points=small["n_points"], rtol=small["rtol"],
+                      atol=small["atol"])
+    np.testing.assert_allclose(rec["theta3_deg"], d.theta3_deg, rtol=1e-12)
+    np.testing.assert_allclose(rec["overshoot_pct"], s.overshoot_pct, rtol=1e-10)
+    np.testing.assert_allclose(rec["classic_error_pct"], s.classic_error_pct, rtol=1e-10)
+    assert rec["status"] == "ok" and max(abs(v) for v in rec["static_error_pct"]) < 1e-6
+    grid = np.arange(-180.0, 180.0 + 1e-9, small["theta21_step_deg"])
+    grid = grid[np.abs(np.mod(grid + 90.0, 180.0) - 90.0) > 1e-9]
+    n = sum(paper_route_design(t).success for t in grid)
+    assert rec["sweep_points"] == len(grid) and rec["sweep_designs"] == n > 0
+
+
+@pytest.mark.notebook
+def test_notebook_06_records_the_monte_carlo(executed):
+    _, out = executed("06_robustness")
+    summary = json.loads((out / "06_summary.json").read_text())
+    assert summary["runs"] == nbs.NOTEBOOKS["06_robustness"].parameters("small")["runs"]
+    assert summary["zero_spread_max_rel_diff"] < 5e-3
+    assert (out / "tables" / "06_recommendation.csv").is_file()
+    for f in ("06_distributions", "06_pareto"):
+        assert (out / "figures" / f"{f}.png").is_file()

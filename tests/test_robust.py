@@ -259,28 +259,3 @@ def test_bad_input_other_functions(orient):
         pareto_front((1.5,))
     with pytest.raises(InvalidParameterError, match="theta21_deg and theta3_deg are required"):
         monte_carlo(runs=1)
-
-
-@pytest.mark.notebook
-def test_notebook_06(tmp_path):
-    import json
-
-    from gyroblock import notebooks as nbm
-
-    params = dict(runs=6, misalignment_arcmin=2.0, param_spread=0.01, rate_hz=2000.0, seed=0)
-    if "06_robustness" in nbm.NOTEBOOKS:
-        nbm.run_notebook("06_robustness", tmp_path, parameters=params, progress=False)
-    else:  # the registry entry is added by another change: run papermill on the file directly
-        import papermill
-
-        (tmp_path / "notebooks").mkdir()
-        papermill.execute_notebook(str(nbm.notebooks_dir() / "06_robustness.ipynb"),
-                                   str(tmp_path / "notebooks" / "06_robustness.ipynb"),
-                                   parameters={**params, "out_dir": str(tmp_path)}, kernel_name="python3",
-                                   progress_bar=False, cwd=str(tmp_path))
-    summary = json.loads((tmp_path / "06_summary.json").read_text())
-    assert summary["runs"] == 6
-    assert summary["zero_spread_max_rel_diff"] < 5e-3
-    assert (tmp_path / "tables" / "06_recommendation.csv").is_file()
-    assert (tmp_path / "figures" / "06_distributions.png").is_file()
-    assert (tmp_path / "figures" / "06_pareto.png").is_file()
