@@ -233,3 +233,25 @@ def test_batch_cost_matches_pointwise_cost_and_eigenvalues():
     for k in np.flatnonzero(np.isfinite(J))[:20]:
         F = gb.linearized_F(40.0, ang[k, 6:])
         assert J[k] == pytest.approx(np.trace(gb.cost_matrix(F, (1.0, 2.0, 0.5))), rel=1e-9)
+
+
+def test_compiled_solver_gives_the_symbolic_solvers_result(tmp_path, monkeypatch):
+    import casadi as ca
+
+    monkeypatch.setenv("GYROBLOCK_CACHE", str(tmp_path))
+    parts = dm._nlp_parts("theta3", False)
+    S = ca.nlpsol("gyroblock_design_theta3", "ipopt", {"x": parts["x"], "p": parts["p"], "f": parts["f"]},
+                  dict(dm._IPOPT))
+    C = dm._compiled(S, "gyroblock_design_theta3")
+    if C is None:
+        pytest.skip("no C compiler")
+    assert len(list(tmp_path.glob("gyroblock_design_theta3_*.so"))) == 1
+    prob = dm._Problem(np.zeros(3), np.array([40.0, 0.0, 90.0]), "theta3", (1.0, 1.0, 1.0), np.eye(3), 0.0, 0.0)
+    x0 = dm._grid_starts(prob, 1, 15.0)[0][0]  # a stable start
+    a = S(x0=np.radians(x0[6:]), p=prob.p(x0))
+    b = C(x0=np.radians(x0[6:]), p=prob.p(x0))
+    # same IPOPT iterations on the same functions, compiled: equal to rounding
+    np.testing.assert_allclose(b["x"].full(), a["x"].full(), rtol=0, atol=1e-10)
+    assert S.stats()["return_status"] == C.stats()["return_status"] == "Solve_Succeeded"
+    monkeypatch.setenv("GYROBLOCK_COMPILE", "0")
+    assert dm._compiled(S, "gyroblock_design_theta3") is None

@@ -43,6 +43,7 @@ def main(points: np.ndarray | None = None) -> float:
     points = np.arange(5.0, 360.0, 10.0) if points is None else points
     w = (1.0, 1.0, 1.0)
     dm.design(40.0)  # build the solver once, outside the timings
+    print(f"NLP functions: {dm.SOLVER_KIND[('theta3', False)]}")
     t_nlp, t_sp, J_nlp, J_sp = [], [], [], []
     for t in points:
         prob = dm._Problem(np.zeros(3), np.array([t, 0.0, 90.0]), "theta3", w, np.eye(3), 0.0, 0.0)
