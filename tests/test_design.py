@@ -255,3 +255,14 @@ def test_compiled_solver_gives_the_symbolic_solvers_result(tmp_path, monkeypatch
     assert S.stats()["return_status"] == C.stats()["return_status"] == "Solve_Succeeded"
     monkeypatch.setenv("GYROBLOCK_COMPILE", "0")
     assert dm._compiled(S, "gyroblock_design_theta3") is None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("t21", [152.0, 156.0])
+def test_exhaustive_mode_finds_thin_stable_slivers(t21):
+    """Measured: near 150-210 deg the stable set is a sliver (J > 2e3, sigma_min(M) < 0.05) that the
+    default 15 deg start grid misses; the 6 deg grid of exhaustive mode finds it."""
+    assert not gb.design(t21).success
+    d = gb.design(t21, exhaustive=True)
+    assert d.success and np.all(d.eigenvalues.real < 0)
+    assert d.J > 1e3 and d.J >= d.J_lqr and d.sigma_min_output < 0.1
