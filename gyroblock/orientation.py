@@ -217,8 +217,3 @@ class BlockOrientation:
     def with_gyro3(self, theta3_deg: Any) -> BlockOrientation:
         return BlockOrientation(self.theta1_deg, self.theta2_deg, tuple(np.asarray(theta3_deg, float).tolist()))
 
-
-def _validate_orientation(orientation: Any, name: str = "orientation") -> BlockOrientation:
-    if not isinstance(orientation, BlockOrientation):
-        raise InvalidParameterError(f"{name} must be a BlockOrientation, got {type(orientation).__name__}")
-    return orientation
