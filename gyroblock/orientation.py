@@ -215,5 +215,6 @@ class BlockOrientation:
         return self.dcms[:, 2, :]
 
     def with_gyro3(self, theta3_deg: Any) -> BlockOrientation:
+        """The same placement of gyros 1 and 2 with gyro 3 at ``theta3_deg`` (degrees)."""
         return BlockOrientation(self.theta1_deg, self.theta2_deg, tuple(np.asarray(theta3_deg, float).tolist()))
 
