@@ -416,28 +416,17 @@ def _opts(rtol: float, atol: float, max_num_steps: int) -> dict[str, Any]:
 
 
 @lru_cache(maxsize=64)
-def _integrator(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: float, atol: float,
-                max_num_steps: int) -> ca.Function:
+def _cvodes(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: float, atol: float,
+            max_num_steps: int, which: str = "dae") -> ca.Function:
+    """CVODES over n_points outputs on the normalized grid [0, 1] (t_end is a parameter).
+
+    ``which="dae"``: gyros (1) and onboard algorithm (2) together; ``"gyro_dae"``: the gyros alone
+    (they do not depend on the onboard algorithm: used when (2) blew up).
+    """
     d = _dae(orders, structure)
     grid = np.linspace(0.0, 1.0, n_points)
-    return ca.integrator("gyroblock_sim", "cvodes", d["dae"], 0.0, grid, _opts(rtol, atol, max_num_steps))
-
-
-@lru_cache(maxsize=64)
-def _chunk(orders: tuple[int, int, int], structure: Any, m: int, rtol: float, atol: float, max_num_steps: int) -> ca.Function:
-    """Integrator over m output intervals (t0, T = m dt as parameters): the fallback after a failure."""
-    d = _dae(orders, structure)
-    return ca.integrator(f"gyroblock_chunk{m}", "cvodes", d["dae"], 0.0, np.linspace(0.0, 1.0, m + 1),
+    return ca.integrator(f"gyroblock_{which}_{n_points}", "cvodes", d[which], 0.0, grid,
                          _opts(rtol, atol, max_num_steps))
-
-
-@lru_cache(maxsize=16)
-def _gyro_integrator(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: float, atol: float,
-                     max_num_steps: int) -> ca.Function:
-    """The gyros (1) alone (they do not depend on the onboard algorithm): used when (2) blew up."""
-    d = _dae(orders, structure)
-    grid = np.linspace(0.0, 1.0, n_points)
-    return ca.integrator("gyroblock_gyros", "cvodes", d["gyro_dae"], 0.0, grid, _opts(rtol, atol, max_num_steps))
 
 
 @lru_cache(maxsize=64)
@@ -761,14 +750,14 @@ def simulate(
     tic = time.perf_counter()
     failed_at = None
     try:
-        X = _integrator(orders, structure, n, rtol, atol, int(max_num_steps))(x0=X0, p=P)["xf"].full()
+        X = _cvodes(orders, structure, n, rtol, atol, int(max_num_steps))(x0=X0, p=P)["xf"].full()
     except RuntimeError:
         wscale = float(np.max(np.abs(prof.evaluate(np.linspace(0.0, T, 201))[0])))
         bound = BLOWUP_FACTOR * max(wscale, float(np.max(np.abs(xx0))), 1e-12)
         X, failed_at = _integrate_until_failure(orders, structure, n, rtol, atol, int(max_num_steps), X0, P, T, bound)
         if not np.all(np.isfinite(X[:nz])):
             try:  # the gyros' own motion over the whole span, so that their signals stay available
-                X[:nz] = _gyro_integrator(orders, structure, n, rtol, atol, int(max_num_steps))(x0=z0, p=P)["xf"].full()
+                X[:nz] = _cvodes(orders, structure, n, rtol, atol, int(max_num_steps), "gyro_dae")(x0=z0, p=P)["xf"].full()
             except RuntimeError:
                 pass
     wall = time.perf_counter() - tic
@@ -818,14 +807,14 @@ def _integrate_until_failure(orders, structure, n, rtol, atol, max_num_steps, X0
         m = min(FALLBACK_CHUNK, n - 1 - k)
         Pk[k_t0], Pk[k_t0 + 1] = k * dt, m * dt
         try:
-            Xc = _chunk(orders, structure, m, rtol, atol, max_num_steps)(x0=xk, p=Pk)["xf"].full()
+            Xc = _cvodes(orders, structure, m + 1, rtol, atol, max_num_steps)(x0=xk, p=Pk)["xf"].full()  # m intervals
         except RuntimeError:
             Xc = None
         if Xc is not None and np.all(np.isfinite(Xc)) and np.max(np.abs(Xc[nz:])) <= bound:
             X[:, k + 1 : k + m + 1] = Xc[:, 1:]
             k, xk = k + m, Xc[:, -1]
             continue
-        one = _chunk(orders, structure, 1, rtol, atol, max_num_steps)
+        one = _cvodes(orders, structure, 2, rtol, atol, max_num_steps)
         for kk in range(k, k + m):
             Pk[k_t0], Pk[k_t0 + 1] = kk * dt, dt
             try:
