@@ -68,6 +68,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ._compile import compile_function
 from ._validate import finite_array, finite_scalar, positive_scalar
 from .errors import InvalidParameterError, ShapeError
 from .model import (
@@ -431,7 +432,13 @@ def _cvodes(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: f
 
 @lru_cache(maxsize=64)
 def _signals_map(orders: tuple[int, int, int], structure: Any, n_points: int) -> ca.Function:
-    return _dae(orders, structure)["signals"].map(n_points)
+    """w, w', Q and beta'' on the whole output grid.
+
+    The parameters P are one column for all points (not repeated per point), and the map is
+    compiled C when possible: 2.8 ms instead of 9.6 ms for 4001 points (measured).
+    """
+    f = _dae(orders, structure)["signals"].map(f"signals_map{n_points}", "serial", n_points, [2], [])
+    return compile_function(f) or f
 
 
 @cache

@@ -238,11 +238,13 @@ def test_batch_cost_matches_pointwise_cost_and_eigenvalues():
 def test_compiled_solver_gives_the_symbolic_solvers_result(tmp_path, monkeypatch):
     import casadi as ca
 
+    from gyroblock._compile import compile_nlp
+
     monkeypatch.setenv("GYROBLOCK_CACHE", str(tmp_path))
     parts = dm._nlp_parts("theta3", False)
     S = ca.nlpsol("gyroblock_design_theta3", "ipopt", {"x": parts["x"], "p": parts["p"], "f": parts["f"]},
                   dict(dm._IPOPT))
-    C = dm._compiled(S, "gyroblock_design_theta3")
+    C = compile_nlp(S, "gyroblock_design_theta3", dm._IPOPT)
     if C is None:
         pytest.skip("no C compiler")
     assert len(list(tmp_path.glob("gyroblock_design_theta3_*.so"))) == 1
@@ -254,7 +256,7 @@ def test_compiled_solver_gives_the_symbolic_solvers_result(tmp_path, monkeypatch
     np.testing.assert_allclose(b["x"].full(), a["x"].full(), rtol=0, atol=1e-10)
     assert S.stats()["return_status"] == C.stats()["return_status"] == "Solve_Succeeded"
     monkeypatch.setenv("GYROBLOCK_COMPILE", "0")
-    assert dm._compiled(S, "gyroblock_design_theta3") is None
+    assert compile_nlp(S, "gyroblock_design_theta3", dm._IPOPT) is None
 
 
 @pytest.mark.slow
