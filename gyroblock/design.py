@@ -414,12 +414,31 @@ def _verify(prob: _Problem, x_deg: np.ndarray) -> tuple[bool, str, dict[str, Any
     return True, "", info
 
 
-def _grid_candidates(prob: _Problem, step_deg: float) -> tuple[np.ndarray, np.ndarray]:
-    g = stable_start_grid(step_deg)
+def _grid_candidates(prob: _Problem, grid: np.ndarray, chunk: int = 40000) -> tuple[np.ndarray, np.ndarray]:
+    """(angles (n, 9), J (n,)) of gyro 3 at every row of ``grid``, the other gyros from ``prob``.
+
+    Evaluated in chunks, so that the batched 9x9 Lyapunov systems of a fine grid fit in memory.
+    """
     base = np.concatenate([prob.theta1, prob.theta2])
-    ang = np.hstack([np.broadcast_to(base, (g.shape[0], 6)), g])
-    J, _ = batch_cost(ang, prob.weights, prob.Wj, max_real=False)
+    ang = np.hstack([np.broadcast_to(base, (grid.shape[0], 6)), grid])
+    J = np.concatenate([batch_cost(ang[k : k + chunk], prob.weights, prob.Wj, max_real=False)[0]
+                        for k in range(0, ang.shape[0], chunk)])
     return ang, J
+
+
+def _best_stable(ang: np.ndarray, J: np.ndarray, n: int, distinct: bool = True) -> list[np.ndarray]:
+    """The n lowest-J stable rows of ``ang``; with ``distinct``, near-duplicates in J (a gyro's two
+    equivalent orientations) are skipped."""
+    starts: list[np.ndarray] = []
+    Js: list[float] = []
+    for k in np.argsort(J):
+        if not np.isfinite(J[k]) or len(starts) >= n:
+            break
+        if distinct and any(abs(J[k] - j) < 1e-6 * j for j in Js):
+            continue
+        starts.append(ang[k])
+        Js.append(float(J[k]))
+    return starts
 
 
 def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[np.ndarray] = (),
@@ -430,18 +449,8 @@ def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[
     a sweep, just outside the moving stable set) and from the least unstable grid points.
     Returns the starts and a note on how they were found ("" for the grid).
     """
-    ang, J = _grid_candidates(prob, step_deg)
-    order = np.argsort(J)
-    starts: list[np.ndarray] = []
-    Js: list[float] = []
-    for k in order:
-        if not np.isfinite(J[k]) or len(starts) >= n:
-            break
-        # skip near-duplicates in J (the two equivalent orientations of a gyro)
-        if any(abs(J[k] - j) < 1e-6 * j for j in Js):
-            continue
-        starts.append(ang[k])
-        Js.append(float(J[k]))
+    ang, J = _grid_candidates(prob, stable_start_grid(step_deg))
+    starts = _best_stable(ang, J, n)
     if starts:
         return starts, ""
     # no stable grid point: minimize the spectral abscissa from the least unstable ones
@@ -467,16 +476,8 @@ def _grid_starts(prob: _Problem, n: int, step_deg: float, phase1_from: Sequence[
                 break
     note = f"spectral abscissa minimized from the least unstable grid points: min max Re(lambda) = {best_s:.3g}"
     if not starts and fine_step_deg:
-        # exhaustive mode: a fine grid, in chunks (thin slivers of the stable set near n13 = 0)
-        fine = stable_start_grid(float(fine_step_deg))
-        base = np.concatenate([prob.theta1, prob.theta2])
-        found: list[tuple[float, np.ndarray]] = []
-        for k in range(0, fine.shape[0], 40000):
-            ang = np.hstack([np.broadcast_to(base, (min(40000, fine.shape[0] - k), 6)), fine[k : k + 40000]])
-            J, _ = batch_cost(ang, prob.weights, prob.Wj, max_real=False)
-            found += [(float(J[i]), ang[i]) for i in np.argsort(J)[:n] if np.isfinite(J[i])]
-        found.sort(key=lambda f: f[0])
-        starts = [a for _, a in found[:n]]
+        # exhaustive mode: a fine grid (thin slivers of the stable set near n13 = 0)
+        starts = _best_stable(*_grid_candidates(prob, stable_start_grid(float(fine_step_deg))), n, distinct=False)
         note += f"; fine grid ({fine_step_deg:g} deg): {'no' if not starts else len(starts)} stable points"
     return starts, note
 
