@@ -4,12 +4,14 @@ Reproduces and extends V. V. Aleshkin's optimization of the orientation of rate 
 block with algorithmic compensation of their errors. Angles in the public API are in degrees,
 time of the linearized models in tau = (H/A) t.
 
-The functions ``design``, ``sweep``, ``simulate`` and ``paper_route`` share their names with the
-modules that define them and shadow them at package level: import a module's other names with
-``from gyroblock.design import batch_cost`` (or ``importlib.import_module("gyroblock.design")``),
-not with ``import gyroblock.design as m``, which yields the function.
+The package reads as its data flow (see the README's "Architecture"): orientation and
+parameters -> the block's equations (:mod:`gyroblock.model`) -> matrix equations ->
+the paper's method (:mod:`gyroblock.paper_method`) and the direct design
+(:mod:`gyroblock.direct_design`) as siblings -> simulation -> estimation -> robustness ->
+reports -> CLI and notebook runner. The names below are the public API.
 """
 
+from .direct_design import DesignResult, design, sweep
 from .errors import (
     ConvergenceError,
     GyroblockError,
@@ -18,15 +20,14 @@ from .errors import (
     SingularOrientationError,
     UncontrollableError,
 )
+from .estimation import SensorNoise
 from .model import cost_matrix, criterion_matrix, linearized_F, linearized_F_t, reduced_system
 from .orientation import BlockOrientation, dcm, euler_from_dcm, gimbal_matrix, is_orthonormal, is_proper_rotation
-from .paper_route import evaluate_orientation, paper_route
-from .design import DesignResult, design, sweep
-from .simulate import Simulation, overshoot_sweep, simulate, simulate_step
-from .robust import SensorNoise, candidates, monte_carlo, noise_amplification, pareto_front, robust_design
+from .paper_method import evaluate_orientation, paper_route
 from .params import PAPER_GYRO, GyroParams, Weights
-
-__version__ = "0.1.0"
+from .robustness import candidates, monte_carlo, noise_amplification, pareto_front, robust_design
+from .simulation import Simulation, overshoot_sweep, simulate, simulate_step
+from .version import __version__ as __version__
 
 __all__ = [
     "BlockOrientation", "ConvergenceError", "DesignResult", "GyroParams", "GyroblockError", "InvalidParameterError",
@@ -36,4 +37,3 @@ __all__ = [
     "linearized_F_t", "monte_carlo", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
     "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",
 ]
-

@@ -8,7 +8,7 @@ Errors on bad input (unknown command, an angle outside its domain, an unwritable
 printed as one line ``gyroblock: error: ...`` on stderr with a non-zero exit status, without a
 traceback: :class:`gyroblock.errors.GyroblockError`, :class:`OSError` and :class:`ValueError` are
 caught at the top. Commands that write files check the output folder before computing anything
-and write every file atomically (:func:`gyroblock.tables.atomic_write`), so a failure leaves no
+and write every file atomically (:func:`gyroblock.reports.table_io.atomic_write`), so a failure leaves no
 partial file.
 
 Commands: ``paper-route``, ``design``, ``sweep``, ``simulate``, ``tables``, ``run``.
@@ -28,7 +28,15 @@ from typing import Any
 
 import numpy as np
 
-from .errors import GyroblockError
+from . import notebooks as nbs
+from .direct_design import design, sweep
+from .errors import GyroblockError, InvalidParameterError
+from .orientation import BlockOrientation
+from .paper_method import paper_route
+from .reports.table_io import check_writable, table_metadata, to_json_text, write_table
+from .reports.tables import theta21_grid, write_tables
+from .simulation import auto_t_end, simulate_step
+from .version import __version__
 
 __all__ = ["COMMANDS", "build_parser", "main", "subcommand"]
 
@@ -79,8 +87,6 @@ def subcommand(name: str, help: str, *arguments: tuple[tuple[Any, ...], dict[str
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-parser per registered command."""
-    from . import __version__
-
     parser = _Parser(
         prog=PROG,
         description="Optimal orientation of a block of three rate gyros (after V. V. Aleshkin).",
@@ -156,7 +162,7 @@ def _json_value(x: Any) -> Any:
 
 
 def paper_route_record(result: Any) -> dict[str, Any]:
-    """A :class:`~gyroblock.paper_route.PaperRouteResult` as a JSON-ready dict (``--json``)."""
+    """A :class:`~gyroblock.paper_method.PaperRouteResult` as a JSON-ready dict (``--json``)."""
     return _json_value(
         {
             "theta21_deg": result.theta21_deg,
@@ -210,8 +216,6 @@ def _fmt_matrix(M: np.ndarray, indent: str = "  ") -> str:
 )
 def cmd_paper_route(args: argparse.Namespace) -> int:
     """``gyroblock paper-route THETA21 [--convention C] [--weights a1 a2 a3] [--integrate] [--json]``."""
-    from .paper_route import paper_route
-
     r = paper_route(args.theta21, args.convention, tuple(args.weights), integrate=args.integrate)
     if args.json:
         print(json.dumps(paper_route_record(r), indent=2, allow_nan=False))
@@ -245,7 +249,7 @@ def _t_end(text: str) -> float | str:
 
 
 def design_record(d: Any) -> dict[str, Any]:
-    """A :class:`~gyroblock.design.DesignResult` as a JSON-ready dict (``--json``)."""
+    """A :class:`~gyroblock.DesignResult` as a JSON-ready dict (``--json``)."""
     return _json_value(
         {
             "theta21_deg": d.theta21_deg, "theta1_deg": d.theta1_deg, "theta2_deg": d.theta2_deg,
@@ -282,8 +286,6 @@ def _angles(v: Any) -> str:
 )
 def cmd_design(args: argparse.Namespace) -> int:
     """``gyroblock design [THETA21] [--free F] [--weights a1 a2 a3] [--min-singular-value S] [--json]``."""
-    from .design import design
-
     d = design(args.theta21, free=args.free, weights=tuple(args.weights), n_starts=args.n_starts,
                min_singular_value=args.min_singular_value)
     if args.json:
@@ -316,10 +318,6 @@ def cmd_design(args: argparse.Namespace) -> int:
 )
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``gyroblock sweep [--start A --stop B --step H] [--weights ...] [--out FILE] [--json]``."""
-    from .design import sweep
-    from .errors import InvalidParameterError
-    from .tables import check_writable, table_metadata, to_json_text, write_table
-
     grid = _grid(args.start, args.stop, args.step)
     out = None
     if args.out:
@@ -350,13 +348,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _grid(start: float, stop: float, step: float) -> np.ndarray:
-    from .tables import theta21_grid
-
     return theta21_grid(start, stop, step)
 
 
 def simulation_record(s: Any) -> dict[str, Any]:
-    """A :class:`~gyroblock.simulate.Simulation` summary as a JSON-ready dict (``--json``)."""
+    """A :class:`~gyroblock.Simulation` summary as a JSON-ready dict (``--json``)."""
     o = s.orientation
     return _json_value({
         "gyro_angles_deg": {"gyro1": list(o.theta1_deg), "gyro2": list(o.theta2_deg), "gyro3": list(o.theta3_deg)},
@@ -384,13 +380,7 @@ def simulation_record(s: Any) -> dict[str, Any]:
 )
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``gyroblock simulate [THETA21] [--theta3 t1 t2 t3] [--t-end T|auto] [--json]``."""
-    from .errors import InvalidParameterError
-    from .orientation import BlockOrientation
-    from .simulate import auto_t_end, simulate_step
-
     if args.theta3 is None:
-        from .design import design
-
         d = design(args.theta21)
         if not d.success:
             raise InvalidParameterError(
@@ -438,9 +428,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 )
 def cmd_tables(args: argparse.Namespace) -> int:
     """``gyroblock tables [--out DIR] [--step H] [--formats csv json tex md] [--designs NAME ...]``."""
-    from . import tables as tb
-
-    res = tb.write_tables(
+    res = write_tables(
         args.out, step=args.step, formats=args.formats, designs=args.designs, simulate=not args.no_simulation,
         progress=False if args.no_progress else None, tables=(args.only,) if args.only else ("orientation", "designs"),
     )
@@ -461,8 +449,6 @@ TABLES_NOTEBOOK = "04_tables"
 
 def _export_parameters(size: str) -> dict[str, Any]:
     """write_tables arguments equivalent to notebook 04's registered parameters."""
-    from . import notebooks as nbs
-
     p = nbs.NOTEBOOKS[TABLES_NOTEBOOK].parameters(size) if TABLES_NOTEBOOK in nbs.NOTEBOOKS else {}
     designs = p.get("designs", "all")
     return {"step": float(p.get("theta21_step", 1.0)), "designs": None if designs == "all" else list(designs)}
@@ -481,10 +467,6 @@ def _export_parameters(size: str) -> dict[str, Any]:
 )
 def cmd_run(args: argparse.Namespace) -> int:
     """``gyroblock run [--out DIR] [--small] [--only NAME ...] [--kernel K] [--no-tables] [--no-progress]``."""
-    from . import notebooks as nbs
-    from .errors import InvalidParameterError
-    from .tables import check_writable
-
     if args.only:
         unknown = [n for n in args.only if n not in nbs.NOTEBOOKS]
         if unknown:
@@ -513,11 +495,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"[{i}/{len(names)}] {name} done in {time.perf_counter() - t0:.1f} s -> {path}", flush=True)
         done.append(path)
     if TABLES_NOTEBOOK not in names and not args.no_tables:
-        from . import tables as tb
-
         print(f"export tables ({size} parameters; notebook {TABLES_NOTEBOOK} was not run) ...", flush=True)
         t0 = time.perf_counter()
-        res = tb.write_tables(folders["tables"], **_export_parameters(size), progress=not args.no_progress)
+        res = write_tables(folders["tables"], **_export_parameters(size), progress=not args.no_progress)
         print(f"export tables done in {time.perf_counter() - t0:.1f} s", flush=True)
         _print_tables(res)
     n_tables = len([p for p in folders["tables"].iterdir() if p.is_file()])

@@ -23,7 +23,8 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-from ._validate import finite_array
+from .matrix_equations import lyapunov
+from .validation import finite_array
 from .errors import InvalidParameterError, SingularOrientationError, UncontrollableError
 from .orientation import BlockOrientation, dcm_rad, gimbal_matrix
 from .params import GyroParams, as_gyro_triple, as_weights
@@ -45,8 +46,13 @@ __all__ = [
     "reduced_system",
     "controllability_rank",
     "paper_orientation",
-    "lyapunov_sym",
-    "sylvester_minors_sym",
+    "gyro_param_len",
+    "zero_order_vector",
+    "axes_F",
+    "resolve_orientation",
+    "theta_rad",
+    "require_controllable",
+    "SINGULAR_M_TOL",
 ]
 
 #: smallest singular value of the output-axis matrix M below which (2) is declared unsolvable
@@ -87,7 +93,8 @@ def regulator_realization(g: GyroParams) -> tuple[float, float, np.ndarray, np.n
     return float(q[0]), float(q[1]), den[:-1].copy(), r
 
 
-def _gyro_param_len(ell: int) -> int:
+def gyro_param_len(ell: int) -> int:
+    """Length of one gyro's slice of the parameter vector (:func:`param_vector`) for regulator order l."""
     return 7 + 2 * ell
 
 
@@ -114,7 +121,7 @@ def param_vector(params: GyroParams | Sequence[GyroParams] | None = None) -> tup
 def _split_params(p: ca.SX, orders: tuple[int, ...]) -> list[dict[str, Any]]:
     out, k = [], 0
     for ell in orders:
-        n = _gyro_param_len(ell)
+        n = gyro_param_len(ell)
         v = p[k : k + n]
         out.append(
             dict(H=v[0], A=v[1], B=v[2], c=v[3], kappa=v[4], q0=v[5], q1=v[6], d=v[7 : 7 + ell], r=v[7 + ell : 7 + 2 * ell], ell=ell)
@@ -144,8 +151,19 @@ def linearized_F_function() -> ca.Function:
     Ns = _dcms(theta)
     M = ca.vertcat(*[N[0, :] for N in Ns])
     Nin = ca.vertcat(*[N[1, :] for N in Ns])
-    F = -ca.solve(M, Nin)
+    F = axes_F(M, Nin)
     return ca.Function("linearized_F", [theta], [F, M, Nin], ["theta"], ["F", "M", "N_in"])
+
+
+def axes_F(M: Any, N_in: Any) -> Any:
+    """``F = -M^{-1} N_in``, the linearized proper motion (4) of identical gyros in tau units.
+
+    M: output axes as rows, N_in: input axes as rows; CasADi SX/MX (``ca.solve``) or numpy
+    arrays of shape (..., 3, 3) (``np.linalg.solve``).
+    """
+    if isinstance(M, (ca.SX, ca.MX)) or isinstance(N_in, (ca.SX, ca.MX)):
+        return -ca.solve(M, N_in)
+    return -np.linalg.solve(M, N_in)
 
 
 def _rows_D(N: ca.SX, beta: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -164,7 +182,7 @@ def gyro_dynamics_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Funct
     ``dw`` (3,) rad/s^2. Outputs: ``dz``, ``Q`` (3,), ``ddbeta`` (3,).
     """
     theta = ca.SX.sym("theta", 9)
-    p = ca.SX.sym("p", sum(_gyro_param_len(l) for l in orders))
+    p = ca.SX.sym("p", sum(gyro_param_len(l) for l in orders))
     nz = sum(2 + l for l in orders)
     z = ca.SX.sym("z", nz)
     w = ca.SX.sym("w", 3)
@@ -212,7 +230,7 @@ def inverse_problem_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Fun
     Output: ``dx`` (3,).
     """
     theta = ca.SX.sym("theta", 9)
-    p = ca.SX.sym("p", sum(_gyro_param_len(l) for l in orders))
+    p = ca.SX.sym("p", sum(gyro_param_len(l) for l in orders))
     x = ca.SX.sym("x", 3)
     beta, dbeta, ddbeta, Q = (ca.SX.sym(n, 3) for n in ("beta", "dbeta", "ddbeta", "Q"))
     Ns = _dcms(theta)
@@ -246,7 +264,7 @@ def perturbed_motion_function() -> ca.Function:
     """
     f = inverse_problem_function((0, 0, 0))
     theta = ca.SX.sym("theta", 9)
-    p = ca.SX.sym("p", 3 * _gyro_param_len(0))
+    p = ca.SX.sym("p", 3 * gyro_param_len(0))
     x0, y, beta = ca.SX.sym("x0", 3), ca.SX.sym("y", 3), ca.SX.sym("beta", 3)
     z3 = ca.SX.zeros(3)
     # signals are those of the true motion; they cancel in the difference
@@ -268,40 +286,11 @@ def proper_motion_function() -> ca.Function:
     """
     pm = perturbed_motion_function()
     theta = ca.SX.sym("theta", 9)
-    p = ca.SX.sym("p", 3 * _gyro_param_len(0))
+    p = ca.SX.sym("p", 3 * gyro_param_len(0))
     y = ca.SX.sym("y", 3)
     z3 = ca.SX.zeros(3)
     dy, Jy = pm(theta, p, z3, y, z3)
     return ca.Function("proper_motion", [theta, p, y], [dy, Jy], ["theta", "p", "y"], ["dy", "F_t"])
-
-
-_IU = [(i, j) for i in range(3) for j in range(i, 3)]
-
-
-def lyapunov_sym(F: ca.SX, Q: ca.SX) -> ca.SX:
-    """Symbolic P with ``F^T P + P F + Q = 0`` (reproduction-notes item 8).
-
-    The Lyapunov operator on the six unknowns of the symmetric P, solved as a 6x6 linear system
-    (CasADi ``solve``), so J = trace(P) is an explicit expression of the orientation.
-    """
-    cols = []
-    for i, j in _IU:
-        E = ca.SX.zeros(3, 3)
-        E[i, j] = 1
-        E[j, i] = 1
-        L = ca.mtimes(F.T, E) + ca.mtimes(E, F)
-        cols.append(ca.vertcat(*[L[k, l] for k, l in _IU]))
-    p6 = ca.solve(ca.horzcat(*cols), -ca.vertcat(*[Q[k, l] for k, l in _IU]))
-    P = ca.SX.zeros(3, 3)
-    for v, (i, j) in enumerate(_IU):
-        P[i, j] = p6[v]
-        P[j, i] = p6[v]
-    return P
-
-
-def sylvester_minors_sym(S: ca.SX) -> list[ca.SX]:
-    """Leading principal minors of a symbolic 3x3 matrix (Sylvester's criterion)."""
-    return [S[0, 0], S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0], ca.det(S)]
 
 
 # --------------------------------------------------------------------------------------------
@@ -314,7 +303,7 @@ def paper_orientation(theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = (0.0
     return BlockOrientation.paper(theta21_deg, th3, gyro1_deg)
 
 
-def _orientation_arg(theta21_deg: Any, theta3_deg: Any, orientation: BlockOrientation | None,
+def resolve_orientation(theta21_deg: Any, theta3_deg: Any, orientation: BlockOrientation | None,
                      gyro1_deg: Any = (0.0, 0.0, 0.0)) -> BlockOrientation:
     """``orientation``, or the paper's placement built from theta21_deg and theta3_deg (not both)."""
     if orientation is not None:
@@ -368,7 +357,7 @@ def linearized_F(theta21_deg: Any = None, theta3_deg: Any = None, *, orientation
     SingularOrientationError
         If the output-axis matrix is singular.
     """
-    o = _orientation_arg(theta21_deg, theta3_deg, orientation)
+    o = resolve_orientation(theta21_deg, theta3_deg, orientation)
     check_output_axes(o)
     return linearized_F_function()(theta_rad(o))[0].full()
 
@@ -379,12 +368,17 @@ def linearized_F_t(orientation: BlockOrientation, params: GyroParams | Sequence[
     ``y' = -(diag(A) M)^{-1} diag(H) N_in y`` (1/s); derived from :func:`proper_motion_function`.
     """
     check_output_axes(orientation)
-    p = _zero_order_part(params)  # only H, A, B enter (4)
+    p = zero_order_vector(params)  # only H, A, B enter (4)
     out = proper_motion_function().call({"theta": theta_rad(orientation), "p": p, "y": np.zeros(3)})
     return out["F_t"].full()
 
 
-def _zero_order_part(params: GyroParams | Sequence[GyroParams] | None) -> np.ndarray:
+def zero_order_vector(params: GyroParams | Sequence[GyroParams] | None) -> np.ndarray:
+    """Parameter vector of three gyros with zero-order regulators, ``[H, A, B, c, kappa, 0, 0]`` each.
+
+    What (2), (3) and (4) read: the onboard algorithm uses H, A, B, c of its model and never the
+    regulator (the computer measures Q), so its parameters are this vector of the onboard gyros.
+    """
     gyros = as_gyro_triple(params)
     return np.concatenate([[g.H, g.A, g.B, g.c, g.kappa, 0.0, 0.0] for g in gyros])
 
@@ -396,16 +390,13 @@ def criterion_matrix(F: np.ndarray, weights: Any = (1.0, 1.0, 1.0)) -> np.ndarra
 
 
 def cost_matrix(F: np.ndarray, weights: Any = (1.0, 1.0, 1.0)) -> np.ndarray:
-    """P with ``F^T P + P F + (I + F^T diag(a) F) = 0``, so that J(y0) = y0^T P y0 (notes, item 8).
+    """P with ``F^T P + P F + (I + F^T diag(a) F) = 0``, so that J(y0) = y0^T P y0 for y' = F y.
 
-    Finite but meaningless for a non-Hurwitz F: callers must check stability (eigenvalues of F
-    in the open left half-plane, equivalently P > 0).
+    Criterion (8) along the linearized closed loop; J = trace(P) is 3 times the mean of J over
+    unit initial conditions. Finite but meaningless for a non-Hurwitz F: callers check
+    stability (eigenvalues of F in the open left half-plane, equivalently P > 0).
     """
-    from scipy.linalg import solve_continuous_lyapunov
-
-    Q = criterion_matrix(F, weights)
-    P = solve_continuous_lyapunov(F.T, -Q)
-    return 0.5 * (P + P.T)
+    return lyapunov(F, criterion_matrix(F, weights))
 
 
 @dataclass(frozen=True)

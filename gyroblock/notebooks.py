@@ -33,16 +33,11 @@ Contract between the runner and a notebook
   (:data:`gyroblock.tables.TABLE_STEMS`) to notebook 04 (``gyroblock run`` writes them itself
   when notebook 04 is not run); notebook 03 also writes ``fig2_*``/``fig3_*`` figures and table.
 * A ``notebooks/*.ipynb`` file that is not registered is not run (``gyroblock run`` says so).
-
-The helpers :func:`band_scan` and :func:`branch_table` only orchestrate
-:func:`gyroblock.paper_route.paper_route` calls and tabulate their results; all model logic stays
-in the package proper.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -50,8 +45,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validate import choice, finite_array
-from .errors import GyroblockError, InvalidParameterError, UncontrollableError
+from .errors import GyroblockError, InvalidParameterError
+from .validation import choice
 
 __all__ = [
     "NOTEBOOKS",
@@ -59,13 +54,10 @@ __all__ = [
     "NotebookError",
     "NotebookSpec",
     "available_notebooks",
-    "band_scan",
-    "branch_table",
     "missing_notebooks",
     "notebook_parameters",
     "notebook_path",
     "notebooks_dir",
-    "realizable_intervals",
     "run_notebook",
     "unregistered_notebooks",
 ]
@@ -227,8 +219,8 @@ def notebook_parameters(name: str) -> dict[str, Any]:
     NotebookError
         If the file is missing or has no cell tagged ``parameters``.
     """
-    import nbformat
-    import papermill
+    import nbformat  # lazy: the notebook stack is only needed to run notebooks
+    import papermill  # lazy: as above
 
     path = notebook_path(name)
     if not path.is_file():
@@ -281,8 +273,8 @@ def run_notebook(
     OSError
         ``out_dir`` cannot be created or written.
     """
-    import papermill
-    from papermill.exceptions import PapermillExecutionError
+    import papermill  # lazy: the notebook stack is only needed to run notebooks
+    from papermill.exceptions import PapermillExecutionError  # lazy: as above
 
     spec = _spec(name)
     choice(size, "size", SIZES)
@@ -323,98 +315,3 @@ def run_notebook(
             raise
         raise NotebookError(f"notebook {name!r} could not be executed: {type(exc).__name__}: {exc}") from exc
     return target
-
-
-# --------------------------------------------------------------------------------------------
-# helpers for the notebooks (orchestration of paper_route calls only)
-
-
-def band_scan(theta21_deg: Iterable[float], convention: str = "physical", weights: Any = (1.0, 1.0, 1.0)):
-    """:func:`gyroblock.paper_route` over a grid of theta^2_1, as a DataFrame.
-
-    Angles where the reduced system is not controllable (multiples of 180 deg) are kept as rows
-    with ``controllable = False`` and NaN / False results.
-
-    Parameters
-    ----------
-    theta21_deg : iterable of float
-        Grid of theta^2_1, degrees.
-    convention : {"physical", "paper-printed"}
-    weights : sequence of 3 float
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns ``theta21_deg``, ``controllable``, ``J_lqr`` (trace A), ``sylvester``,
-        ``realizable``, ``n_admissible``, ``max_re_eig`` (LQR closed loop).
-    """
-    import pandas as pd
-
-    from .paper_route import CONVENTIONS, paper_route
-
-    choice(convention, "convention", CONVENTIONS)
-    grid = finite_array(list(theta21_deg), "theta21_deg")
-    if grid.ndim != 1 or grid.size == 0:
-        raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D grid of angles, got shape {grid.shape}")
-    rows = []
-    for t in grid:
-        try:
-            r = paper_route(float(t), convention, weights)
-        except UncontrollableError:
-            rows.append({"theta21_deg": float(t), "controllable": False, "J_lqr": math.nan, "sylvester": False,
-                             "realizable": False, "n_admissible": 0, "max_re_eig": math.nan})
-            continue
-        rows.append({"theta21_deg": float(t), "controllable": True, "J_lqr": r.J_lqr, "sylvester": r.sylvester,
-                         "realizable": r.realizable, "n_admissible": len(r.admissible_branches),
-                         "max_re_eig": float(np.max(r.eigenvalues.real))})
-    return pd.DataFrame(rows)
-
-
-def realizable_intervals(scan, period: float = 360.0) -> list[tuple[float, float]]:
-    """Contiguous runs of ``realizable`` in a :func:`band_scan` table, as (first, last) angles.
-
-    The grid is read in increasing angle. Non-controllable points (0 or 180 deg) inside a run do
-    not break it and are never reported as an edge. When the grid covers the full circle, a run
-    touching both ends is joined across 0 deg and returned with first > last, e.g. (313, 47).
-    """
-    df = scan.sort_values("theta21_deg").reset_index(drop=True)
-    th = df["theta21_deg"].to_numpy(dtype=float)
-    real = df["realizable"].to_numpy(dtype=bool)
-    ctrl = df["controllable"].to_numpy(dtype=bool)
-    ok = real | ~ctrl
-    runs: list[list[int]] = []
-    for i in np.flatnonzero(ok):
-        if runs and runs[-1][1] == i - 1:
-            runs[-1][1] = int(i)
-        else:
-            runs.append([int(i), int(i)])
-    n = len(th)
-    step = float(np.min(np.diff(th))) if n > 1 else period
-    circle = n > 1 and th[-1] - th[0] + step >= period - 1e-9
-    if circle and len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n - 1:
-        runs = [[runs[-1][0], runs[0][1] + n]] + runs[1:-1]
-    out = []
-    for a, b in runs:
-        idx = [k % n for k in range(a, b + 1)]
-        idx = [k for k in idx if real[k]]
-        if idx:
-            out.append((float(th[idx[0]]), float(th[idx[-1]])))
-    return out
-
-
-def branch_table(result):
-    """The closed-form branches of a :class:`~gyroblock.paper_route.PaperRouteResult` as a DataFrame.
-
-    Columns ``theta3_1``, ``theta3_2``, ``theta3_3`` (degrees, NaN when improper), ``residual``,
-    ``residual_10``, ``residual_6``, ``proper``, ``F_gap``, ``admissible``, ``reason``.
-    """
-    import pandas as pd
-
-    rows = []
-    for b in result.branches:
-        rows.append({"theta3_1": b.theta3_deg[0], "theta3_2": b.theta3_deg[1], "theta3_3": b.theta3_deg[2],
-                         "residual": b.residual, "residual_10": b.residual_10, "residual_6": b.residual_6,
-                         "proper": b.proper, "F_gap": b.F_gap, "admissible": b.admissible, "reason": b.reason})
-    columns = ["theta3_1", "theta3_2", "theta3_3", "residual", "residual_10", "residual_6", "proper", "F_gap",
-               "admissible", "reason"]
-    return pd.DataFrame(rows, columns=columns)

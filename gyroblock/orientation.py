@@ -20,7 +20,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ._validate import finite_array, finite_scalar
+from .validation import finite_array, finite_scalar
 from .errors import InvalidParameterError, ShapeError
 
 __all__ = [

@@ -1,8 +1,13 @@
-"""Numbers printed in the paper, transcribed (see shared/paper/aleshkin-gyro-orientation.md).
+"""Numbers printed in the paper, transcribed.
 
-These are *data to compare against*, never used as results. The paper's printed A_ij follow the
-paper-printed convention (reproduction-notes.md item 2); its printed orientations of gyro 3 are
-reported by :mod:`gyroblock.paper_route` as they evaluate, not as they are claimed.
+V. V. Aleshkin, "Optimization of the orientation of rate gyroscopes in a block with algorithmic
+compensation of their errors" (Saratov State Technical University; Russian original).
+
+These are *data to compare against*, never used as results, with one exception: the paper's
+experiment (its Section 3 step of 0.10472 rad/s on each axis, :data:`STEP_RAD_S`) is the default
+input of the simulations. The printed A_ij follow the paper-printed convention
+(:mod:`gyroblock.conventions`); the printed orientations of gyro 3 are reported by
+:mod:`gyroblock.paper_method` and :mod:`gyroblock.reports.audit` as they evaluate, not as claimed.
 """
 
 from __future__ import annotations
@@ -40,8 +45,10 @@ BEST_THETA3_DEG = np.array([43.234, 57.565, 35.823])
 #: printed band of theta^2_1 where (10)-(12) have solutions, degrees (180 excluded)
 PRINTED_BAND_DEG = (140.0, 220.0)
 
+#: Sec. 3: the step of the angular velocity on each body axis, rad/s (6 deg/s)
+STEP_RAD_S = 0.10472
+
 #: Sec. 3 claims
-STEP_RATE = 0.10472  # rad/s on each axis
 SETTLED_AFTER_S = 1.31e-2
 SPEEDUP_CLAIM = 4.0
 STATIC_ERROR_PCT_CLAIM = 1e-7

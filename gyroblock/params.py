@@ -6,13 +6,13 @@ H = 1, A = B = 1e-3 s, c = 0.144, kappa = 10 (so that h = H/A = 1000 1/s and tau
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 from collections.abc import Sequence
 
 import numpy as np
 
-from ._validate import finite_array, finite_scalar, positive_scalar
+from .validation import finite_array, finite_scalar, positive_scalar
 from .errors import InvalidParameterError, ShapeError
 
 __all__ = ["GyroParams", "Weights", "PAPER_GYRO", "as_weights", "as_gyro_triple"]
@@ -94,8 +94,7 @@ class GyroParams:
         return len(self.reg_den) - 1
 
     def replace(self, **changes: Any) -> GyroParams:
-        from dataclasses import replace
-
+        """A copy with some parameters changed (validated again)."""
         return replace(self, **changes)
 
 

@@ -154,12 +154,12 @@ def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, mo
     rc, out, err = run_cli(capsys, "run", "--out", str(out_dir), "--small", "--no-progress",
                            "--only", NB01, "99_not_written")
     # notebook 04 was not run: run wrote the export tables itself, with 04's small parameters
-    from gyroblock import tables as tb
+    from gyroblock.reports import schema as sc, table_io as tio
 
-    for stem in tb.TABLE_STEMS.values():
-        for fmt in tb.FORMATS:
+    for stem in sc.TABLE_STEMS.values():
+        for fmt in tio.FORMATS:
             assert (out_dir / "tables" / f"{stem}.{fmt}").is_file()
-    orient = tb.read_json_table(out_dir / "tables" / "orientation_table.json")
+    orient = tio.read_json_table(out_dir / "tables" / "orientation_table.json")
     assert orient.attrs["metadata"]["parameters"]["theta21_deg"]["step"] == nbs.NOTEBOOKS["04_tables"].small["theta21_step"]
     assert "export tables (small parameters" in out
     assert rc == 0, err
@@ -211,13 +211,13 @@ def test_design_text_and_free_sets(capsys):
 
 @pytest.mark.parametrize("suffix", ["csv", "json"])
 def test_sweep_writes_a_table_that_reads_back(capsys, tmp_path, suffix):
-    from gyroblock import tables as tb
+    from gyroblock.reports import table_io as tio
 
     target = tmp_path / "sub" / f"rows.{suffix}"
     rc, out, _err = run_cli(capsys, "sweep", "--start", "30", "--stop", "60", "--step", "10", "--out", str(target),
                            "--no-progress")
     assert rc == 0 and "3 points" in out and str(target) in out
-    back = tb.read_table(target)
+    back = tio.read_table(target)
     ref = gb.sweep([30.0, 40.0, 50.0], progress=False)
     assert list(back.theta21_deg) == [30.0, 40.0, 50.0]
     np.testing.assert_allclose(back.J, ref.J, rtol=1e-10)
@@ -239,7 +239,8 @@ def test_simulate(capsys):
     rc, out, err = run_cli(capsys, "simulate", "40", "--n-points", "1001", "--rtol", "1e-9", "--atol", "1e-11", "--json")
     assert rc == 0 and err == ""
     d = json.loads(out)
-    from gyroblock.simulate import paper_route_design, simulate_step
+    from gyroblock.paper_method import closed_form_design as paper_route_design
+    from gyroblock.simulation import simulate_step
 
     th = gb.design(40.0).theta3_deg
     s = simulate_step(40.0, th, n_points=1001, rtol=1e-9, atol=1e-11)
@@ -256,28 +257,28 @@ def test_simulate(capsys):
 
 
 def test_tables_command(capsys, tmp_path):
-    from gyroblock import tables as tb
+    from gyroblock.reports import schema as sc, table_io as tio
 
     out_dir = tmp_path / "t"
     rc, out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "90", "--formats", "csv", "json",
                            "--designs", "printed_N3_140", "band_edge_upper", "--no-progress")
     assert rc == 0, err
     assert sorted(p.name for p in out_dir.iterdir()) == sorted(
-        f"{s}.{f}" for s in tb.TABLE_STEMS.values() for f in ("csv", "json"))
-    orient = tb.read_csv_table(out_dir / "orientation_table.csv")
+        f"{s}.{f}" for s in sc.TABLE_STEMS.values() for f in ("csv", "json"))
+    orient = tio.read_csv_table(out_dir / "orientation_table.csv")
     assert list(orient.theta21_deg) == [0.0, 90.0, 180.0, 270.0]
-    named = tb.read_json_table(out_dir / "named_designs.json")
+    named = tio.read_json_table(out_dir / "named_designs.json")
     assert list(named.name) == ["printed_N3_140", "band_edge_upper"]
     assert "orientation table: 4 rows" in out and str(out_dir) in out
 
 
 def test_tables_interrupted_by_a_serialization_error_leaves_no_file(capsys, tmp_path, monkeypatch):
-    from gyroblock import tables as tb
+    from gyroblock.reports import table_io as tio
 
     def broken(*args, **kwargs):
         raise ValueError("cannot serialize this table")
 
-    monkeypatch.setattr(tb, "to_json_text", broken)
+    monkeypatch.setattr(tio, "to_json_text", broken)
     out_dir = tmp_path / "t"
     rc, _out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "180", "--only", "orientation",
                            "--no-simulation", "--no-progress")

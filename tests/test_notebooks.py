@@ -14,7 +14,9 @@ import pytest
 
 import gyroblock as gb
 from gyroblock import notebooks as nbs
-from gyroblock.paper_route import CONVENTIONS
+from gyroblock import paper_method as pm
+from gyroblock.conventions import CONVENTIONS
+from gyroblock.reports import table_io as tio
 
 REPO = Path(__file__).resolve().parent.parent
 NB_DIR = REPO / "notebooks"
@@ -119,7 +121,7 @@ def test_run_notebook_rejects_bad_arguments(tmp_path):
 
 def test_band_scan_matches_paper_route():
     grid = [0.0, 140.0, 180.0, 230.0]
-    df = nbs.band_scan(grid, "paper-printed")
+    df = pm.band_scan(grid, "paper-printed")
     assert list(df.theta21_deg) == grid
     assert list(df.controllable) == [False, True, False, True]
     assert list(df.realizable) == [False, True, False, False]
@@ -129,9 +131,9 @@ def test_band_scan_matches_paper_route():
     assert row.max_re_eig == pytest.approx(np.max(r.eigenvalues.real), abs=0)
     assert np.isnan(df.J_lqr[0]) and np.isnan(df.J_lqr[2])
     with pytest.raises(gb.InvalidParameterError, match="convention"):
-        nbs.band_scan(grid, "printed")
+        pm.band_scan(grid, "printed")
     with pytest.raises(gb.InvalidParameterError, match="theta21_deg"):
-        nbs.band_scan([140.0, np.nan])
+        pm.band_scan([140.0, np.nan])
 
 
 def _scan(th, ok, ctrl=None):
@@ -146,18 +148,18 @@ def test_realizable_intervals():
     ok = [False, True, False, False, True, True, False, False, False, False, True, True]
     ctrl = [False] + [True] * 5 + [False] + [True] * 5
     # 0 deg is not controllable but lies inside the run 300..30: joined across 0
-    assert nbs.realizable_intervals(_scan(th, ok, ctrl)) == [(300.0, 30.0), (120.0, 150.0)]
+    assert pm.realizable_intervals(_scan(th, ok, ctrl)) == [(300.0, 30.0), (120.0, 150.0)]
     # a grid that does not cover the circle is not joined
     half = _scan([0.0, 10.0, 20.0, 30.0], [True, False, False, True])
-    assert nbs.realizable_intervals(half) == [(0.0, 0.0), (30.0, 30.0)]
+    assert pm.realizable_intervals(half) == [(0.0, 0.0), (30.0, 30.0)]
     # non-controllable points are never reported as edges; a run of them alone is no band
-    assert nbs.realizable_intervals(_scan([170.0, 180.0, 190.0], [True, False, True], [True, False, True])) == [(170.0, 190.0)]
-    assert nbs.realizable_intervals(_scan([180.0], [False], [False])) == []
+    assert pm.realizable_intervals(_scan([170.0, 180.0, 190.0], [True, False, True], [True, False, True])) == [(170.0, 190.0)]
+    assert pm.realizable_intervals(_scan([180.0], [False], [False])) == []
 
 
 def test_branch_table():
     r = gb.paper_route(140.0, "paper-printed")
-    t = nbs.branch_table(r)
+    t = pm.branch_table(r)
     assert len(t) == len(r.branches)
     assert int(t.admissible.sum()) == len(r.admissible_branches)
     adm = t[t.admissible]
@@ -221,7 +223,7 @@ def test_notebook_01_records_what_gyroblock_computes(executed):
     assert s["printed_cases_unstable"] == 4
     grid = np.arange(0.0, 360.0, small["band_step_deg"])
     for c in CONVENTIONS:
-        want = nbs.realizable_intervals(nbs.band_scan(grid, c, small["weights"]))
+        want = pm.realizable_intervals(pm.band_scan(grid, c, small["weights"]))
         assert [tuple(b) for b in s["realizable_bands_deg"][c]] == want
     assert (out / "figures" / "01_band_scan.png").stat().st_size > 10_000
     # tables: the band scan as band_scan computes it, the branches as branch_table lists them
@@ -229,7 +231,7 @@ def test_notebook_01_records_what_gyroblock_computes(executed):
 
     scan = pd.read_csv(out / "tables" / "01_band_scan.csv")
     for c in CONVENTIONS:
-        want = nbs.band_scan(grid, c, small["weights"])
+        want = pm.band_scan(grid, c, small["weights"])
         got = scan[scan.convention == c].drop(columns="convention").reset_index(drop=True)
         pd.testing.assert_frame_equal(got, want, check_dtype=False, rtol=1e-12)
     branches = pd.read_csv(out / "tables" / "01_branches.csv", keep_default_na=False, na_values=[""])
@@ -299,7 +301,7 @@ def test_registry_has_the_documented_parameter_sets():
     assert nbs.NOTEBOOKS["06_robustness"].full == {
         "runs": 200, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0}
     assert nbs.NOTEBOOKS["06_robustness"].small == {"runs": 6, "rate_hz": 2000.0}
-    from gyroblock.tables import NAMED_DESIGNS
+    from gyroblock.reports.tables import NAMED_DESIGNS
 
     for size in nbs.SIZES:
         d = nbs.NOTEBOOKS[NB04].parameters(size).get("designs", "all")
@@ -312,17 +314,17 @@ def test_registry_has_the_documented_parameter_sets():
 def test_notebook_04_writes_the_export_tables(executed):
     import pandas as pd
 
-    from gyroblock import tables as tb
+    from gyroblock.reports import schema as sc, tables as tb
 
     _path, out = executed(NB04)
     small = nbs.NOTEBOOKS[NB04].parameters("small")
-    for stem in tb.TABLE_STEMS.values():
-        for fmt in tb.FORMATS:
+    for stem in sc.TABLE_STEMS.values():
+        for fmt in tio.FORMATS:
             assert (out / "tables" / f"{stem}.{fmt}").stat().st_size > 100
     assert (out / "figures" / "04_orientation_overshoot.png").stat().st_size > 10_000
     s = json.loads((out / "tables" / "04_tables_summary.json").read_text())
     assert s["roundtrip"] == {f"{t}.{f}": True for t in ("orientation", "designs") for f in ("json", "csv")}
-    orient = tb.read_json_table(out / "tables" / "orientation_table.json")
+    orient = tio.read_json_table(out / "tables" / "orientation_table.json")
     grid = tb.theta21_grid(0.0, 360.0, small["theta21_step"])
     assert list(orient.theta21_deg) == list(grid) and s["rows"] == len(grid)
     assert s["rows_with_design"] == int(orient.success.sum())
@@ -330,7 +332,7 @@ def test_notebook_04_writes_the_export_tables(executed):
     ref = gb.sweep(grid, progress=False)
     pd.testing.assert_series_equal(orient.success, ref.success, check_names=False)
     np.testing.assert_allclose(orient.J, ref.J, rtol=1e-9)
-    named = tb.read_csv_table(out / "tables" / "named_designs.csv")
+    named = tio.read_csv_table(out / "tables" / "named_designs.csv")
     assert list(named.name) == small["designs"]
     assert s["designs"]["paper_printed_140"]["J"] == pytest.approx(gb.design(140.0, weights=(0, 1, 1),
                                                                             gyro1_deg=(180, 0, 0)).J, rel=1e-9)
@@ -342,8 +344,7 @@ def test_notebook_04_writes_the_export_tables(executed):
 
 @pytest.mark.notebook
 def test_notebook_05_records_the_audit(executed):
-    from gyroblock import tables as tb
-    from gyroblock.audit import audit, status_counts
+    from gyroblock.reports.audit import audit, status_counts
 
     _path, out = executed(NB05)
     small = nbs.NOTEBOOKS[NB05].parameters("small")
@@ -352,12 +353,12 @@ def test_notebook_05_records_the_audit(executed):
     assert s["counts"] == status_counts(ref.table)
     assert s["status"] == {f"{r.section} | {r.quantity}": r.status for r in ref.table.itertuples()}
     assert s["relabelling"]["distance"] < 1e-4
-    back = tb.read_json_table(out / "tables" / "05_audit.json")
+    back = tio.read_json_table(out / "tables" / "05_audit.json")
     assert list(back.status) == list(ref.table.status)
     np.testing.assert_allclose(back.paper_printed, ref.table.paper_printed, rtol=1e-9)
     for f in ("05_fig3_physical", "05_fig3_paper_printed"):
         assert (out / "figures" / f"{f}.png").stat().st_size > 10_000
-    for fmt in tb.FORMATS:
+    for fmt in tio.FORMATS:
         assert (out / "tables" / f"05_audit.{fmt}").is_file()
 
 
@@ -381,7 +382,8 @@ def test_notebook_02_records_the_design(executed):
 
 @pytest.mark.notebook
 def test_notebook_03_records_the_simulation(executed):
-    from gyroblock.simulate import paper_route_design, simulate_step
+    from gyroblock.paper_method import closed_form_design as paper_route_design
+    from gyroblock.simulation import simulate_step
 
     _, out = executed("03_simulation")
     small = nbs.NOTEBOOKS["03_simulation"].parameters("small")

@@ -7,22 +7,24 @@ same starts, rejecting unstable points with a large penalty. Both are timed in t
 
 from __future__ import annotations
 
-import importlib
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import minimize
 
+from ..direct_design import SOLVER_KIND, SWEEP_BLOCK, DesignProblem, design, sweep
+from ..direct_design.solve import run
+from ..direct_design.starts import grid_starts
+from ..errors import GyroblockError
 from ..model import linearized_F
-
-dm = importlib.import_module("gyroblock.design")
 
 
 def _scipy_J(th3_deg: np.ndarray, t21: float) -> float:
     try:
         F = linearized_F(t21, th3_deg)
-    except Exception:  # singular M
+    except GyroblockError:  # singular M
         return 1e12
     if np.max(np.linalg.eigvals(F).real) >= 0:
         return 1e12
@@ -42,16 +44,16 @@ def _scipy_point(t21: float, starts: list[np.ndarray]) -> float:
 def main(points: np.ndarray | None = None) -> float:
     points = np.arange(5.0, 360.0, 10.0) if points is None else points
     w = (1.0, 1.0, 1.0)
-    dm.design(40.0)  # build the solver once, outside the timings
-    print(f"NLP functions: {dm.SOLVER_KIND[('theta3', False)]}")
+    design(40.0)  # build the solver once, outside the timings
+    print(f"NLP functions: {SOLVER_KIND[('theta3', False)]}")
     t_nlp, t_sp, J_nlp, J_sp = [], [], [], []
     for t in points:
-        prob = dm._Problem(np.zeros(3), np.array([t, 0.0, 90.0]), "theta3", w, np.eye(3), 0.0, 0.0)
-        starts, _ = dm._grid_starts(prob, 4, 15.0)
+        prob = DesignProblem(np.zeros(3), np.array([t, 0.0, 90.0]), "theta3", w, np.eye(3))
+        starts, _ = grid_starts(prob, 4, 15.0)
         if not starts:
             continue
         t0 = time.perf_counter()
-        res, _ = dm._run(prob, starts, float("nan"))
+        res, _ = run(prob, starts, float("nan"))
         t_nlp.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         J_sp.append(_scipy_point(float(t), starts))
@@ -67,18 +69,16 @@ def main(points: np.ndarray | None = None) -> float:
     print(f"lower J found: ipopt at {nlp_better} points, scipy at {sp_better}, equal at {len(t_nlp) - nlp_better - sp_better}")
     # warm-started continuation and the full 1 deg sweep
     t0 = time.perf_counter()
-    tab = dm.sweep(np.arange(0.0, 360.0, 1.0), progress=False)
+    tab = sweep(np.arange(0.0, 360.0, 1.0), progress=False)
     t_sweep = time.perf_counter() - t0
     # warm-started points: not the first of a continuation block (those start from the grid)
-    not_first = np.arange(len(tab)) % dm.SWEEP_BLOCK != 0
+    not_first = np.arange(len(tab)) % SWEEP_BLOCK != 0
     warm = tab[tab.success & not_first]
     print(f"warm-started sweep point (IPOPT time): median {1e3 * warm.solve_time_s.median():.2f} ms over {len(warm)} points")
     print(f"full 1 deg sweep, serial: {t_sweep:.2f} s for 360 points, {int(tab.success.sum())} succeeded")
-    from concurrent.futures import ProcessPoolExecutor
-
     t0 = time.perf_counter()
     with ProcessPoolExecutor(2) as ex:
-        tab2 = dm.sweep(np.arange(0.0, 360.0, 1.0), progress=False, executor=ex)
+        tab2 = sweep(np.arange(0.0, 360.0, 1.0), progress=False, executor=ex)
     t_par = time.perf_counter() - t0
     same = bool((tab2.J.fillna(-1) == tab.J.fillna(-1)).all())
     print(f"full 1 deg sweep, 2 processes (pool start-up included): {t_par:.2f} s, rows identical to serial: {same}")

@@ -12,22 +12,21 @@ from __future__ import annotations
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
+
+from ..direct_design import design
+from ..robustness import monte_carlo
+
 RUNS = 240
 
 
 def _kw() -> dict:
-    from ..design import design
-
     d = design(40.0)
     return dict(theta21_deg=40.0, theta3_deg=d.theta3_deg, misalignment_arcmin=2.0, param_spread=0.01,
                 noise={"beta_rad": 1e-6, "Q": 1e-6}, rate_hz=2000.0, seed=0)
 
 
 def main() -> dict:
-    import numpy as np
-
-    from ..robust import monte_carlo
-
     kw = _kw()
     monte_carlo(runs=2, **kw)  # build the CasADi functions in this process
     t = time.perf_counter()

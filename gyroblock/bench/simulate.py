@@ -19,6 +19,11 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..orientation import BlockOrientation
+from ..paper_data import STEP_RAD_S as PAPER_STEP_RAD_S
+from ..paper_method import closed_form_design
+from ..simulation import simulate
+
 THETA21_DEG = 40.0
 T_END = 0.1
 N_POINTS = 4001
@@ -77,11 +82,8 @@ def _err(x: np.ndarray, ref: np.ndarray) -> float:
 
 def run(verbose: bool = True) -> dict[str, Any]:
     """Run the benchmark; returns the numbers (and prints them when ``verbose``)."""
-    from ..orientation import BlockOrientation
-    from ..simulate import PAPER_STEP_RAD_S, paper_route_design, simulate
-
     say = print if verbose else (lambda *a, **k: None)
-    o = BlockOrientation.paper(THETA21_DEG, paper_route_design(THETA21_DEG).theta3_deg)
+    o = BlockOrientation.paper(THETA21_DEG, closed_form_design(THETA21_DEG).theta3_deg)
     w = np.full(3, PAPER_STEP_RAD_S)
     blk = NumpyBlock(o.angles_deg)
     s0 = np.concatenate([np.zeros(3), -o.output_axes @ w, np.zeros(3)])

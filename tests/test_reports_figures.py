@@ -12,15 +12,14 @@ import pandas as pd
 import pytest
 
 import gyroblock as gb
-from gyroblock import plots
-from tests.conftest import module
-
-sim = module("simulate")
+from gyroblock import simulation as sim
+from gyroblock.paper_method import closed_form_design
+from gyroblock.reports import figures as plots
 
 
 @pytest.fixture(scope="module")
 def step():
-    return sim.simulate_step(40.0, design=sim.paper_route_design)
+    return sim.simulate_step(40.0, design=closed_form_design)
 
 
 @pytest.fixture(autouse=True)
@@ -30,7 +29,7 @@ def _close():
 
 
 def test_fig2_draws_the_sweep(tmp_path):
-    df = sim.overshoot_sweep([10.0, 20.0, 30.0, 40.0, 120.0], design=sim.paper_route_design, n_points=1001)
+    df = sim.overshoot_sweep([10.0, 20.0, 30.0, 40.0, 120.0], design=closed_form_design, n_points=1001)
     fig = plots.plot_fig2(df)
     ax = fig.axes[0]
     assert "deg" in ax.get_xlabel() and "%" in ax.get_ylabel()

@@ -8,9 +8,9 @@ from scipy.optimize import least_squares
 
 import gyroblock as gb
 from gyroblock import paper_data
-from tests.conftest import module
-
-pr = module("paper_route")
+from gyroblock import conventions
+from gyroblock import paper_method as pr
+from gyroblock.matrix_equations import sylvester_criterion
 
 PRINTED = paper_data.EXAMPLE_A
 
@@ -60,7 +60,7 @@ def test_public_api_shape():
         assert isinstance(b.residual, float) and isinstance(b.admissible, bool)
 
 
-@pytest.mark.parametrize("convention", pr.CONVENTIONS)
+@pytest.mark.parametrize("convention", conventions.CONVENTIONS)
 @pytest.mark.parametrize("t21", [10.0, 40.0, 95.0, 140.0, 175.0, 200.0, 250.0, 330.0])
 def test_riccati_ode_agrees_with_are(convention, t21):
     r = pr.paper_route(t21, convention, integrate=True)
@@ -73,7 +73,7 @@ def test_riccati_ode_agrees_with_are(convention, t21):
     assert np.all(r.eigenvalues.real < 0)
 
 
-@pytest.mark.parametrize("convention", pr.CONVENTIONS)
+@pytest.mark.parametrize("convention", conventions.CONVENTIONS)
 @pytest.mark.parametrize("t21", [1.0, 40.0, 140.0, 179.0, 260.0])
 def test_are_agrees_with_scipy(convention, t21):
     import scipy.linalg as sla
@@ -86,9 +86,9 @@ def test_are_agrees_with_scipy(convention, t21):
 
 
 def test_sylvester_criterion():
-    assert pr.sylvester(np.diag([1.0, 2.0, 3.0]))
-    assert not pr.sylvester(np.diag([1.0, -2.0, 3.0]))
-    assert not pr.sylvester(np.array([[1.0, 2.0, 0], [2.0, 1.0, 0], [0, 0, 1.0]]))  # A11 > 0, minor 2 < 0
+    assert sylvester_criterion(np.diag([1.0, 2.0, 3.0]))
+    assert not sylvester_criterion(np.diag([1.0, -2.0, 3.0]))
+    assert not sylvester_criterion(np.array([[1.0, 2.0, 0], [2.0, 1.0, 0], [0, 0, 1.0]]))  # A11 > 0, minor 2 < 0
 
 
 BRANCH_CASES = [("paper-printed", t) for t in (140.0, 160.0, 200.0, 220.0)] + [("physical", t) for t in (10.0, 40.0, 320.0)]
@@ -102,11 +102,11 @@ def test_admissible_branches_solve_10_and_6_and_realize_the_lqr_loop(convention,
         assert b.residual < 1e-10 and b.proper
         assert gb.is_proper_rotation(b.N3, tol=1e-10)
         np.testing.assert_allclose(gb.dcm(b.theta3_deg), b.N3, atol=1e-10)
-        o = pr._base_orientation(t21, convention).with_gyro3(b.theta3_deg)
+        o = conventions.base_orientation(t21, convention).with_gyro3(b.theta3_deg)
         F = gb.linearized_F(orientation=o)
         np.testing.assert_allclose(F, r.F_lqr, atol=1e-8)
         # J of the realized orientation equals the LQR bound
-        _, w = pr.convention_setup(convention, (1, 1, 1))
+        _, w = conventions.convention_setup(convention, (1, 1, 1))
         assert np.trace(gb.cost_matrix(F, w)) == pytest.approx(r.J_lqr, rel=1e-8)
 
 
@@ -131,7 +131,7 @@ def _numerical_solutions(r, base, starts=400, seed=7):
 @pytest.mark.parametrize("convention, t21", [("paper-printed", 140.0), ("physical", 40.0), ("physical", 100.0)])
 def test_branches_match_an_independent_numerical_solve(convention, t21):
     r = pr.paper_route(t21, convention)
-    numeric = _numerical_solutions(r, pr._base_orientation(t21, convention))
+    numeric = _numerical_solutions(r, conventions.base_orientation(t21, convention))
     proper = [b for b in r.branches if b.proper and b.residual < 1e-10]
     # every numerical root is a closed-form branch, and every proper branch is found numerically
     for N in numeric:
@@ -150,7 +150,7 @@ def test_realizable_bands():
     assert physical == {10.0: True, 40.0: True, 60.0: False, 140.0: False, 200.0: False, 320.0: True, 350.0: True}
 
 
-@pytest.mark.parametrize("convention", pr.CONVENTIONS)
+@pytest.mark.parametrize("convention", conventions.CONVENTIONS)
 def test_printed_orientations_are_unstable_as_printed(convention):
     """reproduction-notes item 4, pinned: the printed gyro-3 orientations, taken literally."""
     c140 = pr.evaluate_orientation(140.0, N3=paper_data.EXAMPLE_N3, convention=convention)

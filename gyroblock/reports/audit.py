@@ -22,8 +22,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from . import paper_data as pdat
-from .errors import InvalidParameterError
+from .. import paper_data as pdat
+from ..conventions import CONVENTIONS, convention_setup
+from ..direct_design import design
+from ..errors import InvalidParameterError
+from ..model import controllability_rank, reduced_system
+from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, dcm, euler_from_dcm
+from ..paper_method import evaluate_orientation, paper_route, realizable_bands
+from ..params import PAPER_GYRO
+from ..simulation import Simulation, last_exit_time, simulate_step
+from ..validation import positive_scalar
 
 __all__ = [
     "AUDIT_COLUMNS",
@@ -32,6 +40,7 @@ __all__ = [
     "Check",
     "Relabelling",
     "audit",
+    "claims_table",
     "best_relabelling",
     "status_counts",
 ]
@@ -142,8 +151,6 @@ def best_relabelling(N3_printed: Any, theta21_deg: float, convention: str) -> Re
     Tries the 24 signed permutations with det = +1 against every admissible branch of
     :func:`gyroblock.paper_route` at ``theta21_deg`` in ``convention``.
     """
-    from .paper_route import paper_route
-
     N = np.asarray(N3_printed, float)
     branches = paper_route(theta21_deg, convention).admissible_branches
     best = Relabelling((0, 1, 2), (1, 1, 1), math.inf, N.copy(), np.full(3, np.nan))
@@ -161,8 +168,6 @@ def best_relabelling(N3_printed: Any, theta21_deg: float, convention: str) -> Re
 
 def _nearest_branch(N: np.ndarray, theta21_deg: float, convention: str) -> tuple[np.ndarray, np.ndarray, float]:
     """(N3, theta3) of the admissible branch nearest N (max-abs), and the distance; NaN if none."""
-    from .paper_route import paper_route
-
     branches = paper_route(theta21_deg, convention).admissible_branches
     if not branches:
         return np.full((3, 3), np.nan), np.full(3, np.nan), math.nan
@@ -177,10 +182,6 @@ def _angle_dist(a: np.ndarray, b: np.ndarray) -> float:
 
 def _nearest_theta3(printed: np.ndarray, theta21_deg: float, convention: str) -> tuple[np.ndarray, str]:
     """The J-optimal theta^3 nearest the printed one: an admissible branch, else the NLP design."""
-    from .design import design
-    from .orientation import PAPER_PRINTED_GYRO1_DEG
-    from .paper_route import paper_route
-
     branches = paper_route(theta21_deg, convention).admissible_branches
     if branches:
         th = [np.asarray(b.theta3_deg, float) for b in branches]
@@ -272,27 +273,18 @@ def audit(
         40 deg: the paper's best point 220 deg moved by 180 deg, reproduction-notes item 3). The
         paper-printed design is simulated at the printed 220 deg.
     t_end, n_points, rtol, atol :
-        Of the two step responses (:func:`gyroblock.simulate.simulate_step`).
+        Of the two step responses (:func:`gyroblock.simulate_step`).
 
     Returns
     -------
     Audit
     """
-    from ._validate import positive_scalar
-    from .design import design
-    from .model import controllability_rank, reduced_system
-    from .orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, euler_from_dcm
-    from .paper_route import CONVENTIONS, convention_setup, evaluate_orientation, paper_route
-    from .params import PAPER_GYRO
-    from .simulate import PAPER_STEP_RAD_S, last_exit_time, simulate_step
-    from .tables import band_edges
-
     step = positive_scalar(band_step_deg, "band_step_deg")
     R = _Rows()
     t_ex = pdat.EXAMPLE_THETA21_DEG
     t_best = pdat.BEST_THETA21_DEG
     routes = {c: paper_route(t_ex, c) for c in CONVENTIONS}
-    bands = {c: band_edges(c, step) for c in CONVENTIONS}
+    bands = {c: realizable_bands(c, step) for c in CONVENTIONS}
     limits = {c: _band_limits(bands[c]) for c in CONVENTIONS}
 
     # ---- A_ij at 140 deg
@@ -358,7 +350,7 @@ def audit(
     bt = pdat.BEST_THETA3_DEG
     opt = {c: _nearest_theta3(bt, t_best, c) for c in CONVENTIONS}
     chk220 = {c: evaluate_orientation(t_best, theta3_deg=bt, convention=c) for c in CONVENTIONS}
-    rel220 = best_relabelling(_dcm(bt), t_best, "paper-printed")
+    rel220 = best_relabelling(dcm(bt), t_best, "paper-printed")
     for k in range(3):
         R.add(sec, f"theta3_{k + 1} (deg)", bt[k], opt["physical"][0][k], opt["paper-printed"][0][k],
               Check("angle", TOL_ANGLE_DEG),
@@ -433,11 +425,11 @@ def audit(
     g = sims["physical"].params[0]
     for label, printed, value in (("H", 1.0, g.H), ("A (s)", 0.1e-2, g.A), ("B (s)", 0.1e-2, g.B),
                                   ("c", 0.144, g.c), ("kappa", 10.0, g.kappa),
-                                  ("step of w on each axis (rad/s)", pdat.STEP_RATE,
+                                  ("step of w on each axis (rad/s)", pdat.STEP_RAD_S,
                                    float(np.max(sims["physical"].omega[-1])))):
         R.add(sec, label, printed, value, value, Check("rel", TOL_EXACT_REL),
               "the project's simulation uses the paper's gyro (gyroblock.params.PAPER_GYRO: Q = kappa beta, other "
-              f"feedback coefficients zero) and step (gyroblock.simulate.PAPER_STEP_RAD_S = {PAPER_STEP_RAD_S})")
+              f"feedback coefficients zero) and step (gyroblock.paper_data.STEP_RAD_S = {pdat.STEP_RAD_S})")
 
     table = pd.DataFrame(R.rows, columns=AUDIT_COLUMNS)
     params = {"band_step_deg": step, "physical_theta21_deg": float(physical_theta21_deg), "t_end": float(t_end),
@@ -446,7 +438,59 @@ def audit(
     return Audit(table=table, simulations=sims, designs=designs, relabelling=rl, bands=bands, parameters=params)
 
 
-def _dcm(theta_deg: Any) -> np.ndarray:
-    from .orientation import dcm
+def claims_table(sim: Simulation, gyro: int = 0) -> Any:
+    """The paper's Sec. 3 claims beside what ``sim`` (a step response) gives, with the reasons.
 
-    return dcm(theta_deg)
+    Parameters
+    ----------
+    sim : Simulation
+        A step response (e.g. :func:`simulate_step`).
+    gyro : int
+        Index (0-based) of the gyro whose classic reading is compared (the paper shows one gyro).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``claim, paper, project, reason``.
+    """
+    if not sim.profile.is_step:
+        raise InvalidParameterError("claims_table needs a step response (sim.profile.is_step), got another profile")
+    if gyro not in (0, 1, 2):
+        raise InvalidParameterError(f"gyro must be 0, 1 or 2, got {gyro!r}")
+    t = sim.t
+    w = sim.omega[-1]
+    rel = np.abs(sim.x - sim.omega) / np.abs(w)[None, :]
+    k = int(np.searchsorted(t, pdat.SETTLED_AFTER_S))
+    err_at_claim = float(np.max(rel[min(k, t.size - 1)])) * 100.0 if k < t.size else float("nan")
+    rate = float(-np.max(sim.eigenvalues.real))
+    g = sim.params[gyro]
+    # first-order decomposition of the classic error of gyro i at steady state:
+    # kappa beta = -H d2.w - B (d2.w)(d3.w), d2 = cos b n2 + sin b n3 -> (-Q/H - n2.w)/(n2.w) ~ b (n3.w)/(n2.w) + ...
+    n2 = sim.orientation.input_axes[gyro]
+    n3 = sim.orientation.spin_axes[gyro]
+    beta_ss = float(sim.beta[-1, gyro])
+    tilt_pct = (np.cos(beta_ss) - 1.0 + np.sin(beta_ss) * (n3 @ w) / (n2 @ w)) * 100.0
+    rows = [
+        ("x settles about 4 times faster than the gyros", f"{pdat.SPEEDUP_CLAIM:g}x",
+         f"{sim.settling_ratio:.2f}x (5 % band), {sim.settling_ratio_2pct:.2f}x (2 % band)",
+         "ratio of the slowest gyro's settling time to the slowest x_j's. x decays at the slowest eigenvalue "
+         f"of F times H/A ({rate:.0f} 1/s) while the gyro's own transient decays at c/(2A) = "
+         f"{g.c / (2 * g.A):.0f} 1/s; the paper does not say which band or which orientation it used (its printed "
+         "orientations are not usable as printed, notes item 4), and this design is the physical-convention J optimum."),
+        ("x practically exact after 1.31e-2 s", f"{pdat.SETTLED_AFTER_S:g} s",
+         f"max_j |x_j - w_j|/w_j at 1.31e-2 s = {err_at_claim:.3g} %; 2 % settling {np.nanmax(sim.settling_time_2pct_s):.4g} s",
+         "'practically exact' is not quantified in the paper; the error at 1.31e-2 s follows from the same decay rate."),
+        ("static error of x ~ 1e-7 %", f"{pdat.STATIC_ERROR_PCT_CLAIM:g} %",
+         f"max |static error| = {np.nanmax(np.abs(sim.static_error_pct)):.2g} % (rtol {sim.rtol:g}, atol {sim.atol:g})",
+         "with exact signals x = w solves (2), so the static error is the integration error only (the paper's "
+         "'only computational'): bounded by the tolerances, and at round-off for rtol <= 1e-8 because the error "
+         "dynamics (3) are contracting, so errors made during the transient decay. The paper's number reflects its "
+         "integrator, not the method."),
+        (f"classic reading error 3.3 % (gyro {gyro + 1})", f"{pdat.CLASSIC_ERROR_PCT_CLAIM:g} %",
+         f"{sim.classic_error_pct[gyro]:.3g} % (gyros: " + ", ".join(f"{v:.3g}" for v in sim.classic_error_pct) + " %)",
+         f"steady gimbal angle beta = {np.degrees(beta_ss):.3f} deg tilts the input axis towards the spin axis: "
+         f"predicted {tilt_pct:.3g} % from cos(beta) - 1 + sin(beta) (n3.w)/(n2.w); the B term adds "
+         f"~{(g.B / g.H) * (n3 @ w) * 100:.2g} %. The size depends on kappa (beta ~ H w / kappa), on w and on the gyro's "
+         "spin-axis component of w, which the paper does not state."),
+    ]
+    return pd.DataFrame(rows, columns=["claim", "paper", "project", "reason"])

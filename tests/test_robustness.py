@@ -1,6 +1,5 @@
 """Tests of gyroblock.robust: reproduction of the exact simulation, first-order theory, executors."""
 
-import importlib
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -11,18 +10,19 @@ import gyroblock as gb
 from gyroblock.errors import InvalidParameterError
 from gyroblock.orientation import BlockOrientation
 
-robust = importlib.import_module("gyroblock.robust")
-from gyroblock.robust import (  # noqa: E402
+from gyroblock import robustness as robust
+from gyroblock.estimation import SensorNoise, sampled_onboard
+from gyroblock.model import param_vector, theta_rad
+from gyroblock.robustness import (
     ARCMIN,
     PARAM_NAMES,
-    SensorNoise,
     monte_carlo,
     noise_amplification,
     pareto_front,
     robust_design,
-    sampled_onboard,
     static_error_sensitivity,
 )
+from gyroblock.robustness.sensitivity import steady_gyros
 
 T21 = 40.0
 
@@ -184,7 +184,7 @@ def test_quantization_of_a_constant_is_a_bias_not_noise(orient):
 
 def test_sampled_onboard_tracks_exact_constant_signals(orient):
     s = gb.simulate_step(T21, orient.theta3_deg)
-    zs = robust._steady_gyros(gb.model.theta_rad(orient), gb.model.param_vector(None)[0], np.full(3, 0.10472))
+    zs = steady_gyros(theta_rad(orient), param_vector(None)[0], np.full(3, 0.10472))
     b = np.tile(zs[[0, 2, 4]], (200, 1))  # 0.1 s: the transient from x = 0 decays as exp(-469 t)
     x, res = sampled_onboard(orient, None, 2000.0, b, 10.0 * b, x0=np.zeros(3), dbeta0=np.zeros(3))
     assert res < 1e-12

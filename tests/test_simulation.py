@@ -13,20 +13,20 @@ from scipy.optimize import brentq
 
 import gyroblock as gb
 from gyroblock import paper_data
-from tests.conftest import module
-
-sim = module("simulate")
+from gyroblock import simulation as sim
+from gyroblock.paper_method import closed_form_design
+from gyroblock.reports.audit import claims_table
 
 T21 = 40.0
 #: an admissible closed-form branch at theta21 = 40 deg, physical convention (the J optimum there)
 TH3 = (35.928, -5.747, 37.541)
-W0 = paper_data.STEP_RATE
+W0 = paper_data.STEP_RAD_S
 
 
 @pytest.fixture(scope="module")
 def orient():
     # the exact branch (not the rounded angles above) so that F is the LQR closed loop
-    return gb.BlockOrientation.paper(T21, sim.paper_route_design(T21, branch=2).theta3_deg)
+    return gb.BlockOrientation.paper(T21, closed_form_design(T21, branch=2).theta3_deg)
 
 
 @pytest.fixture(scope="module")
@@ -374,13 +374,13 @@ def test_result_is_frozen(step):
 
 
 def test_simulate_step_uses_the_design_when_theta3_is_not_given():
-    d = sim.paper_route_design(T21)
-    s1 = sim.simulate_step(T21, design=sim.paper_route_design)
+    d = closed_form_design(T21)
+    s1 = sim.simulate_step(T21, design=closed_form_design)
     s2 = sim.simulate_step(theta21_deg=T21, theta3_deg=d.theta3_deg)
     np.testing.assert_array_equal(s1.x, s2.x)
     np.testing.assert_allclose(s1.omega[-1], W0)
     with pytest.raises(gb.InvalidParameterError, match="no design"):
-        sim.simulate_step(120.0, design=sim.paper_route_design)
+        sim.simulate_step(120.0, design=closed_form_design)
 
 
 def test_all_closed_form_branches_share_F_and_nearly_the_overshoot():
@@ -394,14 +394,14 @@ def test_all_closed_form_branches_share_F_and_nearly_the_overshoot():
 
 
 def test_overshoot_sweep_with_given_design():
-    df = sim.overshoot_sweep([0.0, 20.0, 40.0, 120.0], design=sim.paper_route_design)
+    df = sim.overshoot_sweep([0.0, 20.0, 40.0, 120.0], design=closed_form_design)
     assert list(df["success"]) == [False, True, True, False]
     assert df.loc[[0, 3], "sigma_mean_pct"].isna().all()
     row = df.iloc[2]
-    s = sim.simulate_step(40.0, design=sim.paper_route_design, rtol=1e-8, atol=1e-11)
+    s = sim.simulate_step(40.0, design=closed_form_design, rtol=1e-8, atol=1e-11)
     for j in range(3):
         assert row[f"sigma_{j + 1}_pct"] == pytest.approx(s.overshoot_pct[j], rel=1e-12)
-        assert row[f"theta3_{j + 1}_deg"] == pytest.approx(sim.paper_route_design(40.0).theta3_deg[j], rel=1e-12)
+        assert row[f"theta3_{j + 1}_deg"] == pytest.approx(closed_form_design(40.0).theta3_deg[j], rel=1e-12)
     assert row["J"] == pytest.approx(gb.paper_route(40.0).J_lqr, rel=1e-12)
     # overshoot falls as theta21 moves away from the uncontrollable 0 deg (slow eigenvalue -> 0)
     assert df.loc[1, "sigma_mean_pct"] > df.loc[2, "sigma_mean_pct"]
@@ -426,17 +426,8 @@ def test_overshoot_sweep_accepts_any_design_callable():
     assert np.isfinite(df.loc[1, "sigma_1_pct"]) and df.loc[1, "t_end_s"] == 0.05
 
 
-def test_default_design_is_gyroblock_design_or_the_paper_route():
-    d = sim.default_design()
-    try:
-        gd = module("design")  # the submodule (gyroblock.design may be shadowed by the function)
-        assert d is gd.design
-    except ImportError:
-        assert d is sim.paper_route_design
-
-
 def test_auto_t_end_covers_the_slow_designs():
-    o = gb.BlockOrientation.paper(3.0, sim.paper_route_design(3.0).theta3_deg)
+    o = gb.BlockOrientation.paper(3.0, closed_form_design(3.0).theta3_deg)
     rate = -np.max(np.linalg.eigvals(gb.linearized_F_t(o)).real)
     assert sim.auto_t_end(o) == pytest.approx(12.0 / rate)
     s = sim.simulate(o, None, W0, sim.auto_t_end(o), rtol=1e-8, atol=1e-11)
@@ -444,7 +435,7 @@ def test_auto_t_end_covers_the_slow_designs():
 
 
 def test_claims_table(step):
-    tab = sim.claims_table(step)
+    tab = claims_table(step)
     assert list(tab.columns) == ["claim", "paper", "project", "reason"]
     assert len(tab) == 4
     assert "3.3" in tab.loc[3, "paper"] and f"{step.classic_error_pct[0]:.3g}" in tab.loc[3, "project"]

@@ -1,20 +1,18 @@
 """Tests of gyroblock._compile: compiled CasADi code computes what the symbolic Function does."""
 
-import importlib
-
 import casadi as ca
 import numpy as np
 import pytest
 
-from gyroblock._compile import compile_function
+from gyroblock.codegen import compile_function
+from gyroblock.simulation import integrators, profiles
 
-sm = importlib.import_module("gyroblock.simulate")
 
 
 def test_compiled_signal_map_equals_the_symbolic_one(tmp_path, monkeypatch):
     monkeypatch.setenv("GYROBLOCK_CACHE", str(tmp_path))
-    prof = sm.as_profile(0.10472)
-    f = sm._dae((0, 0, 0), prof.structure)["signals"].map("signals_map50", "serial", 50, [2], [])
+    prof = profiles.as_profile(0.10472)
+    f = integrators.block_dae((0, 0, 0), prof.structure)["signals"].map("signals_map50", "serial", 50, [2], [])
     c = compile_function(f)
     if c is None:
         pytest.skip("no C compiler")

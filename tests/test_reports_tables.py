@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 import gyroblock as gb
 from gyroblock import paper_data as pdat
-from gyroblock import tables as tb
+from gyroblock.reports import schema as sc, table_io as tio, tables as tb
 from gyroblock.orientation import BlockOrientation, dcm
 
 REPO = Path(__file__).resolve().parent.parent
@@ -41,16 +41,16 @@ def named():
 
 def test_every_column_is_documented_with_units_and_in_the_readme():
     readme = (REPO / "README.md").read_text()
-    for c in set(tb.ORIENTATION_COLUMNS) | set(tb.DESIGN_COLUMNS):
-        assert c in tb.COLUMNS and tb.COLUMNS[c].strip(), c
-    for c in tb.COLUMNS:
+    for c in set(sc.ORIENTATION_COLUMNS) | set(sc.DESIGN_COLUMNS):
+        assert c in sc.COLUMNS and sc.COLUMNS[c].strip(), c
+    for c in sc.COLUMNS:
         assert f"`{c}`" in readme, f"column {c} not documented in README.md"
-    assert len(tb.ORIENTATION_COLUMNS) == len(set(tb.ORIENTATION_COLUMNS))
-    assert len(tb.DESIGN_COLUMNS) == len(set(tb.DESIGN_COLUMNS))
-    for t, cols in tb.DISPLAY_COLUMNS.items():
-        assert set(cols) <= set(tb.ORIENTATION_COLUMNS if t == "orientation" else tb.DESIGN_COLUMNS)
-    s = tb.schema()
-    assert list(s.column) == list(tb.COLUMNS)
+    assert len(sc.ORIENTATION_COLUMNS) == len(set(sc.ORIENTATION_COLUMNS))
+    assert len(sc.DESIGN_COLUMNS) == len(set(sc.DESIGN_COLUMNS))
+    for t, cols in sc.DISPLAY_COLUMNS.items():
+        assert set(cols) <= set(sc.ORIENTATION_COLUMNS if t == "orientation" else sc.DESIGN_COLUMNS)
+    s = sc.schema()
+    assert list(s.column) == list(sc.COLUMNS)
 
 
 # --------------------------------------------------------------------------------------------
@@ -58,7 +58,7 @@ def test_every_column_is_documented_with_units_and_in_the_readme():
 
 
 def test_orientation_rows_are_the_package_results(orient):
-    assert list(orient.columns) == tb.ORIENTATION_COLUMNS
+    assert list(orient.columns) == sc.ORIENTATION_COLUMNS
     assert list(orient.theta21_deg) == GRID
     r = orient.set_index("theta21_deg")
     d = gb.design(47.0)
@@ -104,7 +104,7 @@ def test_orientation_without_simulation():
 
 
 def test_named_designs(named):
-    assert list(named.columns) == tb.DESIGN_COLUMNS
+    assert list(named.columns) == sc.DESIGN_COLUMNS
     r = named.set_index("name")
     # printed orientations: unstable as printed, reported honestly, simulation diverges
     for n in ("printed_N3_140", "printed_theta3_220"):
@@ -158,10 +158,10 @@ def test_joint_optimum_row():
 @pytest.mark.parametrize("which", ["orient", "named"])
 def test_csv_and_json_round_trip(tmp_path, request, which):
     df = request.getfixturevalue(which)
-    files = tb.write_table(df, tmp_path, "t", date=DATE)
-    assert set(files) == set(tb.FORMATS) and all(p.is_file() for p in files.values())
+    files = tio.write_table(df, tmp_path, "t", date=DATE)
+    assert set(files) == set(tio.FORMATS) and all(p.is_file() for p in files.values())
     for fmt in ("json", "csv"):
-        back = tb.read_table(files[fmt])
+        back = tio.read_table(files[fmt])
         pd.testing.assert_frame_equal(back, df)  # same numbers, NaN in the same places, complex eigenvalues
         for c in df.columns:
             if df[c].dtype == float:
@@ -170,8 +170,8 @@ def test_csv_and_json_round_trip(tmp_path, request, which):
 
 
 def test_json_is_strict_and_has_the_metadata(tmp_path, orient):
-    meta = tb.table_metadata(orient, "orientation", weights=(1, 1, 1), date=datetime(2026, 1, 2, 3, 4, 5, tzinfo=UTC))
-    text = tb.to_json_text(orient, meta)
+    meta = tio.table_metadata(orient, "orientation", weights=(1, 1, 1), date=datetime(2026, 1, 2, 3, 4, 5, tzinfo=UTC))
+    text = tio.to_json_text(orient, meta)
     data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
     m = data["metadata"]
     assert m["date"] == DATE and m["convention"] == "physical" and m["weights"] == [1.0, 1.0, 1.0]
@@ -179,7 +179,7 @@ def test_json_is_strict_and_has_the_metadata(tmp_path, orient):
     assert m["versions"]["gyroblock"] == gb.__version__
     assert m["parameters"]["theta21_deg"] == {"values": GRID}
     assert m["parameters"]["simulation"]["rtol"] == 1e-8
-    assert list(m["columns"]) == tb.ORIENTATION_COLUMNS and m["columns"]["J"]["description"] == tb.COLUMNS["J"]
+    assert list(m["columns"]) == sc.ORIENTATION_COLUMNS and m["columns"]["J"]["description"] == sc.COLUMNS["J"]
     rows = data["rows"]
     assert rows[0]["J"] is None and rows[0]["eigenvalues"] is None  # NaN -> null
     ev = rows[1]["eigenvalues"]
@@ -188,12 +188,12 @@ def test_json_is_strict_and_has_the_metadata(tmp_path, orient):
 
 
 def test_date_defaults_to_now_utc(orient):
-    m = tb.table_metadata(orient)
+    m = tio.table_metadata(orient)
     assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", m["date"])
 
 
 def test_latex_booktabs_and_escaping(named):
-    tex = tb.to_latex_text(named, tb.DISPLAY_COLUMNS["designs"], caption="named_designs")
+    tex = tio.to_latex_text(named, sc.DISPLAY_COLUMNS["designs"], caption="named_designs")
     for rule in (r"\toprule", r"\midrule", r"\bottomrule"):
         assert tex.count(rule) == 1
     assert r"printed\_N3\_140" in tex and r"named\_designs" in tex
@@ -201,12 +201,12 @@ def test_latex_booktabs_and_escaping(named):
     assert "_" not in body.replace(r"\_", "")  # every underscore in the cells escaped
     assert " & 140.000 & " in body  # degrees with three decimals
     assert body.count(r"\\") == len(named)
-    long = tb.to_latex_text(pd.concat([named] * 10), tb.DISPLAY_COLUMNS["designs"])
+    long = tio.to_latex_text(pd.concat([named] * 10), sc.DISPLAY_COLUMNS["designs"])
     assert r"\begin{longtable}" in long and r"\endhead" in long
 
 
 def test_markdown_pipe_table(orient):
-    md = tb.to_markdown_text(orient, tb.DISPLAY_COLUMNS["orientation"])
+    md = tio.to_markdown_text(orient, sc.DISPLAY_COLUMNS["orientation"])
     lines = md.strip().splitlines()
     assert len(lines) == len(orient) + 2 and all(line.startswith("|") and line.endswith("|") for line in lines)
     assert set(lines[1]) <= set("|-:")
@@ -215,17 +215,17 @@ def test_markdown_pipe_table(orient):
 
 @given(st.lists(st.complex_numbers(allow_nan=True, allow_infinity=True), min_size=1, max_size=4))
 def test_complex_list_text_round_trip(values):
-    back = tb.parse_complex_list(tb.format_complex_list(values))
+    back = tio.parse_complex_list(tio.format_complex_list(values))
     for a, b in zip(values, back):
         for x, y in ((a.real, b.real), (a.imag, b.imag)):
             assert (math.isnan(x) and math.isnan(y)) or x == y
 
 
 def test_complex_list_edge_cases():
-    assert tb.format_complex_list(None) == "" and tb.parse_complex_list("") is None
-    assert tb.parse_complex_list(float("nan")) is None
+    assert tio.format_complex_list(None) == "" and tio.parse_complex_list("") is None
+    assert tio.parse_complex_list(float("nan")) is None
     with pytest.raises(gb.InvalidParameterError, match="eigenvalues"):
-        tb.parse_complex_list("1+2j;abc")
+        tio.parse_complex_list("1+2j;abc")
 
 
 # --------------------------------------------------------------------------------------------
@@ -245,11 +245,11 @@ def test_atomic_write_leaves_no_partial_file(tmp_path, exc):
         raise exc
 
     with pytest.raises(type(exc)):
-        tb.atomic_write(target, half)
+        tio.atomic_write(target, half)
     assert _listing(tmp_path) == []
     target.write_text("old")
     with pytest.raises(type(exc)):
-        tb.atomic_write(target, half)
+        tio.atomic_write(target, half)
     assert _listing(tmp_path) == ["t.json"] and target.read_text() == "old"
 
 
@@ -257,9 +257,9 @@ def test_a_serializer_failure_writes_nothing(tmp_path, monkeypatch, named):
     def broken(*args, **kwargs):
         raise TypeError("cannot serialize")
 
-    monkeypatch.setattr(tb.json, "dumps", broken)
+    monkeypatch.setattr(tio.json, "dumps", broken)
     with pytest.raises(TypeError, match="cannot serialize"):
-        tb.write_table(named, tmp_path, "named")
+        tio.write_table(named, tmp_path, "named")
     assert _listing(tmp_path) == []
 
 
@@ -267,26 +267,26 @@ def test_a_failure_in_the_rename_leaves_no_temporary(tmp_path, monkeypatch, name
     def broken(src, dst):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(tb.os, "replace", broken)
+    monkeypatch.setattr(tio.os, "replace", broken)
     with pytest.raises(OSError, match="No space"):
-        tb.write_table(named, tmp_path, "named", ("csv",))
+        tio.write_table(named, tmp_path, "named", ("csv",))
     assert _listing(tmp_path) == []
 
 
 def test_written_files_have_ordinary_permissions(tmp_path, named):
-    p = tb.write_table(named, tmp_path, "named", ("md",))["md"]
+    p = tio.write_table(named, tmp_path, "named", ("md",))["md"]
     assert p.stat().st_mode & 0o044 == 0o044  # readable by group and others (umask 022), not mkstemp's 0600
 
 
 def test_bad_arguments(tmp_path, orient):
     with pytest.raises(gb.InvalidParameterError, match="formats"):
-        tb.write_table(orient, tmp_path, "t", ("xls",))
+        tio.write_table(orient, tmp_path, "t", ("xls",))
     with pytest.raises(gb.InvalidParameterError, match="stem"):
-        tb.write_table(orient, tmp_path, "a/b")
+        tio.write_table(orient, tmp_path, "a/b")
     f = tmp_path / "file"
     f.write_text("x")
     with pytest.raises(NotADirectoryError, match="is a file"):
-        tb.check_writable(f / "sub")
+        tio.check_writable(f / "sub")
     with pytest.raises(NotADirectoryError):
         tb.write_tables(f / "sub", theta21_deg=[30.0])
     assert _listing(tmp_path) == ["file"]
@@ -303,16 +303,16 @@ def test_bad_arguments(tmp_path, orient):
     bad = tmp_path / "bad.json"
     bad.write_text("[1, 2]")
     with pytest.raises(gb.InvalidParameterError, match="not a gyroblock JSON table"):
-        tb.read_json_table(bad)
+        tio.read_json_table(bad)
 
 
 def test_write_tables_exports_both_tables(tmp_path):
     res = tb.write_tables(tmp_path / "out", theta21_deg=[30.0, 180.0], designs=["printed_N3_140", "band_edge_upper"],
                           date=DATE, progress=False)
     names = _listing(tmp_path / "out")
-    assert names == sorted(f"{stem}.{f}" for stem in tb.TABLE_STEMS.values() for f in tb.FORMATS)
+    assert names == sorted(f"{stem}.{f}" for stem in sc.TABLE_STEMS.values() for f in tio.FORMATS)
     for t, files in res.files.items():
-        back = tb.read_json_table(files["json"])
+        back = tio.read_json_table(files["json"])
         pd.testing.assert_frame_equal(back, res.tables[t])
         assert back.attrs["metadata"]["date"] == DATE and back.attrs["metadata"]["table"] == t
     assert res.tables["designs"].attrs["parameters"]["physical_band_deg"] == [313.0, 47.0]

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import gyroblock as gb
-from gyroblock import audit as ga
+from gyroblock.reports import audit as ga
 from gyroblock import paper_data as pdat
 
 SMALL = {"band_step_deg": 10.0, "n_points": 1001}
@@ -45,7 +45,7 @@ def test_every_printed_number_is_audited(result):
     iu = ([0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2])
     numbers = [*pdat.EXAMPLE_A[iu], *pdat.EXAMPLE_N3.ravel(), *pdat.EXAMPLE_THETA3_DEG, *pdat.BEST_THETA3_DEG,
                *pdat.PRINTED_BAND_DEG, pdat.SPEEDUP_CLAIM, pdat.SETTLED_AFTER_S, pdat.STATIC_ERROR_PCT_CLAIM,
-               pdat.CLASSIC_ERROR_PCT_CLAIM, pdat.STEP_RATE, 1.0, 1e-3, 0.144, 10.0]
+               pdat.CLASSIC_ERROR_PCT_CLAIM, pdat.STEP_RAD_S, 1.0, 1e-3, 0.144, 10.0]
     missing = [v for v in numbers if not present(v)]
     assert not missing
     assert len(result.table) >= len(numbers)

@@ -1,52 +1,47 @@
-"""The paper's route: Riccati equations (9), Sylvester's criterion and the closed form (10)-(12).
+"""The paper's method: Riccati equations (9), Sylvester's criterion and the closed form (10)-(12).
 
-Kept as an independent cross-check of the direct NLP (:mod:`gyroblock.design`).
+Kept as an independent cross-check of the direct NLP (:mod:`gyroblock.direct_design`), its
+sibling: both start from the reduced system (7) of :mod:`gyroblock.model` and share the matrix
+equations of :mod:`gyroblock.matrix_equations`. The two sign conventions ("physical", the
+default, and "paper-printed", which reproduces the printed numbers) are placements plus weights,
+see :mod:`gyroblock.conventions`.
 
-Conventions
------------
-``"physical"`` (default)
-    The block of Fig. 1 as equations (1) and (4) give it: gyro 1 with N^1 = I, so y1' = -y2, and
-    the full criterion (8).
-``"paper-printed"``
-    Exists only to reproduce the paper's printed numbers (reproduction-notes.md item 2): y1' = +y2
-    and no a_1 term. It is built as a placement plus weights, with no special sign in the model:
-    gyro 1 turned 180 deg about its output axis (N^1 = diag(1, -1, -1)) and a_1 = 0.
+:func:`paper_route` runs the method at one theta^2_1; :func:`band_scan` runs it over a grid and
+:func:`realizable_intervals` reads off where the LQR gain is exactly realizable by an orthonormal
+N^3 (the paper's band 140..220 deg in the paper-printed convention).
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
+import pandas as pd
 from scipy.integrate import solve_ivp
 
-from ._validate import choice, finite_array, finite_scalar
-from .errors import ConvergenceError
+from .conventions import CONVENTIONS, base_orientation, convention_setup
+from .errors import ConvergenceError, InvalidParameterError, UncontrollableError
+from .matrix_equations import solve_care, sylvester_criterion
 from .model import (
     SINGULAR_M_TOL,
     ReducedSystem,
+    cost_matrix,
     linearized_F,
     linearized_F_function,
     reduced_system,
     require_controllable,
 )
-from .orientation import (
-    PAPER_GYRO1_DEG,
-    PAPER_PRINTED_GYRO1_DEG,
-    BlockOrientation,
-    euler_from_dcm,
-)
-from .params import Weights, as_weights
+from .orientation import BlockOrientation, euler_from_dcm
+from .params import as_weights
+from .validation import choice, finite_array, finite_scalar
 
 __all__ = [
-    "CONVENTIONS",
-    "convention_setup",
     "riccati_rhs",
     "riccati_ode_solution",
     "riccati_are_solution",
-    "sylvester",
     "lqr_gain",
     "Branch",
     "closed_form_branches",
@@ -54,26 +49,16 @@ __all__ = [
     "paper_route",
     "OrientationCheck",
     "evaluate_orientation",
+    "ClosedFormDesign",
+    "closed_form_design",
+    "band_scan",
+    "realizable_intervals",
+    "realizable_bands",
+    "branch_table",
 ]
-
-CONVENTIONS = ("physical", "paper-printed")
 
 #: residual below which a closed-form branch counts as a solution of (10) and (6)
 BRANCH_TOL = 1e-10
-
-
-def convention_setup(convention: str, weights: Any = (1.0, 1.0, 1.0)) -> tuple[tuple[float, float, float], Weights]:
-    """Gyro-1 angles and effective weights of a convention (see module docstring)."""
-    choice(convention, "convention", CONVENTIONS)
-    w = as_weights(weights)
-    if convention == "physical":
-        return PAPER_GYRO1_DEG, w
-    return PAPER_PRINTED_GYRO1_DEG, Weights((0.0, w.a[1], w.a[2]))
-
-
-def _base_orientation(theta21_deg: float, convention: str) -> BlockOrientation:
-    g1, _ = convention_setup(convention)
-    return BlockOrientation.paper(theta21_deg, (0.0, 45.0, 0.0), g1)
 
 
 def riccati_rhs(A: np.ndarray, system: ReducedSystem) -> np.ndarray:
@@ -137,34 +122,14 @@ def riccati_ode_solution(
 def riccati_are_solution(system: ReducedSystem) -> np.ndarray:
     """Stabilizing solution of the algebraic Riccati equation (9) with A' = 0.
 
-    Laub's Schur method on the Hamiltonian ``[[C~, -b b^T / R], [-Q~, -C~^T]]`` with the cross
-    term removed (``C~ = C - b N^T / R``, ``Q~ = Q - N N^T / R``): ``A = U_2 U_1^{-1}`` from the
-    stable invariant subspace. (Written here rather than calling
-    ``scipy.linalg.solve_continuous_are``, whose small triangular solves take milliseconds with
-    a multi-threaded OpenBLAS; the tests compare the two.)
+    ``C^T A + A C + Q - (A b + N)(A b + N)^T / R = 0`` (:func:`gyroblock.matrix_equations.solve_care`).
 
     Raises
     ------
     ConvergenceError
         If the Hamiltonian has eigenvalues on the imaginary axis (no stabilizing solution).
     """
-    b = system.b[:, None]
-    R = system.R
-    Ct = system.C - b @ system.N[None, :] / R
-    Qt = system.Q - np.outer(system.N, system.N) / R
-    H = np.block([[Ct, -(b @ b.T) / R], [-Qt, -Ct.T]])
-    T, Z, sdim = sla.schur(H, output="real", sort="lhp")
-    if sdim != 3:
-        raise ConvergenceError(f"the Hamiltonian of (9) has {sdim} stable eigenvalues, expected 3: no stabilizing solution")
-    U1, U2 = Z[:3, :3], Z[3:, :3]
-    A = np.linalg.solve(U1.T, U2.T).T
-    return 0.5 * (A + A.T)
-
-
-def sylvester(A: np.ndarray) -> bool:
-    """Sylvester's criterion: A11 > 0, A11 A22 - A12^2 > 0, det A > 0."""
-    A = np.asarray(A, dtype=float)
-    return bool(A[0, 0] > 0 and np.linalg.det(A[:2, :2]) > 0 and np.linalg.det(A) > 0)
+    return solve_care(system.C, system.b, system.Q, system.R, system.N)
 
 
 def lqr_gain(A: np.ndarray, system: ReducedSystem) -> np.ndarray:
@@ -305,7 +270,7 @@ def closed_form_branches(
     """
     S = 0.5 * (F_star + F_star.T)
     G = F_star @ F_star.T
-    sylv = True if A is None else sylvester(A)
+    sylv = True if A is None else sylvester_criterion(A)
     Ffun = linearized_F_function()
     base12 = np.concatenate([base.theta1_deg, base.theta2_deg])
     branches = []
@@ -429,10 +394,8 @@ def paper_route(
     w_given = as_weights(weights)
     _, w_eff = convention_setup(convention, w_given)
     if w_eff.a[2] <= 0:
-        from .errors import InvalidParameterError
-
         raise InvalidParameterError(f"weights[2] (a_3) must be > 0 for the LQR problem, got {w_eff.a[2]!r}")
-    base = _base_orientation(t21, convention)
+    base = base_orientation(t21, convention)
     system = reduced_system(base, w_eff)
     require_controllable(system, "theta21_deg", t21)
     A = riccati_are_solution(system)
@@ -442,7 +405,7 @@ def paper_route(
     branches = closed_form_branches(F_lqr, base, A)
     return PaperRouteResult(
         theta21_deg=t21, convention=convention, weights=w_given.a, system=system, A=A, A_ode=A_ode,
-        K=K, F_lqr=F_lqr, J_lqr=float(np.trace(A)), sylvester=sylvester(A), branches=branches,
+        K=K, F_lqr=F_lqr, J_lqr=float(np.trace(A)), sylvester=sylvester_criterion(A), branches=branches,
     )
 
 
@@ -467,11 +430,7 @@ def evaluate_orientation(theta21_deg: float, theta3_deg: Any = None, N3: Any = N
     Returns the linearized F, its eigenvalues, stability, J = trace(P) (NaN if unstable) and the
     residual of (10) against the convention's LQR gain.
     """
-    from .model import cost_matrix
-
     if (theta3_deg is None) == (N3 is None):
-        from .errors import InvalidParameterError
-
         raise InvalidParameterError("give exactly one of theta3_deg or N3")
     if N3 is not None:
         theta3 = euler_from_dcm(finite_array(N3, "N3", shape=(3, 3)), tol=1e-3)
@@ -479,7 +438,7 @@ def evaluate_orientation(theta21_deg: float, theta3_deg: Any = None, N3: Any = N
         theta3 = finite_array(theta3_deg, "theta3_deg", shape=(3,))
     r = paper_route(theta21_deg, convention, weights)
     _, w_eff = convention_setup(convention, weights)
-    o = _base_orientation(r.theta21_deg, convention).with_gyro3(theta3)
+    o = base_orientation(r.theta21_deg, convention).with_gyro3(theta3)
     F = linearized_F(orientation=o)
     ev = np.linalg.eigvals(F)
     stable = bool(np.all(ev.real < 0))
@@ -487,3 +446,157 @@ def evaluate_orientation(theta21_deg: float, theta3_deg: Any = None, N3: Any = N
     n = o.dcms[2]
     r10 = float(np.max(np.abs(n[0] @ r.F_lqr + n[1])))
     return OrientationCheck(convention, r.theta21_deg, theta3, F, ev, stable, J, r10)
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedFormDesign:
+    """The J-optimal gyro 3 of the closed form (10)-(12), physical convention, where it exists.
+
+    Attributes
+    ----------
+    theta21_deg : float
+    theta3_deg : (3,) ndarray
+        Gyro 3's angles, degrees (NaN without a design).
+    success : bool
+        An admissible branch exists (the LQR gain is realizable).
+    J : float
+        trace(A_LQR): the J optimum (no orientation does better); NaN without a design.
+    status : str
+        "" or why there is no design.
+    """
+
+    theta21_deg: float
+    theta3_deg: np.ndarray
+    success: bool
+    J: float
+    status: str = ""
+
+    @property
+    def orientation(self) -> BlockOrientation:
+        """The block of Fig. 1 with this gyro 3."""
+        return BlockOrientation.paper(self.theta21_deg, self.theta3_deg)
+
+
+def closed_form_design(theta21_deg: float, branch: int = 0) -> ClosedFormDesign:
+    """Gyro 3 from admissible closed-form branch ``branch`` at theta^2_1, physical convention.
+
+    Where an admissible branch exists it realizes the LQR closed loop exactly, so it is the J
+    optimum (J = trace(A_LQR)); elsewhere ``success`` is False. A design function for
+    :func:`gyroblock.overshoot_sweep` and :func:`gyroblock.simulate_step` (``design=``) that
+    needs no NLP.
+    """
+    t = finite_scalar(theta21_deg, "theta21_deg")
+    nan3 = np.full(3, np.nan)
+    try:
+        r = paper_route(t, "physical")
+    except UncontrollableError as exc:
+        return ClosedFormDesign(t, nan3, False, math.nan, f"uncontrollable: {exc}")
+    br = r.admissible_branches
+    if len(br) <= branch:
+        return ClosedFormDesign(t, nan3, False, math.nan,
+                                f"{len(br)} admissible closed-form branches here; branch {branch} requested")
+    return ClosedFormDesign(t, np.asarray(br[branch].theta3_deg, float), True, float(r.J_lqr))
+
+
+# --------------------------------------------------------------------------------------------
+# the method over a grid of theta^2_1
+
+
+
+
+def band_scan(theta21_deg: Iterable[float], convention: str = "physical", weights: Any = (1.0, 1.0, 1.0)):
+    """:func:`paper_route` over a grid of theta^2_1, as a DataFrame.
+
+    Angles where the reduced system is not controllable (multiples of 180 deg) are kept as rows
+    with ``controllable = False`` and NaN / False results.
+
+    Parameters
+    ----------
+    theta21_deg : iterable of float
+        Grid of theta^2_1, degrees.
+    convention : {"physical", "paper-printed"}
+    weights : sequence of 3 float
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``theta21_deg``, ``controllable``, ``J_lqr`` (trace A), ``sylvester``,
+        ``realizable``, ``n_admissible``, ``max_re_eig`` (LQR closed loop).
+    """
+    choice(convention, "convention", CONVENTIONS)
+    grid = finite_array(list(theta21_deg), "theta21_deg")
+    if grid.ndim != 1 or grid.size == 0:
+        raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D grid of angles, got shape {grid.shape}")
+    rows = []
+    for t in grid:
+        try:
+            r = paper_route(float(t), convention, weights)
+        except UncontrollableError:
+            rows.append({"theta21_deg": float(t), "controllable": False, "J_lqr": math.nan, "sylvester": False,
+                             "realizable": False, "n_admissible": 0, "max_re_eig": math.nan})
+            continue
+        rows.append({"theta21_deg": float(t), "controllable": True, "J_lqr": r.J_lqr, "sylvester": r.sylvester,
+                         "realizable": r.realizable, "n_admissible": len(r.admissible_branches),
+                         "max_re_eig": float(np.max(r.eigenvalues.real))})
+    return pd.DataFrame(rows)
+
+
+def realizable_intervals(scan, period: float = 360.0) -> list[tuple[float, float]]:
+    """Contiguous runs of ``realizable`` in a :func:`band_scan` table, as (first, last) angles.
+
+    The grid is read in increasing angle. Non-controllable points (0 or 180 deg) inside a run do
+    not break it and are never reported as an edge. When the grid covers the full circle, a run
+    touching both ends is joined across 0 deg and returned with first > last, e.g. (313, 47).
+    """
+    df = scan.sort_values("theta21_deg").reset_index(drop=True)
+    th = df["theta21_deg"].to_numpy(dtype=float)
+    real = df["realizable"].to_numpy(dtype=bool)
+    ctrl = df["controllable"].to_numpy(dtype=bool)
+    ok = real | ~ctrl
+    runs: list[list[int]] = []
+    for i in np.flatnonzero(ok):
+        if runs and runs[-1][1] == i - 1:
+            runs[-1][1] = int(i)
+        else:
+            runs.append([int(i), int(i)])
+    n = len(th)
+    step = float(np.min(np.diff(th))) if n > 1 else period
+    circle = n > 1 and th[-1] - th[0] + step >= period - 1e-9
+    if circle and len(runs) > 1 and runs[0][0] == 0 and runs[-1][1] == n - 1:
+        runs = [[runs[-1][0], runs[0][1] + n]] + runs[1:-1]
+    out = []
+    for a, b in runs:
+        idx = [k % n for k in range(a, b + 1)]
+        idx = [k for k in idx if real[k]]
+        if idx:
+            out.append((float(th[idx[0]]), float(th[idx[-1]])))
+    return out
+
+
+def realizable_bands(convention: str = "physical", step_deg: float = 1.0, weights: Any = (1.0, 1.0, 1.0)
+                     ) -> list[tuple[float, float]]:
+    """The realizable bands of theta^2_1 on the grid ``0, step_deg, ... < 360`` deg.
+
+    :func:`realizable_intervals` of :func:`band_scan` over the full circle: each band as its
+    (first, last) realizable grid angle, a band across 0 deg with first > last.
+    """
+    step = finite_scalar(step_deg, "step_deg")
+    if not 0 < step <= 90:
+        raise InvalidParameterError(f"step_deg must be in (0, 90] deg, got {step!r}")
+    return realizable_intervals(band_scan(np.arange(0.0, 360.0, step), convention, weights))
+
+
+def branch_table(result):
+    """The closed-form branches of a :class:`PaperRouteResult` as a DataFrame.
+
+    Columns ``theta3_1``, ``theta3_2``, ``theta3_3`` (degrees, NaN when improper), ``residual``,
+    ``residual_10``, ``residual_6``, ``proper``, ``F_gap``, ``admissible``, ``reason``.
+    """
+    rows = []
+    for b in result.branches:
+        rows.append({"theta3_1": b.theta3_deg[0], "theta3_2": b.theta3_deg[1], "theta3_3": b.theta3_deg[2],
+                         "residual": b.residual, "residual_10": b.residual_10, "residual_6": b.residual_6,
+                         "proper": b.proper, "F_gap": b.F_gap, "admissible": b.admissible, "reason": b.reason})
+    columns = ["theta3_1", "theta3_2", "theta3_3", "residual", "residual_10", "residual_6", "proper", "F_gap",
+               "admissible", "reason"]
+    return pd.DataFrame(rows, columns=columns)

@@ -9,10 +9,10 @@ from hypothesis import strategies as st
 
 import gyroblock as gb
 from gyroblock import paper_data
-from tests.conftest import module
-
-dm = module("design")
-pr = module("paper_route")
+from gyroblock import direct_design as dm
+from gyroblock import paper_method as pr
+from gyroblock.direct_design import nlp, solve, starts
+from gyroblock.reports import figures as plots
 
 
 @pytest.fixture(scope="module")
@@ -155,11 +155,11 @@ def test_no_stable_orientation_is_a_failed_result_not_numbers():
 def test_ipopt_failure_is_reported(monkeypatch):
     import casadi as ca
 
-    parts = dm._nlp_parts("theta3", False)
+    parts = nlp.nlp_parts("theta3", False)
     quick = ca.nlpsol("quick", "ipopt", {"x": parts["x"], "p": parts["p"], "f": parts["f"], "g": parts["g"]},
                       {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1,
                        "error_on_fail": False, "show_eval_warnings": False})
-    monkeypatch.setattr(dm, "_solver", lambda free, conditioning: quick)
+    monkeypatch.setattr(solve, "solver", lambda free, conditioning: quick)
     d = gb.design(40.0)
     assert not d.success and d.status == "Maximum_Iterations_Exceeded" and np.isnan(d.J)
 
@@ -209,7 +209,6 @@ def test_design_plots(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    from gyroblock import plots
 
     tab = dm.sweep(np.arange(20.0, 80.0, 10.0), progress=False)
     fig = plots.plot_J_landscape(tab, gb.design(40.0))
@@ -238,25 +237,25 @@ def test_batch_cost_matches_pointwise_cost_and_eigenvalues():
 def test_compiled_solver_gives_the_symbolic_solvers_result(tmp_path, monkeypatch):
     import casadi as ca
 
-    from gyroblock._compile import compile_nlp
+    from gyroblock.codegen import compile_nlp
 
     monkeypatch.setenv("GYROBLOCK_CACHE", str(tmp_path))
-    parts = dm._nlp_parts("theta3", False)
+    parts = nlp.nlp_parts("theta3", False)
     S = ca.nlpsol("gyroblock_design_theta3", "ipopt", {"x": parts["x"], "p": parts["p"], "f": parts["f"]},
-                  dict(dm._IPOPT))
-    C = compile_nlp(S, "gyroblock_design_theta3", dm._IPOPT)
+                  dict(nlp.IPOPT_OPTIONS))
+    C = compile_nlp(S, "gyroblock_design_theta3", nlp.IPOPT_OPTIONS)
     if C is None:
         pytest.skip("no C compiler")
     assert len(list(tmp_path.glob("gyroblock_design_theta3_*.so"))) == 1
-    prob = dm._Problem(np.zeros(3), np.array([40.0, 0.0, 90.0]), "theta3", (1.0, 1.0, 1.0), np.eye(3), 0.0, 0.0)
-    x0 = dm._grid_starts(prob, 1, 15.0)[0][0]  # a stable start
-    a = S(x0=np.radians(x0[6:]), p=prob.p(x0))
-    b = C(x0=np.radians(x0[6:]), p=prob.p(x0))
+    prob = dm.DesignProblem(np.zeros(3), np.array([40.0, 0.0, 90.0]), "theta3", (1.0, 1.0, 1.0), np.eye(3), 0.0, 0.0)
+    x0 = starts.grid_starts(prob, 1, 15.0)[0][0]  # a stable start
+    a = S(x0=np.radians(x0[6:]), p=prob.nlp_parameters(x0))
+    b = C(x0=np.radians(x0[6:]), p=prob.nlp_parameters(x0))
     # same IPOPT iterations on the same functions, compiled: equal to rounding
     np.testing.assert_allclose(b["x"].full(), a["x"].full(), rtol=0, atol=1e-10)
     assert S.stats()["return_status"] == C.stats()["return_status"] == "Solve_Succeeded"
     monkeypatch.setenv("GYROBLOCK_COMPILE", "0")
-    assert compile_nlp(S, "gyroblock_design_theta3", dm._IPOPT) is None
+    assert compile_nlp(S, "gyroblock_design_theta3", nlp.IPOPT_OPTIONS) is None
 
 
 @pytest.mark.slow

@@ -10,9 +10,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib.pyplot as plt
 import numpy as np
 
-from .errors import InvalidParameterError
+from ..errors import InvalidParameterError
 
 __all__ = [
     "plot_J_landscape",
@@ -28,12 +29,6 @@ __all__ = [
 _AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")
 
 
-def _plt():
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _sorted(table: Any, need: set[str], name: str = "sweep") -> Any:
     """``table`` sorted by theta^2_1, after checking it has the ``need`` columns."""
     if not need.issubset(getattr(table, "columns", ())):
@@ -44,7 +39,7 @@ def _sorted(table: Any, need: set[str], name: str = "sweep") -> Any:
 def _axes(ax: Any, figsize: tuple[float, float]) -> tuple[Any, Any]:
     """(figure, axes): a new figure unless ``ax`` is given."""
     if ax is None:
-        return _plt().subplots(figsize=figsize)
+        return plt.subplots(figsize=figsize)
     return ax.figure, ax
 
 
@@ -107,7 +102,6 @@ def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s
     gyro : int
         0-based index of the gyro shown (the paper shows one gyro, x*_1).
     """
-    plt = _plt()
     if gyro not in (0, 1, 2):
         raise InvalidParameterError(f"gyro must be 0, 1 or 2, got {gyro!r}")
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.0))
@@ -136,7 +130,6 @@ def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s
 
 def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
     """x_j against w_j (top), the classic readings against n^i_2 . w (middle), gimbal angles (bottom)."""
-    plt = _plt()
     t = np.asarray(sim.t)
     k = slice(None) if t_max_s is None else t <= t_max_s
     fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
@@ -161,7 +154,6 @@ def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
 
 def plot_static_errors(sim: Any) -> Any:
     """|static error| (%) of x_j and of the classic readings x*_i, log scale."""
-    plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 3.8))
     xs = np.abs(np.asarray(sim.static_error_pct, float))
     cs = np.abs(np.asarray(sim.classic_error_pct, float))

@@ -1,22 +1,17 @@
-"""Figures of the robustness study (:mod:`gyroblock.robust`): distributions, Pareto front, slope.
+"""Figures of the robustness study (:mod:`gyroblock.robustness`): distributions, Pareto front, slope.
 
-Plain functions taking the tables of :mod:`gyroblock.robust` and returning a matplotlib Figure
-(save with :func:`gyroblock.plots.save_figure`). No computation beyond unit conversion.
+Plain functions taking the tables of :mod:`gyroblock.robustness` and returning a matplotlib Figure
+(save with :func:`gyroblock.reports.figures.save_figure`). No computation beyond unit conversion.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 __all__ = ["plot_distributions", "plot_pareto", "plot_misalignment_slope"]
-
-
-def _plt():
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mean_pct", "noise_amplification")) -> Any:
@@ -28,7 +23,6 @@ def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mea
     mc : pandas.DataFrame
         From :func:`gyroblock.robust.compare_candidates` (a ``candidate`` column).
     """
-    plt = _plt()
     names = list(dict.fromkeys(mc["candidate"]))
     fig, axes = plt.subplots(1, len(columns), figsize=(4.2 * len(columns), 3.8))
     axes = np.atleast_1d(axes)
@@ -62,7 +56,6 @@ def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mea
 
 def plot_pareto(front: Any) -> Any:
     """J (trace P) against noise amplification, Pareto points joined, labelled by their setting."""
-    plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     for kind, marker in (("min_singular_value", "o"), ("penalty", "s")):
         g = front[(front["kind"] == kind) & front["success"].astype(bool)]
@@ -84,7 +77,6 @@ def plot_pareto(front: Any) -> Any:
 def plot_misalignment_slope(arcmin: Any, std_mc: Any, std_theory: Any) -> Any:
     """Standard deviation of the static error (%) against the misalignment spread (arcmin):
     Monte Carlo (points, per axis) and first-order theory (lines)."""
-    plt = _plt()
     fig, ax = plt.subplots(figsize=(5.5, 4.0))
     a = np.asarray(arcmin, float)
     mc = np.asarray(std_mc, float)

@@ -1,4 +1,4 @@
-"""Compile CasADi-generated C code once per machine and load it (private).
+"""The compile cache: CasADi-generated C code compiled once per machine and loaded by every process.
 
 CasADi generates C for a Function or for the functions of an NLP; the code is compiled with the
 machine's C compiler into a cache folder (``GYROBLOCK_CACHE``, default ``~/.cache/gyroblock``),

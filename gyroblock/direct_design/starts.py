@@ -1,0 +1,183 @@
+"""Start points of the design NLP: a deterministic grid screened in batch, and phase 1.
+
+IPOPT from random starts often stops infeasible or outside the stable set, so every solve starts
+from a *stable* orientation: the best points of a grid over gyro 3's Euler angles
+(:func:`stable_start_grid`), screened for stability and ranked by J in one batch
+(:func:`batch_cost`); where no grid point is stable, phase 1
+(:func:`gyroblock.direct_design.nlp.phase1_solver`) minimizes the spectral abscissa from the
+least unstable ones; exhaustive mode finally scans a fine grid.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import cache, lru_cache
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..model import linearized_F_function
+from ..params import as_weights
+from .nlp import phase1_solver
+from .problem import DesignProblem
+
+__all__ = ["batch_cost", "best_stable", "grid_candidates", "grid_starts", "stable_start_grid"]
+
+
+@lru_cache(maxsize=8)
+def _mapped_F(n: int) -> ca.Function:
+    return linearized_F_function().map(n)
+
+
+def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective_matrix: np.ndarray | None = None,
+               max_real: bool = True, preselect: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """J = trace(W P) of many orientations at once.
+
+    Stability by the Routh-Hurwitz conditions on det(sI - F) = s^3 + c2 s^2 + c1 s + c0
+    (c2 > 0, c0 > 0, c2 c1 > c0); P of the stable ones by one batched 9x9 solve of
+    ``(F^T kron I + I kron F^T) vec(P) = -vec(I + F^T diag(a) F)``.
+
+    Parameters
+    ----------
+    angles_deg : (n, 9) ndarray
+        The nine Euler angles (gyros 1, 2, 3) of n blocks, degrees.
+    weights : sequence of 3 float
+    objective_matrix : (3, 3) ndarray, optional
+        W (default I).
+    max_real : bool
+        Also return the spectral abscissa (costs an eigenvalue computation per point).
+    preselect : int, optional
+        With ``max_real``, compute eigenvalues only for the ``preselect`` points closest to
+        stability by the normalized Routh-Hurwitz margin (the others get inf): enough to rank
+        the least unstable points.
+
+    Returns
+    -------
+    J : (n,) ndarray
+        Cost, ``inf`` where F is not Hurwitz or M is singular.
+    max_real : (n,) ndarray or None
+        Largest real part of the eigenvalues of F (tau units); inf where M is singular.
+    """
+    a = as_weights(weights).diag
+    Wj = np.eye(3) if objective_matrix is None else objective_matrix
+    n = angles_deg.shape[0]
+    F = np.asarray(_mapped_F(n)(np.radians(angles_deg).T)[0].full()).reshape(3, n, 3).transpose(1, 0, 2)
+    ok = np.all(np.isfinite(F), axis=(1, 2))
+    F = np.where(ok[:, None, None], F, 0.0)
+    c2 = -np.trace(F, axis1=1, axis2=2)
+    c1 = (F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0] + F[:, 0, 0] * F[:, 2, 2] - F[:, 0, 2] * F[:, 2, 0]
+          + F[:, 1, 1] * F[:, 2, 2] - F[:, 1, 2] * F[:, 2, 1])
+    c0 = -np.linalg.det(F)
+    margin = 1e-12 * (1.0 + np.abs(c2 * c1))
+    stable = ok & (c2 > 0) & (c0 > 0) & (c2 * c1 - c0 > margin)
+    J = np.full(n, np.inf)
+    if np.any(stable):
+        Ft = np.transpose(F[stable], (0, 2, 1))
+        m = Ft.shape[0]
+        Q = np.eye(3) + Ft @ a @ F[stable]
+        I3 = np.eye(3)
+        L = np.einsum("ij,nkl->nikjl", I3, Ft).reshape(m, 9, 9) + np.einsum("nij,kl->nikjl", Ft, I3).reshape(m, 9, 9)
+        P = np.linalg.solve(L, -Q.reshape(m, 9, 1)).reshape(m, 3, 3)
+        J[stable] = np.einsum("ij,nij->n", Wj, P)
+    mr = None
+    if max_real:
+        mr = np.full(n, np.inf)
+        pick = ok
+        if preselect is not None and ok.sum() > preselect:
+            scale = 1.0 + np.abs(c2) + np.abs(c1) + np.abs(c0)
+            rh = np.minimum(np.minimum(c2, c0), c2 * c1 - c0) / scale
+            rh = np.where(ok, rh, -np.inf)
+            pick = np.zeros(n, bool)
+            pick[np.argsort(-rh)[:preselect]] = True
+        mr[pick] = np.linalg.eigvals(F[pick]).real.max(axis=1)
+    return J, mr
+
+
+@cache
+def stable_start_grid(step_deg: float = 15.0) -> np.ndarray:
+    """Deterministic grid over one gyro's Euler angles: (n, 3) degrees, read-only.
+
+    theta_1, theta_3 on [0, 360) at ``step_deg``; theta_2 on (-90, 90) at ``step_deg`` plus
+    +-1, +-3 deg. The extra values matter: where the stable set is a thin sliver it lies near
+    n_13 = -sin(theta_2) = 0, the high-gain limit of the third row of (7).
+    """
+    t1 = np.arange(0.0, 360.0, step_deg)
+    t2 = np.union1d(np.arange(-90.0 + step_deg / 2, 90.0, step_deg), [-3.0, -1.0, 1.0, 3.0])
+    g = np.stack(np.meshgrid(t1, t2, t1, indexing="ij"), axis=-1).reshape(-1, 3)
+    g.setflags(write=False)
+    return g
+
+
+def grid_candidates(problem: DesignProblem, grid: np.ndarray, chunk: int = 40000) -> tuple[np.ndarray, np.ndarray]:
+    """(angles (n, 9), J (n,)) with gyro 3 at every row of ``grid``, gyros 1 and 2 from ``problem``.
+
+    Evaluated in chunks, so that the batched 9x9 Lyapunov systems of a fine grid fit in memory.
+    """
+    base = np.concatenate([problem.theta1, problem.theta2])
+    ang = np.hstack([np.broadcast_to(base, (grid.shape[0], 6)), grid])
+    J = np.concatenate([batch_cost(ang[k : k + chunk], problem.weights, problem.objective, max_real=False)[0]
+                        for k in range(0, ang.shape[0], chunk)])
+    return ang, J
+
+
+def best_stable(ang: np.ndarray, J: np.ndarray, n: int, distinct: bool = True) -> list[np.ndarray]:
+    """The n lowest-J stable rows of ``ang``; with ``distinct``, near-duplicates in J (a gyro's two
+    equivalent orientations) are skipped."""
+    starts: list[np.ndarray] = []
+    Js: list[float] = []
+    for k in np.argsort(J):
+        if not np.isfinite(J[k]) or len(starts) >= n:
+            break
+        if distinct and any(abs(J[k] - j) < 1e-6 * j for j in Js):
+            continue
+        starts.append(ang[k])
+        Js.append(float(J[k]))
+    return starts
+
+
+def grid_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: Sequence[np.ndarray] = (),
+                fine_step_deg: float | None = None) -> tuple[list[np.ndarray], str]:
+    """The n best stable points of the start grid (gyro 3 varied), else phase-1 starts.
+
+    Phase 1 runs from ``phase1_from`` (e.g. the neighbour's optima in a sweep, just outside the
+    moving stable set) and from the least unstable grid points.
+
+    Returns
+    -------
+    starts : list of (9,) ndarray
+        Nine angles each, degrees.
+    note : str
+        How they were found ("" for the grid).
+    """
+    ang, J = grid_candidates(problem, stable_start_grid(step_deg))
+    starts = best_stable(ang, J, n)
+    if starts:
+        return starts, ""
+    # no stable grid point: minimize the spectral abscissa from the least unstable ones
+    max_real = batch_cost(ang, problem.weights, problem.objective, preselect=256)[1]
+    S = phase1_solver()
+    best_s = np.inf
+    cands = [np.asarray(x, float) for x in phase1_from]
+    cands += [ang[k] for k in np.argsort(max_real)[: max(2, n // 2)] if np.isfinite(max_real[k])]
+    for c in cands:
+        F = linearized_F_function()(np.radians(c))[0].full()
+        if not np.all(np.isfinite(F)):
+            continue
+        x0 = np.concatenate([np.radians(c[6:]), [np.max(np.linalg.eigvals(F).real) + 0.05]])
+        try:
+            sol = S(x0=x0, p=np.radians(c))
+        except RuntimeError:  # CasADi raises on evaluation errors it cannot recover from: skip the start
+            continue
+        x = sol["x"].full().ravel()
+        best_s = min(best_s, x[-1])
+        if x[-1] < -1e-6:
+            starts.append(np.concatenate([c[:6], np.degrees(x[:3])]))
+            if len(starts) >= n:
+                break
+    note = f"spectral abscissa minimized from the least unstable grid points: min max Re(lambda) = {best_s:.3g}"
+    if not starts and fine_step_deg:
+        # exhaustive mode: a fine grid (thin slivers of the stable set near n13 = 0)
+        starts = best_stable(*grid_candidates(problem, stable_start_grid(float(fine_step_deg))), n, distinct=False)
+        note += f"; fine grid ({fine_step_deg:g} deg): {'no' if not starts else len(starts)} stable points"
+    return starts, note

@@ -1,0 +1,199 @@
+"""Running independent chunks of work: serially, on a process pool, or on any executor; progress.
+
+One convention for every parallel entry point (:func:`gyroblock.sweep`, :func:`gyroblock.monte_carlo`,
+:func:`gyroblock.pareto_front`...):
+
+``executor=None`` (or ``"serial"``)
+    In this process, chunk after chunk (no start-up cost).
+``executor="process"``
+    A :class:`~concurrent.futures.ProcessPoolExecutor` of ``n_workers`` processes (default
+    ``os.cpu_count()``), made for the call and shut down after it.
+any :class:`concurrent.futures.Executor`
+    Used as given (a pool of one's own, a Dask ``Client.get_executor()``...).
+
+The caller cuts the work into chunks whose results do not depend on which worker runs them, so
+the results are identical whatever the executor; they are returned in chunk order.
+
+Progress (:func:`progress_bar`): ``progress=None`` shows a tqdm bar only when stderr is a
+terminal; ``True`` always reports, as a bar on a terminal and otherwise as one line per update
+(at most one a second), so that logs stay readable; ``False`` is silent.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from typing import Any, TypeVar
+
+from .errors import InvalidParameterError
+from .validation import integer
+
+__all__ = ["EXECUTOR_KINDS", "Progress", "check_executor", "progress_bar", "run_chunks", "worker_count"]
+
+#: the executor names accepted besides an Executor instance (None is "serial")
+EXECUTOR_KINDS = ("serial", "process")
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def check_executor(executor: Any, n_workers: Any = None) -> tuple[Any, int | None]:
+    """Validate an ``executor`` / ``n_workers`` pair before any work is done.
+
+    Returns
+    -------
+    executor : None, "process" or Executor
+        ``"serial"`` is returned as None.
+    n_workers : int or None
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown executor name or object, or ``n_workers`` not an integer >= 1.
+    """
+    nw = None if n_workers is None else integer(n_workers, "n_workers", minimum=1, maximum=4096)
+    if executor is None or executor == "serial":
+        return None, nw
+    if executor == "process" or isinstance(executor, Executor):
+        return executor, nw
+    raise InvalidParameterError(
+        f"executor must be None (serial), 'serial', 'process' or a concurrent.futures.Executor, got {executor!r}"
+    )
+
+
+def worker_count(executor: Any, n_workers: int | None) -> int:
+    """How many workers to plan chunks for (only the chunking depends on it, never the results)."""
+    if n_workers is not None:
+        return n_workers
+    return os.cpu_count() or 1
+
+
+class Progress:
+    """A progress report: a tqdm bar on a terminal, lines on a pipe, or nothing.
+
+    Use :func:`progress_bar` to make one; ``update(n)`` after each finished unit of work,
+    ``close()`` (or a ``with`` block) at the end.
+    """
+
+    def __init__(self, total: int, desc: str, mode: str) -> None:
+        self.total = int(total)
+        self.desc = desc
+        self.mode = mode
+        self.done = 0
+        self._bar = None
+        self._last = 0.0
+        self._t0 = time.perf_counter()
+        if mode == "bar":
+            from tqdm.auto import tqdm  # lazy: tqdm.auto probes for Jupyter on import
+
+            self._bar = tqdm(total=self.total, desc=desc)
+
+    def update(self, n: int = 1) -> None:
+        self.done += int(n)
+        if self._bar is not None:
+            self._bar.update(n)
+        elif self.mode == "lines":
+            now = time.perf_counter()
+            if now - self._last >= 1.0 or self.done >= self.total:
+                self._last = now
+                print(f"{self.desc}: {self.done}/{self.total} ({now - self._t0:.1f} s)", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def _stderr_is_terminal() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def progress_bar(total: int, desc: str, enabled: bool | None = None) -> Progress:
+    """A :class:`Progress` for ``total`` units (see the module docstring for ``enabled``)."""
+    tty = _stderr_is_terminal()
+    if enabled is None:
+        mode = "bar" if tty else "off"
+    elif enabled:
+        mode = "bar" if tty else "lines"
+    else:
+        mode = "off"
+    return Progress(total, desc, mode)
+
+
+def run_chunks(
+    func: Callable[[T], Sequence[R]],
+    chunks: Sequence[T],
+    *,
+    executor: Any = None,
+    n_workers: int | None = None,
+    progress: bool | None = None,
+    desc: str = "",
+    sizes: Sequence[int] | None = None,
+) -> list[R]:
+    """``func(chunk)`` for every chunk, results concatenated in chunk order.
+
+    Parameters
+    ----------
+    func : callable
+        A top-level (picklable) function returning a sequence of results for one chunk.
+    chunks : sequence
+        The chunks, each picklable.
+    executor, n_workers :
+        See the module docstring (validated by :func:`check_executor`).
+    progress : bool, optional
+        See :func:`progress_bar`.
+    desc : str
+        Label of the progress report.
+    sizes : sequence of int, optional
+        Units of work per chunk for the progress report (default 1 per chunk).
+
+    Returns
+    -------
+    list
+        The concatenated results.
+
+    Notes
+    -----
+    An interrupt (``KeyboardInterrupt``) cancels the chunks not yet started and shuts down a pool
+    made for the call before it propagates; nothing is returned.
+    """
+    ex, nw = check_executor(executor, n_workers)
+    units = [1] * len(chunks) if sizes is None else [int(s) for s in sizes]
+    out: list[R] = []
+    with progress_bar(sum(units), desc, progress) as bar:
+        if ex is None:
+            for c, u in zip(chunks, units):
+                out.extend(func(c))
+                bar.update(u)
+            return out
+        own = ex == "process"
+        pool: Executor = ProcessPoolExecutor(max_workers=worker_count(ex, nw)) if own else ex
+        futures: list[Future] = []
+        try:
+            futures = [pool.submit(func, c) for c in chunks]
+            for f, u in zip(futures, units):
+                out.extend(f.result())
+                bar.update(u)
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            if own:
+                pool.shutdown(wait=False, cancel_futures=True)
+                own = False
+            raise
+        finally:
+            if own:
+                pool.shutdown()
+    return out

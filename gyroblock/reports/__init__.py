@@ -1,0 +1,9 @@
+"""Reports: what the package's results become for a report.
+
+* :mod:`~gyroblock.reports.schema` — the columns of the export tables, with units;
+* :mod:`~gyroblock.reports.tables` — the table builders (orientation over theta^2_1, named designs);
+* :mod:`~gyroblock.reports.table_io` — CSV, JSON, LaTeX and Markdown writers and readers;
+* :mod:`~gyroblock.reports.figures` and :mod:`~gyroblock.reports.robustness_figures` — matplotlib
+  figures (imported on demand: matplotlib is heavy);
+* :mod:`~gyroblock.reports.audit` — every printed number of the paper beside the project's.
+"""

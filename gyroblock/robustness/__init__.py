@@ -1,0 +1,26 @@
+"""Robustness of a block orientation: what the paper's exact onboard computer does not have.
+
+Modules, in the order of the data flow:
+
+* :mod:`~gyroblock.robustness.perturbations` — mounting misalignment and parameter mismatch,
+  drawn with a seeded generator;
+* :mod:`~gyroblock.robustness.trials` — :func:`monte_carlo` of the paper's step over those
+  errors, sensor noise and a sampled onboard computer;
+* :mod:`~gyroblock.robustness.sensitivity` — first-order theory: static-error sensitivity,
+  noise amplification;
+* :mod:`~gyroblock.robustness.comparison` — the candidate orientations compared side by side;
+* :mod:`~gyroblock.robustness.scenario` — the scenario-robust design and the J-noise Pareto front.
+"""
+
+from .comparison import Candidate, candidates, compare_candidates, make_candidate, recommendation_table, summarize
+from .perturbations import ARCMIN, PARAM_NAMES, misalign, perturb_params
+from .scenario import RobustDesign, pareto_front, robust_design
+from .sensitivity import Sensitivity, noise_amplification, static_error_sensitivity
+from .trials import STARTS, STEADY_FRACTION, MonteCarloSpec, monte_carlo, run_one
+
+__all__ = [
+    "ARCMIN", "PARAM_NAMES", "STARTS", "STEADY_FRACTION", "Candidate", "MonteCarloSpec", "RobustDesign", "Sensitivity",
+    "candidates", "compare_candidates", "make_candidate", "misalign", "monte_carlo", "noise_amplification",
+    "pareto_front", "perturb_params", "recommendation_table", "robust_design", "run_one", "static_error_sensitivity",
+    "summarize",
+]

@@ -1,0 +1,363 @@
+"""Monte Carlo of the paper's step experiment over the errors of a real block.
+
+The paper's onboard computer knows the gyros exactly and receives exact, continuous beta, beta',
+beta'' and Q. :func:`monte_carlo` takes each of those assumptions away, on top of
+:func:`gyroblock.simulate`, with a seeded generator: mounting misalignment and parameter
+mismatch (:mod:`gyroblock.robustness.perturbations`), sensor noise and quantization
+(:mod:`gyroblock.estimation.sensors`), and a finite sampling rate, the onboard algorithm (2)
+then running as a discrete-time integrator (:mod:`gyroblock.estimation.discrete`).
+
+Metrics of a Monte Carlo run
+----------------------------
+The columns of :meth:`gyroblock.Simulation.metrics`, with the same definitions, plus the
+drawn errors. For a sampled run the metrics of x are those of the discrete estimate on the sample
+grid (overshoot: the largest sample; settling: last exit by linear interpolation between
+samples), and the static error is the mean of ``(x_j - w_j) / w_j * 100`` over the *steady
+window*, the last :data:`STEADY_FRACTION` of the span, so that noise averages out.
+
+Further columns: ``classic_body_error_pct_j`` is the static error of the classic body-rate
+estimate ``N_in,nominal^{-1} x*_ss`` (three classic readings at the gyros' exact steady state,
+resolved with the nominal input axes: what a classic block computer outputs, misalignment
+included), the reference for ``static_error_pct_j``. ``noise_rms_rad_s`` is the RMS over the
+axes of the standard deviation of ``x_j - w_j`` in the steady window, ``classic_noise_rms_rad_s``
+the same for the classic readings' noise ``-(Q_meas - Q)/H``, and the **noise amplification** is
+each divided by the rate-equivalent injected noise
+
+    sigma_in = sqrt(mean_i [ (kappa_i s_beta / H_i)^2 + (s_Q / H_i)^2 ]),    s^2 = sigma^2 + q^2 / 12
+
+(the gyro's own static scale: a steady beta_i reads ``-kappa_i beta_i / H_i`` rad/s, a steady Q_i
+reads ``-Q_i / H_i``), so the classic reading's amplification is at most 1 and a value of 300 for x
+means the onboard estimate is 300 times noisier than the sensors' static rate-equivalent noise.
+
+Scale-out
+---------
+``executor=None`` runs serially (in this process, no start-up cost; the same convention as
+:func:`gyroblock.sweep`, :mod:`gyroblock.execution`); ``executor="process"`` makes a
+:class:`~concurrent.futures.ProcessPoolExecutor` (``n_workers`` processes, default
+``os.cpu_count()``) for the call and shuts it down after; any
+:class:`concurrent.futures.Executor` (a Dask ``Client.get_executor()``, a pool of one's own) is
+used as given. Run i draws everything from ``SeedSequence(seed, spawn_key=(i,))``, in a fixed
+order, whatever the spreads (a zero spread multiplies its draws by zero), so results are
+identical run for run whatever the executor and the chunking, and a run's errors scale linearly
+with the spreads (common random numbers).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..estimation.discrete import METHODS, check_rate, sampled_onboard
+from ..estimation.sensors import SensorNoise, as_noise, measure, rate_equivalent_noise
+from ..errors import InvalidParameterError
+from ..execution import check_executor, run_chunks, worker_count
+from ..model import check_output_axes, resolve_orientation
+from ..orientation import BlockOrientation
+from ..paper_data import STEP_RAD_S
+from ..params import GyroParams, as_gyro_triple
+from ..simulation import Simulation, simulate, step_profile
+from ..simulation.metrics import (
+    BAND_2PCT,
+    BAND_5PCT,
+    BLOWUP_FACTOR,
+    mean_or_nan,
+    overshoot_pct,
+    safe_div,
+    settling_ratio,
+    settling_times,
+)
+from ..validation import choice, integer, positive_scalar, vector3
+from .perturbations import ARCMIN, draws, drawn_columns, misalign, perturb_params
+
+__all__ = ["STARTS", "STEADY_FRACTION", "MonteCarloSpec", "classic_body_error", "monte_carlo", "run_chunk", "run_one",
+           "sampled_metrics"]
+
+#: when the sampled onboard computer starts: "after_step" = at t = 0+ with x = 0 and a
+#: differentiator history consistent with the gyros' state at 0+ (the paper's and
+#: :func:`gyroblock.simulate`'s experiment: the jump of beta' at t = 0 is not seen);
+#: "at_rest" = running before the step (beta = 0 before t = 0): the differentiated beta then
+#: carries the jump of beta' (the impulse in beta''), and x jumps close to w within a sample
+STARTS = ("after_step", "at_rest")
+#: the steady window of a sampled run: the last quarter of the span
+STEADY_FRACTION = 0.25
+
+
+@dataclass(frozen=True)
+class MonteCarloSpec:
+    """Everything a Monte Carlo run needs (picklable, sent to the workers).
+
+    Attributes
+    ----------
+    orientation : BlockOrientation
+        Nominal mounting (known on board).
+    params : tuple of 3 GyroParams
+        Nominal gyros (known on board).
+    amplitude : tuple of 3 float
+        Step of w, rad/s.
+    t_end : float
+        s.
+    misalignment_arcmin, param_spread : float
+        Standard deviations (arc-minutes; relative).
+    noise : SensorNoise or None
+    rate_hz : float or None
+        None: continuous onboard algorithm with exact signals (:func:`gyroblock.simulate`).
+    seed : int
+    method : str
+        Discrete scheme (sampled runs).
+    rtol, atol : float
+        CVODES tolerances of the gyro simulation.
+    start : {"after_step", "at_rest"}
+        When the sampled onboard computer starts (see :data:`STARTS`).
+    """
+
+    orientation: BlockOrientation
+    params: tuple[GyroParams, GyroParams, GyroParams]
+    amplitude: tuple[float, float, float] = (STEP_RAD_S, STEP_RAD_S, STEP_RAD_S)
+    t_end: float = 0.1
+    misalignment_arcmin: float = 0.0
+    param_spread: float = 0.0
+    noise: SensorNoise | None = None
+    rate_hz: float | None = None
+    seed: int = 0
+    method: str = "backward_euler"
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    start: str = "after_step"
+
+    @property
+    def n_samples(self) -> int:
+        return 0 if self.rate_hz is None else int(round(self.t_end * self.rate_hz)) + 1
+
+
+def classic_body_error(sim: Any, o_nom: BlockOrientation) -> np.ndarray:
+    """Static error (%) of the classic body-rate estimate ``N_in,nominal^{-1} x*_ss`` per body axis."""
+    xs = np.asarray(sim.x_classic_steady, float)
+    if not np.all(np.isfinite(xs)):
+        return np.full(3, np.nan)
+    w = np.asarray(sim.omega[-1], float)
+    xb = np.linalg.solve(o_nom.input_axes, xs)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(w != 0, (xb - w) / w * 100.0, np.nan)
+
+
+def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
+    """Monte Carlo run ``i`` of ``spec``: one row (the metrics and the drawn errors)."""
+    tic = time.perf_counter()
+    n = spec.n_samples
+    delta, factors, nb, nq = draws(spec.seed, i, spec.misalignment_arcmin * ARCMIN, spec.param_spread, n)
+    o_true = misalign(spec.orientation, delta)
+    p_true = spec.params if spec.param_spread == 0.0 else perturb_params(spec.params, factors)
+    kw: dict[str, Any] = {"rtol": spec.rtol, "atol": spec.atol}
+    if o_true is not spec.orientation:
+        kw["onboard_orientation"] = spec.orientation
+    if p_true is not spec.params:
+        kw["onboard_params"] = spec.params
+    if n:
+        kw["n_points"] = n
+    sim = simulate(o_true, p_true, step_profile(spec.amplitude), spec.t_end, **kw)
+    row: dict[str, Any] = {"run": i}
+    row.update(sim.metrics())
+    cb = classic_body_error(sim, spec.orientation)
+    for j in range(3):
+        row[f"classic_body_error_pct_{j + 1}"] = cb[j]
+    nan = float("nan")
+    row.update(noise_rms_rad_s=nan, classic_noise_rms_rad_s=nan, noise_amplification=nan,
+               classic_noise_amplification=nan, max_newton_residual=nan)
+    if n:
+        row.update(sampled_metrics(spec, sim, nb, nq))
+    row["rate_hz"] = nan if spec.rate_hz is None else spec.rate_hz
+    row["mode"] = "continuous" if spec.rate_hz is None else f"sampled {spec.method}"
+    row.update(drawn_columns(delta, factors))
+    row["wall_time_s"] = time.perf_counter() - tic
+    return row
+
+
+def sampled_metrics(spec: MonteCarloSpec, sim: Simulation, nb: np.ndarray, nq: np.ndarray) -> dict[str, Any]:
+    """The columns of a sampled run: the discrete onboard estimate fed with the measured samples.
+
+    Same metrics as the exact simulation (:mod:`gyroblock.simulation.metrics`) on the sample grid;
+    the static error is the mean over the steady window; the noise columns when noise is on.
+    """
+    noise = spec.noise
+    beta, Q = np.asarray(sim.beta, float), np.asarray(sim.Q, float)
+    bm, qm = measure(beta, Q, noise, nb, nq)
+    d0 = np.asarray(sim.dbeta[0], float) if spec.start == "after_step" else None
+    x, res = sampled_onboard(spec.orientation, spec.params, spec.rate_hz, bm, qm, method=spec.method, dbeta0=d0)
+    out: dict[str, Any] = {"max_newton_residual": res}
+    t = np.asarray(sim.t, float)
+    w = np.asarray(sim.omega, float)
+    wf = w[-1]
+    err = np.abs(x - w)
+    bound = BLOWUP_FACTOR * max(float(np.max(np.abs(w))), 1e-12)
+    ok = bool(np.all(np.isfinite(x))) and float(np.max(np.abs(x))) <= bound
+    grew = ok and float(np.max(err[-1])) > max(float(np.max(np.abs(wf))), float(np.max(err[0])))
+    ok = ok and not grew
+    steady = t >= (1.0 - STEADY_FRACTION) * t[-1]
+    nan3 = np.full(3, np.nan)
+    if ok:
+        sigma = overshoot_pct(x, wf)
+        ts5 = settling_times(t, err, wf, BAND_5PCT)
+        ts2 = settling_times(t, err, wf, BAND_2PCT)
+        e = x[steady] - w[steady]
+        static = safe_div(e.mean(axis=0), wf) * 100.0
+        noise_rms = float(np.sqrt(np.mean(e.std(axis=0) ** 2)))
+        status = "ok" if np.all(np.isfinite(ts2)) else "ok (some x_j not settled within the 2 % band at t_end)"
+    else:
+        sigma = ts5 = ts2 = static = nan3
+        noise_rms = float("nan")
+        why = "blow-up or non-finite values" if not grew else "|x - w| grew"
+        status = f"diverged: the discrete onboard algorithm ({spec.method} at {spec.rate_hz:g} Hz): {why}"
+    for j in range(3):
+        out[f"sigma_{j + 1}_pct"] = sigma[j]
+        out[f"settling_time_s_{j + 1}"] = ts5[j]
+        out[f"settling_time_2pct_s_{j + 1}"] = ts2[j]
+        out[f"static_error_pct_{j + 1}"] = static[j]
+    out["sigma_mean_pct"] = mean_or_nan(sigma)
+    out["settling_ratio"] = settling_ratio(sim.gyro_settling_time_s, ts5)
+    out["settling_ratio_2pct"] = settling_ratio(sim.gyro_settling_time_2pct_s, ts2)
+    # the discrete algorithm's own verdict (the continuous x integrated alongside is not used here)
+    out["diverged"] = not ok
+    out["status"] = status
+    if noise is not None and not noise.is_zero:
+        H = np.array([g.H for g in spec.params])
+        sig_in = rate_equivalent_noise(noise, spec.params)
+        cn = -(qm - Q)[steady] / H[None, :]
+        cl_rms = float(np.sqrt(np.mean(cn.std(axis=0) ** 2)))
+        out["noise_rms_rad_s"] = noise_rms
+        out["classic_noise_rms_rad_s"] = cl_rms
+        out["noise_amplification"] = noise_rms / sig_in if sig_in > 0 else float("nan")
+        out["classic_noise_amplification"] = cl_rms / sig_in if sig_in > 0 else float("nan")
+    return out
+
+
+def run_chunk(args: tuple[MonteCarloSpec, Sequence[int]]) -> list[dict[str, Any]]:
+    """The runs ``indices`` of ``spec`` (``args = (spec, indices)``; top-level, so executors can pickle it)."""
+    spec, indices = args
+    return [run_one(spec, int(i)) for i in indices]
+
+
+def monte_carlo(
+    theta21_deg: float | None = None,
+    theta3_deg: Any = None,
+    runs: int = 1000,
+    misalignment_arcmin: float = 0.0,
+    param_spread: float = 0.0,
+    noise: SensorNoise | Mapping[str, float] | None = None,
+    rate_hz: float | None = None,
+    seed: int = 0,
+    executor: Any = None,
+    *,
+    orientation: BlockOrientation | None = None,
+    gyro1_deg: Any = (0.0, 0.0, 0.0),
+    params: GyroParams | Sequence[GyroParams] | None = None,
+    amplitude: Any = STEP_RAD_S,
+    t_end: float = 0.1,
+    method: str = "backward_euler",
+    start: str = "after_step",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    n_workers: int | None = None,
+    chunk_size: int | None = None,
+    progress: bool = False,
+):
+    """Monte Carlo of the paper's step experiment over the real-block errors (module docstring).
+
+    Parameters
+    ----------
+    theta21_deg : float
+        theta^2_1 of the paper's placement, degrees.
+    theta3_deg : (3,) array_like
+        Gyro 3's angles, degrees.
+    runs : int
+        Number of runs (>= 1).
+    misalignment_arcmin : float
+        Standard deviation of each of the 9 mounting-rotation angles, arc-minutes (>= 0).
+    param_spread : float
+        Relative standard deviation of H, A, B, c, kappa of each gyro (>= 0).
+    noise : SensorNoise or dict, optional
+        Sensor noise and quantization; needs ``rate_hz``.
+    rate_hz : float, optional
+        Sampling rate of the discrete onboard algorithm, Hz (> 0); None: continuous, exact signals.
+    seed : int
+        Run i uses ``SeedSequence(seed, spawn_key=(i,))``.
+    executor : None, "serial", "process" or concurrent.futures.Executor
+        None/"serial": in this process; "process": a process pool for this call; an Executor
+        (e.g. Dask ``Client.get_executor()``) as given (:mod:`gyroblock.execution`).
+    orientation : BlockOrientation, optional
+        Any nominal mounting instead of ``theta21_deg``/``theta3_deg`` (e.g. a free six-angle design).
+    gyro1_deg : (3,)
+        Gyro 1 of the paper's placement ((180, 0, 0) for the paper-printed convention).
+    params : GyroParams or 3 of them, optional
+        Nominal gyros (default the paper's).
+    amplitude : float or (3,)
+        Step of w, rad/s.
+    t_end : float
+        Span, s.
+    method : {"backward_euler", "trapezoidal", "forward_euler"}
+        Discrete scheme of sampled runs.
+    start : {"after_step", "at_rest"}
+        When the sampled computer starts (:data:`STARTS`); "after_step" is the paper's experiment.
+    rtol, atol : float
+        CVODES tolerances (as in :func:`gyroblock.simulate`).
+    n_workers, chunk_size : int, optional
+        Pool size for "process"; runs per submitted task (results do not depend on either).
+    progress : bool
+        tqdm progress bar.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run, sorted by ``run``: the :meth:`~gyroblock.simulate.Simulation.metrics`
+        columns, ``classic_body_error_pct_j``, the noise columns, ``rate_hz``, ``mode``, the drawn
+        errors ``mis_<gyro>_<out|in|spin>_arcmin`` and ``d<H|A|B|c|kappa>_<gyro>`` (relative
+        deviation of the true value), and ``wall_time_s``. ``df.attrs`` records the settings and
+        the total wall time.
+
+    Raises
+    ------
+    InvalidParameterError
+        runs < 1 or not an integer, negative spreads, rate_hz <= 0, noise without rate_hz,
+        unknown method or executor.
+    """
+    n_runs = integer(runs, "runs", minimum=1)
+    seed = integer(seed, "seed", minimum=0)
+    ex, nw = check_executor(executor, n_workers)
+    size = None if chunk_size is None else integer(chunk_size, "chunk_size", minimum=1)
+    mis = positive_scalar(misalignment_arcmin, "misalignment_arcmin", allow_zero=True)
+    ps = positive_scalar(param_spread, "param_spread", allow_zero=True)
+    rate = check_rate(rate_hz)
+    nz = as_noise(noise)
+    if nz is not None and not nz.is_zero and rate is None:
+        raise InvalidParameterError(
+            "noise needs rate_hz: sensor noise is defined per sample of the discrete onboard algorithm; "
+            "expected rate_hz > 0 (e.g. 2000.0) or noise=None"
+        )
+    choice(method, "method", METHODS)
+    choice(start, "start", STARTS)
+    T = positive_scalar(t_end, "t_end")
+    if rate is not None and rate * T < 10:
+        raise InvalidParameterError(f"rate_hz * t_end must be >= 10 samples, got rate_hz={rate!r}, t_end={T!r}")
+    o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
+    check_output_axes(o)
+    spec = MonteCarloSpec(o, as_gyro_triple(params), vector3(amplitude, "amplitude"), T, mis, ps, nz, rate, seed,
+                          method, float(rtol), float(atol), start)
+    tic = time.perf_counter()
+    if ex is None:
+        size = 1
+    elif size is None:
+        size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
+    chunks = [range(k, min(k + size, n_runs)) for k in range(0, n_runs, size)]
+    rows = run_chunks(run_chunk, [(spec, c) for c in chunks], executor=ex, n_workers=nw,
+                      progress=True if progress else False, desc="monte carlo", sizes=[len(c) for c in chunks])
+    rows.sort(key=lambda r: r["run"])
+    df = pd.DataFrame(rows)
+    df.attrs.update(runs=int(runs), misalignment_arcmin=mis, param_spread=ps, noise=None if nz is None else asdict(nz),
+                    rate_hz=rate, seed=int(seed), method=method, start=start, angles_deg=o.angles_deg.tolist(),
+                    wall_time_s=time.perf_counter() - tic)
+    return df

@@ -1,0 +1,186 @@
+"""The paper's experiments (Section 3): its step on the placement of Fig. 1, and the Fig. 2 sweep.
+
+:func:`simulate_step` is the paper's step of 0.10472 rad/s on each body axis
+(:data:`gyroblock.paper_data.STEP_RAD_S`) applied to the block of Fig. 1, gyro 3 J-optimal by
+default; :func:`overshoot_sweep` repeats it over theta^2_1 (Fig. 2: overshoots against
+theta^2_1); :func:`auto_t_end` picks a span long enough for x to settle.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..direct_design import design as direct_design
+from ..errors import InvalidParameterError, ShapeError
+from ..execution import progress_bar
+from ..model import linearized_F_t
+from ..orientation import BlockOrientation
+from ..paper_data import STEP_RAD_S
+from ..params import GyroParams
+from ..validation import finite_array, finite_scalar, positive_scalar
+from .profiles import step_profile
+from .simulator import DEFAULT_N_POINTS, Simulation, simulate
+
+__all__ = ["PAPER_STEP_RAD_S", "auto_t_end", "overshoot_sweep", "simulate_step"]
+
+#: The paper's step of the angular velocity on each axis (Sec. 3), rad/s: :data:`gyroblock.paper_data.STEP_RAD_S`.
+PAPER_STEP_RAD_S = STEP_RAD_S
+
+
+def _call_design(design: Callable[..., Any], theta21_deg: float) -> tuple[Any, str]:
+    try:
+        return design(theta21_deg=theta21_deg), ""
+    except TypeError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a design that cannot be made at this theta21 is a row without design
+        return None, f"{type(exc).__name__}: {exc}"
+
+
+def _design_orientation(d: Any, theta21_deg: float) -> BlockOrientation:
+    o = getattr(d, "orientation", None)
+    if isinstance(o, BlockOrientation):
+        return o
+    return BlockOrientation.paper(theta21_deg, np.asarray(d.theta3_deg, float))
+
+
+def auto_t_end(orientation: BlockOrientation, params: Any = None, minimum: float = 0.1, time_constants: float = 12.0) -> float:
+    """A span long enough for x to settle: ``max(minimum, time_constants / slowest decay rate)`` s.
+
+    The slowest decay rate is ``-max Re(eig F_t)`` of the linearized inverse problem (1/s);
+    ``minimum`` covers the gyros' own transient (about 0.06 s for the paper's gyro). Returns
+    ``minimum`` for an unstable orientation.
+    """
+    ev = np.linalg.eigvals(linearized_F_t(orientation, params))
+    rate = -float(np.max(ev.real))
+    if rate <= 0:
+        return float(minimum)
+    return float(max(minimum, time_constants / rate))
+
+
+def simulate_step(
+    theta21_deg: float = 40.0,
+    theta3_deg: Any = None,
+    *,
+    amplitude: Any = STEP_RAD_S,
+    params: GyroParams | Sequence[GyroParams] | None = None,
+    gyro1_deg: Any = (0.0, 0.0, 0.0),
+    t_end: float = 0.1,
+    design: Callable[..., Any] | None = None,
+    **kwargs: Any,
+) -> Simulation:
+    """The paper's experiment: a step of w (0.10472 rad/s on each axis) on the placement of Fig. 1.
+
+    Parameters
+    ----------
+    theta21_deg : float
+        theta^2_1, degrees.
+    theta3_deg : (3,) array_like, optional
+        Gyro 3's angles, degrees; default the J-optimal design at ``theta21_deg`` (``design``).
+    amplitude : float or (3,)
+        Step of w, rad/s.
+    params : GyroParams, optional
+        Default: the paper's gyro.
+    gyro1_deg : (3,)
+        Gyro 1's angles (default N^1 = I, the physical convention).
+    t_end : float
+        s (default 0.1 s: x and the gyros settled).
+    design : callable, optional
+        ``theta21_deg -> object with .theta3_deg, .success`` (see :func:`overshoot_sweep`).
+    **kwargs
+        Passed to :func:`simulate` (dt, n_points, rtol, atol, x0, onboard_*).
+    """
+    t21 = finite_scalar(theta21_deg, "theta21_deg")
+    if theta3_deg is None:
+        d, why = _call_design(design or direct_design, t21)
+        if d is None or not getattr(d, "success", False):
+            raise InvalidParameterError(
+                f"theta21_deg={t21!r}: no design of gyro 3 exists here ({why or 'design.success is False'}); "
+                "expected a theta21_deg with a design, or give theta3_deg"
+            )
+        theta3_deg = d.theta3_deg
+    o = BlockOrientation.paper(t21, finite_array(theta3_deg, "theta3_deg", shape=(3,)), gyro1_deg)
+    return simulate(o, params, step_profile(amplitude), t_end, **kwargs)
+
+
+def overshoot_sweep(
+    theta21_deg: Any,
+    *,
+    design: Callable[..., Any] | None = None,
+    params: GyroParams | Sequence[GyroParams] | None = None,
+    amplitude: Any = STEP_RAD_S,
+    t_end: float | str = "auto",
+    n_points: int = DEFAULT_N_POINTS,
+    rtol: float = 1e-8,
+    atol: float = 1e-11,
+    progress: bool = False,
+) -> Any:
+    """Fig. 2: overshoots sigma_j and their mean against theta^2_1, gyro 3 J-optimal at each point.
+
+    Parameters
+    ----------
+    theta21_deg : array_like
+        theta^2_1 values, degrees.
+    design : callable, optional
+        ``design(theta21_deg=...)`` returning an object with ``.theta3_deg`` (degrees) and
+        ``.success`` (and optionally ``.J``, ``.orientation``). Default: :func:`gyroblock.design`
+        (the direct NLP); :func:`gyroblock.paper_method.closed_form_design` gives the closed
+        form's exact J optimum where it exists. Points where it raises or ``success`` is False
+        get NaN metrics.
+    params, amplitude :
+        As in :func:`simulate_step`.
+    t_end : float or "auto"
+        s; ``"auto"`` uses :func:`auto_t_end` per point (x settles slowly near theta^2_1 = 0).
+    n_points, rtol, atol :
+        As in :func:`simulate` (tolerances looser than a single run's default; the overshoot is
+        insensitive to them).
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per theta^2_1: ``theta21_deg, success, J, theta3_1_deg..theta3_3_deg`` and the
+        metrics of :meth:`Simulation.metrics`, plus ``t_end_s`` and ``wall_time_s``.
+        ``df.attrs["wall_time_s"]`` is the total time.
+    """
+    grid = finite_array(theta21_deg, "theta21_deg")
+    grid = np.atleast_1d(grid)
+    if grid.ndim != 1 or grid.size == 0:
+        raise ShapeError(f"theta21_deg must be a non-empty 1-D array, got shape {grid.shape}")
+    if not (isinstance(t_end, str) and t_end == "auto"):
+        positive_scalar(t_end, "t_end")
+    dfn = design or direct_design
+    it: Any = grid
+    rows = []
+    tic = time.perf_counter()
+    bar = progress_bar(grid.size, "overshoot sweep", True if progress else False)
+    for t21 in it:
+        t21 = float(t21)
+        d, why = _call_design(dfn, t21)
+        row: dict[str, Any] = {"theta21_deg": t21}
+        ok = d is not None and bool(getattr(d, "success", False))
+        th3 = np.asarray(getattr(d, "theta3_deg", np.full(3, np.nan)), float) if d is not None else np.full(3, np.nan)
+        row["success"] = ok
+        row["J"] = float(getattr(d, "J", np.nan)) if d is not None else np.nan
+        for k in range(3):
+            row[f"theta3_{k + 1}_deg"] = th3[k] if th3.shape == (3,) else np.nan
+        if ok:
+            o = _design_orientation(d, t21)
+            T = auto_t_end(o, params) if isinstance(t_end, str) else float(t_end)
+            s = simulate(o, params, step_profile(amplitude), T, n_points=n_points, rtol=rtol, atol=atol)
+            row.update(s.metrics())
+            row["t_end_s"] = T
+            row["wall_time_s"] = s.wall_time_s
+        else:
+            row["status"] = "no design" + (f" ({why})" if why else "")
+        rows.append(row)
+        bar.update()
+    bar.close()
+    df = pd.DataFrame(rows)
+    df.attrs["wall_time_s"] = time.perf_counter() - tic
+    return df

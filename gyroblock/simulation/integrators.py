@@ -1,0 +1,184 @@
+"""The symbolic simulation model and its CVODES integrators, cached per structure.
+
+The gyros (1) with their regulators and the onboard algorithm (2) are one ODE
+(:func:`block_dae`) in the normalized time s in [0, 1], t = t0 + T s, whose parameters are the
+true and onboard orientations and gyro parameters, t0, T and the profile's coefficients. One
+integrator (:func:`cvodes_integrator`) is built per structure (regulator orders, profile
+structure, number of output points, tolerances) and reused for every orientation of a sweep.
+"""
+
+from __future__ import annotations
+
+from functools import cache, lru_cache
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..codegen import compile_function
+from ..model import gyro_dynamics_function, inverse_problem_function
+from .profiles import profile_expression, profile_length
+
+__all__ = [
+    "FALLBACK_CHUNK",
+    "beta_index",
+    "block_dae",
+    "cvodes_integrator",
+    "gyro_steady_reading",
+    "integrate_until_failure",
+    "signals_map",
+    "steady_state_solver",
+]
+
+#: Output intervals per chunk of the fallback integration after a failure.
+FALLBACK_CHUNK = 64
+
+
+@cache
+def block_dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, ...] | None]) -> dict[str, Any]:
+    """Gyros (1) + onboard algorithm (2) in normalized time s in [0, 1], t = t0 + T s.
+
+    Parameters ``P = [theta (9), p (gyros), theta_ob (9), p_ob (onboard, zero order), t0, T, pw]``.
+    """
+    gyro = gyro_dynamics_function(orders)
+    inv = inverse_problem_function((0, 0, 0))
+    nz = sum(2 + ell for ell in orders)
+    npar = gyro.size1_in(1)
+    nob = inv.size1_in(1)
+    npw = profile_length(structure)
+    s = ca.SX.sym("s")
+    z = ca.SX.sym("z", nz)
+    x = ca.SX.sym("x", 3)
+    theta = ca.SX.sym("theta", 9)
+    p = ca.SX.sym("p", npar)
+    theta_ob = ca.SX.sym("theta_ob", 9)
+    p_ob = ca.SX.sym("p_ob", nob)
+    t0 = ca.SX.sym("t0")
+    T = ca.SX.sym("T")
+    pw = ca.SX.sym("pw", npw)
+    t = t0 + T * s
+    w, dw = profile_expression(t, pw, structure)
+    dz, Q, ddbeta = gyro(theta, p, z, w, dw)
+    ib = beta_index(orders)
+    beta = ca.vertcat(*[z[i] for i in ib])
+    dbeta = ca.vertcat(*[z[i + 1] for i in ib])
+    dx = inv(theta_ob, p_ob, x, beta, dbeta, ddbeta, Q)
+    P = ca.vertcat(theta, p, theta_ob, p_ob, t0, T, pw)
+    X = ca.vertcat(z, x)
+    sig = ca.Function("signals", [X, s, P], [w, dw, Q, ddbeta], ["X", "s", "P"], ["w", "dw", "Q", "ddbeta"])
+    return {"dae": {"x": X, "t": s, "p": P, "ode": T * ca.vertcat(dz, dx)}, "signals": sig, "nz": nz,
+            "npar": npar, "nob": nob, "npw": npw, "gyro_dae": {"x": z, "t": s, "p": P, "ode": T * dz}}
+
+
+def beta_index(orders: tuple[int, int, int]) -> list[int]:
+    idx, k = [], 0
+    for ell in orders:
+        idx.append(k)
+        k += 2 + ell
+    return idx
+
+
+def _cvodes_options(rtol: float, atol: float, max_num_steps: int) -> dict[str, Any]:
+    return {"reltol": rtol, "abstol": atol, "max_num_steps": max_num_steps, "print_stats": False,
+            "show_eval_warnings": False, "disable_internal_warnings": True}
+
+
+@lru_cache(maxsize=64)
+def cvodes_integrator(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: float, atol: float,
+            max_num_steps: int, which: str = "dae") -> ca.Function:
+    """CVODES over n_points outputs on the normalized grid [0, 1] (t_end is a parameter).
+
+    ``which="dae"``: gyros (1) and onboard algorithm (2) together; ``"gyro_dae"``: the gyros alone
+    (they do not depend on the onboard algorithm: used when (2) blew up).
+    """
+    d = block_dae(orders, structure)
+    grid = np.linspace(0.0, 1.0, n_points)
+    return ca.integrator(f"gyroblock_{which}_{n_points}", "cvodes", d[which], 0.0, grid,
+                         _cvodes_options(rtol, atol, max_num_steps))
+
+
+@lru_cache(maxsize=64)
+def signals_map(orders: tuple[int, int, int], structure: Any, n_points: int) -> ca.Function:
+    """w, w', Q and beta'' on the whole output grid.
+
+    The parameters P are one column for all points (not repeated per point), and the map is
+    compiled C when possible: 2.8 ms instead of 9.6 ms for 4001 points (measured).
+    """
+    f = block_dae(orders, structure)["signals"].map(f"signals_map{n_points}", "serial", n_points, [2], [])
+    return compile_function(f) or f
+
+
+@cache
+def steady_state_solver(orders: tuple[int, int, int]) -> ca.Function:
+    """Newton solver of dz = 0 in (1) for a constant w: the gyros' steady state."""
+    gyro = gyro_dynamics_function(orders)
+    nz = sum(2 + ell for ell in orders)
+    z = ca.SX.sym("z", nz)
+    theta = ca.SX.sym("theta", 9)
+    p = ca.SX.sym("p", gyro.size1_in(1))
+    w = ca.SX.sym("w", 3)
+    dz = gyro(theta, p, z, w, ca.SX.zeros(3))[0]
+    g = ca.Function("g", [z, ca.vertcat(theta, p, w)], [dz])
+    rf = ca.rootfinder("gyro_steady_state", "newton", g, {"abstol": 1e-14, "max_iter": 50, "error_on_fail": False})
+    zq = ca.SX.sym("z0", nz)
+    par = ca.SX.sym("par", 9 + gyro.size1_in(1) + 3)
+    zs = rf(zq, par)
+    Qs = gyro(par[0:9], par[9 : 9 + gyro.size1_in(1)], zs, par[-3:], ca.SX.zeros(3))[1]
+    return ca.Function("gyro_ss", [zq, par], [zs, Qs])
+
+
+def integrate_until_failure(orders, structure, n, rtol, atol, max_num_steps, X0, P, T, bound):
+    """Chunk by chunk, keeping the trajectory up to a failure or a blow-up (NaN after it).
+
+    Chunks of :data:`FALLBACK_CHUNK` output intervals; a failed chunk is redone interval by
+    interval to locate the failure. Integration stops once max|x| exceeds ``bound``.
+    """
+    X = np.full((X0.size, n), np.nan)
+    X[:, 0] = X0
+    dt = T / (n - 1)
+    Pk = P.copy()
+    k_t0 = P.size - profile_length(structure) - 2  # t0 and T follow theta, p, theta_ob, p_ob
+    nz = X0.size - 3
+    k, xk = 0, X0
+    while k < n - 1:
+        m = min(FALLBACK_CHUNK, n - 1 - k)
+        Pk[k_t0], Pk[k_t0 + 1] = k * dt, m * dt
+        try:
+            Xc = cvodes_integrator(orders, structure, m + 1, rtol, atol, max_num_steps)(x0=xk, p=Pk)["xf"].full()  # m intervals
+        except RuntimeError:
+            Xc = None
+        if Xc is not None and np.all(np.isfinite(Xc)) and np.max(np.abs(Xc[nz:])) <= bound:
+            X[:, k + 1 : k + m + 1] = Xc[:, 1:]
+            k, xk = k + m, Xc[:, -1]
+            continue
+        one = cvodes_integrator(orders, structure, 2, rtol, atol, max_num_steps)
+        for kk in range(k, k + m):
+            Pk[k_t0], Pk[k_t0 + 1] = kk * dt, dt
+            try:
+                x1 = one(x0=xk, p=Pk)["xf"].full()[:, -1]
+            except RuntimeError:
+                return X, f"integration failed at t = {kk * dt:.6g} s"
+            if not np.all(np.isfinite(x1)):
+                return X, f"non-finite state at t = {(kk + 1) * dt:.6g} s"
+            X[:, kk + 1] = x1
+            xk = x1
+            if np.max(np.abs(x1[nz:])) > bound:
+                return X, f"|x| exceeded {bound:.3g} rad/s at t = {(kk + 1) * dt:.6g} s (integration stopped)"
+        k += m
+    return X, None
+
+
+def gyro_steady_reading(orders, P, X, w_final, gyros_ob) -> np.ndarray:
+    """Classic readings -Q_i/H_i at the steady state of (1) for the constant final w."""
+    nz = sum(2 + ell for ell in orders)
+    npar = gyro_dynamics_function(orders).size1_in(1)
+    par = np.concatenate([P[:9], P[9 : 9 + npar], w_final])
+    zs, Qs = steady_state_solver(orders)(X[:nz, -1], par)
+    zs = zs.full().ravel()
+    Qs = Qs.full().ravel()
+    # accept only a converged root near the simulated end state (the physical equilibrium)
+    dz = gyro_dynamics_function(orders)(P[:9], P[9 : 9 + npar], zs, w_final, np.zeros(3))[0].full().ravel()
+    if not np.all(np.isfinite(zs)) or np.max(np.abs(dz)) > 1e-8 * max(1.0, np.max(np.abs(w_final)) / gyros_ob[0].A):
+        return np.full(3, np.nan)
+    H = np.array([g.H for g in gyros_ob])
+    return -Qs / H

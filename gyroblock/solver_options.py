@@ -1,0 +1,53 @@
+"""IPOPT options and return statuses shared by every NLP of the package.
+
+The design NLP (:mod:`gyroblock.direct_design`), its phase 1 and the scenario-robust NLP
+(:mod:`gyroblock.robustness.scenario`) differ only in tolerances and iteration limits; the quiet
+output, the no-exception-on-failure policy and the meaning of "success" are one definition here.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["SUCCESS_STATUSES", "ipopt_options", "succeeded"]
+
+#: IPOPT return statuses that count as a converged solve
+SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+_BASE = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "error_on_fail": False,  # a failed solve is reported in the result, not raised
+    "show_eval_warnings": False,  # NaN outside the stable set is a barrier, not an error
+    "calc_lam_p": False,  # parameter multipliers are never used (and fail at NaN-cut iterates)
+}
+
+
+def ipopt_options(*, tol: float, max_iter: int, **ipopt: Any) -> dict[str, Any]:
+    """The options dict of ``casadi.nlpsol(..., "ipopt", ..., opts)``.
+
+    Parameters
+    ----------
+    tol : float
+        ``ipopt.tol``.
+    max_iter : int
+        ``ipopt.max_iter``.
+    **ipopt
+        Further IPOPT options, without the ``ipopt.`` prefix (e.g. ``acceptable_tol=1e-7``).
+
+    Returns
+    -------
+    dict
+        A fresh dict (CasADi may keep a reference).
+    """
+    opts = dict(_BASE)
+    opts["ipopt.tol"] = tol
+    opts["ipopt.max_iter"] = max_iter
+    opts.update({f"ipopt.{k}": v for k, v in ipopt.items()})
+    return opts
+
+
+def succeeded(status: str) -> bool:
+    """True when an IPOPT return status is one of :data:`SUCCESS_STATUSES`."""
+    return status in SUCCESS_STATUSES

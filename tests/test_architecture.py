@@ -1,0 +1,171 @@
+"""The package's layout rules, enforced by walking its modules and their syntax trees.
+
+* ``import gyroblock.X`` gives the module X for every module, at every package level: no public
+  function or object shadows a module of the same name.
+* No private name (``_x``) of one module is used by another: what another module needs is
+  public there.
+* Imports inside functions only where they keep an optional or heavy dependency lazy, marked
+  with a comment containing "lazy"; never of a gyroblock module (layers are ordered, so no
+  import needs to be deferred to dodge a cycle).
+* No module imports a layer above its own (the data flow of the README's Architecture section).
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import pkgutil
+from pathlib import Path
+
+import pytest
+
+import gyroblock
+
+ROOT = Path(gyroblock.__file__).parent
+
+
+def _modules() -> list[str]:
+    names = ["gyroblock"]
+    for info in pkgutil.walk_packages([str(ROOT)], prefix="gyroblock."):
+        names.append(info.name)
+    return sorted(names)
+
+
+MODULES = _modules()
+
+
+def _path(name: str) -> Path:
+    rel = Path(*name.split(".")[1:])
+    pkg = ROOT / rel / "__init__.py"
+    return pkg if pkg.is_file() else (ROOT / rel).with_suffix(".py")
+
+
+def _resolve(module: str, level: int, target: str | None) -> str:
+    """Absolute name of ``from <level dots><target> import ...`` inside ``module``."""
+    if level == 0:
+        return target or ""
+    is_pkg = _path(module).name == "__init__.py"
+    parts = module.split(".")
+    base = parts if is_pkg else parts[:-1]
+    base = base[: len(base) - (level - 1)]
+    return ".".join(base + ([target] if target else []))
+
+
+def test_the_walk_sees_the_whole_package():
+    assert len(MODULES) > 30 and "gyroblock.direct_design.designer" in MODULES
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_import_gives_the_module(name):
+    mod = importlib.import_module(name)
+    assert mod.__name__ == name
+    parent, _, child = name.rpartition(".")
+    if parent:
+        assert getattr(importlib.import_module(parent), child) is mod, f"{parent}.{child} is shadowed"
+
+
+def _gyroblock_module_aliases(tree: ast.Module, module: str) -> dict[str, str]:
+    """Names bound to gyroblock modules at module level: alias -> module name."""
+    out = {}
+    for node in tree.body:
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("gyroblock"):
+                    out[a.asname or a.name.split(".")[0]] = a.name
+        elif isinstance(node, ast.ImportFrom):
+            src = _resolve(module, node.level, node.module)
+            if src.startswith("gyroblock"):
+                for a in node.names:
+                    full = f"{src}.{a.name}"
+                    if full in MODULES:
+                        out[a.asname or a.name] = full
+    return out
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_no_private_name_crosses_a_module_boundary(name):
+    tree = ast.parse(_path(name).read_text())
+    aliases = _gyroblock_module_aliases(tree, name)
+    bad = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            src = _resolve(name, node.level, node.module)
+            if src.startswith("gyroblock") and src != name:
+                bad += [f"from {src} import {a.name}" for a in node.names
+                        if a.name.startswith("_") and a.name != "__version__"]
+            if src.startswith("gyroblock") and any(p.startswith("_") and not p.startswith("__")
+                                                    for p in src.split(".")):
+                bad.append(f"from {src} import ...")
+        elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in aliases:
+            if node.attr.startswith("_") and not node.attr.startswith("__"):
+                bad.append(f"{aliases[node.value.id]}.{node.attr}")
+    assert not bad, f"{name} uses private names of other modules: {bad}"
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_function_level_imports_are_lazy_and_say_so(name):
+    source = _path(name).read_text()
+    lines = source.splitlines()
+    tree = ast.parse(source)
+    bad = []
+    for fn in ast.walk(tree):
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            continue
+        for node in ast.walk(fn):
+            if not isinstance(node, (ast.Import, ast.ImportFrom)):
+                continue
+            targets = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                       else [_resolve(name, node.level, node.module)])
+            if any(t.startswith("gyroblock") for t in targets):
+                bad.append(f"line {node.lineno}: function-level import of {targets} (a gyroblock module)")
+            elif "lazy" not in lines[node.lineno - 1]:
+                bad.append(f"line {node.lineno}: function-level import of {targets} without a 'lazy' comment")
+    assert not bad, f"{name}: {bad}"
+
+
+#: the layers of the data flow, lowest first; a module may import only from its own layer or below
+LAYERS = [
+    {"errors", "validation", "version", "solver_options", "codegen", "execution", "paper_data"},
+    {"orientation", "params", "matrix_equations"},
+    {"model", "conventions"},
+    {"paper_method", "direct_design"},
+    {"simulation"},
+    {"estimation"},
+    {"robustness"},
+    {"reports"},
+    {"notebooks", "cli", "bench", "__main__"},
+]
+
+
+def _layer(module: str) -> int:
+    top = module.split(".")[1] if "." in module else ""
+    for k, layer in enumerate(LAYERS):
+        if top in layer:
+            return k
+    raise AssertionError(f"{module} is in no layer: add it to LAYERS (and to the README's Architecture)")
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if m != "gyroblock"])
+def test_no_module_imports_a_layer_above_its_own(name):
+    tree = ast.parse(_path(name).read_text())
+    mine = _layer(name)
+    bad = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            src = _resolve(name, node.level, node.module)
+            if src.startswith("gyroblock.") and _layer(src) > mine:
+                bad.append(src)
+        elif isinstance(node, ast.Import):
+            bad += [a.name for a in node.names if a.name.startswith("gyroblock.") and _layer(a.name) > mine]
+    assert not bad, f"{name} (layer {mine}) imports from higher layers: {bad}"
+
+
+def test_a_private_reach_in_is_detected(tmp_path, monkeypatch):
+    """The checks above can fail: a module reaching into another's private name is caught."""
+    src = "from .model import _secret\nimport gyroblock.model as m\nx = m._other\n"
+    tree = ast.parse(src)
+    found = [a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names if a.name.startswith("_")]
+    aliases = _gyroblock_module_aliases(tree, "gyroblock.simulation.simulator")
+    attrs = [n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
+             and n.value.id in aliases and n.attr.startswith("_")]
+    assert found == ["_secret"] and attrs == ["_other"]
