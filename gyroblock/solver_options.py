@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["SUCCESS_STATUSES", "ipopt_options", "succeeded"]
+__all__ = ["SUCCESS_STATUSES", "ipopt_options", "solve", "succeeded"]
 
 #: IPOPT return statuses that count as a converged solve
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -51,3 +51,30 @@ def ipopt_options(*, tol: float, max_iter: int, **ipopt: Any) -> dict[str, Any]:
 def succeeded(status: str) -> bool:
     """True when an IPOPT return status is one of :data:`SUCCESS_STATUSES`."""
     return status in SUCCESS_STATUSES
+
+
+def solve(solver: Any, **arguments: Any) -> tuple[dict[str, Any], str, int]:
+    """Call an NLP solver: ``(solution, status, iterations)``.
+
+    Every NLP solve of the package goes through this one function, so that what a solve
+    returns, and what an interrupt during a solve does, is defined in one place.
+
+    Parameters
+    ----------
+    solver : casadi.Function
+        A ``casadi.nlpsol`` solver.
+    **arguments
+        Its inputs (``x0``, ``p``, ``lbx``, ``ubx``, ``lbg``, ``ubg``).
+
+    Returns
+    -------
+    solution : dict
+        The solver's outputs (``x``, ``f``, ``g``...), CasADi DM.
+    status : str
+        IPOPT's return status.
+    iterations : int
+    """
+    sol = solver(**arguments)
+    stats = solver.stats()
+    return sol, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
+

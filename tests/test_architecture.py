@@ -127,7 +127,7 @@ def test_function_level_imports_are_lazy_and_say_so(name):
 LAYERS = [
     {"errors", "validation", "version", "solver_options", "codegen", "execution", "paper_data"},
     {"orientation", "params", "matrix_equations"},
-    {"model", "conventions"},
+    {"model", "conventions", "step_response"},
     {"paper_method", "direct_design"},
     {"simulation"},
     {"estimation"},

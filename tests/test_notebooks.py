@@ -17,6 +17,7 @@ from gyroblock import notebooks as nbs
 from gyroblock import paper_method as pm
 from gyroblock.conventions import CONVENTIONS
 from gyroblock.reports import table_io as tio
+from tests.conftest import assert_executed_without_errors
 
 REPO = Path(__file__).resolve().parent.parent
 NB_DIR = REPO / "notebooks"
@@ -173,29 +174,6 @@ def test_branch_table():
 # executing the notebooks
 
 
-@pytest.fixture(scope="module")
-def executed(tmp_path_factory):
-    """name -> (executed notebook path, out_dir), each registered notebook run once, small parameters."""
-    cache = {}
-
-    def run(name):
-        if name not in cache:
-            out = tmp_path_factory.mktemp(name)
-            cache[name] = (nbs.run_notebook(name, out, size="small", progress=False), out)
-        return cache[name]
-
-    return run
-
-
-def _assert_executed_without_errors(path):
-    nb = nbformat.read(path, as_version=4)
-    for i, c in enumerate(_code_cells(nb)):
-        assert c.execution_count is not None, f"{path.name}: code cell {i} was not executed"
-        errors = [o for o in c.outputs if o.output_type == "error"]
-        assert not errors, f"{path.name}: code cell {i} raised {errors[0].ename}: {errors[0].evalue}"
-    return nb
-
-
 AVAILABLE = list(nbs.available_notebooks())
 
 
@@ -204,7 +182,7 @@ AVAILABLE = list(nbs.available_notebooks())
 def test_registered_notebook_runs_with_small_parameters(name, executed):
     path, out = executed(name)
     assert path == out / "notebooks" / f"{name}.ipynb"
-    _assert_executed_without_errors(path)
+    assert_executed_without_errors(path)
 
 
 @pytest.mark.notebook
@@ -248,7 +226,7 @@ def test_notebook_01_records_what_gyroblock_computes(executed):
 def test_notebook_01_honours_its_parameters(tmp_path):
     params = {"theta21_deg": 40.0, "convention": "physical", "weights": (1.0, 2.0, 0.5), "band_step_deg": 45.0}
     path = nbs.run_notebook(NB01, tmp_path, parameters=params, progress=False)
-    _assert_executed_without_errors(path)
+    assert_executed_without_errors(path)
     s = json.loads((tmp_path / "summary.json").read_text())
     r = gb.paper_route(40.0, "physical", (1.0, 2.0, 0.5))
     assert s["convention"] == "physical" and s["weights"] == [1.0, 2.0, 0.5]
@@ -264,7 +242,7 @@ def test_notebook_01_interactive_controls_only_on_request(tmp_path, executed):
     # interactive=True: a theta21 slider and a convention dropdown driving paper_route; a grid so
     # coarse that no paper-printed point is realizable must not break the band cell either
     params = {"interactive": True, "band_step_deg": 45.0}
-    nb = _assert_executed_without_errors(nbs.run_notebook(NB01, tmp_path, parameters=params, progress=False))
+    nb = assert_executed_without_errors(nbs.run_notebook(NB01, tmp_path, parameters=params, progress=False))
     state = nb.metadata["widgets"]["application/vnd.jupyter.widget-state+json"]["state"]
     models = {v["model_name"]: v["state"] for v in state.values()}
     assert models["FloatSliderModel"]["value"] == 140.0

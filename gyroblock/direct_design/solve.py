@@ -15,7 +15,7 @@ import numpy as np
 
 from ..matrix_equations import solve_care
 from ..model import SINGULAR_M_TOL, controllability_rank, cost_matrix, linearized_F_function, reduced_system
-from ..solver_options import succeeded
+from ..solver_options import solve, succeeded
 from .nlp import solver
 from .problem import DesignProblem
 from .result import DesignResult, canonical_gyro, failed_result
@@ -48,12 +48,11 @@ def solve_one(problem: DesignProblem, x0_deg: np.ndarray) -> tuple[np.ndarray, f
         lbg[:3] = 0.0 if problem.min_sv_output > 0 else -np.inf
         lbg[3:] = 0.0 if problem.min_sv_input > 0 else -np.inf
     try:
-        sol = S(x0=np.radians(start[idx]), p=problem.nlp_parameters(start), lbg=lbg, ubg=np.inf)
-        stats = S.stats()
-        status = str(stats.get("return_status", "unknown"))
+        sol, status, iterations = solve(S, x0=np.radians(start[idx]), p=problem.nlp_parameters(start), lbg=lbg,
+                                        ubg=np.inf)
         out = start.copy()
         out[idx] = np.degrees(sol["x"].full().ravel())
-        return out, float(sol["f"]), status, int(stats.get("iter_count", 0))
+        return out, float(sol["f"]), status, iterations
     except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
         return start, float("nan"), f"casadi error: {str(exc).splitlines()[0][:120]}", 0
 

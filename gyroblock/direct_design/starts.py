@@ -19,6 +19,7 @@ import numpy as np
 
 from ..model import linearized_F_function
 from ..params import as_weights
+from ..solver_options import solve
 from .nlp import phase1_solver
 from .problem import DesignProblem
 
@@ -166,7 +167,7 @@ def grid_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: Se
             continue
         x0 = np.concatenate([np.radians(c[6:]), [np.max(np.linalg.eigvals(F).real) + 0.05]])
         try:
-            sol = S(x0=x0, p=np.radians(c))
+            sol = solve(S, x0=x0, p=np.radians(c))[0]
         except RuntimeError:  # CasADi raises on evaluation errors it cannot recover from: skip the start
             continue
         x = sol["x"].full().ravel()

@@ -23,7 +23,7 @@ from ..execution import run_chunks
 from ..matrix_equations import leading_minors_sym, lyapunov_sym
 from ..model import axes_F, cost_matrix
 from ..orientation import BlockOrientation, dcm_rad
-from ..solver_options import ipopt_options, succeeded
+from ..solver_options import ipopt_options, solve, succeeded
 from ..validation import choice, integer, positive_scalar
 from .comparison import make_candidate
 from .perturbations import ARCMIN
@@ -193,8 +193,7 @@ def robust_design(
     Rflat = np.concatenate([Rs[k, i].reshape(-1, order="F") for k in range(len(Rs)) for i in range(3)])
     best = None
     for start in (ang0[idx], ang0[idx] + np.radians(2.0)):
-        sol = S(x0=start, p=np.concatenate([ang0, Rflat, [rho, 1e-12]]), lbg=0.0, ubg=np.inf)
-        status = str(S.stats().get("return_status"))
+        sol, status, _ = solve(S, x0=start, p=np.concatenate([ang0, Rflat, [rho, 1e-12]]), lbg=0.0, ubg=np.inf)
         ang = ang0.copy()
         ang[idx] = sol["x"].full().ravel()
         o = BlockOrientation(*(tuple(np.degrees(ang[3 * i : 3 * i + 3])) for i in range(3)))
