@@ -9,7 +9,12 @@ printed as one line ``gyroblock: error: ...`` on stderr with a non-zero exit sta
 traceback: :class:`gyroblock.errors.GyroblockError`, :class:`OSError` and :class:`ValueError` are
 caught at the top. Commands that write files check the output folder before computing anything
 and write every file atomically (:func:`gyroblock.reports.table_io.atomic_write`), so a failure leaves no
-partial file.
+partial file. Ctrl-C stops a command every time with exit status 130 (``gyroblock: error:
+interrupted``): solver plugins never see the interrupt (:mod:`gyroblock.solver_options`), so
+nothing computed under an interrupt is written and an existing output file keeps its content.
+A design that fails still prints its record (``--json``: ``"success": false`` and nulls), then
+exits with status 1. Progress bars are drawn on a terminal only; elsewhere long commands report
+one line per step.
 
 Commands: ``paper-route``, ``design``, ``sweep``, ``simulate``, ``tables``, ``run``.
 """
@@ -19,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -31,11 +37,13 @@ import numpy as np
 from . import notebooks as nbs
 from .direct_design import design, sweep
 from .errors import GyroblockError, InvalidParameterError
+from .execution import run_chunks
 from .orientation import BlockOrientation
 from .paper_method import paper_route
 from .reports.table_io import check_writable, table_metadata, to_json_text, write_table
 from .reports.tables import theta21_grid, write_tables
 from .simulation import auto_t_end, simulate_step
+from .validation import integer
 from .version import __version__
 
 __all__ = ["COMMANDS", "build_parser", "main", "subcommand"]
@@ -45,6 +53,10 @@ PROG = "gyroblock"
 #: exit status of a usage error (argparse's convention) and of a failed command
 EXIT_USAGE = 2
 EXIT_FAILURE = 1
+#: exit status after Ctrl-C (128 + SIGINT, the shell's convention); nothing is written
+EXIT_INTERRUPTED = 130
+#: exit status when stdout was closed by its reader (128 + SIGPIPE)
+EXIT_BROKEN_PIPE = 141
 
 
 class _UsageError(Exception):
@@ -108,6 +120,14 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(text.split())
 
 
+def _is_terminal() -> bool:
+    """Whether stderr (where progress bars go) is a terminal."""
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def _fail(message: str, status: int) -> int:
     print(f"{PROG}: error: {message}", file=sys.stderr)
     return status
@@ -128,12 +148,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(_one_line(exc), EXIT_USAGE)
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0)
+    except KeyboardInterrupt:
+        return _fail("interrupted", EXIT_INTERRUPTED)
     try:
         return int(args._run(args))
+    except BrokenPipeError:  # the reader went away (| head): stop quietly
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except (GyroblockError, OSError, ValueError) as exc:
         return _fail(_one_line(exc), EXIT_FAILURE)
     except KeyboardInterrupt:
-        return _fail("interrupted", 130)
+        return _fail("interrupted", EXIT_INTERRUPTED)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 # --------------------------------------------------------------------------------------------
@@ -248,24 +282,79 @@ def _t_end(text: str) -> float | str:
         raise argparse.ArgumentTypeError(f"expected seconds (a float) or 'auto', got {text!r}") from None
 
 
+#: the fields of ``gyroblock design --json``, in order
+DESIGN_FIELDS = (
+    "theta21_deg", "theta1_deg", "theta2_deg", "theta3_deg", "N3", "free", "weights", "J", "J_lqr",
+    "closed_form_gap", "P", "F", "eigenvalues", "success", "status", "sigma_min_output", "sigma_min_input",
+    "min_singular_value", "n_starts", "n_distinct", "iterations", "solve_time_s",
+)
+
+
+def _field(d: Any, name: str) -> Any:
+    """``d.<name>``, or None where a failed design has no such value (an error or NaN entries)."""
+    try:
+        v = getattr(d, name)
+    except (GyroblockError, ValueError, TypeError, AttributeError):
+        return None
+    if name == "eigenvalues":
+        try:
+            return [[float(z.real), float(z.imag)] for z in np.asarray(v, complex).ravel()]
+        except (TypeError, ValueError):
+            return None
+    if name == "weights" and v is not None:
+        return list(v)
+    return v
+
+
 def design_record(d: Any) -> dict[str, Any]:
-    """A :class:`~gyroblock.DesignResult` as a JSON-ready dict (``--json``)."""
-    return _json_value(
-        {
-            "theta21_deg": d.theta21_deg, "theta1_deg": d.theta1_deg, "theta2_deg": d.theta2_deg,
-            "theta3_deg": d.theta3_deg, "N3": d.N3, "free": d.free, "weights": list(d.weights), "J": d.J,
-            "J_lqr": d.J_lqr, "closed_form_gap": d.closed_form_gap, "P": d.P, "F": d.F,
-            "eigenvalues": [[float(z.real), float(z.imag)] for z in np.asarray(d.eigenvalues, complex)],
-            "success": d.success, "status": d.status, "sigma_min_output": d.sigma_min_output,
-            "sigma_min_input": d.sigma_min_input, "min_singular_value": d.min_singular_value,
-            "n_starts": d.n_starts, "n_distinct": d.n_distinct, "iterations": d.iterations,
-            "solve_time_s": d.solve_time_s,
-        }
-    )
+    """A :class:`~gyroblock.DesignResult` as a JSON-ready dict (``--json``).
+
+    Every field of :data:`DESIGN_FIELDS` is present; for a failed design (``success`` false) the
+    values that do not exist are null (JSON has no NaN), whether the result reports them as NaN
+    or raises for them.
+    """
+    return _json_value({name: _field(d, name) for name in DESIGN_FIELDS})
+
+
+def _missing(v: Any) -> bool:
+    """A record value a failed design does not have: null, or nulls only."""
+    if v is None:
+        return True
+    if isinstance(v, (list, tuple)):
+        return all(_missing(x) for x in v)
+    return isinstance(v, float) and not math.isfinite(v)
 
 
 def _angles(v: Any) -> str:
+    if _missing(v):
+        return "(none)"
     return "(" + ", ".join(f"{x:.4f}" for x in np.asarray(v, float)) + ") deg"
+
+
+def _num(v: Any, fmt: str) -> str:
+    """``format(v, fmt)``, or "n/a" for a value a failed design does not have (None)."""
+    return "n/a" if v is None else format(v, fmt)
+
+
+def _design_text(r: dict[str, Any]) -> str:
+    """The text report of ``gyroblock design`` from its :func:`design_record`."""
+    lines = [
+        f"free = {r['free']}, weights = {tuple(r['weights'] or ())}, theta21 = {_num(r['theta21_deg'], '.4f')} deg",
+        f"gyro 2: {_angles(r['theta2_deg'])}   gyro 3: {_angles(r['theta3_deg'])}",
+    ]
+    if not _missing(r["N3"]):
+        # what a mechanic needs to mount gyro 3: its axes in the body frame U
+        lines.append("N^3 (rows: output, input, spin axis of gyro 3 in the body frame U):")
+        lines.append(_fmt_matrix(np.asarray(r["N3"], float), "  "))
+    lines.append(f"J = {_num(r['J'], '.6f')}   J_lqr = {_num(r['J_lqr'], '.6f')}   "
+                 f"J/J_lqr - 1 = {_num(r['closed_form_gap'], '.3g')}")
+    if r["eigenvalues"] is not None and not any(_missing(v) for z in r["eigenvalues"] for v in z):
+        lines.append("eigenvalues of F (tau units): " + "  ".join(f"{complex(a, b):.5f}" for a, b in r["eigenvalues"]))
+    lines.append(f"sigma_min(M) = {_num(r['sigma_min_output'], '.4f')}   sigma_min(N_in) = "
+                 f"{_num(r['sigma_min_input'], '.4f')}   (bound {_num(r['min_singular_value'], 'g')})")
+    lines.append(f"status: {r['status']}; {r['n_starts']} starts, {r['n_distinct']} distinct optima, "
+                 f"{_num(r['solve_time_s'], '.2f')} s")
+    return "\n".join(lines)
 
 
 @subcommand(
@@ -288,16 +377,11 @@ def cmd_design(args: argparse.Namespace) -> int:
     """``gyroblock design [THETA21] [--free F] [--weights a1 a2 a3] [--min-singular-value S] [--json]``."""
     d = design(args.theta21, free=args.free, weights=tuple(args.weights), n_starts=args.n_starts,
                min_singular_value=args.min_singular_value)
+    rec = design_record(d)
     if args.json:
-        print(json.dumps(design_record(d), indent=2, allow_nan=False))
+        print(json.dumps(rec, indent=2, allow_nan=False))
     else:
-        print(f"free = {d.free}, weights = {d.weights}, theta21 = {d.theta21_deg:.4f} deg")
-        print(f"gyro 2: {_angles(d.theta2_deg)}   gyro 3: {_angles(d.theta3_deg)}")
-        print(f"J = {d.J:.6f}   J_lqr = {d.J_lqr:.6f}   J/J_lqr - 1 = {d.closed_form_gap:.3g}")
-        print("eigenvalues of F (tau units): " + "  ".join(f"{z:.5f}" for z in np.asarray(d.eigenvalues, complex)))
-        print(f"sigma_min(M) = {d.sigma_min_output:.4f}   sigma_min(N_in) = {d.sigma_min_input:.4f}   "
-              f"(bound {d.min_singular_value:g})")
-        print(f"status: {d.status}; {d.n_starts} starts, {d.n_distinct} distinct optima, {d.solve_time_s:.2f} s")
+        print(_design_text(rec))
     if not d.success:
         return _fail(f"no verified design at theta21 = {d.theta21_deg:g} deg: {d.status}", EXIT_FAILURE)
     return 0
@@ -454,6 +538,16 @@ def _export_parameters(size: str) -> dict[str, Any]:
     return {"step": float(p.get("theta21_step", 1.0)), "designs": None if designs == "all" else list(designs)}
 
 
+def _run_one_notebook(chunk: list[tuple]) -> list[Path]:
+    """Execute one notebook of ``gyroblock run`` (top-level: the process pool pickles it)."""
+    (name, out, kernel, size, i, n, description, bars), = chunk
+    print(f"[{i}/{n}] {name} ({size} parameters): {description}", flush=True)
+    t0 = time.perf_counter()
+    path = nbs.run_notebook(name, out, kernel_name=kernel, progress=bars, size=size)
+    print(f"[{i}/{n}] {name} done in {time.perf_counter() - t0:.1f} s -> {path}", flush=True)
+    return [path]
+
+
 @subcommand(
     "run",
     "the main job: execute every available notebook into OUT/notebooks, tables into OUT/tables, figures into OUT/figures",
@@ -464,6 +558,8 @@ def _export_parameters(size: str) -> dict[str, Any]:
     arg("--no-tables", action="store_true",
         help=f"do not write the export tables when notebook {TABLES_NOTEBOOK} (which writes them) is not run"),
     arg("--no-progress", action="store_true", help="no per-cell progress bar"),
+    arg("--jobs", type=int, default=None, metavar="N",
+        help="notebooks executed at the same time, each on its own kernel (default: the machine's cores)"),
 )
 def cmd_run(args: argparse.Namespace) -> int:
     """``gyroblock run [--out DIR] [--small] [--only NAME ...] [--kernel K] [--no-tables] [--no-progress]``."""
@@ -487,13 +583,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not names:
         raise nbs.NotebookError("no notebook to run: none of the selected registered notebooks exists")
     size = "small" if args.small else "full"
-    done, t_all = [], time.perf_counter()
-    for i, name in enumerate(names, 1):
-        print(f"[{i}/{len(names)}] {name} ({size} parameters): {available[name].description}", flush=True)
-        t0 = time.perf_counter()
-        path = nbs.run_notebook(name, out, kernel_name=args.kernel, progress=not args.no_progress, size=size)
-        print(f"[{i}/{len(names)}] {name} done in {time.perf_counter() - t0:.1f} s -> {path}", flush=True)
-        done.append(path)
+    jobs = integer((os.cpu_count() or 1) if args.jobs is None else args.jobs, "--jobs", minimum=1, maximum=64)
+    jobs = min(jobs, len(names))
+    # the notebooks are independent: longest first on `jobs` kernels at once; each kernel does
+    # small-matrix linear algebra, where BLAS threads only compete with the other kernels
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    order = sorted(names, key=lambda n: -available[n].cost_s)
+    # papermill's per-cell bar is a tqdm bar of its own: one notebook at a time on a terminal only (a
+    # pipe or a log file would get one endless line of carriage returns; the [i/n] lines report there)
+    bars = jobs == 1 and not args.no_progress and _is_terminal()
+    t_all = time.perf_counter()
+    jobs_list = [(name, str(out), args.kernel, size, i, len(order), available[name].description, bars)
+                 for i, name in enumerate(order, 1)]
+    done = run_chunks(_run_one_notebook, [[j] for j in jobs_list], executor=None if jobs == 1 else "process",
+                      n_workers=jobs, progress=False)
     if TABLES_NOTEBOOK not in names and not args.no_tables:
         print(f"export tables ({size} parameters; notebook {TABLES_NOTEBOOK} was not run) ...", flush=True)
         t0 = time.perf_counter()

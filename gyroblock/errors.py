@@ -13,6 +13,9 @@ __all__ = [
     "SingularOrientationError",
     "UncontrollableError",
     "ConvergenceError",
+    "ResourceLimitError",
+    "GyroblockWarning",
+    "DesignAngleWarning",
 ]
 
 
@@ -42,3 +45,24 @@ class UncontrollableError(GyroblockError, ValueError):
 
 class ConvergenceError(GyroblockError, RuntimeError):
     """A numerical procedure (Riccati integration, root polishing) did not converge."""
+
+
+class ResourceLimitError(InvalidParameterError, MemoryError):
+    """A request needs more memory than the limit (:func:`gyroblock.validation.memory_budget`).
+
+    Raised before any work is done, with the estimate and the limit in the message; also a
+    :class:`MemoryError` for callers that catch the builtin.
+    """
+
+
+class GyroblockWarning(UserWarning):
+    """Base class of gyroblock's warnings: the call did what was asked, which may not be what was meant."""
+
+
+class DesignAngleWarning(GyroblockWarning):
+    """A design of gyro 3 made at one theta^2_1 is evaluated on a block at another.
+
+    Gyro 3's optimal angles depend on theta^2_1: a design made at 47 deg on a 40 deg block is a
+    valid but different (non-optimal) block, with another J.
+    """
+

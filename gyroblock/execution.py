@@ -29,7 +29,7 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any, TypeVar
 
 from .errors import InvalidParameterError
-from .validation import integer
+from .validation import flag, integer
 
 __all__ = ["EXECUTOR_KINDS", "Progress", "check_executor", "progress_bar", "run_chunks", "worker_count"]
 
@@ -55,12 +55,14 @@ def check_executor(executor: Any, n_workers: Any = None) -> tuple[Any, int | Non
         An unknown executor name or object, or ``n_workers`` not an integer >= 1.
     """
     nw = None if n_workers is None else integer(n_workers, "n_workers", minimum=1, maximum=4096)
-    if executor is None or executor == "serial":
+    if executor is None or (isinstance(executor, str) and executor == "serial"):
         return None, nw
-    if executor == "process" or isinstance(executor, Executor):
+    if (isinstance(executor, str) and executor == "process") or isinstance(executor, Executor):
         return executor, nw
+    text = repr(executor)
     raise InvalidParameterError(
-        f"executor must be None (serial), 'serial', 'process' or a concurrent.futures.Executor, got {executor!r}"
+        "executor must be None (serial), 'serial', 'process' or a concurrent.futures.Executor, got "
+        f"{text if len(text) <= 80 else text[:77] + '...'}"
     )
 
 
@@ -121,7 +123,18 @@ def _stderr_is_terminal() -> bool:
 
 
 def progress_bar(total: int, desc: str, enabled: bool | None = None) -> Progress:
-    """A :class:`Progress` for ``total`` units (see the module docstring for ``enabled``)."""
+    """A :class:`Progress` for ``total`` units (see the module docstring for ``enabled``).
+
+    Every progress report of the package is made here, so that none writes a tqdm bar (one
+    endless line of carriage returns) to a pipe or a log file.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``enabled`` not None, True or False.
+    """
+    if enabled is not None:
+        enabled = flag(enabled, "progress")
     tty = _stderr_is_terminal()
     if enabled is None:
         mode = "bar" if tty else "off"
@@ -130,6 +143,30 @@ def progress_bar(total: int, desc: str, enabled: bool | None = None) -> Progress
     else:
         mode = "off"
     return Progress(total, desc, mode)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Shut a pool made for the call down at once: pending chunks cancelled, running ones killed.
+
+    An interrupt (or an error) ends the call; chunks still running in the workers would otherwise
+    keep the interpreter's exit waiting for them (concurrent.futures joins its workers at exit).
+    """
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:  # pragma: no cover - newer Python
+        terminate()
+        return
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # the stdlib's own record of its workers
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        try:
+            proc.terminate()
+        except (OSError, AttributeError, ValueError):  # already gone
+            pass
+    for proc in procs:
+        try:
+            proc.join(timeout=5.0)
+        except (OSError, AttributeError, ValueError, AssertionError):
+            pass
 
 
 def run_chunks(
@@ -166,8 +203,11 @@ def run_chunks(
 
     Notes
     -----
-    An interrupt (``KeyboardInterrupt``) cancels the chunks not yet started and shuts down a pool
-    made for the call before it propagates; nothing is returned.
+    An interrupt (``KeyboardInterrupt``, in this process or raised by a worker's chunk) cancels the
+    chunks not yet started, terminates the workers of a pool made for the call (chunks running
+    there are abandoned) and propagates; nothing is returned. Inside a chunk, every solver call
+    defers a SIGINT to its end (:func:`gyroblock.solver_options.deferred_interrupt`), so no chunk
+    result ever depends on an interrupt.
     """
     ex, nw = check_executor(executor, n_workers)
     units = [1] * len(chunks) if sizes is None else [int(s) for s in sizes]
@@ -190,7 +230,7 @@ def run_chunks(
             for f in futures:
                 f.cancel()
             if own:
-                pool.shutdown(wait=False, cancel_futures=True)
+                _stop_pool(pool)
                 own = False
             raise
         finally:

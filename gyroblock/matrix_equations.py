@@ -16,8 +16,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg import lapack
 
-from .errors import ConvergenceError
+from .errors import ConvergenceError, ShapeError
 
 __all__ = ["leading_minors_sym", "lyapunov", "lyapunov_sym", "solve_care", "sylvester_criterion"]
 
@@ -26,9 +27,31 @@ def solve_care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarra
                ) -> np.ndarray:
     """Stabilizing X of ``a^T X + X a - (X b + s) r^{-1} (b^T X + s^T) + q = 0``.
 
-    Laub's Schur method on the Hamiltonian ``[[a~, -b r^{-1} b^T], [-q~, -a~^T]]`` with the
-    cross term removed (``a~ = a - b r^{-1} s^T``, ``q~ = q - s r^{-1} s^T``):
-    ``X = U_2 U_1^{-1}`` from the ordered real Schur form's stable invariant subspace.
+    The algorithm of :func:`scipy.linalg.solve_continuous_are` (Arnold and Laub's generalized
+    Schur method on the extended pencil, with Benner's symplectic balancing), written directly on
+    LAPACK so that the 3x3 problems of both design routes cost a quarter of scipy's call:
+
+    1. the extended Hamiltonian pencil ``[[a, 0, b], [-q, -a^T, -s], [s^T, b^T, r]] - lambda
+       diag(I, I, 0)``, so that ``r`` is never inverted;
+    2. balancing: ``dgebal`` of its magnitudes, made symplectic (``diag(D, D^-1)`` on the state
+       and co-state blocks), which removes state scaling (a ``diag(1, 1e6, 1e12)`` change of
+       state coordinates leaves the computed solution exact to rounding);
+    3. the ``m`` input columns deflated by a QR factorization, leaving a ``2n x 2n`` pencil;
+    4. its real generalized Schur form (``dgges``), the ``n`` stable eigenvalues reordered first
+       (``dtgsen``), their deflating subspace ``[U1; U2]``;
+    5. ``X = U2 U1^{-1}`` by LU, refused when U1 is numerically singular (reciprocal condition
+       number below machine epsilon) or ``U1^T U2`` is not symmetric (eigenvalues too close to the
+       imaginary axis: the subspace found is not the Lagrangian stable one), then un-scaled.
+
+    Scope and accuracy: any size; the same residuals as scipy to the digit on the SLICOT CAREX
+    benchmark (tests/test_matrix_equations.py: the 15 of its 20 cases scipy solves, at scipy's
+    tolerances). Speed on the paper's 3x3 problem with a scalar ``r``
+    (``python -m gyroblock.bench riccati``, measured on two cores): about 0.25 ms, against 1.1 ms
+    for scipy's function and 0.21 ms for the unbalanced Hamiltonian Schur method it replaces (which
+    failed CAREX 6, 9, 13 and 15 and broke under state scaling). Both depend on the BLAS threads:
+    inside a band scan on a loaded machine (358 solves between other numpy work) a call took
+    6.7 ms with OpenBLAS's default threads and 0.30 ms with ``OPENBLAS_NUM_THREADS=1`` (the
+    threads' wake-up, not the algorithm; for 3x3 matrices one thread is always enough).
 
     Parameters
     ----------
@@ -48,25 +71,89 @@ def solve_care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarra
 
     Raises
     ------
+    ShapeError
+        Inconsistent shapes.
     ConvergenceError
-        If the Hamiltonian has eigenvalues on the imaginary axis (no stabilizing solution).
+        No stabilizing solution found: not exactly n stable eigenvalues (some on the imaginary
+        axis or infinite), U1 singular, or the symmetry check failed.
     """
-    a = np.asarray(a, float)
-    n = a.shape[0]
+    A = np.asarray(a, float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+        raise ShapeError(f"a must be a non-empty square matrix, got shape {A.shape}")
+    n = A.shape[0]
     B = np.asarray(b, float).reshape(n, -1)
-    R = np.atleast_2d(np.asarray(r, float))
-    S = np.zeros_like(B) if s is None else np.asarray(s, float).reshape(n, -1)
-    Rinv_Bt = np.linalg.solve(R, B.T)
-    Rinv_St = np.linalg.solve(R, S.T)
-    at = a - B @ Rinv_St
-    qt = np.asarray(q, float) - S @ Rinv_St
-    H = np.block([[at, -B @ Rinv_Bt], [-qt, -at.T]])
-    _, Z, sdim = sla.schur(H, output="real", sort="lhp")
-    if sdim != n:
-        raise ConvergenceError(f"the Hamiltonian has {sdim} stable eigenvalues, expected {n}: no stabilizing solution")
-    U1, U2 = Z[:n, :n], Z[n:, :n]
-    X = np.linalg.solve(U1.T, U2.T).T
+    m = B.shape[1]
+    Q = np.asarray(q, float)
+    R = np.asarray(r, float)
+    if Q.shape != (n, n) or R.size != m * m or m == 0:
+        raise ShapeError(f"q must be ({n}, {n}) and r ({m}, {m}), got {Q.shape} and {R.shape}")
+    n2 = 2 * n
+    H = np.zeros((n2 + m, n2 + m))
+    H[:n, :n] = A
+    H[:n, n2:] = B
+    H[n:n2, :n] = -Q
+    H[n:n2, n:n2] = -A.T
+    H[n2:, n:n2] = B.T
+    H[n2:, n2:] = R.reshape(m, m)
+    if s is not None:
+        S = np.asarray(s, float).reshape(n, m)
+        H[n:n2, n2:] = -S
+        H[n2:, :n] = S.T
+    if not np.all(np.isfinite(H)):
+        raise ConvergenceError("the Riccati equation's coefficients are not finite")
+    # 2. balancing of |H| + |J| without its diagonal (J = diag(I, 0) is kept by the similarity)
+    Mag = np.abs(H)
+    Mag[_diag(n2)] = 1.0
+    Mag[_diag(n2 + m)] = 0.0
+    d = lapack.dgebal(Mag, scale=1, permute=0)[3]
+    sca = None
+    if np.any(d != 1.0):
+        ld = np.log2(d)
+        t = np.round(0.5 * (ld[n:n2] - ld[:n]))
+        sca = np.exp2(np.concatenate([t, -t, ld[n2:]]))
+        H *= sca[:, None] / sca[None, :]
+    # 3. deflate the m input columns: rows m: of Q^T [H[:, :2n], J[:, :2n]]
+    qr, tau = lapack.dgeqrf(H[:, n2:])[:2]
+    W = np.zeros((n2 + m, 2 * n2))
+    W[:, :n2] = H[:, :n2]
+    W[_diag(n2)[0], n2 + _diag(n2)[1]] = 1.0
+    W = lapack.dormqr("L", "T", qr, tau, W, lwork=max(1, 2 * n2 * 64))[0]
+    # 4. generalized real Schur form, stable eigenvalues first
+    AA, BB, _, alphar, _, beta, _, Z, _, info = lapack.dgges(
+        _no_sort, W[m:, :n2], W[m:, n2:], jobvsl=0, jobvsr=1, sort_t=0, overwrite_a=1, overwrite_b=1)
+    if info != 0:
+        raise ConvergenceError(f"the QZ iteration of the Riccati pencil failed (LAPACK dgges info={info})")
+    stable = (alphar < 0) & (beta > 0)
+    if int(stable.sum()) != n:
+        raise ConvergenceError(
+            f"the Hamiltonian pencil has {int(stable.sum())} stable eigenvalues, expected {n}: no stabilizing solution"
+        )
+    U = lapack.dtgsen(stable.astype(np.int32), AA, BB, Z, Z, ijob=0, wantq=0, wantz=1)[6]
+    U1, U2 = U[:n, :n], U[n:, :n]
+    # 5. X U1 = U2, with scipy's two checks
+    lu, piv, info = lapack.dgetrf(U1)
+    rcond = lapack.dgecon(lu, float(np.abs(U1).sum(axis=0).max()), norm="1")[0] if info == 0 else 0.0
+    if not rcond >= _EPS:
+        raise ConvergenceError(f"no finite stabilizing solution: U1 is singular (reciprocal condition {rcond:.1e})")
+    X = lapack.dgetrs(lu, piv, np.ascontiguousarray(U2.T), trans=1)[0].T
+    if sca is not None:
+        X = X * (sca[:n, None] * sca[None, :n])
+    sym = U1.T @ U2
+    if np.abs(sym - sym.T).sum(axis=0).max() > max(np.spacing(1000.0), 0.1 * np.abs(sym).sum(axis=0).max()):
+        raise ConvergenceError("the Hamiltonian pencil has eigenvalues too close to the imaginary axis")
     return 0.5 * (X + X.T)
+
+
+_EPS = float(np.finfo(float).eps)
+
+
+def _no_sort(*_: float) -> None:
+    """dgges's selection callback, unused (sort_t=0: the reordering is dtgsen's)."""
+
+
+def _diag(k: int) -> tuple[np.ndarray, np.ndarray]:
+    i = np.arange(k)
+    return i, i
 
 
 def lyapunov(F: np.ndarray, Q: np.ndarray) -> np.ndarray:

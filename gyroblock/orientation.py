@@ -20,10 +20,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .validation import finite_array, finite_scalar
+from .validation import ANGLE_LIMIT_DEG, angle_array_deg, angle_deg, finite_array, finite_scalar, positive_scalar
 from .errors import InvalidParameterError, ShapeError
 
 __all__ = [
+    "as_orientation",
     "dcm",
     "dcm_rad",
     "gimbal_matrix",
@@ -31,6 +32,7 @@ __all__ = [
     "is_orthonormal",
     "is_proper_rotation",
     "BlockOrientation",
+    "GIMBAL_LOCK_TOL",
     "PAPER_GYRO1_DEG",
     "PAPER_PRINTED_GYRO1_DEG",
 ]
@@ -38,8 +40,14 @@ __all__ = [
 #: Gyro 1 of the paper's placement (Fig. 1): N^1 = I.
 PAPER_GYRO1_DEG = (0.0, 0.0, 0.0)
 #: Gyro 1 turned 180 deg about its output axis, N^1 = diag(1, -1, -1): the placement that
-#: realizes the paper-printed convention y1' = +y2 (reproduction-notes.md item 2b).
+#: realizes the paper-printed convention y1' = +y2 (:mod:`gyroblock.conventions`).
 PAPER_PRINTED_GYRO1_DEG = (180.0, 0.0, 0.0)
+
+#: cos(theta_2) = hypot(n11, n12) at or below which :func:`euler_from_dcm` takes the gimbal-lock
+#: convention theta_1 = 0: 2^-50 = 8.9e-16, i.e. cos(theta_2) zero to rounding (setting theta_1 = 0
+#: moves the rebuilt matrix by up to 2 cos(theta_2), so the convention is only applied where that
+#: is a rounding error).
+GIMBAL_LOCK_TOL = 2.0**-50
 
 
 def _is_symbolic(*xs: Any) -> bool:
@@ -82,8 +90,16 @@ def dcm(theta_deg: Any) -> np.ndarray:
     -------
     N : ndarray, shape (3, 3) or (..., 3, 3)
         Rows: output, input and spin axes of the gyro case in the body frame U.
+
+    Raises
+    ------
+    InvalidParameterError
+        Non-finite angles, or larger than :data:`gyroblock.validation.ANGLE_LIMIT_DEG` (the angles
+        are reduced exactly to one turn first, :func:`gyroblock.validation.angle_array_deg`).
+    ShapeError
+        Last axis not of length 3.
     """
-    th = finite_array(theta_deg, "theta_deg")
+    th = angle_array_deg(theta_deg, "theta_deg")
     if th.ndim == 0 or th.shape[-1] != 3:
         raise ShapeError(f"theta_deg must have shape (3,) or (..., 3), got shape {th.shape}")
     r = np.radians(th)
@@ -93,12 +109,15 @@ def dcm(theta_deg: Any) -> np.ndarray:
 def gimbal_matrix(beta: Any) -> Any:
     """K(beta): rotation of the gimbal frame Z^i relative to the case frame Z'^i about Z'_i1.
 
-    Paper, Sec. 1: ``(Z_i1, Z_i2, Z_i3)^T = K^i (Z'_i1, Z'_i2, Z'_i3)^T``; beta in radians.
+    Paper, Sec. 1: ``(Z_i1, Z_i2, Z_i3)^T = K^i (Z'_i1, Z'_i2, Z'_i3)^T``; beta in radians, within
+    +-:data:`~gyroblock.validation.ANGLE_LIMIT_DEG` deg (InvalidParameterError beyond).
     """
     if _is_symbolic(beta):
         cb, sb = ca.cos(beta), ca.sin(beta)
         return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, cb, sb), ca.horzcat(0, -sb, cb))
     b = finite_scalar(beta, "beta")
+    if abs(b) > np.radians(ANGLE_LIMIT_DEG):
+        raise InvalidParameterError(f"beta must be within +-{np.radians(ANGLE_LIMIT_DEG):.6g} rad, got {b!r}")
     cb, sb = np.cos(b), np.sin(b)
     return np.array([[1.0, 0.0, 0.0], [0.0, cb, sb], [0.0, -sb, cb]])
 
@@ -111,54 +130,90 @@ def _check_matrix(N: Any, name: str = "N") -> np.ndarray:
 
 
 def is_orthonormal(N: Any, tol: float = 1e-9) -> bool:
-    """True when ``N N^T = I`` within ``tol`` (max abs entry), i.e. conditions (6) hold."""
+    """True when ``N N^T = I`` within ``tol`` (max abs entry, >= 0), i.e. conditions (6) hold."""
     arr = _check_matrix(N)
-    return bool(np.max(np.abs(arr @ arr.T - np.eye(3))) <= tol)
+    t = positive_scalar(tol, "tol", allow_zero=True)
+    return bool(np.max(np.abs(arr @ arr.T - np.eye(3))) <= t)
 
 
 def is_proper_rotation(N: Any, tol: float = 1e-9) -> bool:
-    """True when ``N`` is orthonormal and right-handed (det N = +1)."""
+    """True when ``N`` is orthonormal and right-handed (det N = +1), within ``tol`` (>= 0)."""
     arr = _check_matrix(N)
-    return is_orthonormal(arr, tol) and abs(np.linalg.det(arr) - 1.0) <= tol
+    t = positive_scalar(tol, "tol", allow_zero=True)
+    return is_orthonormal(arr, t) and abs(np.linalg.det(arr) - 1.0) <= t
 
 
-def euler_from_dcm(N: Any, tol: float = 1e-9, gimbal_lock_tol: float = 1e-10) -> np.ndarray:
-    """Euler angles (12) of a proper rotation N, in degrees.
+def euler_from_dcm(N: Any, tol: float = 1e-9, gimbal_lock_tol: float = GIMBAL_LOCK_TOL) -> np.ndarray:
+    """Euler angles (12) of a proper rotation N (or of a stack of them), in degrees.
 
-    ``theta_1 = atan2(n23, n33)``, ``theta_2 = -arcsin(n13)``, ``theta_3 = atan2(n12, n11)``, the
-    quadrant taken from the signs of numerator and denominator. theta_1 and theta_3 are returned
-    in [0, 360) deg, theta_2 in [-90, 90] deg (as the paper prints them).
+    ``theta_2 = atan2(-n13, hypot(n11, n12))`` (not ``-arcsin(n13)``, which loses half the digits
+    near |n13| = 1), ``theta_1 = atan2(n23, n33)``, and theta_3 from the combination of rows 2 and
+    3 that stays well determined at the gimbal lock:
 
-    Gimbal lock (|n13| = 1 within ``gimbal_lock_tol``): only theta_1 -/+ theta_3 is determined;
-    the convention is theta_1 = 0 and theta_3 = atan2(-n21, n22).
+    * ``theta_1 - theta_3 = atan2(n21 - n32, n22 + n31)`` (both = (1 + sin theta_2) times the sine
+      and cosine of theta_1 - theta_3), used when sin theta_2 >= 0 (n13 <= 0);
+    * ``theta_1 + theta_3 = atan2(-(n21 + n32), n22 - n31)`` (factor 1 - sin theta_2) otherwise.
+
+    Near the lock theta_1 alone is ill-determined (its error is the entries' rounding divided by
+    cos theta_2), but the matrix depends on it only through terms of size cos theta_2, and
+    theta_1 -/+ theta_3 is exact to rounding: ``dcm(euler_from_dcm(N))`` equals N to about 1e-15
+    at every distance from the lock (tested against :class:`scipy.spatial.transform.Rotation`,
+    whose round trip is off by up to 2e-7 within 1e-7 rad of the lock). theta_1 and theta_3 are
+    returned in [0, 360) deg, theta_2 in [-90, 90] deg (as the paper prints them).
+
+    Gimbal lock (``hypot(n11, n12) = |cos theta_2| <= gimbal_lock_tol``): only theta_1 -/+ theta_3
+    is determined; the convention is theta_1 = 0.
+
+    Parameters
+    ----------
+    N : (3, 3) or (..., 3, 3) array_like
+    tol : float
+        Tolerance of the proper-rotation check (max |N N^T - I| and |det N - 1|).
+    gimbal_lock_tol : float
+        See above (>= 0).
+
+    Returns
+    -------
+    (3,) or (..., 3) ndarray
+        (theta_1, theta_2, theta_3), degrees.
 
     Raises
     ------
     InvalidParameterError
-        If N is not a proper rotation within ``tol``.
+        If N (any of them) is not a proper rotation within ``tol``.
+    ShapeError
+        If the last two axes are not (3, 3).
     """
-    arr = _check_matrix(N)
-    if not is_proper_rotation(arr, tol):
+    arr = finite_array(N, "N")
+    if arr.ndim < 2 or arr.shape[-2:] != (3, 3):
+        raise ShapeError(f"N must have shape (3, 3) or (..., 3, 3), got shape {arr.shape}")
+    tol = positive_scalar(tol, "tol", allow_zero=True)
+    lock_tol = positive_scalar(gimbal_lock_tol, "gimbal_lock_tol", allow_zero=True)
+    orth = np.abs(arr @ np.swapaxes(arr, -1, -2) - np.eye(3)).max(axis=(-2, -1))
+    det = np.linalg.det(arr)
+    bad = ~((orth <= tol) & (np.abs(det - 1.0) <= tol))
+    if np.any(bad):
+        k = np.flatnonzero(bad)[0]
         raise InvalidParameterError(
-            f"N must be a proper rotation (N N^T = I, det N = +1 within {tol}), got det={np.linalg.det(arr):.6g}"
+            f"N must be a proper rotation (N N^T = I, det N = +1 within {tol}), got det={np.ravel(det)[k]:.6g}, "
+            f"max |N N^T - I| = {np.ravel(orth)[k]:.3g}"
         )
-    n13 = float(np.clip(arr[0, 2], -1.0, 1.0))
-    t2 = -np.arcsin(n13)
-    if abs(abs(n13) - 1.0) <= gimbal_lock_tol:
-        t1 = 0.0
-        t3 = np.arctan2(-arr[1, 0], arr[1, 1])
-    else:
-        t1 = np.arctan2(arr[1, 2], arr[2, 2])
-        t3 = np.arctan2(arr[0, 1], arr[0, 0])
-    deg = np.degrees([t1, t2, t3])
-    deg[0] = deg[0] % 360.0
-    deg[2] = deg[2] % 360.0
-    deg[np.isclose(deg, 360.0, rtol=0.0, atol=1e-12)] = 0.0
+    n11, n12, n13 = arr[..., 0, 0], arr[..., 0, 1], arr[..., 0, 2]
+    n21, n22, n23 = arr[..., 1, 0], arr[..., 1, 1], arr[..., 1, 2]
+    n31, n32, n33 = arr[..., 2, 0], arr[..., 2, 1], arr[..., 2, 2]
+    c2 = np.hypot(n11, n12)
+    t2 = np.arctan2(-n13, c2)
+    t1 = np.where(c2 <= lock_tol, 0.0, np.arctan2(n23, n33))
+    t3 = np.where(n13 <= 0.0, t1 - np.arctan2(n21 - n32, n22 + n31), np.arctan2(-(n21 + n32), n22 - n31) - t1)
+    deg = np.degrees(np.stack([t1, t2, t3], axis=-1))
+    for k in (0, 2):
+        v = deg[..., k] % 360.0
+        deg[..., k] = np.where(np.isclose(v, 360.0, rtol=0.0, atol=1e-12), 0.0, v)
     return deg
 
 
 def _angles3(value: Any, name: str) -> tuple[float, float, float]:
-    arr = finite_array(value, name, shape=(3,))
+    arr = angle_array_deg(value, name, shape=(3,))
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
@@ -172,7 +227,9 @@ class BlockOrientation:
     Attributes
     ----------
     theta1_deg, theta2_deg, theta3_deg : tuple of 3 floats
-        (theta^i_1, theta^i_2, theta^i_3) of gyros 1, 2, 3, degrees.
+        (theta^i_1, theta^i_2, theta^i_3) of gyros 1, 2, 3, degrees, reduced exactly to one turn
+        (``math.fmod(angle, 360)``: the identity within (-360, 360); magnitudes above
+        :data:`gyroblock.validation.ANGLE_LIMIT_DEG` are refused).
     """
 
     theta1_deg: tuple[float, float, float] = PAPER_GYRO1_DEG
@@ -186,8 +243,8 @@ class BlockOrientation:
     @classmethod
     def paper(cls, theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = PAPER_GYRO1_DEG) -> BlockOrientation:
         """The paper's placement: gyro 2 at (theta21_deg, 0, 90), gyro 3 at ``theta3_deg``."""
-        t21 = finite_scalar(theta21_deg, "theta21_deg")
-        return cls(tuple(gyro1_deg), (t21, 0.0, 90.0), tuple(np.asarray(theta3_deg, dtype=float).tolist()))
+        t21 = angle_deg(theta21_deg, "theta21_deg")
+        return cls(_angles3(gyro1_deg, "gyro1_deg"), (t21, 0.0, 90.0), _angles3(theta3_deg, "theta3_deg"))
 
     @property
     def angles_deg(self) -> np.ndarray:
@@ -216,5 +273,20 @@ class BlockOrientation:
 
     def with_gyro3(self, theta3_deg: Any) -> BlockOrientation:
         """The same placement of gyros 1 and 2 with gyro 3 at ``theta3_deg`` (degrees)."""
-        return BlockOrientation(self.theta1_deg, self.theta2_deg, tuple(np.asarray(theta3_deg, float).tolist()))
+        return BlockOrientation(self.theta1_deg, self.theta2_deg, _angles3(theta3_deg, "theta3_deg"))
 
+
+def as_orientation(value: Any, name: str = "orientation") -> BlockOrientation:
+    """``value``, checked to be a :class:`BlockOrientation`.
+
+    Raises
+    ------
+    InvalidParameterError
+        Anything else (a tuple of angles is not taken for an orientation: which gyro would it be?).
+    """
+    if not isinstance(value, BlockOrientation):
+        raise InvalidParameterError(
+            f"{name} must be a BlockOrientation (e.g. BlockOrientation.paper(theta21_deg, theta3_deg)), "
+            f"got {type(value).__name__}"
+        )
+    return value

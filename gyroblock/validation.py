@@ -8,21 +8,44 @@ expected value and what was given. Public functions call them first, before any 
 
 from __future__ import annotations
 
+import math
+import os
 from typing import Any
 
 import numpy as np
 
-from .errors import InvalidParameterError, ShapeError
+from .errors import InvalidParameterError, ResourceLimitError, ShapeError
 
 __all__ = [
+    "ANGLE_LIMIT_DEG",
+    "MEMORY_ENV",
+    "angle_array_deg",
     "angle_deg",
     "choice",
     "finite_array",
     "finite_scalar",
+    "flag",
+    "format_bytes",
     "integer",
+    "memory_budget",
+    "memory_limit_bytes",
     "positive_scalar",
     "vector3",
 ]
+
+#: Largest angle magnitude accepted, degrees. Doubles near 1e6 are 1.2e-10 deg apart; beyond a
+#: few 1e6 deg the float a user typed no longer determines the angle modulo one turn to 1e-9 deg
+#: (at 1e300 deg, consecutive doubles are 1e284 deg apart), so larger angles are refused rather
+#: than reduced to an angle nobody meant.
+ANGLE_LIMIT_DEG = 1.0e6
+
+#: Environment variable overriding the memory limit of :func:`memory_budget` (bytes; a suffix
+#: K, M, G or T, powers of 1024, is allowed: ``GYROBLOCK_MAX_MEMORY=2G``).
+MEMORY_ENV = "GYROBLOCK_MAX_MEMORY"
+
+#: dtype kinds refused where a number is expected: bool, str, bytes, void, complex, datetime
+_NOT_REAL = {"b": "a bool", "U": "a string", "S": "bytes", "V": "raw data", "c": "complex", "M": "a datetime",
+             "m": "a timedelta"}
 
 
 def finite_array(value: Any, name: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
@@ -43,19 +66,39 @@ def finite_array(value: Any, name: str, shape: tuple[int, ...] | None = None) ->
     Raises
     ------
     InvalidParameterError
-        Not numeric, or NaN / inf entries.
+        Not real numbers (bools, strings, complex and None are refused, also inside a sequence), or
+        NaN / inf entries.
     ShapeError
         Wrong shape.
     """
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidParameterError(f"{name} must be numeric, got {value!r}") from exc
+        raw = np.asarray(value)
+        kind = raw.dtype.kind
+        if kind in _NOT_REAL:
+            raise TypeError(_NOT_REAL[kind])
+        if kind == "O" or (isinstance(value, (list, tuple)) and kind in "iuf"):
+            # a sequence mixing bools with numbers becomes a float array silently: look inside
+            objs = np.asarray(value, dtype=object) if kind != "O" else raw
+            if any(isinstance(v, (bool, np.bool_, str, bytes, complex, np.complexfloating)) or v is None
+                   for v in objs.flat):
+                raise TypeError("a sequence holding non-numbers")
+        arr = np.asarray(raw, dtype=float)
+    except Exception as exc:  # noqa: BLE001 - whatever fails to convert (a broken __float__ too) is not a number
+        raise InvalidParameterError(f"{name} must be real numbers, got {_short(value)}") from exc
     if shape is not None and arr.shape != shape:
         raise ShapeError(f"{name} must have shape {shape}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f"{name} must be finite (no NaN or inf), got {value!r}")
+        raise InvalidParameterError(f"{name} must be finite (no NaN or inf), got {_short(value)}")
     return arr
+
+
+def _short(value: Any, limit: int = 200) -> str:
+    """``repr(value)``, cut to ``limit`` characters (error messages stay one readable line)."""
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def finite_scalar(value: Any, name: str) -> float:
@@ -94,23 +137,128 @@ def integer(value: Any, name: str, minimum: int | None = None, maximum: int | No
     hi = "" if maximum is None else f" <= {maximum}"
     expected = f"an integer{lo}{' and' if lo and hi else ''}{hi}"
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise InvalidParameterError(f"{name} must be {expected}, got {value!r}")
+        raise InvalidParameterError(f"{name} must be {expected}, got {_short(value)}")
     v = int(value)
     if (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
         raise InvalidParameterError(f"{name} must be {expected}, got {v!r}")
     return v
 
 
+def flag(value: Any, name: str) -> bool:
+    """``value`` as a bool; only ``True``/``False`` (and numpy bools) are accepted.
+
+    Raises
+    ------
+    InvalidParameterError
+        Anything else (``1``, ``"yes"``, None, an array): a flag given a number or a string is
+        more likely a misplaced positional argument than a choice.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise InvalidParameterError(f"{name} must be True or False, got {_short(value)}")
+
+
 def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
     """``value``, checked to be one of ``options``."""
     if not isinstance(value, str) or value not in options:
-        raise InvalidParameterError(f"{name} must be one of {options}, got {value!r}")
+        raise InvalidParameterError(f"{name} must be one of {options}, got {_short(value)}")
     return value
 
 
+def _reduce_turns(arr: np.ndarray, name: str) -> np.ndarray:
+    big = np.abs(arr) > ANGLE_LIMIT_DEG
+    if np.any(big):
+        bad = float(np.ravel(arr)[np.flatnonzero(big)[0]])
+        raise InvalidParameterError(
+            f"{name} must be an angle within +-{ANGLE_LIMIT_DEG:g} deg, got {bad!r}: floats that large no longer "
+            "determine the angle modulo 360 deg (reduce it to one turn first)"
+        )
+    # fmod is exact (IEEE 754 remainder of the double, no rounding) and the identity on
+    # (-360, 360): every angle a user already gives within one turn reaches the model unchanged;
+    # "+ 0.0" turns the -0.0 of fmod(-360, 360) into 0.0
+    return np.fmod(arr, 360.0) + 0.0
+
+
 def angle_deg(value: Any, name: str) -> float:
-    """A finite angle in degrees."""
-    return finite_scalar(value, name)
+    """A finite angle in degrees, reduced exactly to one turn.
+
+    ``math.fmod(value, 360)``: the identity on (-360, 360) (signs kept, so -47 stays -47), and for
+    larger magnitudes the exact remainder, the same angle within one turn, so that sin and cos
+    of the model never see an unreduced argument.
+
+    Raises
+    ------
+    InvalidParameterError
+        Not a finite real scalar, or ``|value|`` > :data:`ANGLE_LIMIT_DEG` (refused: see there).
+    ShapeError
+        Not a scalar.
+    """
+    return float(_reduce_turns(np.asarray(finite_scalar(value, name)), name))
+
+
+def angle_array_deg(value: Any, name: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """Angles in degrees (any shape, or ``shape``), each reduced exactly as :func:`angle_deg` does."""
+    return _reduce_turns(finite_array(value, name, shape), name)
+
+
+def format_bytes(n: float) -> str:
+    """``n`` bytes for a message: "1.5 GiB"."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if abs(n) < 1024.0 or unit == "PiB":
+            return f"{n:.3g} {unit}" if unit != "B" else f"{n:.0f} B"
+        n /= 1024.0
+    return f"{n:.3g} PiB"  # pragma: no cover - the loop returns
+
+
+def memory_limit_bytes() -> float:
+    """The most memory one call may plan to use: :data:`MEMORY_ENV`, else half the machine's RAM.
+
+    Raises
+    ------
+    InvalidParameterError
+        :data:`MEMORY_ENV` set to something that is not a positive size.
+    """
+    text = os.environ.get(MEMORY_ENV, "").strip()
+    if text:
+        scale = {"K": 1024.0, "M": 1024.0**2, "G": 1024.0**3, "T": 1024.0**4}.get(text[-1:].upper(), 1.0)
+        try:
+            v = float(text[:-1] if scale != 1.0 else text) * scale
+        except ValueError:
+            v = float("nan")
+        if not (math.isfinite(v) and v > 0):
+            raise InvalidParameterError(f"{MEMORY_ENV} must be a positive size in bytes (e.g. 4e9 or 4G), got {text!r}")
+        return v
+    try:
+        return 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):  # no sysconf (Windows): a conservative 4 GiB
+        return 4.0 * 1024.0**3
+
+
+def memory_budget(n_bytes: float, what: str) -> None:
+    """Refuse a request whose estimated memory ``n_bytes`` exceeds :func:`memory_limit_bytes`.
+
+    Called before any work (or allocation) is done, with an estimate of the arrays and rows the
+    call will hold at once.
+
+    Parameters
+    ----------
+    n_bytes : float
+        The estimate, bytes.
+    what : str
+        What needs it, with the arguments that make it large ("runs=1e12 rows of 60 columns").
+
+    Raises
+    ------
+    ResourceLimitError
+        ``n_bytes`` > the limit; the message gives both and how to change the limit.
+    """
+    limit = memory_limit_bytes()
+    if not n_bytes <= limit:  # also refuses an overflowing (inf) or NaN estimate
+        source = f"{MEMORY_ENV}" if os.environ.get(MEMORY_ENV, "").strip() else f"half the RAM; set {MEMORY_ENV} to change it"
+        raise ResourceLimitError(
+            f"{what} needs about {format_bytes(n_bytes)} of memory (estimate), more than the limit of "
+            f"{format_bytes(limit)} ({source})"
+        )
 
 
 def vector3(value: Any, name: str) -> tuple[float, float, float]:

@@ -86,6 +86,10 @@ BAD = [
     (["design", "0"], "rank W"),
     (["design", "180"], "rank W"),
     (["design", "nan"], "theta21_deg must be finite"),
+    (["design", "1e300"], "theta21_deg must be an angle within +-1e+06 deg"),  # was: success at 0 deg
+    (["paper-route", "--", "-1e300"], "theta21_deg must be an angle within"),
+    (["simulate", "40", "--theta3", "0", "1e300", "0"], "theta3_deg must be an angle within"),
+    (["sweep", "--start", "1e7", "--stop", "1.0000001e7"], "theta21_deg must be an angle within"),
     (["design", "40", "--free", "theta2"], "--free"),
     (["design", "40", "--min-singular-value", "1.5"], "min_singular_value"),
     (["design", "40", "--weights", "1", "1", "-1"], "weights"),
@@ -147,35 +151,80 @@ def test_help_and_version(capsys):
 
 
 @pytest.mark.slow
-def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, monkeypatch):
+def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, monkeypatch, executed):
+    # the notebook itself is executed once per session (the `executed` fixture, shared with
+    # tests/test_notebooks.py); here, what `run` does around it: folders, messages, the export
+    # tables when notebook 04 is not run, papermill's progress bar off when stderr is no terminal
+    import shutil
+
+    from gyroblock import cli
+    from gyroblock.reports import schema as sc, table_io as tio
+
+    calls = []
+    _path, src = executed(NB01)  # before run_notebook is replaced below
+
+    def run_notebook(name, out, kernel_name="python3", progress=True, size="full"):
+        calls.append((name, size, progress))
+        shutil.copytree(src, out, dirs_exist_ok=True)
+        return Path(out) / "notebooks" / f"{name}.ipynb"
+
+    real_write_tables = cli.write_tables
+    export_calls = []
+
+    def write_tables(*a, **k):
+        # run asks for notebook 04's small parameters; the tables' own code is tested in
+        # test_reports_tables, so here one design and no step-response columns
+        export_calls.append(k)
+        return real_write_tables(*a, **{**k, "designs": ["printed_N3_140"], "simulate": False})
+
+    monkeypatch.setattr(nbs, "run_notebook", run_notebook)
+    monkeypatch.setattr(cli, "write_tables", write_tables)
     monkeypatch.setitem(nbs.NOTEBOOKS, "99_not_written", nbs.NotebookSpec(file="99_not_written.ipynb"))
     monkeypatch.setattr(nbs, "unregistered_notebooks", lambda: [nbs.notebooks_dir() / "98_stray.ipynb"])
     out_dir = tmp_path / "results"
-    rc, out, err = run_cli(capsys, "run", "--out", str(out_dir), "--small", "--no-progress",
-                           "--only", NB01, "99_not_written")
+    rc, out, err = run_cli(capsys, "run", "--out", str(out_dir), "--small", "--only", NB01, "99_not_written")
+    assert rc == 0, err
+    assert calls == [(NB01, "small", False)]  # capsys' stderr is no terminal: no per-cell bar
+    small04 = nbs.NOTEBOOKS["04_tables"].small
+    assert [(k["step"], k["designs"]) for k in export_calls] == [(small04["theta21_step"], list(small04["designs"]))]
     # notebook 04 was not run: run wrote the export tables itself, with 04's small parameters
-    from gyroblock.reports import schema as sc, table_io as tio
-
     for stem in sc.TABLE_STEMS.values():
         for fmt in tio.FORMATS:
             assert (out_dir / "tables" / f"{stem}.{fmt}").is_file()
     orient = tio.read_json_table(out_dir / "tables" / "orientation_table.json")
     assert orient.attrs["metadata"]["parameters"]["theta21_deg"]["step"] == nbs.NOTEBOOKS["04_tables"].small["theta21_step"]
     assert "export tables (small parameters" in out
-    assert rc == 0, err
     assert "skipping 99_not_written" in err and "does not exist yet" in err
     assert "not running 98_stray.ipynb: it has no entry" in err
     for sub in ("notebooks", "tables", "figures"):
         assert (out_dir / sub).is_dir()
         assert str(out_dir / sub) in out
-    executed = out_dir / "notebooks" / f"{NB01}.ipynb"
-    nb = nbformat.read(executed, as_version=4)
+    nb = nbformat.read(out_dir / "notebooks" / f"{NB01}.ipynb", as_version=4)
     assert all(c.execution_count is not None for c in nb.cells if c.cell_type == "code")
-    assert not [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
     assert (out_dir / "figures" / "01_band_scan.png").is_file()
     s = json.loads((out_dir / "summary.json").read_text())
     assert s["band_step_deg"] == nbs.NOTEBOOKS[NB01].small["band_step_deg"]
     assert "[1/1] " + NB01 in out and "ran 1 notebook(s)" in out
+
+
+def test_a_notebook_kernel_runs_encrypted_without_the_tcp_warning(tmp_path, monkeypatch, capfd):
+    # ipykernel >= 7 warns "Kernel is running over TCP without encryption" on stderr once per
+    # kernel (so once per notebook of make run / make test) unless the kernel manager provisions
+    # CurveZMQ keys; run_notebook asks for them (transport_encryption="auto")
+    nb = nbformat.v4.new_notebook()
+    cell = nbformat.v4.new_code_cell("x = 1")
+    cell.metadata["tags"] = ["parameters"]
+    nb.cells = [cell, nbformat.v4.new_code_cell("print(x + 1)")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    (tmp_path / "nbs").mkdir()
+    nbformat.write(nb, tmp_path / "nbs" / "00_tiny.ipynb")
+    monkeypatch.setattr(nbs, "notebooks_dir", lambda: tmp_path / "nbs")
+    monkeypatch.setitem(nbs.NOTEBOOKS, "00_tiny", nbs.NotebookSpec(file="00_tiny.ipynb", small={"x": 2}))
+    path = nbs.run_notebook("00_tiny", tmp_path / "out", size="small", progress=False)
+    done = nbformat.read(path, as_version=4)
+    assert done.cells[-1].outputs[0]["text"] == "3\n"
+    err = capfd.readouterr().err  # the kernel's stderr is this process's file descriptor 2
+    assert "without encryption" not in err
 
 
 # --------------------------------------------------------------------------------------------
@@ -261,14 +310,14 @@ def test_tables_command(capsys, tmp_path):
 
     out_dir = tmp_path / "t"
     rc, out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "90", "--formats", "csv", "json",
-                           "--designs", "printed_N3_140", "band_edge_upper", "--no-progress")
+                           "--designs", "printed_N3_140", "physical_220", "--no-progress", "--no-simulation")
     assert rc == 0, err
     assert sorted(p.name for p in out_dir.iterdir()) == sorted(
         f"{s}.{f}" for s in sc.TABLE_STEMS.values() for f in ("csv", "json"))
     orient = tio.read_csv_table(out_dir / "orientation_table.csv")
     assert list(orient.theta21_deg) == [0.0, 90.0, 180.0, 270.0]
     named = tio.read_json_table(out_dir / "named_designs.json")
-    assert list(named.name) == ["printed_N3_140", "band_edge_upper"]
+    assert list(named.name) == ["printed_N3_140", "physical_220"]
     assert "orientation table: 4 rows" in out and str(out_dir) in out
 
 
@@ -293,3 +342,173 @@ def test_run_rejects_an_unwritable_folder_before_running(capsys, tmp_path, monke
     f.write_text("x")
     rc, _out, err = run_cli(capsys, "run", "--out", str(f / "results"))
     assert rc == 1 and not calls and err.count("\n") == 1
+
+
+# --------------------------------------------------------------------------------------------
+# Ctrl-C: every interrupt stops the run (exit 130), leaves the old output and no temporary file,
+# and no completed run's result depends on an interrupt
+
+INTERRUPT_HARNESS = r'''
+import contextlib, io, json, os, random, signal, sys, threading, time
+from pathlib import Path
+import pandas as pd
+from gyroblock.cli import main
+
+work, trials, seed = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+rng = random.Random(seed)
+ARGV = {
+    "sweep": lambda out: ["sweep", "--start", "30", "--stop", "50", "--step", "10", "--out", str(out), "--no-progress"],
+    "tables": lambda out: ["tables", "--out", str(out), "--step", "120", "--only", "orientation", "--formats", "csv",
+                           "--no-progress"],
+}
+CSV = {"sweep": "a.csv", "tables": "orientation_table.csv"}
+
+
+def run(argv, clock):
+    with contextlib.redirect_stdout(io.StringIO()):
+        try:
+            return main(argv)
+        finally:
+            clock["end"] = time.perf_counter()
+
+
+def rows(path):
+    df = pd.read_csv(path)
+    return df[[c for c in df.columns if "time" not in c]].to_json()  # wall times differ between runs
+
+
+ref = {}
+for kind in ARGV:
+    folder = work / f"ref_{kind}"
+    folder.mkdir()
+    target = folder / "a.csv" if kind == "sweep" else folder / "t"
+    assert run(ARGV[kind](target), {}) == 0  # warm: caches and compiled code loaded
+    t0 = time.perf_counter()
+    assert run(ARGV[kind](target), {}) == 0
+    csv = target if kind == "sweep" else target / CSV[kind]
+    ref[kind] = (time.perf_counter() - t0, rows(csv))
+
+out = []
+for i in range(trials):
+    kind = ("sweep", "tables")[i % 2]
+    folder = work / f"trial{i}"
+    folder.mkdir()
+    target = folder / "a.csv" if kind == "sweep" else folder / "t"
+    csv = target if kind == "sweep" else target / CSV[kind]
+    csv.parent.mkdir(exist_ok=True)
+    csv.write_text("old\n")
+    clock, rc = {}, None
+    delay = rng.uniform(0.01, 0.8 * ref[kind][0])
+    timer = threading.Timer(delay, lambda: (clock.__setitem__("fired", time.perf_counter()),
+                                            os.kill(os.getpid(), signal.SIGINT)))
+    try:
+        timer.start()
+        rc = run(ARGV[kind](target), clock)
+        timer.join()
+        time.sleep(0.05)  # a signal sent just after main returned is delivered here
+    except KeyboardInterrupt:
+        pass  # the signal came after main had returned
+    during = "fired" in clock and clock["fired"] < clock["end"]
+    files = sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+    rec = {"kind": kind, "delay": delay, "rc": rc, "during": during, "files": files,
+           "old_kept": csv.read_text() == "old\n"}
+    if rc == 0:
+        rec["same_as_uninterrupted"] = rows(csv) == ref[kind][1]
+    out.append(rec)
+print(json.dumps(out), flush=True)
+
+# the console-script path: an external SIGINT to this process, exit status from sys.exit(main())
+final = work / "final"
+final.mkdir()
+(final / "a.csv").write_text("old\n")
+print("FINAL", file=sys.stderr, flush=True)
+sys.exit(main(["sweep", "--start", "20", "--stop", "160", "--step", "2", "--out", str(final / "a.csv"),
+               "--no-progress"]))
+'''
+
+
+def test_ctrl_c_stops_sweep_and_tables_every_time(tmp_path):
+    import signal
+    import time
+
+    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_HARNESS, str(tmp_path), "6", "12345"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        first = p.stdout.readline()
+        if not first:  # the harness died before reporting: show why
+            p.wait(timeout=60)
+            raise AssertionError(f"interrupt harness failed (exit {p.returncode}): {p.stderr.read()[-3000:]}")
+        trials = json.loads(first)
+        err_lines = []
+        for line in p.stderr:
+            err_lines.append(line)
+            if line.strip() == "FINAL":
+                break
+        time.sleep(0.2)  # inside the 70-point sweep (about 1.5 s), past its start-up
+        p.send_signal(signal.SIGINT)
+        rest_out, rest_err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    err = "".join(err_lines) + rest_err
+    hit = [t for t in trials if t["during"]]
+    # the random delays fall inside the runs most of the time: the race is exercised
+    assert len(hit) >= 4, trials
+    for t in hit:
+        assert t["rc"] == 130, t  # stopped, every time
+        assert t["old_kept"], t
+        want = ["a.csv"] if t["kind"] == "sweep" else ["t", "t/orientation_table.csv"]
+        assert t["files"] == want, t  # no temporary or partial file left
+    for t in trials:
+        if not t["during"]:  # finished before the signal: the same rows as an uninterrupted run
+            assert t["rc"] == 0 and t["same_as_uninterrupted"], t
+    assert "KeyboardInterrupt" not in err  # CasADi never saw (and swallowed) the interrupt
+    assert err.count("gyroblock: error: interrupted") == len(hit) + 1
+    assert p.returncode == 130
+    assert (tmp_path / "final" / "a.csv").read_text() == "old\n"
+    assert sorted(q.name for q in (tmp_path / "final").iterdir()) == ["a.csv"]
+
+
+# --------------------------------------------------------------------------------------------
+# failed designs: the JSON is printed (success false, nulls), the text says what is missing
+
+
+def test_a_failed_design_prints_its_json(capsys):
+    rc, out, err = run_cli(capsys, "design", "47", "--free", "gyro2+gyro3", "--min-singular-value", "0.99", "--json")
+    assert rc == 1
+    d = json.loads(out)
+    from gyroblock.cli import DESIGN_FIELDS
+
+    assert list(d) == list(DESIGN_FIELDS)
+    assert d["success"] is False and d["status"] and d["J"] is None
+    assert d["N3"] is None or all(v is None for row in d["N3"] for v in row)  # NaN in the API: null
+    assert d["free"] == "gyro2+gyro3" and d["min_singular_value"] == 0.99
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gyroblock: error: no verified design at theta21 = 47")
+
+
+def test_design_record_takes_results_that_raise_for_missing_values():
+    # a failed result may answer its attributes with NaN or raise a clear error: the record has
+    # null either way
+    from gyroblock.cli import design_record
+
+    class Failed:
+        success, status, free, weights, theta21_deg = False, "no design: infeasible", "theta3", (1.0, 1.0, 1.0), 47.0
+
+        def __getattr__(self, name):
+            raise gb.InvalidParameterError(f"no design: {self.status}")
+
+    rec = design_record(Failed())
+    assert rec["success"] is False and rec["theta21_deg"] == 47.0 and rec["N3"] is None and rec["J"] is None
+    json.dumps(rec, allow_nan=False)
+
+
+def test_design_text_shows_N3(capsys):
+    rc, out, _ = run_cli(capsys, "design", "40")
+    assert rc == 0
+    ref = gb.design(40.0)
+    lines = out.splitlines()
+    k = next(i for i, line in enumerate(lines) if line.startswith("N^3 (rows: output, input, spin axis"))
+    printed = np.array([[float(v) for v in lines[k + 1 + r].split()] for r in range(3)])
+    np.testing.assert_allclose(printed, ref.N3, atol=5e-7)  # printed with 6 decimals
+    assert gb.is_proper_rotation(printed, tol=1e-5)

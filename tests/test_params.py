@@ -52,3 +52,33 @@ def test_weights():
 def test_trailing_zero_coefficients_do_not_raise_the_order():
     g = gb.GyroParams(reg_den=(1.0, 0.0), reg_num=(1.0, 0.0))
     assert g.reg_den == (1.0,) and g.regulator_order == 0
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(H=True), "H"),  # a bool is not a number (it used to be taken as 1.0)
+        (dict(kappa="10"), "kappa"),  # nor is a string (it used to be parsed)
+        (dict(A=None), "A"),
+        (dict(c=1 + 0j), "c"),
+        (dict(reg_den=(1.0, True)), "reg_den"),
+        (dict(reg_num=[[1.0], [2.0, 3.0]]), "reg_num"),
+        (dict(B=[1.0, 2.0]), "B"),
+    ],
+)
+def test_non_numbers_are_refused_by_field(kwargs, field):
+    with pytest.raises(gb.InvalidParameterError, match=field):
+        gb.GyroParams(**kwargs)
+
+
+def test_weights_and_gyro_triples_refuse_junk():
+    from gyroblock.params import as_gyro_triple, as_weights
+
+    for bad in ((1.0, True, 1.0), "111", None, {"a": 1}):
+        with pytest.raises(gb.InvalidParameterError, match="weights"):
+            as_weights(bad)
+    for bad in (1.0, "gyro", [gb.PAPER_GYRO] * 2, [gb.PAPER_GYRO, gb.PAPER_GYRO, 1.0]):
+        with pytest.raises(gb.InvalidParameterError, match="params"):
+            as_gyro_triple(bad)
+    assert as_gyro_triple(None) == (gb.PAPER_GYRO,) * 3
+    assert as_weights((2, 1, 0.5)).a == (2.0, 1.0, 0.5)

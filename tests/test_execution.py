@@ -1,0 +1,102 @@
+"""Tests of gyroblock.execution: executors, chunk order, progress reports, interrupts of pools."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+import gyroblock as gb
+from gyroblock import execution as ex
+
+
+def square_chunk(chunk):
+    return [x * x for x in chunk]
+
+
+@pytest.mark.parametrize("bad", ["threads", "", 3, object(), True])
+def test_unknown_executors_are_refused(bad):
+    with pytest.raises(gb.InvalidParameterError, match="executor must be None"):
+        ex.check_executor(bad)
+
+
+@pytest.mark.parametrize("bad", [0, -1, True, 2.5, "2", 10**6])
+def test_bad_worker_counts_are_refused(bad):
+    with pytest.raises(gb.InvalidParameterError, match="n_workers must be an integer >= 1"):
+        ex.check_executor("process", bad)
+
+
+def test_results_do_not_depend_on_the_executor():
+    chunks = [range(k, k + 3) for k in range(0, 12, 3)]
+    serial = ex.run_chunks(square_chunk, chunks)
+    assert serial == [x * x for x in range(12)]
+    assert ex.run_chunks(square_chunk, chunks, executor="process", n_workers=2) == serial
+    with ThreadPoolExecutor(2) as pool:
+        assert ex.run_chunks(square_chunk, chunks, executor=pool) == serial
+    with pytest.raises(gb.InvalidParameterError):
+        ex.run_chunks(square_chunk, chunks, executor="bogus")
+
+
+def test_progress_is_lines_without_carriage_returns_off_a_terminal(monkeypatch, capsys):
+    # the CLI and the notebooks write to pipes and log files: a tqdm bar there is one endless line
+    # of carriage returns; every bar of the package goes through progress_bar, which writes lines
+    clock = iter(range(0, 100, 2))  # 2 s between updates: every update is printed
+    monkeypatch.setattr(ex.time, "perf_counter", lambda: float(next(clock)))
+    with ex.progress_bar(3, "work", True) as bar:
+        assert bar.mode == "lines"
+        for _ in range(3):
+            bar.update()
+    err = capsys.readouterr().err
+    assert "\r" not in err and err.splitlines()[-1].startswith("work: 3/3")
+    assert ex.progress_bar(3, "work", None).mode == "off"  # default: silent off a terminal
+    assert ex.progress_bar(3, "work", False).mode == "off"
+
+
+def test_no_tqdm_bar_outside_progress_bar():
+    # every progress report of the package goes through execution.progress_bar (tqdm is imported
+    # nowhere else), so that none writes a carriage-return bar to a pipe
+    import ast
+    from pathlib import Path
+
+    root = Path(gb.__file__).parent
+    users = []
+    for path in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            if any(n.split(".")[0] == "tqdm" for n in names):
+                users.append(str(path.relative_to(root)))
+    assert sorted(set(users)) == ["execution.py"]
+
+
+POOL_INTERRUPT = textwrap.dedent('''
+    import os, signal, sys, threading, time, types
+    # gyroblock.execution alone (errors, validation, execution), without the package's __init__
+    pkg = types.ModuleType("gyroblock")
+    pkg.__path__ = [sys.argv[1]]
+    sys.modules["gyroblock"] = pkg
+    from gyroblock.execution import run_chunks
+
+    def slow(chunk):
+        time.sleep(20)
+        return list(chunk)
+
+    threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()  # the main process only
+    t0 = time.perf_counter()
+    try:
+        run_chunks(slow, [range(k, k + 1) for k in range(4)], executor="process", n_workers=2)
+    except KeyboardInterrupt:
+        print(f"interrupted after {time.perf_counter() - t0:.1f} s", flush=True)
+''')
+
+
+def test_an_interrupt_stops_a_process_pool_at_once(tmp_path):
+    # only the main process gets SIGINT (as with kill -INT): the workers' 20 s chunks must not keep
+    # the process alive (concurrent.futures would wait for them at exit); they are terminated
+    pkg = os.path.dirname(gb.__file__)
+    p = subprocess.run([sys.executable, "-c", POOL_INTERRUPT, pkg], capture_output=True, text=True, timeout=30)
+    assert p.stdout.startswith("interrupted after"), (p.stdout, p.stderr)
+    assert float(p.stdout.split()[2]) < 3.0  # the 0.5 s of the timer, not the 20 s of a chunk
+    assert p.returncode == 0
