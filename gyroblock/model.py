@@ -15,6 +15,7 @@ z : gyro states, per gyro (beta, beta', xi_1..xi_l), stacked.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -24,9 +25,9 @@ import casadi as ca
 import numpy as np
 
 from .matrix_equations import lyapunov
-from .validation import finite_array
-from .errors import InvalidParameterError, SingularOrientationError, UncontrollableError
-from .orientation import BlockOrientation, dcm_rad, gimbal_matrix
+from .errors import DesignAngleWarning, InvalidParameterError, SingularOrientationError, UncontrollableError
+from .validation import angle_array_deg, angle_deg, finite_array
+from .orientation import BlockOrientation, as_orientation, dcm_rad, gimbal_matrix
 from .params import GyroParams, as_gyro_triple, as_weights
 
 __all__ = [
@@ -53,10 +54,17 @@ __all__ = [
     "theta_rad",
     "require_controllable",
     "SINGULAR_M_TOL",
+    "cross3",
+    "gyro3_angles",
 ]
 
 #: smallest singular value of the output-axis matrix M below which (2) is declared unsolvable
 SINGULAR_M_TOL = 1e-9
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors (numpy's ``cross`` without its general-axis overhead)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 # --------------------------------------------------------------------------------------------
@@ -299,8 +307,28 @@ def proper_motion_function() -> ca.Function:
 
 def paper_orientation(theta21_deg: float, theta3_deg: Any, gyro1_deg: Any = (0.0, 0.0, 0.0)) -> BlockOrientation:
     """BlockOrientation of the paper's placement with gyro 3 at ``theta3_deg``."""
-    th3 = finite_array(theta3_deg, "theta3_deg", shape=(3,))
+    th3 = angle_array_deg(theta3_deg, "theta3_deg", shape=(3,))
     return BlockOrientation.paper(theta21_deg, th3, gyro1_deg)
+
+
+def gyro3_angles(theta3: Any, theta21_deg: float, name: str = "theta3_deg") -> np.ndarray:
+    """Gyro 3's Euler angles (3,) deg from an array, or from a design (anything with ``theta3_deg``
+    and ``theta21_deg``, e.g. a :class:`gyroblock.DesignResult`).
+
+    A design made at another theta^2_1 than the block it is evaluated on is still evaluated (it is
+    a valid block), with a :class:`~gyroblock.errors.DesignAngleWarning`: its J is not the optimum
+    there. Plain arrays carry no design angle and are taken as given.
+    """
+    if hasattr(theta3, "theta3_deg") and hasattr(theta3, "theta21_deg"):
+        made_at = float(theta3.theta21_deg)
+        if abs((made_at - float(theta21_deg) + 180.0) % 360.0 - 180.0) > 1e-9:
+            warnings.warn(
+                f"{name}: gyro 3 was designed at theta21 = {made_at:g} deg and is evaluated on a block at "
+                f"theta21 = {float(theta21_deg):g} deg, where it is not the optimum; design it there "
+                f"(gb.design({float(theta21_deg):g})) or evaluate it at {made_at:g} deg",
+                DesignAngleWarning, stacklevel=3)
+        theta3 = theta3.theta3_deg
+    return angle_array_deg(theta3, name, shape=(3,))
 
 
 def resolve_orientation(theta21_deg: Any, theta3_deg: Any, orientation: BlockOrientation | None,
@@ -314,17 +342,19 @@ def resolve_orientation(theta21_deg: Any, theta3_deg: Any, orientation: BlockOri
         return orientation
     if theta21_deg is None or theta3_deg is None:
         raise InvalidParameterError("theta21_deg and theta3_deg are required when orientation is not given")
-    return paper_orientation(theta21_deg, theta3_deg, tuple(finite_array(gyro1_deg, "gyro1_deg", shape=(3,))))
+    t21 = angle_deg(theta21_deg, "theta21_deg")
+    return paper_orientation(t21, gyro3_angles(theta3_deg, t21),
+                             tuple(angle_array_deg(gyro1_deg, "gyro1_deg", shape=(3,))))
 
 
 def theta_rad(orientation: BlockOrientation) -> np.ndarray:
     """(9,) radians, the ``theta`` input of the symbolic functions."""
-    return np.radians(orientation.angles_deg.reshape(9))
+    return np.radians(as_orientation(orientation).angles_deg.reshape(9))
 
 
 def check_output_axes(orientation: BlockOrientation, name: str = "orientation") -> np.ndarray:
     """Return M (output-axis matrix), raising :class:`SingularOrientationError` if it is singular."""
-    M = orientation.output_axes
+    M = as_orientation(orientation, name).output_axes
     smin = np.linalg.svd(M, compute_uv=False)[-1]
     if smin < SINGULAR_M_TOL:
         raise SingularOrientationError(
@@ -386,6 +416,7 @@ def zero_order_vector(params: GyroParams | Sequence[GyroParams] | None) -> np.nd
 def criterion_matrix(F: np.ndarray, weights: Any = (1.0, 1.0, 1.0)) -> np.ndarray:
     """Integrand matrix of (8) along y' = F y: ``I + F^T diag(a) F``."""
     W = as_weights(weights).diag
+    F = finite_array(F, "F", shape=(3, 3))
     return np.eye(3) + F.T @ W @ F
 
 
@@ -396,7 +427,7 @@ def cost_matrix(F: np.ndarray, weights: Any = (1.0, 1.0, 1.0)) -> np.ndarray:
     unit initial conditions. Finite but meaningless for a non-Hurwitz F: callers check
     stability (eigenvalues of F in the open left half-plane, equivalently P > 0).
     """
-    return lyapunov(F, criterion_matrix(F, weights))
+    return lyapunov(finite_array(F, "F", shape=(3, 3)), criterion_matrix(F, weights))
 
 
 @dataclass(frozen=True)
@@ -430,11 +461,12 @@ class ReducedSystem:
 def reduced_system(orientation: BlockOrientation, weights: Any = (1.0, 1.0, 1.0)) -> ReducedSystem:
     """The reduced system (7) of ``orientation`` with gyro 3 as the "control" (Sec. 2)."""
     w = as_weights(weights)
+    orientation = as_orientation(orientation)
     # rows 1, 2 of M F = -N_in depend on gyros 1 and 2 only
-    Ns = [np.asarray(orientation.dcms[i]) for i in range(3)]
+    Ns = np.asarray(orientation.dcms)
     M12 = np.vstack([Ns[0][0], Ns[1][0]])
     Nin12 = np.vstack([Ns[0][1], Ns[1][1]])
-    b = np.cross(M12[0], M12[1])
+    b = cross3(M12[0], M12[1])
     nb = np.linalg.norm(b)
     if nb < SINGULAR_M_TOL:
         raise SingularOrientationError(

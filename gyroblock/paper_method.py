@@ -13,9 +13,10 @@ N^3 (the paper's band 140..220 deg in the paper-printed convention).
 
 from __future__ import annotations
 
+import html
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -28,15 +29,17 @@ from .matrix_equations import solve_care, sylvester_criterion
 from .model import (
     SINGULAR_M_TOL,
     ReducedSystem,
+    axes_F,
     cost_matrix,
+    cross3,
     linearized_F,
-    linearized_F_function,
     reduced_system,
     require_controllable,
 )
-from .orientation import BlockOrientation, euler_from_dcm
+from .orientation import BlockOrientation, dcm, dcm_rad, euler_from_dcm
+from .symmetry import canonical_dcm, unit_conic_intersections
 from .params import as_weights
-from .validation import choice, finite_array, finite_scalar
+from .validation import angle_array_deg, angle_deg, choice, finite_array, finite_scalar, flag
 
 __all__ = [
     "riccati_rhs",
@@ -47,6 +50,8 @@ __all__ = [
     "closed_form_branches",
     "PaperRouteResult",
     "paper_route",
+    "LqrPoint",
+    "lqr_point",
     "OrientationCheck",
     "evaluate_orientation",
     "ClosedFormDesign",
@@ -160,6 +165,14 @@ class Branch:
         proper, residual < 1e-10, M non-singular, F_gap < 1e-8 and A passes Sylvester.
     reason : str
         Why a branch is not admissible ("" when it is).
+    canonical : bool
+        The canonical one of the pair {N3, gyro 3 turned 180 deg about its spin axis}, which give
+        the same F (:func:`gyroblock.symmetry.canonical_dcm`: theta_2 > 0). Designs, tables and
+        the CLI report the canonical member.
+    twin : int
+        Index, in :attr:`PaperRouteResult.branches`, of the spin-turned twin (-1 if none).
+    sigma_min_output : float
+        Smallest singular value of the output-axis matrix M with this gyro 3 (NaN if improper).
     """
 
     N3: np.ndarray
@@ -171,88 +184,16 @@ class Branch:
     F_gap: float
     admissible: bool
     reason: str = ""
+    canonical: bool = False
+    twin: int = -1
+    sigma_min_output: float = float("nan")
 
-
-_ROT = None
-
-
-def _generic_rotation() -> np.ndarray:
-    """A fixed rotation putting the conic intersection in general position (seeded)."""
-    global _ROT
-    if _ROT is None:
-        rng = np.random.default_rng(20261212)
-        q, r = np.linalg.qr(rng.normal(size=(3, 3)))
-        q = q * np.sign(np.diag(r))
-        _ROT = q if np.linalg.det(q) > 0 else -q
-    return _ROT
-
-
-def _intersect_unit_conics(S: np.ndarray, G: np.ndarray) -> list[np.ndarray]:
-    """Real unit vectors x with ``x^T S x = 0`` and ``x^T G x = 1`` (one per +-x pair).
-
-    Homogeneous form: two conics ``x^T S x = 0``, ``x^T (G - I) x = 0`` in the projective plane;
-    their (at most four) common points come from the quartic resultant in general position,
-    and are then polished by Newton's method on the three equations.
-    """
-    R = _generic_rotation()
-    Q1 = R.T @ S @ R
-    Q2 = R.T @ (G - np.eye(3)) @ R
-    P = np.polynomial.Polynomial
-
-    def parts(Qm: np.ndarray) -> tuple[float, Any, Any]:
-        a = Qm[1, 1]
-        b = P([2 * Qm[1, 2], 2 * Qm[0, 1]])
-        c = P([Qm[2, 2], 2 * Qm[0, 2], Qm[0, 0]])
-        return a, b, c
-
-    a1, b1, c1 = parts(Q1)
-    a2, b2, c2 = parts(Q2)
-    e = a1 * c2 - a2 * c1
-    g = a1 * b2 - a2 * b1
-    res = e * e - g * (b1 * c2 - b2 * c1)
-    coef = res.coef
-    candidates: list[np.ndarray] = []
-    if np.max(np.abs(coef)) == 0:
-        return []
-    roots = res.roots()
-    for u in roots:
-        if abs(u.imag) > 1e-6 * (1 + abs(u)):
-            continue
-        u = u.real
-        den = g(u)
-        vs: list[float] = []
-        if abs(den) > 1e-12:
-            vs.append(-e(u) / den)
-        else:  # both quadratics in v share both roots or a tangency: try the roots of the first
-            vs += [v.real for v in np.roots([a1, b1(u), c1(u)]) if abs(v.imag) < 1e-6 * (1 + abs(v))]
-        for v in vs:
-            x = R @ np.array([u, v, 1.0])
-            candidates.append(x / np.linalg.norm(x))
-    out: list[np.ndarray] = []
-    for x in candidates:
-        x = _polish(x, S, G)
-        if x is None:
-            continue
-        k = np.argmax(np.abs(x))
-        x = x * np.sign(x[k])
-        if not any(np.linalg.norm(x - y) < 1e-8 for y in out):
-            out.append(x)
-    return out
-
-
-def _polish(x: np.ndarray, S: np.ndarray, G: np.ndarray, iters: int = 60) -> np.ndarray | None:
-    for _ in range(iters):
-        f = np.array([x @ x - 1.0, x @ S @ x, x @ G @ x - 1.0])
-        if np.max(np.abs(f)) < 1e-15:
-            break
-        J = 2.0 * np.vstack([x, S @ x, G @ x])
-        try:
-            dx = np.linalg.lstsq(J, -f, rcond=None)[0]
-        except np.linalg.LinAlgError:  # pragma: no cover
-            return None
-        x = x + dx
-    f = np.array([x @ x - 1.0, x @ S @ x, x @ G @ x - 1.0])
-    return x if np.max(np.abs(f)) < 1e-12 else None
+    def __repr__(self) -> str:
+        th = "improper" if not self.proper else "(" + ", ".join(f"{v:.4f}" for v in self.theta3_deg) + ") deg"
+        what = "admissible" if self.admissible else f"not admissible: {self.reason}"
+        tags = (", canonical" if self.canonical else "") + (
+            f", sigma_min(M) {self.sigma_min_output:.4g}" if np.isfinite(self.sigma_min_output) else "")
+        return f"Branch(theta3 {th}, residual {self.residual:.2e}{tags}, {what})"
 
 
 def closed_form_branches(
@@ -264,22 +205,33 @@ def closed_form_branches(
     when its own row of ``M F = -N_in`` holds, ``n_1 F* + n_2 = 0`` — which is (10) for the
     paper's placement. With (6), n_2 = -n_1 F* must be a unit vector orthogonal to the unit
     vector n_1: ``n_1^T n_1 = 1``, ``n_1^T S n_1 = 0``, ``n_1^T G n_1 = 1`` with
-    ``S = (F* + F*^T)/2``, ``G = F* F*^T``, an intersection of two conics (up to four +-n_1
-    pairs). Each n_1 gives n_2, and (6) leaves n_3 = +-(n_1 x n_2): up to 16 branches, of which
-    those with n_3 = n_1 x n_2 are proper rotations.
+    ``S = (F* + F*^T)/2``, ``G = F* F*^T``, an intersection of two conics
+    (:func:`gyroblock.symmetry.unit_conic_intersections`, up to four +-n_1 pairs). Each n_1
+    gives n_2, and (6) leaves n_3 = +-(n_1 x n_2): up to 16 branches, of which those with
+    n_3 = n_1 x n_2 are proper rotations; the two proper ones of a +-n_1 pair are the same
+    design (the spin turn). Gyros 1 and 2 satisfy their own rows of ``M F* = -N_in``, so their
+    frames are among the branches (rejected: M singular).
+
+    Order: the admissible canonical branches first, by the direct design's tie-break between
+    orientations of equal J (all realize F*, hence share J and the linearized overshoot): the
+    largest sigma_min(M) first, then the smallest angles; each followed by its spin-turned twin;
+    then the other branches. So ``branches[0]``, when admissible, is what
+    :func:`gyroblock.design` reports where the closed form exists.
     """
     S = 0.5 * (F_star + F_star.T)
     G = F_star @ F_star.T
     sylv = True if A is None else sylvester_criterion(A)
-    Ffun = linearized_F_function()
-    base12 = np.concatenate([base.theta1_deg, base.theta2_deg])
-    branches = []
-    for x in _intersect_unit_conics(S, G):
+    dcms = base.dcms
+    M12 = np.vstack([dcms[0][0], dcms[1][0]])
+    N12 = np.vstack([dcms[0][1], dcms[1][1]])
+    branches: list[Branch] = []
+    for x in unit_conic_intersections(S, G):
+        n2_x = -x @ F_star
         for s1 in (1.0, -1.0):
             n1 = s1 * x
-            n2 = -n1 @ F_star
+            n2 = s1 * n2_x
             for hand in (1.0, -1.0):
-                n3 = hand * np.cross(n1, n2)
+                n3 = hand * cross3(n1, n2)
                 N3 = np.vstack([n1, n2, n3])
                 r10 = float(np.max(np.abs(n1 @ F_star + n2)))
                 r6 = float(np.max(np.abs(N3 @ N3.T - np.eye(3))))
@@ -287,6 +239,7 @@ def closed_form_branches(
                 proper = bool(np.linalg.det(N3) > 0)
                 theta3 = np.full(3, np.nan)
                 gap = np.nan
+                smin = np.nan
                 reason = ""
                 if not proper:
                     reason = "improper (det N3 = -1: Z^3 left-handed)"
@@ -294,21 +247,48 @@ def closed_form_branches(
                     reason = f"residual {resid:.2e} >= {BRANCH_TOL:g}"
                 else:
                     theta3 = euler_from_dcm(N3, tol=1e-9)
-                    # substitute back into the full linearized model (4)
-                    F, M, _ = (v.full() for v in Ffun(np.radians(np.concatenate([base12, theta3]))))
-                    if np.linalg.svd(M, compute_uv=False)[-1] < SINGULAR_M_TOL:
+                    # substitute back into the full linearized model (4): F = -M^{-1} N_in
+                    Nth = dcm(theta3)
+                    M = np.vstack([M12, Nth[0]])
+                    smin = float(np.linalg.svd(M, compute_uv=False)[-1])
+                    if smin < SINGULAR_M_TOL:
                         reason = "output-axis matrix singular (n^3_1 orthogonal to b)"
                     else:
-                        gap = float(np.max(np.abs(F - F_star)))
+                        gap = float(np.max(np.abs(axes_F(M, np.vstack([N12, Nth[1]])) - F_star)))
                         if gap >= 1e-8:
                             reason = f"full model F differs from F* by {gap:.2e}"
                     if not reason and not sylv:
                         reason = "A fails Sylvester's criterion"
                 branches.append(
                     Branch(N3=N3, theta3_deg=theta3, residual=resid, residual_10=r10, residual_6=r6,
-                           proper=proper, F_gap=gap, admissible=reason == "", reason=reason)
+                           proper=proper, F_gap=gap, admissible=reason == "", reason=reason,
+                           canonical=proper and bool(np.abs(canonical_dcm(N3) - N3).max() == 0.0),
+                           sigma_min_output=smin)
                 )
-    return branches
+    return _ordered(branches)
+
+
+def _ordered(branches: list[Branch]) -> list[Branch]:
+    """Branches in the documented order, with each proper branch's twin index."""
+
+    def twin_of(b: Branch) -> int:
+        for k, c in enumerate(branches):
+            if (c is not b and c.proper and b.proper and np.abs(c.N3[:2] + b.N3[:2]).max() < 1e-12
+                    and np.abs(c.N3[2] - b.N3[2]).max() < 1e-12):
+                return k
+        return -1
+
+    twins = [twin_of(b) for b in branches]
+    lead = sorted((k for k, b in enumerate(branches) if b.admissible and b.canonical),
+                  key=lambda k: (-round(branches[k].sigma_min_output, 9), tuple(np.round(branches[k].theta3_deg, 9))))
+    order: list[int] = []
+    for k in lead:
+        order.append(k)
+        if twins[k] >= 0 and twins[k] not in order:
+            order.append(twins[k])
+    order += [k for k in range(len(branches)) if k not in order]
+    pos = {k: i for i, k in enumerate(order)}
+    return [replace(branches[k], twin=pos[twins[k]] if twins[k] >= 0 else -1) for k in order]
 
 
 @dataclass(frozen=True)
@@ -363,6 +343,48 @@ class PaperRouteResult:
         """Eigenvalues of the LQR closed loop, tau units."""
         return np.linalg.eigvals(self.F_lqr)
 
+    @property
+    def designs(self) -> list[Branch]:
+        """The distinct closed-form designs: the canonical admissible branches, best conditioned first."""
+        return [b for b in self.branches if b.admissible and b.canonical]
+
+    def _summary(self) -> list[tuple[str, str]]:
+        rows = [("theta21", f"{self.theta21_deg:.4f} deg ({self.convention})"),
+                ("J_lqr", f"{self.J_lqr:.6g} (tau units)"), ("Sylvester", str(self.sylvester)),
+                ("max Re eig(F_lqr)", f"{float(np.max(self.eigenvalues.real)):.4g}"),
+                ("branches", (f"{len(self.branches)}, admissible {len(self.admissible_branches)}"
+                              f" ({len(self.designs)} designs and their spin-turned twins)"))]
+        for k, b in enumerate(self.designs):
+            rows.append((f"design {k}", "theta3 (" + ", ".join(f"{v:.4f}" for v in b.theta3_deg)
+                         + f") deg, sigma_min(M) {b.sigma_min_output:.4g}"))
+        return rows
+
+    def __repr__(self) -> str:
+        return "PaperRouteResult(" + ", ".join(f"{k}: {v}" for k, v in self._summary()) + ")"
+
+    def _repr_html_(self) -> str:
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
+                       f"{html.escape(v)}</td></tr>" for k, v in self._summary())
+        return f"<table><caption>PaperRouteResult</caption>{body}</table>"
+
+
+def _route_core(theta21_deg: Any, convention: str, weights: Any
+                ) -> tuple[float, Any, BlockOrientation, ReducedSystem, np.ndarray, np.ndarray, np.ndarray]:
+    """(theta21, weights as given, base, system (7), A of (9), K, F_lqr): the paper's route up to the closed form."""
+    t21 = angle_deg(theta21_deg, "theta21_deg")
+    choice(convention, "convention", CONVENTIONS)
+    w_given = as_weights(weights)
+    _, w_eff = convention_setup(convention, w_given)
+    if w_eff.a[2] <= 0:
+        raise InvalidParameterError(f"weights[2] (a_3) must be > 0 for the LQR problem, got {w_eff.a[2]!r}")
+    base = base_orientation(t21, convention)
+    system = reduced_system(base, w_eff)
+    require_controllable(system, "theta21_deg", t21)
+    A = riccati_are_solution(system)
+    K = lqr_gain(A, system)
+    F_lqr = system.C - np.outer(system.b, K)
+    return t21, w_given, base, system, A, K, F_lqr
+
 
 def paper_route(
     theta21_deg: float = 140.0,
@@ -382,31 +404,104 @@ def paper_route(
     integrate : bool
         Also integrate the Riccati ODE (9) to steady state (slower), into ``A_ode``.
 
+    Returns
+    -------
+    PaperRouteResult
+        A, the LQR gain and closed loop, J_lqr, Sylvester, and every closed-form branch with its
+        residuals and admissibility.
+
     Raises
     ------
     UncontrollableError
         rank W < 3.
     InvalidParameterError
         Bad convention, weights or angle.
+
+    Examples
+    --------
+    The printed A_ij at 140 deg (3.2468, 0.7536, 0.6575 in the first row) are the stabilizing
+    Riccati solution in the paper-printed convention:
+
+    >>> import numpy as np, gyroblock as gb
+    >>> r = gb.paper_route(140.0, "paper-printed")
+    >>> np.round(r.A[0], 3).tolist(), r.realizable, len(r.admissible_branches)
+    ([3.247, 0.754, 0.657], True, 4)
     """
-    t21 = finite_scalar(theta21_deg, "theta21_deg")
-    choice(convention, "convention", CONVENTIONS)
-    w_given = as_weights(weights)
-    _, w_eff = convention_setup(convention, w_given)
-    if w_eff.a[2] <= 0:
-        raise InvalidParameterError(f"weights[2] (a_3) must be > 0 for the LQR problem, got {w_eff.a[2]!r}")
-    base = base_orientation(t21, convention)
-    system = reduced_system(base, w_eff)
-    require_controllable(system, "theta21_deg", t21)
-    A = riccati_are_solution(system)
-    A_ode = riccati_ode_solution(system)[0] if integrate else None
-    K = lqr_gain(A, system)
-    F_lqr = system.C - np.outer(system.b, K)
+    t21, w_given, base, system, A, K, F_lqr = _route_core(theta21_deg, convention, weights)
+    A_ode = riccati_ode_solution(system)[0] if flag(integrate, "integrate") else None
     branches = closed_form_branches(F_lqr, base, A)
     return PaperRouteResult(
         theta21_deg=t21, convention=convention, weights=w_given.a, system=system, A=A, A_ode=A_ode,
         K=K, F_lqr=F_lqr, J_lqr=float(np.trace(A)), sylvester=sylvester_criterion(A), branches=branches,
     )
+
+
+@dataclass(frozen=True)
+class LqrPoint:
+    """The paper's route at one theta^2_1 without the list of branches (what a sweep needs).
+
+    Attributes
+    ----------
+    theta21_deg : float
+    convention : str
+    J_lqr : float
+        trace(A), the LQR lower bound of J.
+    sylvester : bool
+    n_admissible : int
+        Admissible closed-form branches, as ``len(paper_route(...).admissible_branches)``
+        (each design counted with its spin-turned twin).
+    max_re_eig : float
+        Largest real part of the LQR closed loop's eigenvalues (tau units).
+    """
+
+    theta21_deg: float
+    convention: str
+    J_lqr: float
+    sylvester: bool
+    n_admissible: int
+    max_re_eig: float
+
+    @property
+    def realizable(self) -> bool:
+        """True when an admissible closed-form branch exists."""
+        return self.n_admissible > 0
+
+
+def lqr_point(theta21_deg: float, convention: str = "physical", weights: Any = (1.0, 1.0, 1.0)) -> LqrPoint:
+    """:func:`paper_route`'s bound and band flag at one theta^2_1, at a fraction of its cost.
+
+    The same reduced system, Riccati solution and admissibility test of the closed form
+    (:func:`closed_form_branches`), applied only to the canonical proper branch of each +-n_1
+    pair (its spin-turned twin shares every tested quantity and is counted with it).
+
+    Raises
+    ------
+    UncontrollableError, InvalidParameterError
+        As :func:`paper_route`.
+    """
+    t21, _, base, _, A, _, F_lqr = _route_core(theta21_deg, convention, weights)
+    sylv = sylvester_criterion(A)
+    dcms = base.dcms
+    M12 = np.vstack([dcms[0][0], dcms[1][0]])
+    N12 = np.vstack([dcms[0][1], dcms[1][1]])
+    n_adm = 0
+    if sylv:
+        for x in unit_conic_intersections(0.5 * (F_lqr + F_lqr.T), F_lqr @ F_lqr.T):
+            n2 = -x @ F_lqr
+            N3 = canonical_dcm(np.vstack([x, n2, cross3(x, n2)]))
+            if np.max(np.abs(N3 @ N3.T - np.eye(3))) >= BRANCH_TOL:
+                continue
+            if abs(np.linalg.det(np.vstack([M12, N3[0]]))) < SINGULAR_M_TOL:
+                continue
+            th = np.radians(euler_from_dcm(N3, tol=1e-9))
+            Nth = dcm_rad(th[0], th[1], th[2])
+            M = np.vstack([M12, Nth[0]])
+            if np.linalg.svd(M, compute_uv=False)[-1] < SINGULAR_M_TOL:
+                continue
+            if np.max(np.abs(axes_F(M, np.vstack([N12, Nth[1]])) - F_lqr)) < 1e-8:
+                n_adm += 2
+    return LqrPoint(theta21_deg=t21, convention=convention, J_lqr=float(np.trace(A)), sylvester=sylv,
+                    n_admissible=n_adm, max_re_eig=float(np.max(np.linalg.eigvals(F_lqr).real)))
 
 
 @dataclass(frozen=True)
@@ -435,7 +530,7 @@ def evaluate_orientation(theta21_deg: float, theta3_deg: Any = None, N3: Any = N
     if N3 is not None:
         theta3 = euler_from_dcm(finite_array(N3, "N3", shape=(3, 3)), tol=1e-3)
     else:
-        theta3 = finite_array(theta3_deg, "theta3_deg", shape=(3,))
+        theta3 = angle_array_deg(theta3_deg, "theta3_deg", shape=(3,))
     r = paper_route(theta21_deg, convention, weights)
     _, w_eff = convention_setup(convention, weights)
     o = base_orientation(r.theta21_deg, convention).with_gyro3(theta3)
@@ -480,12 +575,15 @@ class ClosedFormDesign:
 def closed_form_design(theta21_deg: float, branch: int = 0) -> ClosedFormDesign:
     """Gyro 3 from admissible closed-form branch ``branch`` at theta^2_1, physical convention.
 
+    Branches in the order of :func:`closed_form_branches`: ``branch=0`` is the canonical, best
+    conditioned one, the orientation :func:`gyroblock.design` reports there.
+
     Where an admissible branch exists it realizes the LQR closed loop exactly, so it is the J
     optimum (J = trace(A_LQR)); elsewhere ``success`` is False. A design function for
     :func:`gyroblock.overshoot_sweep` and :func:`gyroblock.simulate_step` (``design=``) that
     needs no NLP.
     """
-    t = finite_scalar(theta21_deg, "theta21_deg")
+    t = angle_deg(theta21_deg, "theta21_deg")
     nan3 = np.full(3, np.nan)
     try:
         r = paper_route(t, "physical")
@@ -505,7 +603,7 @@ def closed_form_design(theta21_deg: float, branch: int = 0) -> ClosedFormDesign:
 
 
 def band_scan(theta21_deg: Iterable[float], convention: str = "physical", weights: Any = (1.0, 1.0, 1.0)):
-    """:func:`paper_route` over a grid of theta^2_1, as a DataFrame.
+    """:func:`paper_route` over a grid of theta^2_1, as a DataFrame (by :func:`lqr_point`).
 
     Angles where the reduced system is not controllable (multiples of 180 deg) are kept as rows
     with ``controllable = False`` and NaN / False results.
@@ -524,20 +622,19 @@ def band_scan(theta21_deg: Iterable[float], convention: str = "physical", weight
         ``realizable``, ``n_admissible``, ``max_re_eig`` (LQR closed loop).
     """
     choice(convention, "convention", CONVENTIONS)
-    grid = finite_array(list(theta21_deg), "theta21_deg")
+    grid = angle_array_deg(np.atleast_1d(theta21_deg), "theta21_deg")
     if grid.ndim != 1 or grid.size == 0:
         raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D grid of angles, got shape {grid.shape}")
     rows = []
     for t in grid:
         try:
-            r = paper_route(float(t), convention, weights)
+            r = lqr_point(float(t), convention, weights)
         except UncontrollableError:
             rows.append({"theta21_deg": float(t), "controllable": False, "J_lqr": math.nan, "sylvester": False,
-                             "realizable": False, "n_admissible": 0, "max_re_eig": math.nan})
+                         "realizable": False, "n_admissible": 0, "max_re_eig": math.nan})
             continue
         rows.append({"theta21_deg": float(t), "controllable": True, "J_lqr": r.J_lqr, "sylvester": r.sylvester,
-                         "realizable": r.realizable, "n_admissible": len(r.admissible_branches),
-                         "max_re_eig": float(np.max(r.eigenvalues.real))})
+                     "realizable": r.realizable, "n_admissible": r.n_admissible, "max_re_eig": r.max_re_eig})
     return pd.DataFrame(rows)
 
 

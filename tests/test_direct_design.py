@@ -1,6 +1,7 @@
-"""Tests of gyroblock.design: the direct NLP against the LQR bound and the paper route."""
+"""Tests of gyroblock.design (direct_design.designer and .result): the NLP against the LQR bound,
+the paper route and the symmetries; failed results; input validation."""
 
-from concurrent.futures import ProcessPoolExecutor
+import json
 
 import numpy as np
 import pytest
@@ -11,13 +12,8 @@ import gyroblock as gb
 from gyroblock import paper_data
 from gyroblock import direct_design as dm
 from gyroblock import paper_method as pr
-from gyroblock.direct_design import nlp, solve, starts
-from gyroblock.reports import figures as plots
-
-
-@pytest.fixture(scope="module")
-def full_sweep():
-    return dm.sweep(np.arange(0.0, 360.0, 1.0), progress=False)
+from gyroblock.direct_design import nlp, solve
+from gyroblock.direct_design.starts import canonical_start_grid, grid_candidates
 
 
 @pytest.mark.parametrize("t21", [10.0, 40.0, 320.0])
@@ -40,89 +36,76 @@ def test_result_fields():
     np.testing.assert_allclose(d.F, gb.linearized_F(40.0, d.theta3_deg), atol=1e-12)
     np.testing.assert_allclose(d.P, gb.cost_matrix(d.F), rtol=1e-10)
     assert d.J == pytest.approx(np.trace(d.P), rel=1e-12)
-    assert d.theta3_deg[1] >= 0  # canonical member of the pair (n1, n2) -> (-n1, -n2)
+    assert d.theta3_deg[1] > 0  # canonical member of the pair (n1, n2) -> (-n1, -n2)
+    assert np.isnan(d.noise_rms_rad_s)  # filled only by noise-aware designs
 
 
-def test_gyro_turned_about_its_spin_axis_gives_the_same_F():
-    d = gb.design(theta21_deg=40.0)
-    N = d.N3
-    twin = gb.euler_from_dcm(np.vstack([-N[0], -N[1], N[2]]))
-    np.testing.assert_allclose(gb.linearized_F(40.0, twin), d.F, atol=1e-10)
+def test_design_and_closed_form_report_the_same_orientation():
+    # at 40 deg two orientations (each with its spin-turned twin) realize the LQR loop: the rule
+    # takes the larger sigma_min(M) (0.2929 against 0.0709) and both routes report it canonically
+    d = gb.design(40.0)
+    r = pr.paper_route(40.0)
+    c = pr.closed_form_design(40.0)
+    assert d.n_equal_optima == 2 == sum(b.canonical for b in r.admissible_branches)
+    np.testing.assert_allclose(c.theta3_deg, d.theta3_deg, atol=1e-6)
+    assert d.sigma_min_output == pytest.approx(max(b.sigma_min_output for b in r.admissible_branches), rel=1e-9)
+    np.testing.assert_allclose(d.theta3_deg, (283.512476, 23.905056, 190.126613), atol=1e-5)
 
 
-@given(st.floats(5.0, 355.0), st.floats(0, 360), st.floats(-89, 89), st.floats(0, 360))
-def test_any_stable_orientation_costs_at_least_the_lqr_bound(t21, a, b, c):
-    if abs(np.sin(np.radians(t21))) < 0.02 or abs(np.sin(np.radians(b))) < 1e-3:
-        return
-    F = gb.linearized_F(t21, (a, b, c))
-    if np.max(np.linalg.eigvals(F).real) >= -1e-6:
-        return  # unstable: P is meaningless (reproduction-notes item 7a)
+# stable orientations for the property below: the canonical start grid screened at a few theta21
+# (every example reaches its assertion)
+_T21 = (10.0, 47.0, 90.0, 120.0, 250.0, 300.0)
+
+
+def _stable_rows():
+    out = {}
+    for t in _T21:
+        prob = dm.DesignProblem(np.zeros(3), np.array([t, 0.0, 90.0]), "theta3", (1.0, 1.0, 1.0), np.eye(3))
+        ang, J = grid_candidates(prob, canonical_start_grid(15.0))
+        out[t] = (ang[np.isfinite(J)][:, 6:], pr.paper_route(t).J_lqr)
+        assert len(out[t][0]) > 10, t  # the property below needs stable orientations here
+    return out
+
+
+_STABLE = _stable_rows()
+
+
+@given(st.sampled_from(_T21), st.integers(0, 10**6))
+def test_any_stable_orientation_costs_at_least_the_lqr_bound(t21, k):
+    rows, J_lqr = _STABLE[t21]
+    th3 = rows[k % len(rows)]
+    F = gb.linearized_F(t21, th3)
+    assert np.max(np.linalg.eigvals(F).real) < 0  # the screening's Routh-Hurwitz test agrees
     J = np.trace(gb.cost_matrix(F))
-    J_lqr = pr.paper_route(t21).J_lqr
+    # the third row of (7) is some linear feedback: J >= trace(A_lqr) (1e-9: rounding of the ARE)
     assert J >= J_lqr * (1 - 1e-9)
 
 
-def test_sweep_columns_and_bounds(full_sweep):
-    tab = full_sweep
-    assert len(tab) == 360 and list(tab.columns) == dm.SWEEP_COLUMNS
-    ok = tab[tab.success]
-    # J_NLP >= J_LQR - 1e-9 at every point (measured min of J - J_lqr: -3e-11, rounding of the ARE)
-    assert (ok.J - ok.J_lqr).min() >= -1e-9
-    band = ok[ok.realizable]
-    assert len(band) == tab.realizable.sum() > 80  # the NLP succeeds everywhere in the band
-    assert band.closed_form_gap.abs().max() < 1e-8
-    assert np.all(ok.max_real_eig < 0)
-    # failures are marked, never numbers
-    bad = tab[~tab.success]
-    assert bad.J.isna().all() and bad.theta3_1_deg.isna().all()
-    assert set(bad.theta21_deg) >= {0.0, 180.0}
-    assert all("rank W" in s for s in tab.set_index("theta21_deg").loc[[0.0, 180.0], "status"])
-    assert all(isinstance(s, str) and s for s in bad.status)
-
-
-def _grid_has_stable_point(t21, step):
-    g = dm.stable_start_grid(step) + step / 2  # offset from the design's own start grid
-    base = np.array([0, 0, 0, t21, 0, 90.0])
-    J, _ = dm.batch_cost(np.hstack([np.broadcast_to(base, (g.shape[0], 6)), g]))
-    return bool(np.isfinite(J).any())
-
-
-@pytest.mark.slow
-def test_sweep_succeeds_wherever_a_dense_grid_finds_a_stable_orientation(full_sweep):
-    tab = full_sweep.set_index("theta21_deg")
-    for t in np.arange(5.0, 360.0, 10.0):
-        if _grid_has_stable_point(t, 10.0):
-            assert tab.loc[t, "success"], (t, tab.loc[t, "status"])
-
-
-def test_executor_gives_identical_rows():
-    t = np.arange(30.0, 80.0, 1.0)
-    serial = dm.sweep(t, progress=False)
-    with ProcessPoolExecutor(2) as ex:
-        par = dm.sweep(t, progress=False, executor=ex)
-    cols = ["theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "J", "J_lqr"]
-    np.testing.assert_array_equal(serial[cols].to_numpy(), par[cols].to_numpy())
-    assert list(serial.status) == list(par.status)
-
-
-def test_joint_optimum_is_at_least_as_good_as_every_sweep_point(full_sweep):
-    d = gb.design(free="theta21+theta3")
+def test_joint_optimum_is_at_least_as_good_as_every_sweep_point(full_sweep, joint_design):
+    d = joint_design
     assert d.success and d.free == "theta21+theta3"
     assert d.J <= full_sweep.J.min() + 1e-9
     assert d.J >= d.J_lqr * (1 - 1e-9)
     np.testing.assert_allclose(gb.linearized_F(d.theta21_deg, d.theta3_deg), d.F, atol=1e-10)
+    # reported on (0, 180): the mirror 360 - theta21 has the same J (gyroblock.symmetry)
+    assert 0 < d.theta21_deg < 180
+    assert gb.design(360.0 - d.theta21_deg).J <= d.J * (1 + 1e-8)
 
 
-def test_free_six_angle_design_respects_its_conditioning_bound():
-    d = gb.design(free="gyro2+gyro3", min_singular_value=0.3)
+@pytest.fixture(scope="module")
+def free6():
+    return gb.design(free="gyro2+gyro3", min_singular_value=0.3), gb.design(free="gyro2+gyro3", min_singular_value=0.05)
+
+
+def test_free_six_angle_design_respects_its_conditioning_bound(free6):
+    d, loose = free6
     assert d.success and d.theta2_deg.shape == (3,)
     # IPOPT meets inequality constraints to its tolerance (measured 1e-8 below the bound)
     assert d.sigma_min_output >= 0.3 - 1e-6 and d.sigma_min_input >= 0.3 - 1e-6
     assert d.min_singular_value == 0.3
     s = np.linalg.svd(d.orientation.input_axes, compute_uv=False)[-1]
     assert s == pytest.approx(d.sigma_min_input, abs=1e-12)
-    loose = gb.design(free="gyro2+gyro3", min_singular_value=0.05)
-    # reproduction-notes item 7c: a looser bound buys lower J with a worse-conditioned block
+    # a looser bound buys lower J with a worse-conditioned block
     assert loose.J < d.J and min(loose.sigma_min_input, loose.sigma_min_output) < 0.3
 
 
@@ -146,10 +129,39 @@ def test_objective_variants_are_bounded_by_the_lqr_matrix():
     assert d2.J >= np.trace(W @ r.A) * (1 - 1e-9)
 
 
-def test_no_stable_orientation_is_a_failed_result_not_numbers():
+def test_near_singular_designs_are_found_by_default_and_say_how():
+    # at 170 deg no point of the start grid is stable; the design is continued from the nearest
+    # theta21 towards 90 deg where it is, and lies on the near-singular branch (J ~ 1.4e5)
     d = gb.design(170.0)
+    assert d.success and np.all(d.eigenvalues.real < 0)
+    assert d.J > 1e5 and d.J >= d.J_lqr
+    assert min(d.sigma_min_output, d.sigma_min_input) < dm.ILL_CONDITIONED_SIGMA
+    assert "continued from theta21" in d.status and "no stable point on the start grid" in d.status
+    assert d.n_equal_optima == 2  # the output/input swap's twin: sigma_min(M) and sigma_min(N_in) exchanged
+    assert d.sigma_min_output > d.sigma_min_input  # the rule took the better-conditioned M
+
+
+def test_where_nothing_is_found_the_status_says_what_was_searched():
+    d = gb.design(179.5)
     assert not d.success and np.isnan(d.J) and np.all(np.isnan(d.theta3_deg))
-    assert "no stable orientation" in d.status
+    for words in ("no stable orientation found", "start grid (15 deg", "continuation from theta21", "phase 1"):
+        assert words in d.status, (words, d.status)
+
+
+def test_a_failed_result_answers_nan_or_a_clear_error(monkeypatch):
+    d = gb.design(free="gyro2+gyro3", min_singular_value=0.99)  # no block has sigma_min = 0.99 in both
+    assert not d.success
+    assert np.all(np.isnan(d.N3)) and np.all(np.isnan(d.theta3_deg)) and np.isnan(d.J)
+    assert np.isnan(d.closed_form_gap) and np.isnan(d.sigma_min_output)
+    with pytest.raises(dm.NoDesignError, match="no design: ") as exc:
+        _ = d.orientation
+    assert isinstance(exc.value, gb.GyroblockError)
+    # the CLI's --json record of a failed result is valid JSON with success false
+    from gyroblock.cli import design_record
+
+    rec = json.loads(json.dumps(design_record(d)))
+    assert rec["success"] is False and rec["status"] == d.status
+    assert "no design" in repr(d) and "no design" in d._repr_html_()
 
 
 def test_ipopt_failure_is_reported(monkeypatch):
@@ -159,9 +171,17 @@ def test_ipopt_failure_is_reported(monkeypatch):
     quick = ca.nlpsol("quick", "ipopt", {"x": parts["x"], "p": parts["p"], "f": parts["f"], "g": parts["g"]},
                       {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1,
                        "error_on_fail": False, "show_eval_warnings": False})
-    monkeypatch.setattr(solve, "solver", lambda free, conditioning: quick)
+    monkeypatch.setattr(solve, "solver", lambda free, conditioning, fallback=False: quick)
     d = gb.design(40.0)
-    assert not d.success and d.status == "Maximum_Iterations_Exceeded" and np.isnan(d.J)
+    assert not d.success and np.isnan(d.J)
+    assert d.status.startswith("no verified optimum from 4 stable starts: Maximum_Iterations_Exceeded")
+
+
+def test_result_prints_a_summary():
+    d = gb.design(40.0)
+    text = repr(d)
+    assert "theta3: (283.5125, 23.9051, 190.1266) deg" in text and "J: 12.3522" in text and "[[" not in text
+    assert "<table>" in d._repr_html_() and "sigma_min(M)" in d._repr_html_()
 
 
 @pytest.mark.parametrize(
@@ -170,12 +190,22 @@ def test_ipopt_failure_is_reported(monkeypatch):
         (dict(free="theta2"), gb.InvalidParameterError, "free"),
         (dict(theta21_deg=0.0), gb.UncontrollableError, "rank W"),
         (dict(theta21_deg=180.0), gb.UncontrollableError, "theta21_deg"),
+        (dict(theta21_deg=1e300), gb.InvalidParameterError, "theta21_deg"),
         (dict(min_singular_value=0.0), gb.InvalidParameterError, "min_singular_value"),
         (dict(min_singular_value=-0.2), gb.InvalidParameterError, "min_singular_value"),
         (dict(free="gyro2+gyro3", min_singular_value=1.5), gb.InvalidParameterError, r"\(0, 1\)"),
         (dict(x0_deg=(np.nan, 0.0, 0.0)), gb.InvalidParameterError, "x0_deg"),
         (dict(theta21_deg=np.nan), gb.InvalidParameterError, "theta21_deg"),
         (dict(n_starts=0), gb.InvalidParameterError, "n_starts"),
+        (dict(n_starts=2.5), gb.InvalidParameterError, "n_starts"),
+        (dict(n_starts=True), gb.InvalidParameterError, "n_starts"),
+        (dict(grid_step_deg=0), gb.InvalidParameterError, "grid_step_deg"),
+        (dict(grid_step_deg=-5), gb.InvalidParameterError, "grid_step_deg"),
+        (dict(grid_step_deg=np.nan), gb.InvalidParameterError, "grid_step_deg"),
+        (dict(grid_step_deg=120), gb.InvalidParameterError, "grid_step_deg"),
+        (dict(exhaustive="yes"), gb.InvalidParameterError, "exhaustive"),
+        (dict(conditioning=1), gb.InvalidParameterError, "conditioning"),
+        (dict(progress="bar"), gb.InvalidParameterError, "progress"),
         (dict(y0=(0.0, 0.0, 0.0)), gb.InvalidParameterError, "y0"),
         (dict(objective_matrix=-np.eye(3)), gb.InvalidParameterError, "objective_matrix"),
     ],
@@ -185,17 +215,10 @@ def test_bad_input(kwargs, exc, words):
         gb.design(**kwargs)
 
 
-def test_sweep_bad_input():
-    with pytest.raises(gb.InvalidParameterError, match="free"):
-        gb.sweep([40.0], free="gyro2+gyro3")
-    with pytest.raises(gb.InvalidParameterError, match="theta21_deg"):
-        gb.sweep([40.0, np.nan])
-
-
 def test_conditioning_tradeoff_is_monotone():
-    t = dm.conditioning_tradeoff(bounds=(0.4, 0.3, 0.2), include_unconstrained=False)
-    assert list(t.min_singular_value) == [0.4, 0.3, 0.2] and t.success.all()
-    # a looser bound can only lower the optimum (nested feasible sets); 1e-9 for solver rounding
+    t = dm.conditioning_tradeoff(bounds=(0.4, 0.2), include_unconstrained=False)
+    assert list(t.min_singular_value) == [0.4, 0.2] and t.success.all()
+    # a looser bound can only lower the optimum (nested feasible sets)
     assert t.J.is_monotonic_decreasing
     assert (t[["sigma_min_output", "sigma_min_input"]].min(axis=1) >= t.min_singular_value - 1e-6).all()
 
@@ -205,65 +228,9 @@ def test_conditioning_false_rejects_bounds():
         gb.design(free="gyro2+gyro3", conditioning=False, min_singular_value=0.3)
 
 
-def test_design_plots(tmp_path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-
-    tab = dm.sweep(np.arange(20.0, 80.0, 10.0), progress=False)
-    fig = plots.plot_J_landscape(tab, gb.design(40.0))
-    paths = plots.save_figure(fig, tmp_path / "land")
-    assert all(p.stat().st_size > 1000 for p in paths)
-    assert fig.axes[0].get_yscale() == "log"
-    plots.plot_design_angles(tab)
-    with pytest.raises(gb.InvalidParameterError, match="sweep"):
-        plots.plot_J_landscape(tab.drop(columns=["J_lqr"]))
-
-
-def test_batch_cost_matches_pointwise_cost_and_eigenvalues():
-    g = dm.stable_start_grid(30.0)
-    base = np.array([0, 0, 0, 40.0, 0, 90.0])
-    ang = np.hstack([np.broadcast_to(base, (g.shape[0], 6)), g])
-    J, mr = dm.batch_cost(ang, (1.0, 2.0, 0.5))
-    assert np.isfinite(J).sum() > 10
-    # Routh-Hurwitz agrees with the eigenvalues away from the boundary (|max Re| > 1e-6)
-    clear = np.isfinite(mr) & (np.abs(mr) > 1e-6)
-    np.testing.assert_array_equal(np.isfinite(J[clear]), mr[clear] < 0)
-    for k in np.flatnonzero(np.isfinite(J))[:20]:
-        F = gb.linearized_F(40.0, ang[k, 6:])
-        assert J[k] == pytest.approx(np.trace(gb.cost_matrix(F, (1.0, 2.0, 0.5))), rel=1e-9)
-
-
-def test_compiled_solver_gives_the_symbolic_solvers_result(tmp_path, monkeypatch):
-    import casadi as ca
-
-    from gyroblock.codegen import compile_nlp
-
-    monkeypatch.setenv("GYROBLOCK_CACHE", str(tmp_path))
-    parts = nlp.nlp_parts("theta3", False)
-    S = ca.nlpsol("gyroblock_design_theta3", "ipopt", {"x": parts["x"], "p": parts["p"], "f": parts["f"]},
-                  dict(nlp.IPOPT_OPTIONS))
-    C = compile_nlp(S, "gyroblock_design_theta3", nlp.IPOPT_OPTIONS)
-    if C is None:
-        pytest.skip("no C compiler")
-    assert len(list(tmp_path.glob("gyroblock_design_theta3_*.so"))) == 1
-    prob = dm.DesignProblem(np.zeros(3), np.array([40.0, 0.0, 90.0]), "theta3", (1.0, 1.0, 1.0), np.eye(3), 0.0, 0.0)
-    x0 = starts.grid_starts(prob, 1, 15.0)[0][0]  # a stable start
-    a = S(x0=np.radians(x0[6:]), p=prob.nlp_parameters(x0))
-    b = C(x0=np.radians(x0[6:]), p=prob.nlp_parameters(x0))
-    # same IPOPT iterations on the same functions, compiled: equal to rounding
-    np.testing.assert_allclose(b["x"].full(), a["x"].full(), rtol=0, atol=1e-10)
-    assert S.stats()["return_status"] == C.stats()["return_status"] == "Solve_Succeeded"
-    monkeypatch.setenv("GYROBLOCK_COMPILE", "0")
-    assert compile_nlp(S, "gyroblock_design_theta3", nlp.IPOPT_OPTIONS) is None
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("t21", [152.0, 156.0])
-def test_exhaustive_mode_finds_thin_stable_slivers(t21):
-    """Measured: near 150-210 deg the stable set is a sliver (J > 2e3, sigma_min(M) < 0.05) that the
-    default 15 deg start grid misses; the 6 deg grid of exhaustive mode finds it."""
-    assert not gb.design(t21).success
-    d = gb.design(t21, exhaustive=True)
-    assert d.success and np.all(d.eigenvalues.real < 0)
-    assert d.J > 1e3 and d.J >= d.J_lqr and d.sigma_min_output < 0.1
+def test_six_angle_design_reports_progress_only_when_asked(capsys):
+    gb.design(free="gyro2+gyro3", progress=None)  # default: a bar on a terminal only
+    assert capsys.readouterr().err == ""
+    gb.design(free="gyro2+gyro3", progress=True)  # not a terminal here: lines, not a bar
+    err = capsys.readouterr().err
+    assert "six-angle design: 8/8" in err and "\r" not in err

@@ -165,3 +165,31 @@ def test_linearized_F_bad_input(kwargs, exc, words):
 def test_param_vector_rejects_wrong_count():
     with pytest.raises(gb.ShapeError, match="params"):
         model.param_vector([gb.GyroParams()] * 2)
+
+
+def test_cross3_is_the_cross_product(rng):
+    from gyroblock.model import cross3
+
+    for a, b in rng.normal(size=(20, 2, 3)):
+        np.testing.assert_allclose(cross3(a, b), np.cross(a, b), rtol=0, atol=1e-15)
+
+
+def test_a_design_evaluated_on_another_block_is_evaluated_with_a_warning():
+    """Issue: a 47 deg gyro 3 on a 40 deg block is a valid, different block (J 12.676 instead of
+    12.352): evaluated as given, with a DesignAngleWarning; on its own block, silently."""
+    import warnings
+
+    from gyroblock.errors import DesignAngleWarning
+
+    d47 = gb.design(47.0)
+    with pytest.warns(DesignAngleWarning, match="designed at theta21 = 47"):
+        th = model.gyro3_angles(d47, 40.0)
+    np.testing.assert_array_equal(th, d47.theta3_deg)
+    with pytest.warns(DesignAngleWarning):
+        o = model.resolve_orientation(40.0, d47, None)
+    J40 = np.trace(gb.cost_matrix(gb.linearized_F(orientation=o)))
+    assert J40 > gb.design(40.0).J + 0.1  # not the optimum there
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model.gyro3_angles(d47, 47.0 + 360.0)  # the same angle, another turn: no warning
+        model.gyro3_angles(d47.theta3_deg, 40.0)  # plain angles carry no design angle

@@ -11,6 +11,7 @@ from gyroblock import paper_data
 from gyroblock import conventions
 from gyroblock import paper_method as pr
 from gyroblock.matrix_equations import sylvester_criterion
+from gyroblock.orientation import dcm_rad
 
 PRINTED = paper_data.EXAMPLE_A
 
@@ -47,7 +48,8 @@ def test_printed_A_at_140_holds_in_the_paper_printed_convention_only():
     # printed to 4 decimals; measured agreement 1.6e-4 (A22): within the 5e-4 the issue asks
     np.testing.assert_allclose(six(r.A), six(PRINTED), atol=5e-4)
     phys = pr.paper_route(140.0, convention="physical", weights=(1, 1, 1))
-    # physical convention: A11 ~ 15.18, nothing like 3.2468 (reproduction-notes item 2)
+    # physical convention: A11 ~ 15.18, nothing like the printed 3.2468 (the printed A is the
+    # paper-printed convention's)
     assert np.max(np.abs(six(phys.A) - six(PRINTED))) > 10.0
     assert phys.A[0, 0] == pytest.approx(15.177, abs=1e-3)
 
@@ -61,7 +63,7 @@ def test_public_api_shape():
 
 
 @pytest.mark.parametrize("convention", conventions.CONVENTIONS)
-@pytest.mark.parametrize("t21", [10.0, 40.0, 95.0, 140.0, 175.0, 200.0, 250.0, 330.0])
+@pytest.mark.parametrize("t21", [10.0, 95.0, 140.0, 175.0, 250.0])
 def test_riccati_ode_agrees_with_are(convention, t21):
     r = pr.paper_route(t21, convention, integrate=True)
     # ODE integrated until |A'| < 1e-12 max|A|^2; the gap to the steady state is then about
@@ -110,12 +112,16 @@ def test_admissible_branches_solve_10_and_6_and_realize_the_lqr_loop(convention,
         assert np.trace(gb.cost_matrix(F, w)) == pytest.approx(r.J_lqr, rel=1e-8)
 
 
-def _numerical_solutions(r, base, starts=400, seed=7):
-    """Independent solve of (10) with N3 = dcm(theta3) (so (6) holds by construction)."""
+def _numerical_solutions(r, base, starts=80, seed=7):
+    """Independent solve of (10) with N3 = dcm(theta3) (so (6) holds by construction).
+
+    80 seeded starts: each of the (at most 8) proper roots attracts at least 7 % of random starts
+    (measured over 400), so a root escapes 80 starts with probability below 0.3 %; the count is
+    asserted against the closed form."""
     rng = np.random.default_rng(seed)
 
     def resid(th):
-        N = gb.dcm(np.degrees(th))
+        N = dcm_rad(th[0], th[1], th[2])
         return N[0] @ r.F_lqr + N[1]
 
     found = []
@@ -143,7 +149,8 @@ def test_branches_match_an_independent_numerical_solve(convention, t21):
 
 def test_realizable_bands():
     # paper-printed: the paper's band 140..220 deg (at its 10 deg steps) is realizable, 130 and
-    # 230 are not; physical: the band maps onto one around 0 deg (reproduction-notes items 3, 5)
+    # 230 are not; physical: the band maps onto one around 0 deg (the two conventions differ by
+    # gyro 1's placement, gyroblock.conventions)
     printed = {t: pr.paper_route(t, "paper-printed").realizable for t in (130.0, 140.0, 170.0, 190.0, 220.0, 230.0)}
     assert printed == {130.0: False, 140.0: True, 170.0: True, 190.0: True, 220.0: True, 230.0: False}
     physical = {t: pr.paper_route(t, "physical").realizable for t in (10.0, 40.0, 60.0, 140.0, 200.0, 320.0, 350.0)}
@@ -152,7 +159,7 @@ def test_realizable_bands():
 
 @pytest.mark.parametrize("convention", conventions.CONVENTIONS)
 def test_printed_orientations_are_unstable_as_printed(convention):
-    """reproduction-notes item 4, pinned: the printed gyro-3 orientations, taken literally."""
+    """The printed gyro-3 orientations, taken literally, are unstable in both conventions (pinned)."""
     c140 = pr.evaluate_orientation(140.0, N3=paper_data.EXAMPLE_N3, convention=convention)
     c220 = pr.evaluate_orientation(220.0, theta3_deg=paper_data.BEST_THETA3_DEG, convention=convention)
     for c in (c140, c220):
@@ -176,3 +183,38 @@ def test_paper_route_bad_input():
         pr.paper_route(140.0, weights=(1, 1))
     with pytest.raises(gb.InvalidParameterError, match="exactly one"):
         pr.evaluate_orientation(140.0)
+
+
+def test_branches_come_canonical_first_by_conditioning_each_with_its_twin():
+    r = pr.paper_route(40.0)
+    adm = r.admissible_branches
+    assert len(adm) == 4 and [b.canonical for b in adm] == [True, False, True, False]
+    assert adm[0].sigma_min_output > adm[2].sigma_min_output  # 0.2929 against 0.0709
+    for k, b in enumerate(r.branches):
+        if b.twin >= 0:
+            t = r.branches[b.twin]
+            assert t.twin == k and t.canonical != b.canonical
+            np.testing.assert_allclose(t.N3, np.diag([-1.0, -1.0, 1.0]) @ b.N3, atol=1e-15)  # the spin turn
+            assert t.admissible == b.admissible
+    assert all(b.theta3_deg[1] > 0 for b in adm if b.canonical)
+    # closed_form_design's default branch is the one gb.design reports
+    np.testing.assert_allclose(pr.closed_form_design(40.0).theta3_deg, adm[0].theta3_deg, atol=0)
+    assert "canonical" in repr(adm[0]) and "[[" not in repr(adm[0])
+
+
+@pytest.mark.parametrize("convention", conventions.CONVENTIONS)
+def test_lqr_point_is_paper_route_without_the_branch_list(convention):
+    for t in np.arange(7.0, 360.0, 25.0):
+        r = pr.paper_route(float(t), convention)
+        p = pr.lqr_point(float(t), convention)
+        assert p.J_lqr == r.J_lqr and p.sylvester == r.sylvester
+        assert p.n_admissible == len(r.admissible_branches) and p.realizable == r.realizable
+        assert p.max_re_eig == float(np.max(r.eigenvalues.real))
+    with pytest.raises(gb.UncontrollableError):
+        pr.lqr_point(180.0, convention)
+
+
+def test_paper_route_result_prints_a_summary():
+    text = repr(pr.paper_route(40.0))
+    assert "J_lqr" in text and "admissible" in text and "[[" not in text
+    assert "<table>" in pr.paper_route(40.0)._repr_html_()

@@ -1,8 +1,17 @@
-"""Benchmark of the direct NLP (CasADi + IPOPT) against a scipy-only baseline.
+"""Benchmark of the direct design against a scipy-only baseline, measured in the same run.
 
 The baseline minimizes the same J = trace(P) (``scipy.linalg.solve_continuous_lyapunov``) over
 gyro 3's angles with ``scipy.optimize.minimize`` (BFGS, finite-difference gradients), from the
-same starts, rejecting unstable points with a large penalty. Both are timed in this run.
+same four grid starts as :func:`gyroblock.design`, rejecting unstable points with a large
+penalty. Printed ratios:
+
+* ``design speedup``: the baseline's median time per point over the IPOPT solves from the same
+  starts (:func:`gyroblock.direct_design.solve.solve_starts`);
+* ``sweep speedup``: the baseline's time per point times 360 over the serial 1 deg sweep
+  (:func:`gyroblock.sweep`), whose rows are checked against independent cold single-point designs
+  at every 10th point (equal J within 1e-10 relative, or lower);
+* ``joint design: N x single point``: ``gb.design(free="theta21+theta3")`` over one cold
+  single-point design.
 """
 
 from __future__ import annotations
@@ -14,8 +23,8 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import minimize
 
-from ..direct_design import SOLVER_KIND, SWEEP_BLOCK, DesignProblem, design, sweep
-from ..direct_design.solve import run
+from ..direct_design import SOLVER_KIND, DesignProblem, design, sweep
+from ..direct_design.solve import solve_starts
 from ..direct_design.starts import grid_starts
 from ..errors import GyroblockError
 from ..model import linearized_F
@@ -41,11 +50,21 @@ def _scipy_point(t21: float, starts: list[np.ndarray]) -> float:
     return best
 
 
-def main(points: np.ndarray | None = None) -> float:
+def _median_time(fn, n: int) -> float:
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def main(points: np.ndarray | None = None) -> dict[str, float]:
     points = np.arange(5.0, 360.0, 10.0) if points is None else points
     w = (1.0, 1.0, 1.0)
-    design(40.0)  # build the solver once, outside the timings
-    print(f"NLP functions: {SOLVER_KIND[('theta3', False)]}")
+    design(40.0)  # build the solvers once, outside the timings
+    sweep(np.array([40.0, 41.0]), progress=False)
+    print(f"NLP functions: IPOPT {SOLVER_KIND[('theta3', False)]}, sqpmethod {SOLVER_KIND.get(('sqp:theta3', False))}")
     t_nlp, t_sp, J_nlp, J_sp = [], [], [], []
     for t in points:
         prob = DesignProblem(np.zeros(3), np.array([t, 0.0, 90.0]), "theta3", w, np.eye(3))
@@ -53,38 +72,59 @@ def main(points: np.ndarray | None = None) -> float:
         if not starts:
             continue
         t0 = time.perf_counter()
-        res, _ = run(prob, starts, float("nan"))
+        optima, _, _ = solve_starts(prob, starts)
         t_nlp.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         J_sp.append(_scipy_point(float(t), starts))
         t_sp.append(time.perf_counter() - t0)
-        J_nlp.append(res.J if res.success else np.inf)
+        J_nlp.append(optima[0].J if optima else np.inf)
     J_nlp, J_sp = np.array(J_nlp), np.array(J_sp)
     tol = 1e-9 * np.abs(J_sp)
     nlp_better = int(np.sum(J_nlp < J_sp - tol))
     sp_better = int(np.sum(J_sp < J_nlp - tol))
-    med_nlp, med_sp = np.median(t_nlp), np.median(t_sp)
-    print(f"points with stable starts: {len(t_nlp)} (same 4 grid starts for both)")
+    med_nlp, med_sp = float(np.median(t_nlp)), float(np.median(t_sp))
+    print(f"points with stable grid starts: {len(t_nlp)} (the same 4 grid starts for both)")
     print(f"median per point: casadi/ipopt {1e3 * med_nlp:.2f} ms, scipy BFGS {1e3 * med_sp:.2f} ms")
-    print(f"lower J found: ipopt at {nlp_better} points, scipy at {sp_better}, equal at {len(t_nlp) - nlp_better - sp_better}")
-    # warm-started continuation and the full 1 deg sweep
+    print(f"lower J found: ipopt at {nlp_better} points, scipy at {sp_better}, "
+          f"equal at {len(t_nlp) - nlp_better - sp_better}")
+    # the serial 1 deg sweep
+    grid = np.arange(0.0, 360.0, 1.0)
     t0 = time.perf_counter()
-    tab = sweep(np.arange(0.0, 360.0, 1.0), progress=False)
+    tab = sweep(grid, progress=False)
     t_sweep = time.perf_counter() - t0
-    # warm-started points: not the first of a continuation block (those start from the grid)
-    not_first = np.arange(len(tab)) % SWEEP_BLOCK != 0
-    warm = tab[tab.success & not_first]
-    print(f"warm-started sweep point (IPOPT time): median {1e3 * warm.solve_time_s.median():.2f} ms over {len(warm)} points")
-    print(f"full 1 deg sweep, serial: {t_sweep:.2f} s for 360 points, {int(tab.success.sum())} succeeded")
+    print(f"full 1 deg sweep, serial: {t_sweep:.3f} s for 360 points, {int(tab.success.sum())} succeeded "
+          f"({int(tab.ill_conditioned.sum())} ill-conditioned), {int(tab.branch.max()) + 1} branches")
+    # its rows against independent cold single-point designs (no continuation, no mirror)
+    check = [k for k in range(0, 360, 10) if tab.success[k]]
+    agree = 0
+    for k in check:
+        d = design(float(grid[k]))
+        agree += bool(d.success and tab.J[k] <= d.J * (1 + 1e-10))
+    print(f"sweep rows checked against cold single-point designs: {agree}/{len(check)} with J equal "
+          "(1e-10 relative) or lower")
     t0 = time.perf_counter()
     with ProcessPoolExecutor(2) as ex:
-        tab2 = sweep(np.arange(0.0, 360.0, 1.0), progress=False, executor=ex)
+        tab2 = sweep(grid, progress=False, executor=ex)
     t_par = time.perf_counter() - t0
-    same = bool((tab2.J.fillna(-1) == tab.J.fillna(-1)).all())
-    print(f"full 1 deg sweep, 2 processes (pool start-up included): {t_par:.2f} s, rows identical to serial: {same}")
-    speedup = med_sp / med_nlp
-    print(f"design speedup: {speedup:.1f}x")
-    return speedup
+    cols = ["theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "J", "branch"]
+    same = bool((tab2[cols].fillna(-1) == tab[cols].fillna(-1)).all().all())
+    print(f"full 1 deg sweep, 2 processes (pool start-up included): {t_par:.3f} s, rows identical to serial: {same}")
+    # the joint design against one cold single-point design
+    t_single = _median_time(lambda: design(40.0), 5)
+    t0 = time.perf_counter()
+    joint = design(free="theta21+theta3", progress=False)
+    t_joint = time.perf_counter() - t0
+    print(f"joint design: theta21 = {joint.theta21_deg:.4f} deg, J = {joint.J:.9g} (best sweep row "
+          f"{tab.J.min():.9g}), {t_joint:.3f} s; one cold single-point design {1e3 * t_single:.2f} ms")
+    out = {
+        "design speedup": med_sp / med_nlp,
+        "sweep speedup": med_sp * 360.0 / t_sweep,
+        "joint ratio": t_joint / t_single,
+    }
+    print(f"design speedup: {out['design speedup']:.1f}x")
+    print(f"sweep speedup: {out['sweep speedup']:.1f}x")
+    print(f"joint design: {out['joint ratio']:.1f} x single point")
+    return out
 
 
 if __name__ == "__main__":

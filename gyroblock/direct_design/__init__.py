@@ -6,12 +6,13 @@ conditioning as constraints, so it also works where the LQR gain is not realizab
 
 Modules, in the order of the data flow:
 
-* :mod:`~gyroblock.direct_design.nlp` — the NLP and its IPOPT solvers, built once;
+* :mod:`~gyroblock.direct_design.nlp` — the NLP, its IPOPT and sqpmethod solvers, built once;
 * :mod:`~gyroblock.direct_design.problem` — :class:`DesignProblem` and :class:`DesignOptions`;
+* :mod:`~gyroblock.direct_design.solve` — solves, independent verification, the equal-J orientations;
 * :mod:`~gyroblock.direct_design.starts` — start grids screened in batch, phase 1;
-* :mod:`~gyroblock.direct_design.solve` — solves from the starts, independent verification;
+* :mod:`~gyroblock.direct_design.tiebreak` — one optimum among orientations of equal J;
 * :mod:`~gyroblock.direct_design.result` — :class:`DesignResult`;
-* :mod:`~gyroblock.direct_design.continuation` — one theta^2_1, and warm starts along theta^2_1;
+* :mod:`~gyroblock.direct_design.continuation` — one theta^2_1, and the branches along theta^2_1;
 * :mod:`~gyroblock.direct_design.designer` — :func:`design` (gyro 3, joint, six angles);
 * :mod:`~gyroblock.direct_design.sweeps` — :func:`sweep` and :func:`conditioning_tradeoff`.
 """
@@ -19,11 +20,13 @@ Modules, in the order of the data flow:
 from .designer import SWEEP_BLOCK, design
 from .nlp import FREE_SETS, SOLVER_KIND
 from .problem import DEFAULT_MIN_SV_FREE, DesignOptions, DesignProblem
-from .result import DesignResult
+from .result import DesignResult, NoDesignError
 from .starts import batch_cost, stable_start_grid
-from .sweeps import SWEEP_COLUMNS, conditioning_tradeoff, sweep
+from .sweeps import ILL_CONDITIONED_SIGMA, SWEEP_COLUMNS, conditioning_tradeoff, sweep
+from .tiebreak import EQUAL_J_RTOL
 
 __all__ = [
-    "DEFAULT_MIN_SV_FREE", "FREE_SETS", "SOLVER_KIND", "SWEEP_BLOCK", "SWEEP_COLUMNS", "DesignOptions", "DesignProblem",
-    "DesignResult", "batch_cost", "conditioning_tradeoff", "design", "stable_start_grid", "sweep",
+    "DEFAULT_MIN_SV_FREE", "EQUAL_J_RTOL", "FREE_SETS", "ILL_CONDITIONED_SIGMA", "SOLVER_KIND", "SWEEP_BLOCK",
+    "SWEEP_COLUMNS", "DesignOptions", "DesignProblem", "DesignResult", "NoDesignError", "batch_cost",
+    "conditioning_tradeoff", "design", "stable_start_grid", "sweep",
 ]

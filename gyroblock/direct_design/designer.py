@@ -1,8 +1,8 @@
-"""The direct design: minimize the transient cost J over the orientation (CasADi NLP, IPOPT).
+"""The direct design: minimize the transient cost J over the orientation (CasADi NLP).
 
 :func:`design` is the entry point for one problem: gyro 3 at a fixed theta^2_1 (free="theta3"),
-theta^2_1 joining gyro 3 (free="theta21+theta3", started from a coarse continuation sweep), or
-all six angles of gyros 2 and 3 with conditioning constraints (free="gyro2+gyro3").
+theta^2_1 joining gyro 3 (free="theta21+theta3", started from a coarse continuation over
+theta^2_1), or all six angles of gyros 2 and 3 with conditioning constraints (free="gyro2+gyro3").
 """
 
 from __future__ import annotations
@@ -11,24 +11,54 @@ from typing import Any
 
 import numpy as np
 
+from ..error_budget import as_budget
 from ..errors import InvalidParameterError, UncontrollableError
+from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
+from ..noise_model import noise_rms_rad_s
 from ..params import as_weights
-from ..validation import choice, finite_array, finite_scalar
-from .continuation import continuation, design_theta3
+from ..symmetry import mirror_applies
+from ..validation import angle_array_deg, angle_deg, choice, flag, positive_scalar
+from .continuation import PointResult, Walker
 from .nlp import FREE_SETS
+from .noise_criterion import design_transient_noise
 from .problem import EXHAUSTIVE_STEP_DEG, DesignOptions, DesignProblem, conditioning_bounds, objective_matrix_of
 from .result import DesignResult, failed_result
-from .solve import lqr_bound, run
+from .solve import Candidate, lqr_bound, merge, solve_ipopt
 from .starts import grid_starts
+from .tiebreak import choose
 
-__all__ = ["JOINT_COARSE_STEP_DEG", "SWEEP_BLOCK", "design", "design_free", "design_joint"]
+__all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "SWEEP_BLOCK", "design", "design_free", "design_joint",
+           "point_result"]
 
-#: points per continuation block: the block structure, not the executor, fixes the warm starts,
-#: so serial and parallel sweeps give identical rows
-SWEEP_BLOCK = 24
-#: step of the coarse theta21 sweep that starts the joint design, degrees
-JOINT_COARSE_STEP_DEG = 2.0
+#: points per continuation block of a sweep: the block structure, not the executor, fixes the
+#: warm starts, so serial and parallel sweeps give identical rows
+SWEEP_BLOCK = 60
+#: step of the coarse theta21 continuation that starts the joint design, degrees
+JOINT_COARSE_STEP_DEG = 3.0
+#: local minima of the coarse J(theta21) profile polished by the joint NLP
+JOINT_POLISH = 3
+#: the criteria of :func:`design`
+CRITERIA = ("transient", "transient+noise")
+
+
+def point_result(problem: DesignProblem, point: PointResult, previous_lineage: int | None = None
+                 ) -> tuple[DesignResult, Candidate | None]:
+    """The :class:`DesignResult` of one point's candidates (chosen by the tie-break) and the choice."""
+    prob = problem.at_theta21(point.theta21_deg)
+    if not point.candidates:
+        return failed_result(prob, point.status, point.J_lqr, point.n_starts, point.iterations), None
+    c, n_eq = choose(point.candidates, previous_lineage)
+    x = c.angles
+    status = c.status + (f"; {point.note}" if point.note else "")
+    return DesignResult(
+        theta21_deg=float(x[3]), theta3_deg=x[6:].copy(), theta2_deg=x[3:6].copy(), theta1_deg=x[:3].copy(),
+        free=problem.free, J=c.J, P=c.P, F=c.F, eigenvalues=c.eigenvalues, J_lqr=point.J_lqr, success=True,
+        status=status, sigma_min_output=c.sigma_min_output, sigma_min_input=c.sigma_min_input,
+        min_singular_value=problem.bound, weights=problem.weights, n_starts=point.n_starts,
+        n_distinct=point.n_distinct, iterations=point.iterations, solve_time_s=point.solve_time_s,
+        n_equal_optima=n_eq,
+    ), c
 
 
 def design(
@@ -47,8 +77,15 @@ def design(
     grid_step_deg: float = 15.0,
     exhaustive: bool = False,
     conditioning: bool = True,
+    progress: bool | None = None,
+    criterion: str = "transient",
+    noise_weight: float = 0.0,
+    budget: Any = None,
+    estimator: str = "compensated",
+    cutoff_hz: float | None = None,
+    include_static: bool = False,
 ) -> DesignResult:
-    """Minimize the transient cost J over the orientation (direct NLP, IPOPT).
+    """Minimize the transient cost J over the orientation (direct NLP), optionally plus noise.
 
     J = trace(W P) with ``F^T P + P F + (I + F^T diag(a) F) = 0`` for the linearized inverse
     problem y' = F y, F = -M^{-1} N_in (tau = (H/A) t units); W = I unless ``y0`` or
@@ -81,46 +118,84 @@ def design(
     grid_step_deg : float
         Step of the deterministic start grid over gyro 3's angles, degrees (in (0, 90]).
     exhaustive : bool
-        Where the start grid and phase 1 find no stable orientation, also scan a 6 deg grid
-        (about 0.6 s a point): finds the thin slivers of the stable set near n13 = 0.
+        Where every other search finds no stable orientation, also scan a 6 deg grid (about
+        0.6 s a point).
     conditioning : bool
         False drops every conditioning constraint (to show the degenerate designs they
         prevent); the bounds above must then be left at None.
+    progress : bool, optional
+        Progress report of the joint and six-angle designs (default: a bar on a terminal only).
+    criterion : {"transient", "transient+noise"}
+        "transient": J alone. "transient+noise": ``J + noise_weight * E``, E the exact stationary
+        noise variance of the onboard estimate (rad^2/s^2, normalized as in
+        :mod:`gyroblock.direct_design.noise_criterion`) at the budget's sampling rate, from the
+        discrete Lyapunov equation of the linearized estimator driven by the sensor noises.
+    noise_weight : float
+        >= 0, the weight of E (criterion "transient+noise").
+    budget : ErrorBudget, optional
+        The real block's errors (:class:`gyroblock.ErrorBudget`): needed by "transient+noise";
+        with any criterion it makes the result report ``noise_rms_rad_s``, the exact noise RMS
+        of ``estimator`` for the designed orientation.
+    estimator : {"compensated", "compensated+filter"}
+        Whose noise: the paper's algorithm (2), or (2) with a low-pass filter of ``cutoff_hz``.
+    cutoff_hz : float, optional
+        Cutoff of the filter of "compensated+filter", Hz.
+    include_static : bool
+        "transient+noise" only: add the budget's first-order static error (misalignment and
+        parameter spread) to the noise variance.
 
     Returns
     -------
     DesignResult
-        ``success`` False (with IPOPT's status or the reason) when no verified optimum exists.
+        ``success`` False (with the reason and what was searched) when no verified optimum exists.
 
     Raises
     ------
     InvalidParameterError
         Unknown ``free``, NaN angles or starts, a conditioning bound outside (0, 1), bad
-        ``n_starts`` or ``grid_step_deg``.
+        ``n_starts``, ``grid_step_deg``, ``exhaustive``, ``conditioning`` or ``progress``.
     UncontrollableError
         free="theta3" at a theta21 where rank W < 3.
 
     Notes
     -----
-    Start strategy: the ``n_starts`` best stable points of the grid (near-duplicates removed);
-    where there are none, phase 1 minimizes the spectral abscissa from the least unstable ones;
-    optima with equal F are one design (the gyro's 180 deg turn about its spin axis gives the
-    same F) and are reported once, in the canonical form theta_2 >= 0.
+    Start strategy (free="theta3"): the ``n_starts`` best stable points of the grid (equal-J
+    duplicates removed), solved by IPOPT; where the grid has no stable point, continuation from
+    the nearest theta^2_1 where it has one (towards 90 or 270 deg), then phase 1 (the spectral
+    abscissa minimized), then, with ``exhaustive``, the fine grid. Every verified optimum is
+    completed with the orientations of equal J (:mod:`gyroblock.symmetry`: the other
+    realizations of its F and the output/input swap's twin), and one is reported by the rule
+    of :func:`gyroblock.direct_design.tiebreak.choose` (largest sigma_min(M), then lowest
+    worst-case overshoot), in the canonical form theta_2 > 0 (``n_equal_optima`` says how many
+    there were).
 
     Examples
     --------
     >>> import gyroblock as gb
     >>> d = gb.design(40.0)
-    >>> d.success, round(d.J, 4), round(d.closed_form_gap, 9)
-    (True, 12.3522, 0.0)
+    >>> d.success, round(d.J, 4), abs(d.closed_form_gap) < 1e-9
+    (True, 12.3522, True)
     """
     choice(free, "free", FREE_SETS)
+    choice(criterion, "criterion", CRITERIA)
+    include_static = flag(include_static, "include_static")
+    bud = None if budget is None else as_budget(budget)
+    if criterion == "transient+noise":
+        if bud is None:
+            raise InvalidParameterError('criterion="transient+noise" needs budget=gb.ErrorBudget(...) (its rate and noise)')
+        noise_weight = positive_scalar(noise_weight, "noise_weight", allow_zero=True)
+    elif noise_weight != 0.0 or include_static:
+        raise InvalidParameterError('noise_weight and include_static apply to criterion="transient+noise" only')
     w = as_weights(weights).a
-    t21 = finite_scalar(theta21_deg, "theta21_deg")
-    th1 = finite_array(gyro1_deg, "gyro1_deg", shape=(3,))
+    t21 = angle_deg(theta21_deg, "theta21_deg")
+    th1 = angle_array_deg(gyro1_deg, "gyro1_deg", shape=(3,))
+    exhaustive = flag(exhaustive, "exhaustive")
+    conditioning = flag(conditioning, "conditioning")
+    if progress is not None:
+        progress = flag(progress, "progress")
     options = DesignOptions(n_starts=n_starts, grid_step_deg=grid_step_deg,
                             fine_step_deg=EXHAUSTIVE_STEP_DEG if exhaustive else None)
-    extra = None if x0_deg is None else finite_array(x0_deg, "x0_deg", shape=(3,))
+    extra = None if x0_deg is None else angle_array_deg(x0_deg, "x0_deg", shape=(3,))
     W = objective_matrix_of(y0, objective_matrix)
     if conditioning:
         b_out, b_in = conditioning_bounds(free, min_singular_value, min_sv_output, min_sv_input)
@@ -130,49 +205,128 @@ def design(
         b_out = b_in = 0.0
     problem = DesignProblem(theta1=th1, theta2=np.array([t21, 0.0, 90.0]), free=free, weights=w, objective=W,
                             min_sv_output=b_out, min_sv_input=b_in)
+    if criterion == "transient+noise":
+        return design_transient_noise(problem, options, noise_weight, bud, estimator=estimator, cutoff_hz=cutoff_hz,
+                                      include_static=include_static,
+                                      extra_starts=None if extra is None else [np.concatenate([th1, problem.theta2,
+                                                                                                extra])])
+    result = _transient_design(problem, options, extra, progress)
+    if bud is None or not result.success:
+        return result
+    tuning = cutoff_hz if estimator == "compensated+filter" else None
+    return result.replace(noise_rms_rad_s=noise_rms_rad_s(result.orientation, bud, estimator, tuning))
+
+
+def _transient_design(problem: DesignProblem, options: DesignOptions, extra: np.ndarray | None,
+                      progress: bool | None) -> DesignResult:
+    """The design of criterion "transient" for each free set."""
+    t21, free = float(problem.theta2[0]), problem.free
     if free == "theta3":
-        rs = reduced_system(problem.base_orientation(), w)
+        rs = reduced_system(problem.base_orientation(), problem.weights)
         if controllability_rank(rs) < 3:
             raise UncontrollableError(
                 f"theta21_deg={t21!r}: rank W = rank[b, Cb, C^2 b] < 3 (theta^2_1 a multiple of 180 deg for the "
                 "paper's placement); expected a controllable reduced system (7)"
             )
-        return design_theta3(problem, options, None if extra is None else [extra])[0]
+        point = Walker(problem, options).cold(t21, lqr_bound(problem), () if extra is None else [extra])
+        return point_result(problem, point)[0]
     if free == "theta21+theta3":
-        return design_joint(problem, options)
-    return design_free(problem, options, extra)
+        return design_joint(problem, options, progress)
+    return design_free(problem, options, extra, progress)
 
 
-def design_joint(problem: DesignProblem, options: DesignOptions) -> DesignResult:
-    """theta21 joins the free set; started from the best points of a coarse (2 deg) continuation sweep."""
-    coarse = np.arange(1.0, 360.0, JOINT_COARSE_STEP_DEG)
-    prob = problem.at_theta21(coarse[0])
-    point = prob.with_free("theta3")
-    cands: list[DesignResult] = []
-    for k in range(0, coarse.size, SWEEP_BLOCK):
-        cands += [d for d in continuation(coarse[k : k + SWEEP_BLOCK], point, DesignOptions(
-            options.n_starts, options.grid_step_deg, 1)) if d is not None and d.success]
-    if not cands:
-        return failed_result(prob, "no stable orientation found on the coarse theta21 sweep", float("nan"),
-                             coarse.size)
-    cands.sort(key=lambda d: d.J)
-    top = cands[: options.n_starts]
-    starts = [np.concatenate([prob.theta1, d.theta2_deg, d.theta3_deg]) for d in top]
-    res, _ = run(prob, starts, float("nan"))
-    if not res.success or res.J > top[0].J:
-        # the NLP did not improve on the best start, itself a verified feasible point of the joint problem
-        res = top[0].replace(free=prob.free, status=top[0].status)
-    return res.replace(J_lqr=lqr_bound(prob.at_theta21(res.theta2_deg[0])), n_starts=coarse.size + len(starts))
+def _coarse_grid(problem: DesignProblem) -> np.ndarray:
+    """theta21 of the joint design's coarse continuation: (0, 180) where the mirror holds, else (0, 360)."""
+    top = 180.0 if mirror_applies(problem.theta1, problem.objective) else 360.0
+    s = JOINT_COARSE_STEP_DEG
+    g = np.arange(s / 2, top, s)
+    return g[np.abs(np.sin(np.radians(g))) > 1e-9]
 
 
-def design_free(problem: DesignProblem, options: DesignOptions, extra: np.ndarray | None = None) -> DesignResult:
-    """All six angles of gyros 2 and 3 free, with the conditioning constraints."""
+def design_joint(problem: DesignProblem, options: DesignOptions, progress: bool | None = None) -> DesignResult:
+    """theta21 joins the free set.
+
+    A coarse continuation of gyro 3's optima over theta21 (:data:`JOINT_COARSE_STEP_DEG`; over
+    (0, 180) deg only where the mirror theta21 -> 360 - theta21 keeps J, see
+    :mod:`gyroblock.symmetry`) gives the profile min J(theta21); the joint NLP (IPOPT over
+    theta21 and gyro 3) is solved from its :data:`JOINT_POLISH` lowest local minima. The result
+    is the best verified optimum, never worse than the best coarse point (itself a verified
+    feasible point of the joint problem).
+    """
+    coarse = _coarse_grid(problem)
+    point_prob = problem.at_theta21(float(coarse[0])).with_free("theta3")
+    walker = Walker(point_prob, DesignOptions(options.n_starts, options.grid_step_deg), homotopy=False, phase1=False)
+    best: list[tuple[float, Candidate]] = []
+    with progress_bar(coarse.size + JOINT_POLISH, "joint design", progress) as bar:
+        prev: list[Candidate] = []
+        for t in coarse:
+            p = walker.warm(float(t), prev, float("nan")) if prev else walker.cold(float(t), float("nan"))
+            prev = p.candidates
+            best.append((p.candidates[0].J if p.candidates else np.inf, p.candidates[0] if p.candidates else None))
+            bar.update(1)
+        Js = np.array([b[0] for b in best])
+        if not np.any(np.isfinite(Js)):
+            return failed_result(problem.at_theta21(float(coarse[0])),
+                                 f"no stable orientation found on the coarse theta21 grid ({coarse.size} points, "
+                                 f"{JOINT_COARSE_STEP_DEG:g} deg)", float("nan"), walker.n_solves)
+        left = np.concatenate([[np.inf], Js[:-1]])
+        right = np.concatenate([Js[1:], [np.inf]])
+        interior = [k for k in range(Js.size) if np.isfinite(Js[k]) and Js[k] <= left[k] and Js[k] <= right[k]]
+        picks = sorted(interior, key=lambda k: Js[k])[:JOINT_POLISH]
+        prob = problem.at_theta21(float(coarse[picks[0]]))
+        found: list[Candidate] = []
+        n_polish = 0
+        for k in picks:
+            c = best[k][1]
+            r, _, _ = solve_ipopt(prob, c.angles)
+            n_polish += 1
+            merge(found, r)
+            merge(found, c.with_(lineage=-1))
+            bar.update(1)
+        bar.update(JOINT_POLISH - len(picks))
+    chosen, n_eq = choose(found)
+    x = chosen.angles
+    t21 = float(x[3])
+    return DesignResult(
+        theta21_deg=t21, theta3_deg=x[6:].copy(), theta2_deg=x[3:6].copy(), theta1_deg=x[:3].copy(), free=problem.free,
+        J=chosen.J, P=chosen.P, F=chosen.F, eigenvalues=chosen.eigenvalues,
+        J_lqr=lqr_bound(problem.at_theta21(t21)), success=True, status=chosen.status,
+        sigma_min_output=chosen.sigma_min_output, sigma_min_input=chosen.sigma_min_input,
+        min_singular_value=problem.bound, weights=problem.weights, n_starts=walker.n_solves + n_polish,
+        n_distinct=len(found), iterations=walker.iterations, solve_time_s=walker.solve_time, n_equal_optima=n_eq,
+    )
+
+
+def design_free(problem: DesignProblem, options: DesignOptions, extra: np.ndarray | None = None,
+                progress: bool | None = None) -> DesignResult:
+    """All six angles of gyros 2 and 3 free, with the conditioning constraints (IPOPT)."""
     th1, th2 = problem.theta1, problem.theta2
-    grid, note = grid_starts(problem.with_free("theta3", conditioning=False), options.n_starts, options.grid_step_deg)
+    grid, note = grid_starts(problem.with_free("theta3", conditioning=False), options.n_starts, options.grid_step_deg,
+                             phase1=False)
     starts = [np.concatenate([th1, th2, g[6:]]) for g in grid]
     rng = np.random.default_rng(0)  # seeded perturbations of gyro 2 widen the search, reproducibly
     starts += [np.concatenate([th1, th2 + rng.uniform(-30.0, 30.0, 3), g[6:]]) for g in grid]
     if extra is not None:
         starts.insert(0, np.concatenate([th1, th2, extra]))
-    res, _ = run(problem, starts, float("nan"), note)
-    return res
+    found: list[Candidate] = []
+    statuses: list[str] = []
+    iterations = 0
+    with progress_bar(len(starts), "six-angle design", progress) as bar:
+        for s in starts:
+            r, status, it = solve_ipopt(problem, s)
+            iterations += it
+            statuses.append(status)
+            merge(found, r)
+            bar.update(1)
+    if not found:
+        why = "; ".join(dict.fromkeys(statuses)) if statuses else ("no stable orientation found: " + note)
+        return failed_result(problem, why, float("nan"), len(starts), iterations)
+    chosen, n_eq = choose(found)
+    x = chosen.angles
+    return DesignResult(
+        theta21_deg=float(x[3]), theta3_deg=x[6:].copy(), theta2_deg=x[3:6].copy(), theta1_deg=x[:3].copy(),
+        free=problem.free, J=chosen.J, P=chosen.P, F=chosen.F, eigenvalues=chosen.eigenvalues, J_lqr=float("nan"),
+        success=True, status=chosen.status, sigma_min_output=chosen.sigma_min_output,
+        sigma_min_input=chosen.sigma_min_input, min_singular_value=problem.bound, weights=problem.weights,
+        n_starts=len(starts), n_distinct=len(found), iterations=iterations, n_equal_optima=n_eq,
+    )

@@ -13,9 +13,20 @@ equivalent to F Hurwitz because I + F^T diag(a) F > 0. The conditioning constrai
 singular values of the output- and input-axis matrices from below.
 
 All nine angles are inputs; the free set picks which of them are the NLP variables ``x`` and the
-others, with the weights, W, the bounds and mu, are the NLP parameters ``p``, so one solver serves
-every point of a sweep. The solvers run on CasADi-generated C compiled into the cache of
-:mod:`gyroblock.codegen` when a compiler is available.
+others, with the weights, W, the bounds, mu and the objective scale, are the NLP parameters
+``p``, so one solver serves every point of a sweep. The objective is ``J / J_scale`` plus the
+barrier: J of the near-singular designs reaches 1e7, and a solver's absolute tolerance on the
+gradient must not depend on J's magnitude (``J_scale = 1`` for the grid starts, J of the start
+for warm starts).
+
+Two solvers per free set: IPOPT (:func:`solver`, every start from the grid and every
+constrained problem) and, for the unconstrained gyro-3 problem warm-started from a neighbouring
+optimum, CasADi's ``sqpmethod`` with the ``qrqp`` QP solver and the exact Hessian
+(:func:`sqp_solver`): a warm point converges in 2-6 Newton steps, and without IPOPT's per-solve
+set-up it takes about a tenth of IPOPT's time (measured by ``make bench``). Its result is
+accepted only when it is verified and the Newton decrement (:func:`derivatives`) says it is a
+minimum; otherwise IPOPT solves from the same start. All of them run on CasADi-generated C
+compiled into the cache of :mod:`gyroblock.codegen` when a compiler is available.
 """
 
 from __future__ import annotations
@@ -25,13 +36,14 @@ from typing import Any
 
 import casadi as ca
 
-from ..codegen import compile_nlp
+from ..codegen import compile_function, compile_nlp, compiled_library
 from ..matrix_equations import leading_minors_sym, lyapunov_sym
 from ..model import linearized_F_function
 from ..solver_options import ipopt_options
 
-__all__ = ["BARRIER_MU", "FREE_IDX", "FREE_SETS", "IPOPT_OPTIONS", "SOLVER_KIND", "nlp_parts", "phase1_solver",
-           "solver"]
+__all__ = ["BARRIER_MU", "FALLBACK_OPTIONS", "FREE_IDX", "FREE_SETS", "IPOPT_OPTIONS", "SOLVER_KIND", "SQP_OPTIONS",
+           "derivatives",
+           "nlp_parts", "phase1_solver", "solver", "sqp_solver"]
 
 #: the free sets of :func:`gyroblock.design`
 FREE_SETS = ("theta3", "theta21+theta3", "gyro2+gyro3")
@@ -44,6 +56,23 @@ BARRIER_MU = 1e-12
 #: J/J_lqr - 1 ~ 1e-12; near-singular optima (n13 -> 0, J ~ 1e3) need the acceptable exit
 #: (measured: 40-80 iterations); the slowest successful solves take ~80 iterations.
 IPOPT_OPTIONS = ipopt_options(tol=1e-10, max_iter=150, acceptable_tol=1e-7, acceptable_iter=5)
+
+#: IPOPT options of the fallback after a failed warm sqpmethod solve: the same tolerances, 30
+#: iterations (a warm start converges in a few, or not at all: measured over the 1 deg sweep,
+#: the fallbacks that did not converge in 30 did not in 150 either)
+FALLBACK_OPTIONS = ipopt_options(tol=1e-10, max_iter=30, acceptable_tol=1e-7, acceptable_iter=5)
+
+#: sqpmethod options of the warm solves: exact Hessian convexified by reflecting negative
+#: eigenvalues (a Newton step that always descends), qrqp for the unconstrained QP, a backtracking
+#: line search long enough to cut a step back into the stable set (the barrier is NaN outside it);
+#: 40 iterations (warm points need 2-6, near-singular ones up to ~30).
+SQP_OPTIONS = {
+    "qpsol": "qrqp", "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+    "hessian_approximation": "exact", "convexify_strategy": "eigen-reflect", "max_iter": 40, "max_iter_ls": 12,
+    "tol_pr": 1e-12, "tol_du": 1e-10, "min_step_size": 1e-12, "print_iteration": False, "print_header": False,
+    "print_status": False, "print_time": False, "error_on_fail": False, "show_eval_warnings": False,
+    "calc_lam_p": False,
+}
 
 #: how each built solver evaluates its functions: "compiled C (cached)" or "symbolic"
 SOLVER_KIND: dict[tuple[str, bool], str] = {}
@@ -62,9 +91,9 @@ def _angles(free: str) -> tuple[ca.SX, ca.SX, ca.SX]:
 
 @cache
 def nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, Any]:
-    """The NLP over the free angles (radians) as expressions: x, p, J, f = J + barrier, g, P, F.
+    """The NLP over the free angles (radians) as expressions: x, p, J, f = J/J_scale + barrier, g, P, F.
 
-    ``p = [theta_p (9), a (3), vec(W) (9), s_out, s_in, mu]``.
+    ``p = [theta_p (9), a (3), vec(W) (9), s_out, s_in, mu, J_scale]``.
     """
     x, theta_p, theta = _angles(free)
     a = ca.SX.sym("a", 3)
@@ -72,6 +101,7 @@ def nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, Any
     s_out = ca.SX.sym("s_out")
     s_in = ca.SX.sym("s_in")
     mu = ca.SX.sym("mu")
+    scale = ca.SX.sym("J_scale")
     F, M, Nin = linearized_F_function()(theta)
     Q = ca.SX.eye(3) + ca.mtimes([F.T, ca.diag(a), F])
     P = lyapunov_sym(F, Q)
@@ -81,20 +111,62 @@ def nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, Any
         *leading_minors_sym(ca.mtimes(M, M.T) - s_out**2 * ca.SX.eye(3)),
         *leading_minors_sym(ca.mtimes(Nin, Nin.T) - s_in**2 * ca.SX.eye(3)),
     ) if conditioning else ca.SX(0, 1)
-    p = ca.vertcat(theta_p, a, ca.vec(Wj), s_out, s_in, mu)
-    return {"x": x, "p": p, "J": J, "f": J + barrier, "g": g, "P": P, "F": F}
+    p = ca.vertcat(theta_p, a, ca.vec(Wj), s_out, s_in, mu, scale)
+    return {"x": x, "p": p, "J": J, "f": J / scale + barrier, "g": g, "P": P, "F": F}
 
 
 @cache
-def solver(free: str = "theta3", conditioning: bool = False) -> ca.Function:
-    """The IPOPT solver of a free set, built once per process (compiled when possible)."""
+def solver(free: str = "theta3", conditioning: bool = False, fallback: bool = False) -> ca.Function:
+    """The IPOPT solver of a free set, built once per process (compiled when possible).
+
+    ``fallback`` selects :data:`FALLBACK_OPTIONS` (the same NLP and compiled code).
+    """
     parts = nlp_parts(free, conditioning)
     nlp = {"x": parts["x"], "p": parts["p"], "f": parts["f"], "g": parts["g"]}
     name = f"gyroblock_design_{free.replace('+', '_')}{'_cond' if conditioning else ''}"
-    S = ca.nlpsol(name, "ipopt", nlp, dict(IPOPT_OPTIONS))
-    C = compile_nlp(S, name, IPOPT_OPTIONS)
+    opts = FALLBACK_OPTIONS if fallback else IPOPT_OPTIONS
+    S = ca.nlpsol(name, "ipopt", nlp, dict(opts))
+    C = compile_nlp(S, name, opts)
     SOLVER_KIND[(free, conditioning)] = "symbolic" if C is None else "compiled C (cached)"
     return C or S
+
+
+@cache
+def sqp_solver(free: str = "theta3") -> ca.Function:
+    """The sqpmethod solver of the unconstrained problem of a free set (compiled when possible).
+
+    Building it also builds what a warm solve may need next (:func:`derivatives`, the IPOPT
+    fallback), so that their one-time set-up is not paid in the middle of a sweep.
+    """
+    derivatives(free)
+    solver(free, False, True)
+    parts = nlp_parts(free, False)
+    nlp = {"x": parts["x"], "p": parts["p"], "f": parts["f"]}
+    name = f"gyroblock_sqp_{free.replace('+', '_')}"
+    S = ca.nlpsol(name, "sqpmethod", nlp, dict(SQP_OPTIONS))
+    lib = compiled_library(lambda fn: S.generate_dependencies(fn, {"with_header": False}), name)
+    if lib is not None:
+        try:
+            C = ca.nlpsol(name, "sqpmethod", str(lib), dict(SQP_OPTIONS))
+            SOLVER_KIND[(f"sqp:{free}", False)] = "compiled C (cached)"
+            return C
+        except RuntimeError:  # a library that does not load: keep the symbolic solver
+            pass
+    SOLVER_KIND[(f"sqp:{free}", False)] = "symbolic"
+    return S
+
+
+@cache
+def derivatives(free: str = "theta3") -> ca.Function:
+    """``(x, p) -> (f, grad f, hess f)`` of the unconstrained NLP (compiled when possible).
+
+    For the Newton decrement ``grad^T hess^{-1} grad`` that accepts a warm solve as a minimum.
+    """
+    parts = nlp_parts(free, False)
+    x, f = parts["x"], parts["f"]
+    H, g = ca.hessian(f, x)
+    fun = ca.Function(f"gyroblock_newton_{free.replace('+', '_')}", [x, parts["p"]], [f, g, H])
+    return compile_function(fun) or fun
 
 
 @cache

@@ -9,13 +9,14 @@ and passed whole to the internals instead of long positional argument lists.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidParameterError
-from ..orientation import BlockOrientation
-from ..validation import finite_array, finite_scalar, integer, positive_scalar
+from ..orientation import BlockOrientation, dcm_rad
+from ..validation import finite_array, finite_scalar, integer, memory_budget, positive_scalar
 from .nlp import BARRIER_MU, FREE_IDX
 
 __all__ = ["DEFAULT_MIN_SV_FREE", "EXHAUSTIVE_STEP_DEG", "DesignOptions", "DesignProblem", "conditioning_bounds",
@@ -70,6 +71,13 @@ class DesignProblem:
         """Indices of the free angles among the nine stacked ones."""
         return FREE_IDX[self.free]
 
+    @cached_property
+    def base_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """(output axes, input axes) of gyros 1 and 2 as rows, (2, 3) each: the fixed rows of M and N_in."""
+        r = np.radians(np.concatenate([self.theta1, self.theta2]).reshape(2, 3))
+        N = dcm_rad(r[:, 0], r[:, 1], r[:, 2])
+        return N[:, 0, :].copy(), N[:, 1, :].copy()
+
     def given(self) -> np.ndarray:
         """The nine angles with gyro 3 at zero (degrees): the fixed part of every start."""
         return np.concatenate([self.theta1, self.theta2, np.zeros(3)])
@@ -78,11 +86,11 @@ class DesignProblem:
         """Gyros 1 and 2 of the problem, gyro 3 a placeholder (for the reduced system (7))."""
         return BlockOrientation(tuple(self.theta1), tuple(self.theta2), (0.0, 45.0, 0.0))
 
-    def nlp_parameters(self, angles_deg: np.ndarray) -> np.ndarray:
-        """The NLP's ``p``: the 9 angles (free ones overwritten by x), weights, vec(W), bounds, mu."""
+    def nlp_parameters(self, angles_deg: np.ndarray, J_scale: float = 1.0) -> np.ndarray:
+        """The NLP's ``p``: the 9 angles (free ones overwritten by x), weights, vec(W), bounds, mu, J_scale."""
         return np.concatenate([np.radians(angles_deg), np.asarray(self.weights, float),
                                self.objective.reshape(-1, order="F"),
-                               [self.min_sv_output, self.min_sv_input, BARRIER_MU]])
+                               [self.min_sv_output, self.min_sv_input, BARRIER_MU, float(J_scale)]])
 
     def at_theta21(self, theta21_deg: float) -> DesignProblem:
         """The same problem with gyro 2 at (theta21_deg, 0, 90)."""
@@ -124,6 +132,7 @@ class DesignOptions:
         if step > 90.0:
             raise InvalidParameterError(f"grid_step_deg must be in (0, 90] deg, got {step!r}")
         object.__setattr__(self, "grid_step_deg", step)
+        memory_budget(128.0 * (360.0 / step) * (360.0 / step) * (180.0 / step + 4), f"the start grid of grid_step_deg={step!r}")
         if self.fine_step_deg is not None:
             object.__setattr__(self, "fine_step_deg", positive_scalar(self.fine_step_deg, "fine_step_deg"))
 

@@ -1,15 +1,22 @@
-"""The result of a direct design (:class:`DesignResult`) and the canonical form of a gyro's angles."""
+"""The result of a direct design (:class:`DesignResult`), and what a failed one answers."""
 
 from __future__ import annotations
 
+import html
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from ..orientation import BlockOrientation, dcm, euler_from_dcm
+from ..errors import GyroblockError
+from ..orientation import BlockOrientation, dcm
+from ..symmetry import canonical_gyro  # re-exported: the sibling modules' one canonical form
 
-__all__ = ["DesignResult", "canonical_gyro", "failed_result"]
+__all__ = ["DesignResult", "NoDesignError", "canonical_gyro", "failed_result"]
+
+
+class NoDesignError(GyroblockError, ValueError):
+    """An attribute that needs a design was asked of a failed :class:`DesignResult`."""
 
 
 @dataclass(frozen=True)
@@ -22,6 +29,8 @@ class DesignResult:
     ----------
     theta21_deg : float
     theta3_deg : (3,) ndarray
+        Canonical (:func:`gyroblock.symmetry.canonical_gyro`: theta_2 > 0, the gyro's two
+        equivalent frames reported as one).
     theta2_deg : (3,) ndarray
         All three angles of gyro 2 (``(theta21, 0, 90)`` unless free="gyro2+gyro3").
     theta1_deg : (3,) ndarray
@@ -34,20 +43,34 @@ class DesignResult:
     J_lqr : float
         The LQR lower bound of the reduced problem at theta21 (NaN for free="gyro2+gyro3").
     success : bool
-        IPOPT succeeded *and* the result was verified (F Hurwitz, constraints met).
+        A solver converged *and* the result was verified (F Hurwitz, constraints met).
     status : str
-        IPOPT's return status, or why no solve was possible.
+        The solver's convergence status ("Solve_Succeeded", "Solved_To_Acceptable_Level"), or
+        why there is no design and what was searched.
     sigma_min_output, sigma_min_input : float
         Smallest singular values of M (output axes) and N_in (input axes).
     min_singular_value : float
         The conditioning bound imposed (0 when off).
     weights : tuple of 3 float
     n_starts : int
-        Starts solved; ``n_distinct`` distinct local optima among them (equal F = same design).
+        Starts solved; ``n_distinct`` distinct local optima (distinct J) among the results.
     iterations : int
-        IPOPT iterations over all starts.
+        Solver iterations over all starts.
     solve_time_s : float
         Wall time of the solves (not of the start search).
+    n_equal_optima : int
+        Orientations of gyro 3 found with the reported J (within
+        :data:`~gyroblock.direct_design.tiebreak.EQUAL_J_RTOL`), the reported one included; the
+        choice among them is :func:`~gyroblock.direct_design.tiebreak.choose`.
+    noise_rms_rad_s : float
+        RMS error of the estimate under sensor noise, rad/s (filled by noise-aware designs, NaN
+        otherwise).
+
+    Notes
+    -----
+    A failed result (``success`` False) answers its numbers with NaN (J, theta3_deg, N3,
+    sigma_min_*...) and raises :class:`NoDesignError` ("no design: <status>") for
+    :attr:`orientation`, which has no meaning without a design.
     """
 
     theta21_deg: float
@@ -70,47 +93,77 @@ class DesignResult:
     n_distinct: int = 0
     iterations: int = 0
     solve_time_s: float = 0.0
+    n_equal_optima: int = 0
+    noise_rms_rad_s: float = float("nan")
 
     @property
     def closed_form_gap(self) -> float:
-        """J / J_lqr - 1 (0 where the LQR gain is realizable)."""
-        return self.J / self.J_lqr - 1.0 if np.isfinite(self.J_lqr) else float("nan")
+        """J / J_lqr - 1 (0 where the LQR gain is realizable; NaN without a design or bound)."""
+        return self.J / self.J_lqr - 1.0 if np.isfinite(self.J_lqr) and np.isfinite(self.J) else float("nan")
 
     @property
     def orientation(self) -> BlockOrientation:
-        """The designed block."""
+        """The designed block.
+
+        Raises
+        ------
+        NoDesignError
+            The design failed (``success`` False).
+        """
+        if not self.success:
+            raise NoDesignError(f"no design: {self.status}")
         return BlockOrientation(tuple(self.theta1_deg), tuple(self.theta2_deg), tuple(self.theta3_deg))
 
     @property
     def N3(self) -> np.ndarray:
-        """N^3 of gyro 3: rows its output, input and spin axes in the body frame U."""
+        """N^3 of gyro 3: rows its output, input and spin axes in the body frame U (NaN without a design)."""
+        if not self.success or not np.all(np.isfinite(self.theta3_deg)):
+            return np.full((3, 3), np.nan)
         return dcm(self.theta3_deg)
 
     def replace(self, **changes: Any) -> DesignResult:
         """A copy with some fields changed."""
         return replace(self, **changes)
 
+    def _summary(self) -> list[tuple[str, str]]:
+        def ang(v: np.ndarray) -> str:
+            return "(" + ", ".join(f"{x:.4f}" for x in np.asarray(v, float)) + ") deg"
 
-def canonical_gyro(th_deg: np.ndarray) -> np.ndarray:
-    """Pick one of a gyro's two equivalent orientations (same F).
+        rows = [("free", self.free), ("theta21", f"{self.theta21_deg:.4f} deg")]
+        if self.free == "gyro2+gyro3":
+            rows.append(("theta2", ang(self.theta2_deg)))
+        if not self.success:
+            return rows + [("no design", self.status)]
+        gap = self.closed_form_gap
+        rows += [
+            ("theta3", ang(self.theta3_deg)),
+            ("J", f"{self.J:.6g}" + (f" (J_lqr {self.J_lqr:.6g}, gap {gap:.3g})" if np.isfinite(self.J_lqr) else "")),
+            ("sigma_min(M), sigma_min(N_in)", f"{self.sigma_min_output:.4g}, {self.sigma_min_input:.4g}"),
+            ("max Re eig(F)", f"{float(np.max(np.real(self.eigenvalues))):.4g} (tau units)"),
+            ("equal-J orientations", str(self.n_equal_optima)),
+            ("status", self.status),
+        ]
+        if np.isfinite(self.noise_rms_rad_s):
+            rows.append(("noise RMS", f"{self.noise_rms_rad_s:.4g} rad/s"))
+        return rows
 
-    Turning a gyro 180 deg about its spin axis negates its output and input axes, which leaves
-    its row of M y' = -N_in y, hence F, unchanged. The representative has n_13 <= 0
-    (theta_2 >= 0); angles wrapped as by :func:`gyroblock.orientation.euler_from_dcm`.
-    """
-    N = dcm(th_deg)
-    if N[0, 2] > 1e-12:
-        N = np.vstack([-N[0], -N[1], N[2]])
-    return euler_from_dcm(N)
+    def __repr__(self) -> str:
+        return "DesignResult(" + ", ".join(f"{k}: {v}" for k, v in self._summary()) + ")"
+
+    def _repr_html_(self) -> str:
+        body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
+                       f"{html.escape(v)}</td></tr>" for k, v in self._summary())
+        return f"<table><caption>DesignResult</caption>{body}</table>"
 
 
-def failed_result(problem: Any, status: str, J_lqr: float, n_starts: int = 0) -> DesignResult:
+def failed_result(problem: Any, status: str, J_lqr: float, n_starts: int = 0, iterations: int = 0) -> DesignResult:
     """A result without design: ``success`` False, ``status`` saying why, NaN numbers."""
     nan3 = np.full(3, np.nan)
     nan33 = np.full((3, 3), np.nan)
     return DesignResult(
-        theta21_deg=float(problem.theta2[0]), theta3_deg=nan3, theta2_deg=problem.theta2, theta1_deg=problem.theta1,
-        free=problem.free, J=float("nan"), P=nan33, F=nan33, eigenvalues=np.full(3, np.nan + 0j), J_lqr=J_lqr,
-        success=False, status=status, sigma_min_output=float("nan"), sigma_min_input=float("nan"),
-        min_singular_value=problem.bound, weights=problem.weights, n_starts=n_starts,
+        theta21_deg=float(problem.theta2[0]), theta3_deg=nan3, theta2_deg=np.asarray(problem.theta2, float).copy(),
+        theta1_deg=np.asarray(problem.theta1, float).copy(), free=problem.free, J=float("nan"), P=nan33, F=nan33,
+        eigenvalues=np.full(3, np.nan + 0j), J_lqr=J_lqr, success=False, status=status,
+        sigma_min_output=float("nan"), sigma_min_input=float("nan"), min_singular_value=problem.bound,
+        weights=problem.weights, n_starts=n_starts, iterations=iterations,
     )

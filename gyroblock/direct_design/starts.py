@@ -1,34 +1,47 @@
 """Start points of the design NLP: a deterministic grid screened in batch, and phase 1.
 
-IPOPT from random starts often stops infeasible or outside the stable set, so every solve starts
-from a *stable* orientation: the best points of a grid over gyro 3's Euler angles
+Solvers from random starts often stop infeasible or outside the stable set, so every cold solve
+starts from a *stable* orientation: the best points of a grid over gyro 3's Euler angles
 (:func:`stable_start_grid`), screened for stability and ranked by J in one batch
-(:func:`batch_cost`); where no grid point is stable, phase 1
-(:func:`gyroblock.direct_design.nlp.phase1_solver`) minimizes the spectral abscissa from the
-least unstable ones; exhaustive mode finally scans a fine grid.
+(:func:`batch_cost`, numpy: about 2 ms for the 15 deg grid). The grid is screened once per
+orientation: a point and its spin-turned twin (:func:`gyroblock.symmetry.canonical_gyro`) give
+the same F, so only the canonical representatives are evaluated. Where no grid point is stable,
+phase 1 (:func:`gyroblock.direct_design.nlp.phase1_solver`) minimizes the spectral abscissa from
+the least unstable ones, and exhaustive mode scans a fine grid.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import cache, lru_cache
+from functools import cache
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
-from ..model import linearized_F_function
+from ..orientation import dcm_rad
 from ..params import as_weights
 from ..solver_options import solve
+from ..symmetry import canonical_gyro, spin_turn_angles
 from .nlp import phase1_solver
 from .problem import DesignProblem
+from .solve import numpy_F
 
-__all__ = ["batch_cost", "best_stable", "grid_candidates", "grid_starts", "stable_start_grid"]
+__all__ = ["batch_F", "batch_cost", "best_stable", "canonical_start_grid", "grid_candidates", "grid_starts",
+           "phase1_starts", "stable_start_grid"]
 
 
-@lru_cache(maxsize=8)
-def _mapped_F(n: int) -> ca.Function:
-    return linearized_F_function().map(n)
+def batch_F(angles_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """F = -M^{-1} N_in of many blocks at once: (F (n, 3, 3), ok (n,)); ok False (F = 0) where M is singular."""
+    r = np.radians(np.asarray(angles_deg, float)).reshape(-1, 3, 3)
+    N = dcm_rad(r[..., 0], r[..., 1], r[..., 2])  # (n, 3 gyros, 3, 3)
+    M, Nin = N[:, :, 0, :], N[:, :, 1, :]
+    det = np.linalg.det(M)
+    ok = np.abs(det) > 1e-12
+    F = np.zeros_like(M)
+    if np.any(ok):
+        F[ok] = -np.linalg.solve(M[ok], Nin[ok])
+    ok &= np.all(np.isfinite(F), axis=(1, 2))
+    return F, ok
 
 
 def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective_matrix: np.ndarray | None = None,
@@ -63,9 +76,7 @@ def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective
     a = as_weights(weights).diag
     Wj = np.eye(3) if objective_matrix is None else objective_matrix
     n = angles_deg.shape[0]
-    F = np.asarray(_mapped_F(n)(np.radians(angles_deg).T)[0].full()).reshape(3, n, 3).transpose(1, 0, 2)
-    ok = np.all(np.isfinite(F), axis=(1, 2))
-    F = np.where(ok[:, None, None], F, 0.0)
+    F, ok = batch_F(angles_deg)
     c2 = -np.trace(F, axis1=1, axis2=2)
     c1 = (F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0] + F[:, 0, 0] * F[:, 2, 2] - F[:, 0, 2] * F[:, 2, 0]
           + F[:, 1, 1] * F[:, 2, 2] - F[:, 1, 2] * F[:, 2, 1])
@@ -110,6 +121,25 @@ def stable_start_grid(step_deg: float = 15.0) -> np.ndarray:
     return g
 
 
+@cache
+def canonical_start_grid(step_deg: float = 15.0) -> np.ndarray:
+    """The orientations of :func:`stable_start_grid`, each once: its canonical angles, read-only.
+
+    Grid points that are each other's spin-turned twin give one row; the order is the grid's
+    (first occurrence), so the screening is deterministic.
+    """
+    g = stable_start_grid(step_deg)
+    c = np.where((g[:, 1] < 0)[:, None], spin_turn_angles(g), g)
+    c[:, [0, 2]] %= 360.0
+    zero = np.flatnonzero(g[:, 1] == 0)  # n_13 = 0: the rule looks at the other components
+    if zero.size:
+        c[zero] = np.array([canonical_gyro(g[k]) for k in zero])
+    _, first = np.unique(np.round(c, 9), axis=0, return_index=True)
+    out = c[np.sort(first)]
+    out.setflags(write=False)
+    return out
+
+
 def grid_candidates(problem: DesignProblem, grid: np.ndarray, chunk: int = 40000) -> tuple[np.ndarray, np.ndarray]:
     """(angles (n, 9), J (n,)) with gyro 3 at every row of ``grid``, gyros 1 and 2 from ``problem``.
 
@@ -123,11 +153,11 @@ def grid_candidates(problem: DesignProblem, grid: np.ndarray, chunk: int = 40000
 
 
 def best_stable(ang: np.ndarray, J: np.ndarray, n: int, distinct: bool = True) -> list[np.ndarray]:
-    """The n lowest-J stable rows of ``ang``; with ``distinct``, near-duplicates in J (a gyro's two
-    equivalent orientations) are skipped."""
+    """The n lowest-J stable rows of ``ang``; with ``distinct``, near-duplicates in J (the equal-J
+    orientations of :mod:`gyroblock.symmetry`, which lead to the same optima) are skipped."""
     starts: list[np.ndarray] = []
     Js: list[float] = []
-    for k in np.argsort(J):
+    for k in np.argsort(J, kind="stable"):
         if not np.isfinite(J[k]) or len(starts) >= n:
             break
         if distinct and any(abs(J[k] - j) < 1e-6 * j for j in Js):
@@ -138,31 +168,49 @@ def best_stable(ang: np.ndarray, J: np.ndarray, n: int, distinct: bool = True) -
 
 
 def grid_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: Sequence[np.ndarray] = (),
-                fine_step_deg: float | None = None) -> tuple[list[np.ndarray], str]:
-    """The n best stable points of the start grid (gyro 3 varied), else phase-1 starts.
-
-    Phase 1 runs from ``phase1_from`` (e.g. the neighbour's optima in a sweep, just outside the
-    moving stable set) and from the least unstable grid points.
+                fine_step_deg: float | None = None, phase1: bool = True) -> tuple[list[np.ndarray], str]:
+    """The n best stable points of the start grid (gyro 3 varied); else phase-1 starts (from
+    ``phase1_from`` and the least unstable grid points, with ``phase1``); else the fine grid.
 
     Returns
     -------
     starts : list of (9,) ndarray
         Nine angles each, degrees.
     note : str
-        How they were found ("" for the grid).
+        What was searched when the grid had no stable point ("" otherwise).
     """
-    ang, J = grid_candidates(problem, stable_start_grid(step_deg))
+    grid = canonical_start_grid(step_deg)
+    ang, J = grid_candidates(problem, grid)
     starts = best_stable(ang, J, n)
     if starts:
         return starts, ""
-    # no stable grid point: minimize the spectral abscissa from the least unstable ones
+    note = f"start grid ({step_deg:g} deg, {grid.shape[0]} orientations): no stable point"
+    if phase1:
+        starts, p1_note = phase1_starts(problem, n, step_deg, phase1_from)
+        note += "; " + p1_note
+    if not starts and fine_step_deg:
+        fine = canonical_start_grid(float(fine_step_deg))
+        starts = best_stable(*grid_candidates(problem, fine), n, distinct=False)
+        note += f"; fine grid ({fine_step_deg:g} deg, {fine.shape[0]} orientations): " + (
+            "no stable point" if not starts else f"{len(starts)} stable points")
+    return starts, note
+
+
+def phase1_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: Sequence[np.ndarray] = ()
+                  ) -> tuple[list[np.ndarray], str]:
+    """Phase 1: minimize the spectral abscissa from ``phase1_from`` and the least unstable grid points.
+
+    Returns the stable orientations found (at most n) and a note with the lowest abscissa reached.
+    """
+    ang, _ = grid_candidates(problem, canonical_start_grid(step_deg))
     max_real = batch_cost(ang, problem.weights, problem.objective, preselect=256)[1]
     S = phase1_solver()
     best_s = np.inf
+    starts: list[np.ndarray] = []
     cands = [np.asarray(x, float) for x in phase1_from]
-    cands += [ang[k] for k in np.argsort(max_real)[: max(2, n // 2)] if np.isfinite(max_real[k])]
+    cands += [ang[k] for k in np.argsort(max_real, kind="stable")[: max(2, n // 2)] if np.isfinite(max_real[k])]
     for c in cands:
-        F = linearized_F_function()(np.radians(c))[0].full()
+        F = numpy_F(c)[0]
         if not np.all(np.isfinite(F)):
             continue
         x0 = np.concatenate([np.radians(c[6:]), [np.max(np.linalg.eigvals(F).real) + 0.05]])
@@ -176,9 +224,5 @@ def grid_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: Se
             starts.append(np.concatenate([c[:6], np.degrees(x[:3])]))
             if len(starts) >= n:
                 break
-    note = f"spectral abscissa minimized from the least unstable grid points: min max Re(lambda) = {best_s:.3g}"
-    if not starts and fine_step_deg:
-        # exhaustive mode: a fine grid (thin slivers of the stable set near n13 = 0)
-        starts = best_stable(*grid_candidates(problem, stable_start_grid(float(fine_step_deg))), n, distinct=False)
-        note += f"; fine grid ({fine_step_deg:g} deg): {'no' if not starts else len(starts)} stable points"
-    return starts, note
+    return starts, ("phase 1 (spectral abscissa minimized from the least unstable grid points): "
+                    f"min max Re(lambda) = {best_s:.3g}")
