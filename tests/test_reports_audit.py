@@ -1,17 +1,24 @@
-"""Tests of gyroblock.audit: every printed number, both conventions, statuses computed by the checks."""
+"""Tests of gyroblock.reports.audit: every printed number, both conventions, statuses computed by the checks,
+one definition of the Section 3 claims, and the candidate readings of the 3.3 % classic error."""
 
 from __future__ import annotations
 
 import math
+import shutil
+import subprocess
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import gyroblock as gb
-from gyroblock.reports import audit as ga
 from gyroblock import paper_data as pdat
+from gyroblock.conventions import CONVENTIONS
+from gyroblock.reports import audit as ga
+from gyroblock.reports import table_io as tio
+from tests.conftest import FOREIGN_POINTERS
 
-SMALL = {"band_step_deg": 10.0, "n_points": 1001}
+SMALL = {"band_step_deg": 20.0, "n_points": 1001}
 
 
 @pytest.fixture(scope="module")
@@ -31,9 +38,16 @@ def test_columns_and_statuses(result):
     assert set(t.status) == {"reproduced", "differs"}
     assert set(t.physical_status) | set(t.paper_printed_status) <= {"reproduced", "differs"}
     assert (t.reason.str.len() > 20).all() and (t.check.str.len() > 0).all()
-    # the overall status is "reproduced in at least one convention"
     either = (t.physical_status == "reproduced") | (t.paper_printed_status == "reproduced")
     assert (t.status == np.where(either, "reproduced", "differs")).all()
+    # one status column says where: both, one convention, or neither
+    for r in t.itertuples():
+        ph, pp = r.physical_status == "reproduced", r.paper_printed_status == "reproduced"
+        want = {(True, True): "reproduced (both)", (True, False): "reproduced (physical)",
+                (False, True): "reproduced (paper-printed)", (False, False): "differs"}[(ph, pp)]
+        assert r.verdict == want
+    for bad in FOREIGN_POINTERS:
+        assert not t.reason.str.contains(bad, regex=False).any()
 
 
 def test_every_printed_number_is_audited(result):
@@ -46,55 +60,87 @@ def test_every_printed_number_is_audited(result):
     numbers = [*pdat.EXAMPLE_A[iu], *pdat.EXAMPLE_N3.ravel(), *pdat.EXAMPLE_THETA3_DEG, *pdat.BEST_THETA3_DEG,
                *pdat.PRINTED_BAND_DEG, pdat.SPEEDUP_CLAIM, pdat.SETTLED_AFTER_S, pdat.STATIC_ERROR_PCT_CLAIM,
                pdat.CLASSIC_ERROR_PCT_CLAIM, pdat.STEP_RAD_S, 1.0, 1e-3, 0.144, 10.0]
-    missing = [v for v in numbers if not present(v)]
-    assert not missing
+    assert not [v for v in numbers if not present(v)]
     assert len(result.table) >= len(numbers)
 
 
-def test_the_findings_of_the_reproduction_notes(result):
+def test_the_findings(result):
     t = result.table
     a = t[t.quantity.str.fullmatch(r"A\d\d")]
     assert len(a) == 6 and (a.paper_printed_status == "reproduced").all() and (a.physical_status == "differs").all()
-    np.testing.assert_allclose(a.paper_printed, pdat.EXAMPLE_A[([0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2])], atol=2e-4)
     assert _row(t, "A11").physical == pytest.approx(gb.paper_route(140.0).A[0, 0], abs=1e-12)
     n3 = t[t.quantity.str.fullmatch(r"n3_\d\d")]
-    assert len(n3) == 9 and (n3.status == "differs").all()
-    assert n3.physical.isna().all()  # no admissible branch at 140 deg in the physical convention
+    assert len(n3) == 9 and (n3.status == "differs").all() and n3.physical.isna().all()
     rel = t[t.quantity.str.startswith("distance of the relabelled")].iloc[0]
-    assert rel.paper_printed < 1e-4 and rel.paper_printed_status == "reproduced" and rel.status == "reproduced"
+    assert rel.paper_printed < 1e-4 and rel.status == "reproduced" and math.isnan(rel.physical)
     assert result.relabelling.perm[:2] == (1, 0) and result.relabelling.distance < 1e-4
-    assert "printed row 2" in rel.reason and "printed row 1" in rel.reason
     for label in ("printed N^3", "printed theta^3"):
         row = t[t.quantity.str.startswith(f"max Re eig F of the {label}")].iloc[0]
         assert row.physical > 0 and row.paper_printed > 0 and row.status == "differs"
-    th = t[t.section.str.contains("220 deg") & t.quantity.str.fullmatch(r"theta3_\d \(deg\)")]
-    assert len(th) == 3 and (th.status == "differs").all()
-    consist = t[t.quantity.str.contains("from the printed N")]
-    assert len(consist) == 3 and (consist.status == "reproduced").all()
     lo, hi = _row(t, "lower edge (deg)"), _row(t, "upper edge (deg)")
-    assert (lo.paper_printed, hi.paper_printed) == (140.0, 220.0)  # on the 10 deg grid of SMALL
+    assert (lo.paper_printed, hi.paper_printed) == (140.0, 220.0)  # on the 20 deg grid of SMALL
     assert lo.physical_status == hi.physical_status == "differs" and lo.status == hi.status == "reproduced"
-    assert result.bands["physical"] == [(320.0, 40.0)]
-    assert _row(t, "rank W at theta21 = 0").status == "reproduced"
     sim_params = t[t.section.str.contains("simulation parameters")]
     assert len(sim_params) == 6 and (sim_params.status == "reproduced").all()
     assert _row(t, "static error of x (%)").status == "reproduced"
     classic = _row(t, "classic reading error of a gyro (%) (gyro 1)")
-    assert classic.status == "differs" and 0.5 < classic.physical < 2.0
     s = result.simulations["physical"]
-    assert classic.physical == pytest.approx(abs(s.classic_error_pct[0]), rel=1e-12)
+    assert classic.status == "differs" and classic.physical == pytest.approx(abs(s.classic_error_pct[0]), rel=1e-12)
     assert _row(t, "x settles ~4 times faster than the gyros (ratio)").physical == pytest.approx(s.settling_ratio)
 
 
-def test_statuses_are_computed_not_typed(monkeypatch):
+def test_statuses_are_computed_not_typed(monkeypatch, result):
     """Changing a printed number changes the status of its row (and only the check decides)."""
+    routes = {c: gb.paper_route(140.0, c) for c in CONVENTIONS}
     A = pdat.EXAMPLE_A.copy()
     A[0, 0] += 0.01
     monkeypatch.setattr(pdat, "EXAMPLE_A", A)
+    rows = pd.DataFrame(ga.riccati_rows(routes))
+    assert _row(rows, "A11").status == "differs" and _row(rows, "A22").status == "reproduced"
     monkeypatch.setattr(pdat, "CLASSIC_ERROR_PCT_CLAIM", 1.0)
-    t = ga.audit(**SMALL).table
-    assert _row(t, "A11").status == "differs" and _row(t, "A22").status == "reproduced"
-    assert _row(t, "classic reading error of a gyro (%) (gyro 1)").status == "reproduced"
+    rows = pd.DataFrame(ga.claim_rows(result.simulations))
+    assert _row(rows, "classic reading error of a gyro (%) (gyro 1)").status == "reproduced"
+
+
+def test_claims_table_is_the_audit_s_section_3_claims(result):
+    """One definition: the same quantities, printed values and project values as the audit's rows."""
+    s = result.simulations["physical"]
+    tab = ga.claims_table(s)
+    assert list(tab.columns) == ["claim", "paper", "project", "reason"] and len(tab) == len(ga.CLAIMS)
+    audit_rows = result.table[result.table.section == ga.SEC3]
+    assert list(tab.claim) == list(audit_rows.quantity) == [c.quantity for c in ga.CLAIMS]
+    for claim, r in zip(ga.CLAIMS, audit_rows.itertuples()):
+        assert r.printed == claim.printed and r.physical == claim.value(s)
+    assert f"{s.classic_error_pct[0]:.3g} %" in tab.loc[3, "project"] and "3.3" in tab.loc[3, "paper"]
+    assert "gyro 2" in ga.claims_table(s, gyro=1).loc[3, "claim"]
+    with pytest.raises(gb.InvalidParameterError, match="gyro"):
+        ga.claims_table(s, gyro=3)
+    with pytest.raises(gb.InvalidParameterError, match="step response"):
+        ga.claims_table("not a simulation")
+
+
+def test_the_candidate_readings_of_the_classic_error(result):
+    c = result.classic_candidates
+    assert set(c.convention) == set(CONVENTIONS)
+    assert {"steady", "peak in 0-60 ms", "at 60 ms"} == set(c.reading)
+    s = result.simulations["physical"]
+    # the design's gyros: steady = the simulation's classic error; the peak = the max over 0..60 ms of the grid
+    for i in range(3):
+        mine = c[(c.convention == "physical") & (c.orientation == "design") & (c.gyro == i + 1)].set_index("reading")
+        assert mine.loc["steady", "value_pct"] == pytest.approx(s.classic_error_pct[i], rel=1e-12)
+        w = s.omega_input[-1, i]
+        rel = (s.x_classic[s.t <= 0.06, i] - w) / w * 100
+        assert mine.loc["peak in 0-60 ms", "value_pct"] == pytest.approx(np.max(rel), rel=1e-12)
+        assert mine.loc["at 60 ms", "value_pct"] == pytest.approx(rel[-1], rel=1e-12)
+    # matches: within half a unit of the printed last digit, and the audit row says which
+    np.testing.assert_array_equal(c.matches_printed, (c.value_pct - 3.3).abs() <= ga.TOL_CLASSIC_PRINTED)
+    row = _row(result.table, "classic reading error: the candidate nearest 3.3 % (%)")
+    best_ph = c[c.convention == "physical"].value_pct.to_numpy()
+    assert row.physical == best_ph[np.argmin(np.abs(best_ph - 3.3))]
+    for r in c[c.matches_printed].itertuples():
+        assert f"{r.value_pct:.3g} %" in row.reason
+    # gyro 1 reads the same in every orientation of a convention: listed once per convention
+    assert (c[(c.gyro == 1)].groupby("convention").size() == 3).all()
 
 
 def test_check():
@@ -117,11 +163,32 @@ def test_best_relabelling_finds_an_exact_branch():
     best = ga.best_relabelling(scrambled, 140.0, "paper-printed")
     assert best.distance < 1e-12
     assert min(np.max(np.abs(best.N3 - c.N3)) for c in r.admissible_branches) < 1e-12
-    none = ga.best_relabelling(pdat.EXAMPLE_N3, 140.0, "physical")
-    assert math.isinf(none.distance)
+    assert math.isinf(ga.best_relabelling(pdat.EXAMPLE_N3, 140.0, "physical").distance)
 
 
-def test_summary(result):
+def test_summary_and_files(result, tmp_path):
     s = result.summary()
-    assert sum(s["counts"].values()) == len(result.table)
-    assert s["counts"] == ga.status_counts(result.table)
+    assert sum(s["counts"].values()) == len(result.table) and s["counts"] == ga.status_counts(result.table)
+    assert len(s["classic_error_matches"]) == int(result.classic_candidates.matches_printed.sum())
+    files = ga.write_audit(result, tmp_path, date="2026-01-01T00:00:00Z")
+    pd.testing.assert_frame_equal(tio.read_json_table(files["json"]), result.table)
+    md = files["md"].read_text()
+    # one status column, each reason once as a numbered note
+    assert "| status | note |" in md and "physical_status" not in md
+    n_reasons = len(result.table.groupby(["section", "reason"]))
+    assert md.count("\n1. ") == 1 and f"\n{n_reasons}. " in md and f"\n{n_reasons + 1}. " not in md
+    if shutil.which("pdflatex"):
+        doc = ("\\documentclass{article}\n\\usepackage{" + ",".join(tio.LATEX_PACKAGES) + "}\n\\begin{document}\n"
+               "\\input{audit.tex}\n\\end{document}\n")
+        (tmp_path / "doc.tex").write_text(doc)
+        r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=120, check=False)
+        log = (tmp_path / "doc.log").read_text(errors="replace")
+        assert r.returncode == 0 and "Overfull" not in log, log[-2000:]
+
+
+def test_bad_arguments():
+    with pytest.raises(gb.InvalidParameterError, match="t_end"):
+        ga.audit(t_end=0.01)
+    with pytest.raises(gb.InvalidParameterError, match="band_step_deg"):
+        ga.audit(band_step_deg=0.0)

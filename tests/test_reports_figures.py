@@ -1,4 +1,5 @@
-"""Tests of gyroblock.plots: the figures draw the data they are given, with units, and save as PNG/PDF."""
+"""Tests of gyroblock.reports.figures: the figures draw the data they are given, with units, titles that
+state the design and the run, lines that break where no design exists; PNG/PDF files."""
 
 from __future__ import annotations
 
@@ -19,7 +20,12 @@ from gyroblock.reports import figures as plots
 
 @pytest.fixture(scope="module")
 def step():
-    return sim.simulate_step(40.0, design=closed_form_design)
+    return sim.simulate_step(40.0, design=closed_form_design, n_points=2001)
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    return sim.overshoot_sweep([-20.0, -10.0, 10.0, 20.0, 120.0], design=closed_form_design, n_points=501)
 
 
 @pytest.fixture(autouse=True)
@@ -28,50 +34,86 @@ def _close():
     plt.close("all")
 
 
-def test_fig2_draws_the_sweep(tmp_path):
-    df = sim.overshoot_sweep([10.0, 20.0, 30.0, 40.0, 120.0], design=closed_form_design, n_points=1001)
-    fig = plots.plot_fig2(df)
+def test_with_gaps_breaks_lines_where_points_are_missing():
+    th, y = plots.with_gaps(np.array([30.0, 10.0, 20.0, 60.0, 70.0]), np.array([3.0, 1.0, 2.0, 6.0, 7.0]))
+    np.testing.assert_array_equal(th, [10, 20, 30, 45, 60, 70])
+    assert np.isnan(y[3]) and np.array_equal(y[[0, 1, 2, 4, 5]], [1, 2, 3, 6, 7])
+    th, y = plots.with_gaps(np.arange(5.0), np.arange(5.0))  # a full grid: nothing inserted
+    assert th.size == 5 and not np.isnan(y).any()
+
+
+def test_fig2_draws_the_sweep_with_its_band_and_both_axes(sweep, tmp_path):
+    fig = plots.plot_fig2(sweep)
     ax = fig.axes[0]
-    assert "deg" in ax.get_xlabel() and "%" in ax.get_ylabel()
-    lines = ax.get_lines()
-    assert len(lines) == 4
-    order = np.argsort(df["theta21_deg"].to_numpy())
-    np.testing.assert_array_equal(lines[3].get_ydata(), df["sigma_mean_pct"].to_numpy()[order])
-    assert np.isnan(lines[3].get_ydata()[-1])  # no design at 120 deg: a gap, not a number
-    paths = plots.save_figure(fig, tmp_path / "fig2.png")
-    assert [p.suffix for p in paths] == [".png", ".pdf"]
-    assert all(p.stat().st_size > 1000 for p in paths)
-    assert paths[0].read_bytes()[:4] == b"\x89PNG" and paths[1].read_bytes()[:4] == b"%PDF"
+    assert "deg" in ax.get_xlabel() and "physical" in ax.get_xlabel() and "%" in ax.get_ylabel()
+    mean = next(ln for ln in ax.get_lines() if "mean" in ln.get_label())
+    x, y = mean.get_xdata(), mean.get_ydata()
+    # the row without a design (120 deg) and the skipped 0 deg are gaps (NaN), not straight lines
+    assert np.isnan(y[np.argmin(np.abs(x - 0.0))]) and np.isnan(y[x > 100]).all()
+    ok = sweep[sweep.outcome == "converged"]
+    np.testing.assert_array_equal(y[np.isin(x, ok.theta21_deg)], ok.overshoot_mean_pct.to_numpy())
+    assert len(ax.collections) == 1  # the best..worst band over the 26 directions
+    band = ax.collections[0].get_paths()[0].vertices[:, 1]
+    assert np.nanmax(band) == pytest.approx(np.nanmax(ok.overshoot_worst_pct))
+    # the paper-printed axis on top: theta + 180 deg, printed modulo 360
+    top = ax.child_axes[0]
+    assert "paper-printed" in top.get_xlabel()
+    assert top.xaxis.get_major_formatter()(400.0, 0) == "40"  # physical 220 deg is paper-printed 40 deg
+    assert "closed_form_design" in ax.get_title() and "0.10472 rad/s" in ax.get_title()
+    paths = plots.save_figure(fig, tmp_path / "fig2.png", ("png",), dpi=50)
+    assert [p.suffix for p in paths] == [".png"] and paths[0].read_bytes()[:4] == b"\x89PNG"
 
 
-def test_fig2_rejects_other_tables():
-    with pytest.raises(gb.InvalidParameterError, match="sigma_1_pct"):
+def test_fig2_accepts_the_older_sigma_names_and_rejects_other_tables(sweep):
+    old = sweep.rename(columns={f"overshoot_{j}_pct": f"sigma_{j}_pct" for j in (1, 2, 3)})
+    old = old.rename(columns={"overshoot_mean_pct": "sigma_mean_pct"})
+    plots.plot_fig2(old, paper_axis=False)
+    with pytest.raises(gb.InvalidParameterError, match="overshoot_1_pct"):
         plots.plot_fig2(pd.DataFrame({"a": [1]}))
 
 
-def test_fig3_two_time_axes(step, tmp_path):
+def test_fig3_two_time_axes_and_one_line_for_equal_true_rates(step, tmp_path):
     fig = plots.plot_fig3(step)
     a1, a2 = fig.axes[:2]
-    assert a1.get_xlabel() == "t (ms)" and a2.get_xlabel() == "t (ms)"
-    assert "rad/s" in a1.get_ylabel() and "rad/s" in a2.get_ylabel()
-    # left: x_j over 0..24 ms; right: the gyro over 0..60 ms (the paper's two time axes)
+    assert a1.get_xlabel() == "t (ms)" and "rad/s" in a1.get_ylabel() and "rad/s" in a2.get_ylabel()
     t1 = a1.get_lines()[0].get_xdata()
     t2 = a2.get_lines()[0].get_xdata()
-    assert t1[-1] == pytest.approx(24.0, abs=0.03) and t2[-1] == pytest.approx(60.0, abs=0.03)
+    assert t1[-1] == pytest.approx(24.0, abs=0.06) and t2[-1] == pytest.approx(60.0, abs=0.06)
     np.testing.assert_array_equal(a1.get_lines()[0].get_ydata(), step.x[: t1.size, 0])
     np.testing.assert_array_equal(a2.get_lines()[0].get_ydata(), step.x_classic[: t2.size, 0])
-    plots.save_figure(fig, tmp_path / "sub" / "fig3")
-    assert (tmp_path / "sub" / "fig3.png").exists() and (tmp_path / "sub" / "fig3.pdf").exists()
+    dotted = [ln for ln in a1.get_lines() if ln.get_linestyle() == ":"]
+    assert len(dotted) == 1 and "all equal" in dotted[0].get_label()  # w_1 = w_2 = w_3: one line, not three
+    title = fig.texts[0].get_text()
+    assert sim.describe_orientation(step.orientation) in title and "rtol" in title
     with pytest.raises(gb.InvalidParameterError, match="gyro"):
         plots.plot_fig3(step, gyro=3)
 
 
-def test_step_response_and_static_errors(step):
+def test_step_response_labels_projections_as_projections(step):
     fig = plots.plot_step_response(step, t_max_s=0.06)
     assert [a.get_ylabel() for a in fig.axes][2] == r"$\beta_i$ (deg)"
+    assert "input axis" in fig.axes[1].get_title() and "true rates" not in fig.axes[1].get_title()
+    labels = [ln.get_label() for ln in fig.axes[1].get_lines()]
+    assert any(r"\cdot \omega" in lab for lab in labels)
     np.testing.assert_allclose(fig.axes[2].get_lines()[0].get_ydata(), np.degrees(step.beta[step.t <= 0.06, 0]))
     fig = plots.plot_static_errors(step)
     ax = fig.axes[0]
-    assert ax.get_yscale() == "log" and "%" in ax.get_ylabel()
-    heights = [p.get_height() for p in ax.patches]
-    np.testing.assert_allclose(heights[3:], np.abs(step.classic_error_pct))
+    assert ax.get_yscale() == "log" and "%" in ax.get_ylabel() and "theta21 = 40" in ax.get_title()
+    np.testing.assert_allclose([p.get_height() for p in ax.patches][3:], np.abs(step.classic_error_pct))
+
+
+def test_save_figure_writes_png_and_pdf(step, tmp_path):
+    paths = plots.save_figure(plots.plot_static_errors(step), tmp_path / "sub" / "static.png")
+    assert [p.suffix for p in paths] == [".png", ".pdf"]
+    assert paths[0].read_bytes()[:4] == b"\x89PNG" and paths[1].read_bytes()[:4] == b"%PDF"
+
+
+def test_J_landscape_has_tau_units_and_breaks_at_missing_designs():
+    df = pd.DataFrame({"theta21_deg": [10.0, 20.0, 30.0, 40.0], "J": [5.0, np.nan, 4.0, 3.0],
+                       "J_lqr": [4.0, 4.0, 3.5, 3.0], "success": [True, False, True, True],
+                       "realizable": [False, False, True, True]})
+    fig = plots.plot_J_landscape(df)
+    ax = fig.axes[0]
+    assert "tau" in ax.get_ylabel() and "convention" in ax.get_title()
+    y = next(ln for ln in ax.get_lines() if "NLP" in ln.get_label()).get_ydata()
+    assert np.isnan(y[1]) and not np.isnan(y[[0, 2, 3]]).any()

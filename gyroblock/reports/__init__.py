@@ -1,9 +1,12 @@
 """Reports: what the package's results become for a report.
 
-* :mod:`~gyroblock.reports.schema` — the columns of the export tables, with units;
+* :mod:`~gyroblock.reports.schema` — the columns of the export tables, with units and types, and
+  the excerpts (:class:`~gyroblock.reports.schema.Excerpt`) their LaTeX/Markdown versions show;
 * :mod:`~gyroblock.reports.tables` — the table builders (orientation over theta^2_1, named designs);
-* :mod:`~gyroblock.reports.table_io` — CSV, JSON, LaTeX and Markdown writers and readers;
+* :mod:`~gyroblock.reports.table_io` — CSV, JSON, LaTeX and Markdown writers (pandas where it
+  writes what is needed), and readers that check a file against its metadata;
 * :mod:`~gyroblock.reports.figures` and :mod:`~gyroblock.reports.robustness_figures` — matplotlib
   figures (imported on demand: matplotlib is heavy);
-* :mod:`~gyroblock.reports.audit` — every printed number of the paper beside the project's.
+* :mod:`~gyroblock.reports.audit` — every printed number of the paper beside the project's, one
+  function per section, and which reading of a gyro gives the printed 3.3 %.
 """

@@ -1,7 +1,10 @@
-"""Figures (matplotlib): the paper's Fig. 2 and Fig. 3, step responses and static errors.
+"""Figures (matplotlib): the paper's Fig. 2 and Fig. 3, step responses, static errors, design landscapes.
 
 Plain functions that take gyroblock results and return a :class:`matplotlib.figure.Figure`;
 :func:`save_figure` writes PNG and PDF. No computation happens here beyond unit conversion.
+Every title states what is shown: the block (theta^2_1, theta^3, convention) and the run's
+parameters; curves over theta^2_1 break where no design exists (:func:`with_gaps`); J is in
+tau = (H/A) t units; OS_j is an overshoot, sigma_min a smallest singular value.
 """
 
 from __future__ import annotations
@@ -14,16 +17,18 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..errors import InvalidParameterError
+from ..simulation import describe_orientation
 
 __all__ = [
     "plot_J_landscape",
-    "plot_design_angles",
     "plot_conditioning_tradeoff",
+    "plot_design_angles",
     "plot_fig2",
     "plot_fig3",
     "plot_static_errors",
     "plot_step_response",
     "save_figure",
+    "with_gaps",
 ]
 
 _AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")
@@ -59,95 +64,191 @@ def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pd
     return out
 
 
-def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[float, float] | None = None) -> Any:
-    """Fig. 2: overshoots sigma_j (%) and their mean against theta^2_1 (deg).
+def with_gaps(theta: np.ndarray, *columns: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Sorted ``theta`` and columns with a NaN row inserted wherever the grid skips a point.
+
+    The grid step is the most frequent spacing; a spacing more than 1.5 times it (rows without
+    a design were left out, or 0 deg skipped) gets a NaN point, so that plotted lines break there
+    instead of drawing straight across.
+    """
+    th = np.asarray(theta, float)
+    order = np.argsort(th)
+    th = th[order]
+    cols = [np.asarray(c, float)[order] for c in columns]
+    if th.size < 3:
+        return (th, *cols)
+    d = np.diff(th)
+    vals, counts = np.unique(np.round(d, 9), return_counts=True)
+    step = float(vals[np.argmax(counts)])
+    gaps = np.flatnonzero(d > 1.5 * step)
+    if gaps.size:
+        th = np.insert(th, gaps + 1, th[gaps] + 0.5 * d[gaps])
+        cols = [np.insert(c, gaps + 1, np.nan) for c in cols]
+    return (th, *cols)
+
+
+def _overshoot_columns(df: Any) -> Any:
+    """Accept the sweep's older ``sigma_j_pct`` names for the overshoots OS_j."""
+    ren = {f"sigma_{j}_pct": f"overshoot_{j}_pct" for j in (1, 2, 3)} | {"sigma_mean_pct": "overshoot_mean_pct"}
+    return df.rename(columns={k: v for k, v in ren.items() if k in df.columns and v not in df.columns})
+
+
+def _run_text(p: dict[str, Any]) -> str:
+    """Run parameters from a table's ``attrs["parameters"]``, as one line."""
+    sim = p.get("simulation") or p
+    bits = []
+    if "design" in p:
+        bits.append(f"design: {str(p['design']).split(' ')[0]}")
+    amp = sim.get("amplitude_rad_s")
+    if amp is not None:
+        a = np.atleast_1d(np.asarray(amp, float))
+        bits.append(f"step {a[0]:.5g} rad/s on each axis" if np.allclose(a, a[0]) else f"step {a.tolist()} rad/s")
+    if "t_end" in sim:
+        bits.append(f"t_end {sim['t_end']}")
+    if "rtol" in sim:
+        bits.append(f"rtol {float(sim['rtol']):g}")
+    return ", ".join(bits)
+
+
+def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[float, float] | None = None,
+              paper_axis: bool = True) -> Any:
+    """Fig. 2: overshoots OS_j (%) and their mean against theta^2_1 (deg), with the spread over step directions.
 
     Parameters
     ----------
     sweep : pandas.DataFrame
-        From :func:`gyroblock.simulate.overshoot_sweep` (gyro 3 J-optimal at each theta^2_1).
-        Rows without design or with a diverged simulation are left out (gaps in the curves).
+        From :func:`gyroblock.simulation.overshoot_sweep` or
+        :func:`gyroblock.reports.tables.overshoot_frame` (gyro 3 J-optimal at each theta^2_1):
+        columns ``theta21_deg``, ``overshoot_1_pct`` .. ``overshoot_3_pct``, ``overshoot_mean_pct``
+        and, when present, ``overshoot_best_pct``/``overshoot_worst_pct`` (drawn as a band: the
+        linearized mean overshoot for the best and the worst of the 26 step directions) and
+        ``overshoot_rms_pct``. Rows without a design are NaN or left out: the lines break there.
     ax : matplotlib Axes, optional
     title : str, optional
+        Default: what is shown, the convention and the run's parameters (``sweep.attrs``).
     ylim : (float, float), optional
         The paper's axis is 0..120 %.
+    paper_axis : bool
+        A second theta^2_1 axis on top in the paper-printed convention (theta^2_1 + 180 deg: the
+        physical block at theta equals the paper-printed one at theta + 180 deg), where the
+        paper's Fig. 2 spans about 150..210 deg.
     """
-    df = _sorted(sweep, {"theta21_deg", "sigma_1_pct", "sigma_2_pct", "sigma_3_pct", "sigma_mean_pct"})
-    fig, ax = _axes(ax, (7, 4.2))
-    th = df["theta21_deg"].to_numpy(float)
+    df = _sorted(_overshoot_columns(sweep), {"theta21_deg", "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct",
+                                             "overshoot_mean_pct"})
+    fig, ax = _axes(ax, (7.5, 4.6))
+    names = ["overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct", "overshoot_mean_pct"]
+    extra = [c for c in ("overshoot_best_pct", "overshoot_worst_pct", "overshoot_rms_pct") if c in df.columns]
+    th, *cols = with_gaps(df["theta21_deg"].to_numpy(float), *(df[c].to_numpy(float) for c in names + extra))
+    v = dict(zip(names + extra, cols))
+    if {"overshoot_best_pct", "overshoot_worst_pct"} <= set(v):
+        ax.fill_between(th, v["overshoot_best_pct"], v["overshoot_worst_pct"], color="0.8", alpha=0.6, lw=0,
+                        label="best..worst of 26 step directions (linearized)")
+    if "overshoot_rms_pct" in v:
+        ax.plot(th, v["overshoot_rms_pct"], ":", color="0.35", lw=1.4, label="RMS over the 26 directions")
     for j in range(3):
-        ax.plot(th, df[f"sigma_{j + 1}_pct"].to_numpy(float), "-", color=_AXIS_COLORS[j], lw=1.4,
-                label=rf"$\sigma_{j + 1}$")
-    ax.plot(th, df["sigma_mean_pct"].to_numpy(float), "k--", lw=2.0, label=r"mean $\sigma$")
-    ax.set_xlabel(r"$\theta^2_1$ (deg)")
-    ax.set_ylabel(r"overshoot $\sigma_j$ (%)")
+        ax.plot(th, v[f"overshoot_{j + 1}_pct"], "-", color=_AXIS_COLORS[j], lw=1.3, label=rf"$\mathrm{{OS}}_{j + 1}$")
+    ax.plot(th, v["overshoot_mean_pct"], "k--", lw=2.0, label=r"mean OS, step along (1, 1, 1)")
+    ax.set_xlabel(r"$\theta^2_1$ (deg), physical convention")
+    ax.set_ylabel(r"overshoot $\mathrm{OS}_j$ of $x_j$ (%)")
     if ylim is not None:
         ax.set_ylim(*ylim)
+    if paper_axis:
+        top = ax.secondary_xaxis("top", functions=(lambda t: t + 180.0, lambda t: t - 180.0))
+        top.xaxis.set_major_formatter(lambda v, _pos: f"{v % 360.0:g}")
+        top.set_xlabel(r"$\theta^2_1$ (deg), paper-printed convention ($\theta^2_1$ + 180 deg)")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=9)
-    ax.set_title(title or r"Fig. 2: overshoot of $x_j$, $\theta^3$ J-optimal at each $\theta^2_1$")
+    ax.legend(loc="best", fontsize=8)
+    run = _run_text(getattr(sweep, "attrs", {}).get("parameters", {}))
+    ax.set_title(title or ("Fig. 2: overshoot of $x_j$ for the paper's step, gyro 3 J-optimal at each "
+                           r"$\theta^2_1$" + (f"\n({run})" if run else "")), fontsize=10)
     return fig
+
+
+def _design_title(sim: Any) -> str:
+    return (f"{describe_orientation(sim.orientation)}\nt_end = {sim.t_end:g} s, rtol {sim.rtol:g}, atol {sim.atol:g}; "
+            f"{sim.outcome}")
+
+
+def _true_rates(ax: Any, t_ms: np.ndarray, w: np.ndarray, label: str) -> None:
+    """The true rates, dotted: one black line when the three coincide (the paper's step), else one per column."""
+    if np.allclose(w, w[:, :1], rtol=0, atol=1e-15 * max(1.0, float(np.max(np.abs(w))))):
+        ax.plot(t_ms, w[:, 0], ":", color="k", lw=1.2, label=label.replace("{j}", "1,2,3") + " (all equal)")
+        return
+    for j in range(w.shape[1]):
+        ax.plot(t_ms, w[:, j], ":", color=_AXIS_COLORS[j], lw=1.0, label=label.replace("{j}", str(j + 1)))
 
 
 def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s: float = 6.0e-2) -> Any:
     """Fig. 3: x_j(t) of the onboard algorithm beside the classic reading x*_i(t) of one gyro.
 
-    Two panels with their own time axes, as the paper drew them: x_j over 0..2.4e-2 s and the
-    gyro's classic reading -Q_i/H_i over 0..6e-2 s, each with the true rate dashed.
+    Two panels with their own time axes, as the paper drew them: x_j over 0..2.4e-2 s with the
+    true rates w_j dotted (one line when they are equal), and the gyro's classic reading
+    -Q_i/H_i over 0..6e-2 s with the rate about its input axis n^i_2 . w dashed. The title
+    states the block (theta^2_1, theta^3, convention) and the run.
 
     Parameters
     ----------
     sim : Simulation
-        A step response (:func:`gyroblock.simulate.simulate_step`).
+        A step response (:func:`gyroblock.simulation.simulate_step`).
     gyro : int
         0-based index of the gyro shown (the paper shows one gyro, x*_1).
     """
-    if gyro not in (0, 1, 2):
+    if isinstance(gyro, bool) or gyro not in (0, 1, 2):
         raise InvalidParameterError(f"gyro must be 0, 1 or 2, got {gyro!r}")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.0))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4))
     t = np.asarray(sim.t)
     k1 = t <= x_window_s * (1 + 1e-12)
     k2 = t <= gyro_window_s * (1 + 1e-12)
     for j in range(3):
         a1.plot(t[k1] * 1e3, sim.x[k1, j], color=_AXIS_COLORS[j], lw=1.4, label=rf"$x_{j + 1}$")
-        a1.plot(t[k1] * 1e3, sim.omega[k1, j], ":", color=_AXIS_COLORS[j], lw=1.0)
+    _true_rates(a1, t[k1] * 1e3, np.asarray(sim.omega)[k1], r"$\omega_{j}$")
     a1.set_xlabel("t (ms)")
     a1.set_ylabel(r"$x_j$ (rad/s)")
-    a1.set_title("onboard algorithm (2): $x_j(t)$ (dotted: $\\omega_j$)")
+    a1.set_title("onboard algorithm (2): $x_j(t)$", fontsize=10)
     a1.grid(True, alpha=0.3)
-    a1.legend(fontsize=9)
+    a1.legend(fontsize=8)
     a2.plot(t[k2] * 1e3, sim.x_classic[k2, gyro], "k", lw=1.4, label=rf"$x^*_{gyro + 1} = -Q_{gyro + 1}/H$")
-    a2.plot(t[k2] * 1e3, sim.omega_input[k2, gyro], "r--", lw=1.0, label=rf"$n^{gyro + 1}_2 \cdot \omega$")
+    a2.plot(t[k2] * 1e3, sim.omega_input[k2, gyro], "r--", lw=1.0,
+            label=rf"$n^{gyro + 1}_2 \cdot \omega$ (rate about its input axis)")
     a2.set_xlabel("t (ms)")
     a2.set_ylabel(rf"$x^*_{gyro + 1}$ (rad/s)")
-    a2.set_title(f"classic reading of gyro {gyro + 1}")
+    a2.set_title(f"classic reading of gyro {gyro + 1}", fontsize=10)
     a2.grid(True, alpha=0.3)
-    a2.legend(fontsize=9)
-    fig.suptitle(r"Fig. 3: step of $\omega$ = %.5g rad/s on each axis" % float(np.max(np.abs(sim.omega[-1]))))
+    a2.legend(fontsize=8)
+    amp = float(np.max(np.abs(sim.omega[-1])))
+    fig.suptitle(f"Fig. 3: step of $\\omega$ = {amp:.5g} rad/s on each axis; {_design_title(sim)}", fontsize=9)
     fig.tight_layout()
     return fig
 
 
 def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
-    """x_j against w_j (top), the classic readings against n^i_2 . w (middle), gimbal angles (bottom)."""
+    """x_j against w_j (top), the classic readings against n^i_2 . w (middle), gimbal angles (bottom).
+
+    Dotted: the true rates w_j in the top panel (one line when they are equal), the rate about
+    each gyro's input axis n^i_2 . w in the middle one (what a classic reading estimates).
+    """
     t = np.asarray(sim.t)
     k = slice(None) if t_max_s is None else t <= t_max_s
-    fig, axs = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig, axs = plt.subplots(3, 1, figsize=(8, 8.6), sharex=True)
     for j in range(3):
         c = _AXIS_COLORS[j]
         axs[0].plot(t[k] * 1e3, sim.x[k, j], color=c, label=rf"$x_{j + 1}$")
-        axs[0].plot(t[k] * 1e3, sim.omega[k, j], ":", color=c)
         axs[1].plot(t[k] * 1e3, sim.x_classic[k, j], color=c, label=rf"$x^*_{j + 1}$")
-        axs[1].plot(t[k] * 1e3, sim.omega_input[k, j], ":", color=c)
+        axs[1].plot(t[k] * 1e3, sim.omega_input[k, j], ":", color=c, label=rf"$n^{j + 1}_2 \cdot \omega$")
         axs[2].plot(t[k] * 1e3, np.degrees(sim.beta[k, j]), color=c, label=rf"$\beta_{j + 1}$")
+    _true_rates(axs[0], t[k] * 1e3, np.asarray(sim.omega)[k], r"$\omega_{j}$")
     axs[0].set_ylabel(r"$x_j$ (rad/s)")
     axs[1].set_ylabel(r"$x^*_i = -Q_i/H_i$ (rad/s)")
     axs[2].set_ylabel(r"$\beta_i$ (deg)")
     axs[2].set_xlabel("t (ms)")
+    axs[0].set_title("onboard estimate $x_j$ (solid) and the true rates $\\omega_j$ (dotted)", fontsize=9)
+    axs[1].set_title("classic readings $x^*_i$ (solid) and the rate about each gyro's input axis, "
+                     "$n^i_2 \\cdot \\omega$ (dotted)", fontsize=9)
+    axs[2].set_title("gimbal angles", fontsize=9)
     for a in axs:
         a.grid(True, alpha=0.3)
-        a.legend(fontsize=8, loc="best")
-    axs[0].set_title("step response (dotted: true rates)")
+        a.legend(fontsize=7, loc="best", ncol=2)
+    fig.suptitle("step response: " + _design_title(sim), fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -164,7 +265,8 @@ def plot_static_errors(sim: Any) -> Any:
     ax.set_yscale("log")
     ax.set_xticks(idx, ["axis / gyro 1", "axis / gyro 2", "axis / gyro 3"])
     ax.set_ylabel("|static error| (%)")
-    ax.set_title(f"static errors (rtol {sim.rtol:g}, atol {sim.atol:g})")
+    ax.set_title(f"static errors: {describe_orientation(sim.orientation)}\n(t_end {sim.t_end:g} s, rtol {sim.rtol:g}, "
+                 f"atol {sim.atol:g})", fontsize=9)
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize=9)
     fig.tight_layout()
@@ -185,7 +287,7 @@ def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool =
     Parameters
     ----------
     sweep : pandas.DataFrame
-        From :func:`gyroblock.design.sweep`. The realizable band (closed form exists, J = J_lqr)
+        From :func:`gyroblock.sweep`. The realizable band (closed form exists, J = J_lqr)
         is shaded; points without a stable orientation are marked on the axis.
     joint : DesignResult, optional
         The joint optimum (free="theta21+theta3"), drawn as a star.
@@ -194,8 +296,9 @@ def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool =
     fig, ax = _axes(ax, (8, 4.2))
     th = df["theta21_deg"].to_numpy(float)
     J = np.where(df["success"].to_numpy(bool), df["J"].to_numpy(float), np.nan)
-    ax.plot(th, df["J_lqr"].to_numpy(float), "k--", lw=1.2, label=r"LQR bound $J_{lqr}$ = tr $A$")
-    ax.plot(th, J, "-", color="tab:blue", lw=1.8, label=r"NLP optimum $J$ = tr $P$")
+    thg, Jlqr_g, J_g = with_gaps(th, df["J_lqr"].to_numpy(float), J)
+    ax.plot(thg, Jlqr_g, "k--", lw=1.2, label=r"LQR bound $J_{lqr}$ = tr $A$")
+    ax.plot(thg, J_g, "-", color="tab:blue", lw=1.8, label=r"NLP optimum $J$ = tr $P$")
     for k, (a, b) in enumerate(_bands(th, df["realizable"].to_numpy(bool))):
         ax.axvspan(a - 0.5, b + 0.5, color="tab:green", alpha=0.12, label="closed form realizable" if k == 0 else None)
     fail = ~df["success"].to_numpy(bool)
@@ -208,8 +311,11 @@ def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool =
     if logy:
         ax.set_yscale("log")
     ax.set_xlabel(r"$\theta^2_1$ (deg)")
-    ax.set_ylabel(r"$J$ = tr $P$ (tau units)")
-    ax.set_title("Transient cost of the J-optimal gyro 3 against the LQR bound")
+    ax.set_ylabel(r"$J$ = tr $P$ ($\tau = (H/A)\,t$ units)")
+    p = getattr(sweep, "attrs", {}).get("parameters", {})
+    a = p.get("weights", (1.0, 1.0, 1.0))
+    ax.set_title("Transient cost of the J-optimal gyro 3 against the LQR bound\n"
+                 f"(physical convention, a = ({', '.join(f'{float(v):g}' for v in a)}))", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="upper center")
     return fig
@@ -225,7 +331,7 @@ def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
                 label=rf"$\theta^3_{j + 1}$")
     ax.set_xlabel(r"$\theta^2_1$ (deg)")
     ax.set_ylabel("angle (deg)")
-    ax.set_title("J-optimal orientation of gyro 3")
+    ax.set_title("J-optimal orientation of gyro 3 (Euler angles (12), physical convention)", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=9, ncol=3)
     return fig
@@ -234,7 +340,7 @@ def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
 def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
     """J of the free six-angle design against its conditioning bound.
 
-    ``table`` from :func:`gyroblock.design.conditioning_tradeoff`; the achieved smallest singular
+    ``table`` from :func:`gyroblock.direct_design.sweeps.conditioning_tradeoff`; the achieved smallest singular
     values of M and N_in on a second axis.
     """
     df = table[table["constrained"] & table["success"]].sort_values("min_singular_value")
@@ -242,7 +348,7 @@ def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
     s = df["min_singular_value"].to_numpy(float)
     ax.plot(s, df["J"].to_numpy(float), "o-", color="tab:blue", label="J (free gyros 2 and 3)")
     ax.set_xlabel(r"conditioning bound on $\sigma_{min}(M)$, $\sigma_{min}(N_{in})$")
-    ax.set_ylabel(r"$J$ = tr $P$")
+    ax.set_ylabel(r"$J$ = tr $P$ ($\tau$ units)")
     ax.set_yscale("log")
     ax.grid(True, which="both", alpha=0.3)
     ax2 = ax.twinx()
@@ -252,5 +358,6 @@ def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
-    ax.set_title("Lower J costs conditioning (reproduction-notes item 7c)")
+    ax.set_title("Free gyros 2 and 3: a lower J needs a worse-conditioned block\n(physical convention; "
+                 "without a bound the optimum tends to nearly parallel gyros)", fontsize=10)
     return fig

@@ -1,18 +1,47 @@
-"""The schema of the export tables: every column with its description and units.
+"""The schema of the export tables: every column with its description, units and type.
 
 One definition read by the table builders (:mod:`gyroblock.reports.tables`), the writers and
-readers (:mod:`gyroblock.reports.table_io`), the JSON metadata and the README's schema section.
+readers (:mod:`gyroblock.reports.table_io`), the JSON metadata and the README's schema section
+(:func:`schema_markdown` prints its rows).
+
+Symbols, each used for one thing only: OS_j is the overshoot of x_j (the paper's sigma_j),
+sigma_min the smallest singular value of a matrix, theta^i_k the Euler angles (degrees), J the
+transient cost trace(P) in tau = (H/A) t units.
+
+The LaTeX and Markdown versions are excerpts (:class:`Excerpt`) that fit a portrait page: a
+subset of the columns, split into parts that are printed one below the other, each long text
+(a status, a reason) printed once as a numbered note referenced from the rows, and the
+orientation table every 10 deg of theta^2_1 (the full table stays in CSV and JSON).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import pandas as pd
 
+from ..direct_design.sweeps import ILL_CONDITIONED_SIGMA
+
 __all__ = [
-    "BOOL_COLUMNS", "COLUMNS", "COMPLEX_COLUMNS", "DESIGN_COLUMNS", "DISPLAY_COLUMNS", "LATEX_LABELS", "MARKDOWN_LABELS",
-    "ORIENTATION_COLUMNS", "SIM_COLUMNS", "STR_COLUMNS", "TABLE_STEMS", "schema",
+    "BOOL_COLUMNS",
+    "COLUMNS",
+    "COMPLEX_COLUMNS",
+    "DESIGN_COLUMNS",
+    "EXCERPTS",
+    "INT_COLUMNS",
+    "LATEX_LABELS",
+    "MARKDOWN_LABELS",
+    "N3_COLUMNS",
+    "ORIENTATION_COLUMNS",
+    "SIM_COLUMNS",
+    "STR_COLUMNS",
+    "SWEEP_COLUMNS",
+    "TABLE_STEMS",
+    "Excerpt",
+    "column_type",
+    "schema",
+    "schema_markdown",
 ]
 
 #: file stems (without extension) of the two export tables
@@ -36,97 +65,218 @@ COLUMNS: dict[str, str] = {
     "theta3_3_deg": "gyro 3 Euler angle theta^3_3 [deg]",
     **{f"n3_{i}{j}": f"element ({i}, {j}) of N^3 (row {i}: {ax} axis of gyro 3 in the body frame U) [-]"
        for i, ax in zip((1, 2, 3), ("output", "input", "spin")) for j in (1, 2, 3)},
-    "J": "transient cost J = trace(P), F^T P + P F + I + F^T diag(a) F = 0 (tau units) [-]; NaN if F is not Hurwitz",
-    "J_lqr": "LQR lower bound trace(A) of the reduced problem (7) at theta^2_1 [-]; NaN where undefined (rank W < 3, free gyro 2)",
+    "branch": "id of the branch of optima the row lies on (changes only where the chosen branch changes) [-]",
+    "n_equal_optima": "number of distinct orientations of gyro 3 with J equal to the chosen one (within the sweep's "
+                      "tolerance) [-]",
+    "ill_conditioned": f"min(sigma_min_output, sigma_min_input) < {ILL_CONDITIONED_SIGMA:g}: a nearly singular "
+                       "block, stable but amplifying noise and errors by more than 1/threshold",
+    "J": "transient cost J = trace(P), F^T P + P F + I + F^T diag(a) F = 0 [tau units]; NaN if F is not Hurwitz",
+    "J_lqr": "LQR lower bound trace(A) of the reduced problem (7) at theta^2_1 [tau units]; NaN where undefined "
+             "(rank W < 3, free gyro 2)",
     "closed_form_gap": "J / J_lqr - 1 [-]: 0 where the closed form (10)-(12) realizes the LQR optimum",
     "realizable": "an admissible closed-form branch (10)-(12) exists at theta^2_1 (LQR gain exactly realizable)",
-    "eigenvalues": "eigenvalues of the linearized inverse problem F (tau = (H/A) t units) [-]; "
+    "eigenvalues": "eigenvalues of the linearized inverse problem F [1/tau, tau = (H/A) t]; "
                    "CSV: 're+imj;re+imj;re+imj', JSON: [[re, im], ...]; empty/null without a design",
-    "max_real_eig": "largest real part of the eigenvalues of F (tau units) [-]; < 0 means stable",
+    "max_real_eig": "largest real part of the eigenvalues of F [1/tau]; < 0 means stable",
     "sigma_min_output": "smallest singular value of M, the output-axis matrix (rows: output axes of the 3 gyros) [-]",
     "sigma_min_input": "smallest singular value of N_in, the input-axis matrix (rows: input axes) [-]",
     "min_singular_value": "conditioning bound imposed on sigma_min_output and sigma_min_input [-] (0: none)",
-    "overshoot_1_pct": "overshoot sigma_1 of x_1 for the paper's step (0.10472 rad/s on each axis) [%]",
-    "overshoot_2_pct": "overshoot sigma_2 of x_2 [%]",
-    "overshoot_3_pct": "overshoot sigma_3 of x_3 [%]",
-    "overshoot_mean_pct": "mean of sigma_1..3 [%] (the paper's Fig. 2)",
+    "overshoot_1_pct": "overshoot OS_1 = max(0, max_t (x_1 - w_1)/w_1) of x_1 for the paper's step (0.10472 rad/s "
+                       "on each axis, direction (1, 1, 1)), nonlinear simulation [%]",
+    "overshoot_2_pct": "overshoot OS_2 of x_2, as overshoot_1_pct [%]",
+    "overshoot_3_pct": "overshoot OS_3 of x_3, as overshoot_1_pct [%]",
+    "overshoot_mean_pct": "mean of OS_1..3 [%] (the paper's Fig. 2)",
+    "overshoot_worst_pct": "largest mean overshoot over the 26 step directions of gyroblock.step_response (cube faces, "
+                           "edges, corners), linearized inverse problem [%]",
+    "overshoot_rms_pct": "root mean square of the mean overshoot over the 26 step directions, linearized [%]",
+    "overshoot_best_pct": "smallest mean overshoot over the 26 step directions, linearized [%]",
     "settling_time_s": "max_j settling time of x_j into the 5 % band [s]; NaN if not settled by sim_t_end_s",
     "settling_time_2pct_s": "max_j settling time of x_j into the 2 % band [s]",
     "gyro_settling_time_s": "max_i settling time of the classic readings -Q_i/H into 5 % of their steady state [s]",
     "settling_ratio": "gyro_settling_time_s / settling_time_s: how much faster x settles than the gyros [-]",
     "static_error_max_pct": "max_j |x_j(t_end) - w_j| / |w_j| [%] (integration error only)",
     "classic_error_max_pct": "max_i |classic reading error| of the gyros at steady state [%]",
-    "sim_t_end_s": "simulated span [s] (auto: 12 time constants of the slowest eigenvalue, at least 0.1 s)",
+    "sim_t_end_s": "simulated span [s] (auto: 12 time constants of the slowest mode of x, of F or of the block at "
+                   "its steady state, at least 0.1 s and at most the table's cap, 2 s by default: sim_status says "
+                   "when it was capped)",
+    "sim_outcome": "outcome of the simulation: converged, not_settled, too_short, other_equilibrium, "
+                   "unstable_equilibrium, diverged, or 'not simulated'",
     "sim_diverged": "the simulation diverged (unstable inverse problem, failed integration or growing error)",
-    "sim_status": "'ok', or why simulation metrics are missing ('diverged: ...', 'not simulated: ...')",
+    "sim_status": "'ok', or what happened, with the numbers ('other equilibrium: ...', 'diverged: ...', "
+                  "'not simulated: ...')",
     "success": "a verified optimal (or, for 'none', a stable) orientation exists for this row",
     "status": "solver status (IPOPT return status) or why there is no design",
 }
 
-#: columns of :func:`orientation_table`
+#: the sweep's columns that the orientation table takes when the sweep provides them
+SWEEP_COLUMNS = ("branch", "n_equal_optima", "ill_conditioned")
+
+#: columns of :func:`~gyroblock.reports.tables.orientation_table` (those of :data:`SWEEP_COLUMNS`
+#: only when :func:`gyroblock.sweep` provides them)
 ORIENTATION_COLUMNS = [
     "theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg",
     *[f"n3_{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)],
-    "J", "J_lqr", "closed_form_gap", "realizable", "eigenvalues", "max_real_eig", "sigma_min_output",
-    "sigma_min_input", "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct", "overshoot_mean_pct",
-    "settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s", "settling_ratio", "static_error_max_pct",
-    "classic_error_max_pct", "sim_t_end_s", "sim_diverged", "sim_status", "success", "status",
+    "branch", "n_equal_optima", "J", "J_lqr", "closed_form_gap", "realizable", "eigenvalues", "max_real_eig",
+    "sigma_min_output", "sigma_min_input", "ill_conditioned", "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct",
+    "overshoot_mean_pct", "overshoot_worst_pct", "overshoot_rms_pct", "overshoot_best_pct", "settling_time_s",
+    "settling_time_2pct_s", "gyro_settling_time_s", "settling_ratio", "static_error_max_pct", "classic_error_max_pct",
+    "sim_t_end_s", "sim_outcome", "sim_diverged", "sim_status", "success", "status",
 ]
 
-#: columns of :func:`designs_table`
+#: columns of :func:`~gyroblock.reports.tables.designs_table`
 DESIGN_COLUMNS = [
     "name", "description", "convention", "free", "a1", "a2", "a3", "theta1_1_deg", "theta21_deg", "theta2_2_deg",
-    "theta2_3_deg", *[c for c in ORIENTATION_COLUMNS if c != "theta21_deg" and c not in ("success", "status")],
+    "theta2_3_deg",
+    *[c for c in ORIENTATION_COLUMNS if c != "theta21_deg" and c not in ("success", "status") and c not in SWEEP_COLUMNS],
     "min_singular_value", "success", "status",
 ]
 
 #: columns of the simulation part of a row
 SIM_COLUMNS = [
-    "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct", "overshoot_mean_pct", "settling_time_s",
-    "settling_time_2pct_s", "gyro_settling_time_s", "settling_ratio", "static_error_max_pct", "classic_error_max_pct",
-    "sim_t_end_s", "sim_diverged", "sim_status",
+    "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct", "overshoot_mean_pct", "overshoot_worst_pct",
+    "overshoot_rms_pct", "overshoot_best_pct", "settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s",
+    "settling_ratio", "static_error_max_pct", "classic_error_max_pct", "sim_t_end_s", "sim_outcome", "sim_diverged",
+    "sim_status",
 ]
 
 #: columns holding a sequence of complex numbers
 COMPLEX_COLUMNS = frozenset({"eigenvalues"})
 
-#: columns of booleans and of text (the CSV reader restores their types from these)
-BOOL_COLUMNS = frozenset({"realizable", "sim_diverged", "success", "stable", "controllable"})
-STR_COLUMNS = frozenset({"name", "description", "convention", "free", "sim_status", "status"})
+#: columns of booleans, integers and text (the CSV reader restores their types from these)
+BOOL_COLUMNS = frozenset({"realizable", "sim_diverged", "success", "stable", "controllable", "ill_conditioned"})
+INT_COLUMNS = frozenset({"branch", "n_equal_optima"})
+STR_COLUMNS = frozenset({"name", "description", "convention", "free", "sim_outcome", "sim_status", "status"})
 
-#: columns shown in the LaTeX and Markdown versions (CSV and JSON carry every column)
-DISPLAY_COLUMNS = {
-    "orientation": ["theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "J", "J_lqr", "closed_form_gap",
-                    "max_real_eig", "sigma_min_output", "overshoot_mean_pct", "settling_time_s", "settling_ratio",
-                    "success"],
-    "designs": ["name", "convention", "free", "theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "J",
-                "J_lqr", "closed_form_gap", "max_real_eig", "sigma_min_output", "sigma_min_input",
-                "overshoot_mean_pct", "settling_ratio", "success", "status"],
+
+def column_type(name: str) -> str | None:
+    """The type of a documented column: "complex_list", "bool", "int", "str" or "float"; None if undocumented."""
+    if name in COMPLEX_COLUMNS:
+        return "complex_list"
+    if name in BOOL_COLUMNS:
+        return "bool"
+    if name in INT_COLUMNS:
+        return "int"
+    if name in STR_COLUMNS:
+        return "str"
+    return "float" if name in COLUMNS else None
+
+
+@dataclass(frozen=True)
+class Excerpt:
+    """What the LaTeX and Markdown versions of a table show.
+
+    Attributes
+    ----------
+    parts : tuple of (str, tuple of str)
+        (title, columns) of each part, printed one below the other (a wide table split so that
+        each part fits a portrait page). The pseudo-column ``row`` is the row's number (1, 2, ...)
+        by which the parts refer to each other.
+    note_column : str or tuple of str, optional
+        Long text columns (status, reason): each row's texts (joined with "; ", "ok" left out)
+        are printed once per distinct text, as a numbered note under the table, and the rows
+        show its number in a column ``note``.
+    every_deg : float, optional
+        Keep only the rows whose ``theta21_deg`` is a multiple of this (the orientation table's
+        excerpt: every 10 deg); all rows when None.
+    text_width_cm : dict
+        Width of the paragraph (``p{}``) column of each text column in LaTeX, cm.
+    """
+
+    parts: tuple[tuple[str, tuple[str, ...]], ...]
+    note_column: str | tuple[str, ...] | None = None
+    every_deg: float | None = None
+    text_width_cm: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def columns(self) -> list[str]:
+        """Every column shown, in order of first appearance."""
+        return list(dict.fromkeys(c for _, cols in self.parts for c in cols))
+
+
+#: the excerpts of the two export tables
+N3_COLUMNS = tuple(f"n3_{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
+EXCERPTS = {
+    "orientation": Excerpt(
+        parts=(
+            ("direction cosines N3 of gyro 3 (rows: output, input, spin axis in the body frame)",
+             ("theta21_deg", *N3_COLUMNS)),
+            ("Euler angles of gyro 3, cost and conditioning",
+             ("theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "J", "closed_form_gap",
+              "max_real_eig", "sigma_min_output", "sigma_min_input")),
+            ("step response (overshoot of the paper's step; worst and RMS over 26 step directions, linearized)",
+             ("theta21_deg", "branch", "overshoot_mean_pct", "overshoot_worst_pct", "overshoot_rms_pct",
+              "settling_time_s", "settling_ratio")),
+        ),
+        note_column=("status", "sim_status"),
+        every_deg=10.0,
+    ),
+    "designs": Excerpt(
+        parts=(
+            ("Euler angles", ("row", "name", "convention", "theta21_deg", "theta3_1_deg", "theta3_2_deg",
+                              "theta3_3_deg")),
+            ("direction cosines N3 of gyro 3 (rows: output, input, spin axis in the body frame)", ("row", *N3_COLUMNS)),
+            ("cost and conditioning", ("name", "J", "J_lqr", "closed_form_gap", "max_real_eig", "sigma_min_output",
+                                       "sigma_min_input")),
+            ("step response", ("name", "overshoot_mean_pct", "overshoot_worst_pct", "overshoot_rms_pct",
+                               "settling_time_s", "settling_ratio")),
+        ),
+        note_column=("status", "sim_status"),
+        text_width_cm=(("name", 3.0), ("convention", 2.0)),
+    ),
 }
 
-#: column headers of the LaTeX and Markdown versions
+
+def _two_lines(top: str, unit: str) -> str:
+    return rf"\shortstack{{{top}\\{unit}}}"
+
+
+#: column headers of the LaTeX versions (units on a second line)
 LATEX_LABELS = {
-    "theta21_deg": r"$\theta^2_1$ (deg)", "theta2_2_deg": r"$\theta^2_2$ (deg)", "theta2_3_deg": r"$\theta^2_3$ (deg)",
-    "theta3_1_deg": r"$\theta^3_1$ (deg)", "theta3_2_deg": r"$\theta^3_2$ (deg)", "theta3_3_deg": r"$\theta^3_3$ (deg)",
-    "J": r"$J$", "J_lqr": r"$J_{\mathrm{lqr}}$", "closed_form_gap": r"$J/J_{\mathrm{lqr}} - 1$",
-    "max_real_eig": r"$\max \operatorname{Re}\lambda$", "sigma_min_output": r"$\sigma_{\min}(M)$",
-    "sigma_min_input": r"$\sigma_{\min}(N_{\mathrm{in}})$", "overshoot_mean_pct": r"$\bar\sigma$ (\%)",
-    "settling_time_s": r"$t_{5\%}$ (ms)", "settling_ratio": r"gyro/$x$", "success": "ok",
+    "name": "design", "convention": "convention",
+    "theta21_deg": _two_lines(r"$\theta^2_1$", "(deg)"), "theta2_2_deg": _two_lines(r"$\theta^2_2$", "(deg)"),
+    "theta2_3_deg": _two_lines(r"$\theta^2_3$", "(deg)"),
+    **{f"theta3_{k}_deg": _two_lines(rf"$\theta^3_{k}$", "(deg)") for k in (1, 2, 3)},
+    **{f"n3_{i}{j}": rf"$n^3_{{{i}{j}}}$" for i in (1, 2, 3) for j in (1, 2, 3)},
+    "branch": "branch", "n_equal_optima": _two_lines("equal", "optima"),
+    "J": _two_lines("$J$", r"($\tau$)"), "J_lqr": _two_lines(r"$J_{\mathrm{lqr}}$", r"($\tau$)"),
+    "closed_form_gap": r"$J/J_{\mathrm{lqr}} - 1$",
+    "max_real_eig": _two_lines(r"$\max \operatorname{Re}\lambda$", r"($1/\tau$)"),
+    "sigma_min_output": r"$\sigma_{\min}(M)$", "sigma_min_input": r"$\sigma_{\min}(N_{\mathrm{in}})$",
+    "overshoot_mean_pct": _two_lines(r"$\overline{\mathrm{OS}}$", r"(\%)"),
+    "overshoot_worst_pct": _two_lines(r"$\mathrm{OS}_{\mathrm{worst}}$", r"(\%)"),
+    "overshoot_rms_pct": _two_lines(r"$\mathrm{OS}_{\mathrm{rms}}$", r"(\%)"),
+    "settling_time_s": _two_lines(r"$t_{5\%}$", "(ms)"), "settling_ratio": _two_lines("gyro / $x$", "(-)"),
+    "success": "ok", "note": "note", "row": "\\#", "paper_printed": "paper-printed", "verdict": "status",
 }
 
+#: column headers of the Markdown versions
 MARKDOWN_LABELS = {
+    "name": "design", "convention": "convention",
     "theta21_deg": "θ²₁ (deg)", "theta3_1_deg": "θ³₁ (deg)", "theta3_2_deg": "θ³₂ (deg)", "theta3_3_deg": "θ³₃ (deg)",
-    "closed_form_gap": "J/J_lqr − 1", "max_real_eig": "max Re λ", "sigma_min_output": "σ_min(M)",
-    "sigma_min_input": "σ_min(N_in)", "overshoot_mean_pct": "mean σ (%)", "settling_time_s": "t_5% (ms)",
-    "settling_ratio": "gyro / x", "success": "ok",
+    **{f"n3_{i}{j}": f"n³_{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)},
+    "branch": "branch", "n_equal_optima": "equal optima",
+    "J": "J (τ)", "J_lqr": "J_lqr (τ)", "closed_form_gap": "J/J_lqr − 1", "max_real_eig": "max Re λ (1/τ)",
+    "sigma_min_output": "σ_min(M)", "sigma_min_input": "σ_min(N_in)", "overshoot_mean_pct": "mean OS (%)",
+    "overshoot_worst_pct": "worst OS (%)", "overshoot_rms_pct": "RMS OS (%)", "settling_time_s": "t_5% (ms)",
+    "settling_ratio": "gyro / x", "success": "ok", "note": "note", "row": "#", "paper_printed": "paper-printed",
+    "verdict": "status",
 }
 
 
 def schema(columns: Sequence[str] | None = None) -> pd.DataFrame:
-    """The documented columns (:data:`COLUMNS`) as a DataFrame: column, description, tables."""
+    """The documented columns (:data:`COLUMNS`) as a DataFrame: column, type, description, tables."""
     names = list(COLUMNS) if columns is None else list(columns)
     rows = []
     for c in names:
         where = [t for t, cols in (("orientation", ORIENTATION_COLUMNS), ("designs", DESIGN_COLUMNS)) if c in cols]
-        rows.append({"column": c, "description": COLUMNS[c], "tables": ", ".join(where)})
+        rows.append({"column": c, "type": column_type(c), "description": COLUMNS[c], "tables": ", ".join(where)})
     return pd.DataFrame(rows)
+
+
+def schema_markdown() -> str:
+    """The rows of the README's column table: ``| `name` | O/D | description |`` (O = orientation, D = designs)."""
+    lines = []
+    for c, desc in COLUMNS.items():
+        where = "/".join(t for t, cols in (("O", ORIENTATION_COLUMNS), ("D", DESIGN_COLUMNS)) if c in cols)
+        lines.append(f"| `{c}` | {where} | {desc.replace('|', '/')} |")
+    return "\n".join(lines) + "\n"

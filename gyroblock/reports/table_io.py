@@ -1,19 +1,43 @@
 """Writing and reading the export tables: CSV, JSON (with metadata), LaTeX and Markdown.
 
-Every file is written atomically (:func:`atomic_write`): a temporary file in the target folder,
-then :func:`os.replace`, so an error or an interrupt never leaves a half-written file.
-:func:`read_json_table` and :func:`read_csv_table` read them back with the same numbers (complex
-eigenvalues included; NaN where NaN was).
+Writers
+-------
+* CSV: :meth:`pandas.DataFrame.to_csv` (every column, floats in round-trip precision, NaN as
+  empty cells, complex lists as ``re+imj;...`` text).
+* JSON: ``{"metadata": {...}, "rows": [...]}`` with :mod:`json` (pandas' ``to_json`` cannot
+  write the metadata block, strict JSON without NaN, nor complex numbers as [re, im] pairs).
+* LaTeX: :meth:`pandas.io.formats.style.Styler.to_latex` (booktabs rules; ``longtable`` above
+  40 rows; ``p{}`` columns for text). Around it, hand-written: the font-size group of a
+  longtable and the numbered notes under a table (Styler writes neither).
+* Markdown: hand-written pipe tables (:meth:`pandas.DataFrame.to_markdown` needs the optional
+  ``tabulate`` package, which gyroblock does not depend on).
+
+LaTeX and Markdown carry an excerpt that fits a page (:class:`~gyroblock.reports.schema.Excerpt`);
+CSV and JSON carry every column and row. Every file is written atomically
+(:func:`atomic_write`): a temporary ``.<name>.<random>.tmp`` file in the target folder, then
+:func:`os.replace`, so an error or an interrupt never leaves a half-written file; temporaries of
+the same target left by a killed process are removed by the next write.
+
+Readers
+-------
+:func:`read_json_table` and :func:`read_csv_table` give the same numbers back (complex
+eigenvalues included; NaN where NaN was) and check the file against the table's own metadata:
+the JSON against its metadata block (columns, their types, row count); the CSV against its
+header, the field count of every record, the schema's column types, and, when a JSON table of
+the same stem lies beside it listing the same columns, its row count. A damaged or edited file
+raises :class:`TableFormatError` naming the file and the offending row and column.
 """
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 import math
 import os
 import platform
 import tempfile
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
@@ -26,24 +50,68 @@ import scipy
 
 from ..errors import InvalidParameterError
 from ..version import __version__
-from .schema import BOOL_COLUMNS, COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, STR_COLUMNS
+from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Excerpt, column_type
 
 __all__ = [
-    "FORMATS", "JSON_SCHEMA_VERSION", "atomic_write", "atomic_write_text", "check_formats", "check_writable",
+    "FORMATS", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS", "NOTES_IN_FLOAT_CHARS",
+    "STALE_TEMPORARY_S",
+    "TableFormatError", "atomic_write", "atomic_write_text", "check_formats", "check_writable", "excerpt_frames",
     "format_cell", "format_complex_list", "iso_date", "parse_complex_list", "read_csv_table", "read_json_table",
-    "read_table", "table_metadata", "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions",
-    "write_table",
+    "read_table", "remove_stale_temporaries", "table_metadata", "to_csv_text", "to_json_text", "to_latex_text",
+    "to_markdown_text", "versions", "write_table",
 ]
 
 #: the file formats written by :func:`write_table`
 FORMATS = ("csv", "json", "tex", "md")
 
-#: version of the JSON layout written by :func:`to_json_text`
-JSON_SCHEMA_VERSION = 1
+#: version of the JSON layout written by :func:`to_json_text` (2: ``n_rows`` in the metadata)
+JSON_SCHEMA_VERSION = 2
+
+#: the column types of the JSON metadata
+KINDS = ("bool", "int", "float", "str", "complex_list")
+
+#: LaTeX packages the .tex files need
+LATEX_PACKAGES = ("booktabs", "longtable", "amsmath")
+
+#: a LaTeX excerpt longer than this many rows is a longtable (breaks across pages)
+LONGTABLE_ROWS = 40
+
+#: a temporary of the same target older than this (s) is left over by a killed write: removed
+STALE_TEMPORARY_S = 60.0
 
 
-def format_cell(col: str, v: Any) -> str:
-    """Human formatting of one cell for LaTeX / Markdown (NaN -> '')."""
+class TableFormatError(InvalidParameterError):
+    """A table file is damaged or is not what its metadata says (truncated, edited, wrong types).
+
+    Attributes
+    ----------
+    path : str
+        The file.
+    row : int or None
+        0-based data row (not counting the header), when one row is at fault.
+    column : str or None
+        The column at fault.
+    """
+
+    def __init__(self, path: Any, message: str, row: int | None = None, column: str | None = None) -> None:
+        self.path = str(path)
+        self.row = row
+        self.column = column
+        where = "".join([f", row {row}" if row is not None else "", f", column {column!r}" if column else ""])
+        super().__init__(f"{self.path}{where}: {message}")
+
+
+# --------------------------------------------------------------------------------------------
+# cell formatting
+
+
+def format_cell(col: str, v: Any, integer: bool = False) -> str:
+    """Human formatting of one cell for LaTeX / Markdown (NaN -> '').
+
+    Angles with 3 decimals (as integers when ``integer``: a grid of whole degrees), N^3 entries
+    with 4 (the paper's precision), J with 5 significant digits, settling times in ms,
+    percentages with 3 significant digits, singular values and eigenvalues with 4.
+    """
     if v is None:
         return ""
     if isinstance(v, (bool, np.bool_)):
@@ -52,16 +120,20 @@ def format_cell(col: str, v: Any) -> str:
         x = float(v)
         if not math.isfinite(x):
             return ""
+        if integer or col in ("branch", "n_equal_optima"):
+            return f"{round(x)}"
         if col.endswith("_deg"):
             return f"{x:.3f}"
+        if col.startswith("n3_"):
+            return f"{x:.4f}"
         if col == "closed_form_gap":
             return "0" if abs(x) < 1e-9 else f"{x:.2e}"
         if col in ("settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s"):
             return f"{x * 1e3:.2f}"
         if col.endswith("_pct"):
-            return f"{x:.1f}" if abs(x) >= 0.1 else f"{x:.2g}"
+            return f"{x:.3g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.1e}"
         if col in ("J", "J_lqr"):
-            return f"{x:.4f}" if abs(x) < 1e4 else f"{x:.4e}"
+            return f"{x:.5g}" if abs(x) < 1e5 else f"{x:.4e}"
         if col == "settling_ratio":
             return f"{x:.2f}"
         if col in ("sigma_min_output", "sigma_min_input", "max_real_eig"):
@@ -101,12 +173,33 @@ def parse_complex_list(text: Any) -> tuple[complex, ...] | None:
 # atomic writes
 
 
+def remove_stale_temporaries(target: str | Path, older_than_s: float = STALE_TEMPORARY_S) -> list[Path]:
+    """Remove the temporaries ``.<name>.*.tmp`` of ``target`` left by a killed write.
+
+    Only those not modified for ``older_than_s`` seconds: a write in progress in another process
+    keeps its temporary fresh. Returns the removed paths.
+    """
+    t = Path(target)
+    now = time.time()
+    removed = []
+    for p in t.parent.glob(f".{t.name}.*.tmp"):
+        try:
+            if now - p.stat().st_mtime > older_than_s:
+                p.unlink()
+                removed.append(p)
+        except FileNotFoundError:  # removed meanwhile by another writer
+            pass
+    return removed
+
+
 def atomic_write(path: str | Path, write: Callable[[io.TextIOBase], Any], encoding: str = "utf-8") -> Path:
     """Write a text file atomically: ``write(fh)`` into a temporary file beside it, then rename.
 
     The temporary file (``.<name>.<random>.tmp`` in the same folder, so the rename stays on one
     file system) is removed if ``write`` raises or the process is interrupted
     (``KeyboardInterrupt``): ``path`` then either keeps its previous content or does not exist.
+    Temporaries of the same target older than :data:`STALE_TEMPORARY_S` (left by a process that
+    was killed while writing) are removed first.
 
     Parameters
     ----------
@@ -121,6 +214,7 @@ def atomic_write(path: str | Path, write: Callable[[io.TextIOBase], Any], encodi
         ``path``.
     """
     target = Path(path)
+    remove_stale_temporaries(target)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
         with os.fdopen(fd, "w", encoding=encoding, newline="") as fh:
@@ -190,13 +284,11 @@ def _json_scalar(v: Any) -> Any:
         return [_json_scalar(x) for x in v]
     if isinstance(v, Mapping):
         return {str(k): _json_scalar(x) for k, x in v.items()}
-    if isinstance(v, float) and math.isnan(v):
-        return None
     return v
 
 
 def _kind(df: pd.DataFrame, col: str) -> str:
-    """Type of a column for the JSON metadata: complex_list, bool, int, float or str."""
+    """Type of a column for the JSON metadata: one of :data:`KINDS`."""
     if col in COMPLEX_COLUMNS:
         return "complex_list"
     s = df[col]
@@ -230,6 +322,10 @@ def iso_date(date: Any = None) -> str:
     return str(date)
 
 
+def _columns_meta(df: pd.DataFrame) -> dict[str, dict[str, str]]:
+    return {c: {"description": COLUMNS.get(c, ""), "type": _kind(df, c)} for c in df.columns}
+
+
 def table_metadata(
     df: pd.DataFrame,
     table: str = "",
@@ -253,6 +349,12 @@ def table_metadata(
     weights : sequence of 3 float
     date : datetime or str, optional
         Date of the computation (default: now, ISO 8601 UTC); injectable for reproducible files.
+
+    Returns
+    -------
+    dict
+        ``table, schema_version, versions, date, convention, weights, parameters, n_rows,
+        columns`` (name -> description and type).
     """
     params = dict(df.attrs.get("parameters", {})) if parameters is None else dict(parameters)
     return {
@@ -263,17 +365,20 @@ def table_metadata(
         "convention": convention,
         "weights": [float(a) for a in weights],
         "parameters": _json_scalar(params),
-        "columns": {c: {"description": COLUMNS.get(c, ""), "type": _kind(df, c)} for c in df.columns},
+        "n_rows": len(df),
+        "columns": _columns_meta(df),
     }
 
 
 def to_json_text(df: pd.DataFrame, metadata: Mapping[str, Any] | None = None) -> str:
     """The table as JSON: ``{"metadata": {...}, "rows": [{column: value}, ...]}``.
 
-    NaN and inf become null, complex numbers [re, im] pairs, a complex list a list of pairs.
+    NaN and inf become null, complex numbers [re, im] pairs, a complex list a list of pairs; the
+    metadata's ``columns`` and ``n_rows`` always describe ``df``.
     """
     meta = dict(metadata) if metadata is not None else table_metadata(df)
-    meta.setdefault("columns", {c: {"description": COLUMNS.get(c, ""), "type": _kind(df, c)} for c in df.columns})
+    meta["columns"] = _columns_meta(df)
+    meta["n_rows"] = len(df)
     rows = [{c: _json_scalar(v) for c, v in zip(df.columns, rec)} for rec in df.itertuples(index=False, name=None)]
     return json.dumps({"metadata": _json_scalar(meta), "rows": rows}, indent=1, allow_nan=False) + "\n"
 
@@ -287,10 +392,72 @@ def to_csv_text(df: pd.DataFrame) -> str:
     return out.to_csv(index=False, lineterminator="\n")
 
 
-def _numeric(df: pd.DataFrame, col: str) -> bool:
+# --------------------------------------------------------------------------------------------
+# excerpts: LaTeX and Markdown
+
+
+def _numeric(s: pd.Series) -> bool:
     """Right-aligned in LaTeX / Markdown: numeric, not boolean."""
-    s = df[col]
     return bool(pd.api.types.is_numeric_dtype(s) and not pd.api.types.is_bool_dtype(s))
+
+
+def _integral(s: pd.Series) -> bool:
+    """An angle column whose values are all whole numbers (a grid of whole degrees)."""
+    if not _numeric(s) or not s.name or not str(s.name).endswith("_deg"):
+        return False
+    v = s.to_numpy(float)
+    v = v[np.isfinite(v)]
+    return bool(v.size) and bool(np.all(v == np.round(v)))
+
+
+def excerpt_frames(df: pd.DataFrame, excerpt: Excerpt) -> tuple[list[tuple[str, pd.DataFrame]], list[str]]:
+    """The parts of an excerpt as DataFrames of formatted cells, and the numbered notes.
+
+    Rows: every ``excerpt.every_deg`` of theta^2_1 (when set and at least one row matches).
+    Columns of a part that ``df`` lacks are left out. The note column's distinct texts become
+    notes 1, 2, ... (in order of first appearance) and the last part gets a column ``note`` with
+    each row's number.
+
+    Returns
+    -------
+    (list of (str, DataFrame), list of str)
+        (title, cells) per part; the notes.
+    """
+    rows = df
+    if excerpt.every_deg and "theta21_deg" in df.columns:
+        th = df["theta21_deg"].to_numpy(float)
+        keep = np.isclose(np.mod(th + 0.5 * excerpt.every_deg, excerpt.every_deg), 0.5 * excerpt.every_deg,
+                          rtol=0, atol=1e-9)
+        if keep.any():
+            rows = df[keep]
+    notes: list[str] = []
+    numbers: list[str] = []
+    nc = excerpt.note_column
+    note_cols = [c for c in ((nc,) if isinstance(nc, str) else (nc or ())) if c in rows.columns]
+    if note_cols:
+        for rec in rows[note_cols].itertuples(index=False, name=None):
+            texts = [str(v) for v in rec if not _is_nan(v) and str(v) not in ("", "ok")]
+            text = "; ".join(dict.fromkeys(texts))
+            if text and text not in notes:
+                notes.append(text)
+            numbers.append(str(notes.index(text) + 1) if text else "")
+    parts = []
+    for k, (title, cols) in enumerate(excerpt.parts):
+        cells = {}
+        for c in cols:
+            if c == "row":
+                cells[c] = [str(i + 1) for i in range(len(rows))]
+                continue
+            if c not in rows.columns:
+                continue
+            integer = _integral(rows[c])
+            cells[c] = [format_cell(c, v, integer) for v in rows[c]]
+        frame = pd.DataFrame(cells, index=range(len(rows)))
+        if k == len(excerpt.parts) - 1 and numbers:
+            frame["note"] = numbers
+        frame.attrs["numeric"] = {c: c in ("note", "row") or _numeric(rows[c]) for c in frame.columns}
+        parts.append((title, frame))
+    return parts, notes
 
 
 def _latex_escape(text: str) -> str:
@@ -299,55 +466,111 @@ def _latex_escape(text: str) -> str:
     return "".join(repl.get(ch, ch) for ch in text)
 
 
-def to_latex_text(df: pd.DataFrame, columns: Sequence[str] | None = None, caption: str | None = None,
+def _excerpt_of(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None) -> Excerpt:
+    if isinstance(columns, Excerpt):
+        return columns
+    cols = tuple(c for c in (columns or list(df.columns)) if c in df.columns)
+    return Excerpt(parts=(("", cols),))
+
+
+def _caption(caption: str | None, title: str, k: int, n: int) -> str:
+    parts = [p for p in (caption, title if n > 1 else "") if p]
+    text = " - ".join(parts)
+    if n > 1:
+        text += f" ({k + 1}/{n})"
+    return text
+
+
+def to_latex_text(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None = None, caption: str | None = None,
                   longtable: bool | None = None) -> str:
-    """The table as LaTeX with booktabs rules (``\\toprule``, ``\\midrule``, ``\\bottomrule``).
+    """The table (or its excerpt) as LaTeX: booktabs rules, one table per part, numbered notes.
 
-    Needs ``\\usepackage{booktabs}`` (and ``longtable`` for long tables: by default used above
-    40 rows). Angles with 3 decimals, J with 5 significant digits, settling times in ms; text
-    escaped (underscores, percent signs...); NaN cells empty.
+    Needs ``\\usepackage{booktabs, longtable, amsmath}`` (:data:`LATEX_PACKAGES`). Written by
+    :meth:`pandas.io.formats.style.Styler.to_latex` (``p{}`` columns for text, cells escaped);
+    a part longer than :data:`LONGTABLE_ROWS` rows is a ``longtable`` (``longtable=True/False``
+    forces it). Numbers formatted by :func:`format_cell`; NaN cells empty.
+
+    Parameters
+    ----------
+    df : DataFrame
+    columns : sequence of str or Excerpt, optional
+        Columns (one part) or an :class:`~gyroblock.reports.schema.Excerpt`; default all columns.
+    caption : str, optional
+    longtable : bool, optional
     """
-    cols = [c for c in (columns or list(df.columns)) if c in df.columns]
-    long = len(df) > 40 if longtable is None else bool(longtable)
-    align = "".join("r" if _numeric(df, c) else "l" for c in cols)
-    head = " & ".join(LATEX_LABELS.get(c, _latex_escape(c)) for c in cols) + r" \\"
-    lines = []
-    if long:
-        lines += [rf"\begin{{longtable}}{{{align}}}"]
-        if caption:
-            lines += [rf"\caption{{{_latex_escape(caption)}}}\\"]
-        lines += [r"\toprule", head, r"\midrule", r"\endfirsthead", r"\toprule", head, r"\midrule", r"\endhead",
-                  r"\bottomrule", r"\endfoot"]
-    else:
-        lines += [r"\begin{table}[htbp]", r"\centering"]
-        if caption:
-            lines += [rf"\caption{{{_latex_escape(caption)}}}"]
-        lines += [rf"\begin{{tabular}}{{{align}}}", r"\toprule", head, r"\midrule"]
-    for rec in df[cols].itertuples(index=False, name=None):
-        lines.append(" & ".join(_latex_escape(format_cell(c, v)) for c, v in zip(cols, rec)) + r" \\")
-    if long:
-        lines += [r"\end{longtable}"]
-    else:
-        lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
-    return "\n".join(lines) + "\n"
+    ex = _excerpt_of(df, columns)
+    parts, notes = excerpt_frames(df, ex)
+    widths = dict(ex.text_width_cm)
+    out = [f"% gyroblock table: needs \\usepackage{{{','.join(LATEX_PACKAGES)}}}"]
+    for k, (title, frame) in enumerate(parts):
+        numeric = frame.attrs["numeric"]
+        long = len(frame) > LONGTABLE_ROWS if longtable is None else bool(longtable)
+        fmt = "".join("r" if numeric[c] else f"p{{{widths.get(c, 5.0):g}cm}}" for c in frame.columns)
+        shown = frame.rename(columns={c: LATEX_LABELS.get(c, _latex_escape(c)) for c in frame.columns})
+        sty = shown.style.hide(axis="index").format(escape="latex")
+        cap = _latex_escape(_caption(caption, title, k, len(parts))) or None
+        last = k == len(parts) - 1
+        note_tex = _latex_notes(notes) if last and notes else ""
+        if long:
+            tex = sty.to_latex(column_format=fmt, hrules=True, environment="longtable", caption=cap)
+            # Styler puts table styles inside the longtable (the first row); the font size must
+            # be set around it: written here by hand, and the notes after it (they may break
+            # across pages)
+            out.append("{\\footnotesize\\setlength{\\tabcolsep}{3pt}\n" + tex.rstrip("\n") + "\n}\n" + note_tex)
+        else:
+            sty.set_table_styles([{"selector": "footnotesize", "props": ":;"},
+                                  {"selector": "setlength", "props": ":{\\tabcolsep}{3pt};"}], overwrite=False)
+            tex = sty.to_latex(column_format=fmt, hrules=True, caption=cap, position="!htbp",
+                               position_float="centering")
+            # pandas writes no table notes: short ones inside the float, long ones after it
+            if note_tex and sum(map(len, notes)) <= NOTES_IN_FLOAT_CHARS:
+                tex = tex.replace("\\end{table}", "\\par\\smallskip\n" + note_tex + "\\end{table}")
+            elif note_tex:
+                tex = tex.rstrip("\n") + "\n" + note_tex
+            out.append(tex.rstrip("\n"))
+    return "\n\n".join(out) + "\n"
 
 
-def to_markdown_text(df: pd.DataFrame, columns: Sequence[str] | None = None, caption: str | None = None) -> str:
-    """The table as a Markdown pipe table (formatted like :func:`to_latex_text`; '|' escaped)."""
-    cols = [c for c in (columns or list(df.columns)) if c in df.columns]
+#: notes longer than this (characters) are printed after the table, where they can break across pages
+NOTES_IN_FLOAT_CHARS = 1200
+
+
+def _latex_notes(notes: list[str]) -> str:
+    """The numbered notes as an enumerate list (numbers 1, 2, ... as referenced from the rows)."""
+    items = "\n".join(f"\\item {_latex_escape(n)}" for n in notes)
+    return ("{\\footnotesize\\noindent Notes:\n"
+            f"\\begin{{enumerate}}\\setlength{{\\itemsep}}{{0pt}}\n{items}\n\\end{{enumerate}}}}\n")
+
+
+def to_markdown_text(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None = None, caption: str | None = None) -> str:
+    """The table (or its excerpt) as Markdown pipe tables, one per part, and the numbered notes.
+
+    Hand-written: :meth:`pandas.DataFrame.to_markdown` needs the optional ``tabulate`` package.
+    Cells formatted like :func:`to_latex_text`; '|' escaped.
+    """
+    ex = _excerpt_of(df, columns)
+    parts, notes = excerpt_frames(df, ex)
 
     def cell(s: str) -> str:
         return s.replace("|", r"\|").replace("\n", " ")
 
-    lines = [f"{caption}", ""] if caption else []
-    lines.append("| " + " | ".join(cell(MARKDOWN_LABELS.get(c, c)) for c in cols) + " |")
-    lines.append("|" + "|".join("---:" if _numeric(df, c) else "---" for c in cols) + "|")
-    for rec in df[cols].itertuples(index=False, name=None):
-        lines.append("| " + " | ".join(cell(format_cell(c, v)) for c, v in zip(cols, rec)) + " |")
-    return "\n".join(lines) + "\n"
+    lines: list[str] = []
+    for k, (title, frame) in enumerate(parts):
+        head = _caption(caption, title, k, len(parts))
+        if head:
+            lines += [head, ""]
+        numeric = frame.attrs["numeric"]
+        lines.append("| " + " | ".join(cell(MARKDOWN_LABELS.get(c, c)) for c in frame.columns) + " |")
+        lines.append("|" + "|".join("---:" if numeric[c] else "---" for c in frame.columns) + "|")
+        for rec in frame.itertuples(index=False, name=None):
+            lines.append("| " + " | ".join(cell(v) for v in rec) + " |")
+        lines.append("")
+    if notes:
+        lines += ["Notes:", ""] + [f"{k + 1}. {cell(n)}" for k, n in enumerate(notes)] + [""]
+    return "\n".join(lines).rstrip("\n") + "\n"
 
 
-def _render(df: pd.DataFrame, fmt: str, metadata: Mapping[str, Any], display: Sequence[str] | None,
+def _render(df: pd.DataFrame, fmt: str, metadata: Mapping[str, Any], display: Sequence[str] | Excerpt | None,
             caption: str | None) -> str:
     if fmt == "csv":
         return to_csv_text(df)
@@ -374,7 +597,7 @@ def write_table(
     formats: Iterable[str] = FORMATS,
     *,
     metadata: Mapping[str, Any] | None = None,
-    display_columns: Sequence[str] | None = None,
+    display_columns: Sequence[str] | Excerpt | None = None,
     caption: str | None = None,
     date: Any = None,
 ) -> dict[str, Path]:
@@ -393,8 +616,8 @@ def write_table(
     formats : iterable of {"csv", "json", "tex", "md"}
     metadata : mapping, optional
         JSON metadata block (default :func:`table_metadata` of ``df`` with ``date``).
-    display_columns : sequence of str, optional
-        Columns of the LaTeX and Markdown versions (default: all).
+    display_columns : sequence of str or Excerpt, optional
+        What the LaTeX and Markdown versions show (default: every column, every row).
     caption : str, optional
         Caption of the LaTeX table and heading line of the Markdown one.
 
@@ -417,75 +640,230 @@ def write_table(
 # reading back
 
 
-def _restore_types(df: pd.DataFrame, kinds: Mapping[str, str]) -> pd.DataFrame:
-    for c in df.columns:
-        k = kinds.get(c)
-        if k is None:
-            k = "complex_list" if c in COMPLEX_COLUMNS else None
-        if k == "complex_list":
-            df[c] = pd.Series([_to_complex_tuple(v) for v in df[c]], index=df.index, dtype=object)
-        elif k == "float":
-            df[c] = pd.Series([math.nan if v is None else float(v) for v in df[c]], index=df.index, dtype=float)
-        elif k == "int":
-            df[c] = df[c].astype("int64")
-        elif k == "bool":
-            df[c] = df[c].map(lambda v: v if isinstance(v, (bool, np.bool_)) else str(v) == "True").astype(bool)
-        elif k == "str":
-            df[c] = df[c].map(lambda v: "" if v is None or (isinstance(v, float) and math.isnan(v)) else str(v))
-            df[c] = df[c].astype(object)
-    return df
+def _read_text(path: Path) -> str:
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise TableFormatError(path, f"cannot be read: {exc.strerror or exc}") from exc
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise TableFormatError(path, f"is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r}); "
+                                     "gyroblock writes UTF-8") from exc
 
 
-def _to_complex_tuple(v: Any) -> tuple[complex, ...] | None:
-    if v is None or (isinstance(v, float) and math.isnan(v)):
+def _is_nan(v: Any) -> bool:
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
+def _json_cell(path: Path, k: int, c: str, kind: str, v: Any) -> Any:
+    """One JSON cell checked against its column type and converted."""
+    def bad(expected: str) -> TableFormatError:
+        return TableFormatError(path, f"expected {expected} for a {kind} column, got {v!r}", k, c)
+
+    if kind == "bool":
+        if not isinstance(v, bool):
+            raise bad("true or false")
+        return v
+    if kind == "int":
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise bad("an integer")
+        return v
+    if kind == "float":
+        if v is None:
+            return math.nan
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise bad("a number or null")
+        return float(v)
+    if kind == "str":
+        if v is None:
+            return ""
+        if not isinstance(v, str):
+            raise bad("text or null")
+        return v
+    # complex_list
+    if v is None:
         return None
-    if isinstance(v, str):
-        return parse_complex_list(v)
-    out = []
-    for z in v:
-        if isinstance(z, (list, tuple)):
-            re_, im_ = (math.nan if p is None else float(p) for p in z)
-            out.append(complex(re_, im_))
-        else:
-            out.append(complex(z))
-    return tuple(out)
+    if not isinstance(v, list) or not all(isinstance(z, list) and len(z) == 2 and
+                                          all(p is None or (isinstance(p, (int, float)) and not isinstance(p, bool))
+                                              for p in z) for z in v):
+        raise bad("null or a list of [re, im] pairs")
+    return tuple(complex(*(math.nan if p is None else float(p) for p in z)) for z in v)
+
+
+def _check_documented_type(path: Path, c: str, kind: str) -> None:
+    """A documented column must keep its type (int and float may stand for each other)."""
+    want = column_type(c)
+    if want is None or want == kind or {want, kind} <= {"int", "float"}:
+        return
+    raise TableFormatError(path, f"metadata gives type {kind!r}, the schema documents {want!r}", None, c)
+
+
+def _frame(columns: Sequence[str], kinds: Mapping[str, str], data: dict[str, list[Any]]) -> pd.DataFrame:
+    series = {}
+    for c in columns:
+        k = kinds[c]
+        dtype = {"bool": bool, "int": "int64", "float": float}.get(k, object)
+        series[c] = pd.Series(data[c], dtype=dtype)
+    return pd.DataFrame(series, columns=list(columns))
 
 
 def read_json_table(path: str | Path) -> pd.DataFrame:
     """Read a table written by :func:`write_table` (JSON) back into a DataFrame.
 
     Column order and types come from the metadata block (null -> NaN in float columns, [re, im]
-    pairs -> complex); the metadata is in ``df.attrs["metadata"]``.
+    pairs -> complex tuples); the metadata is in ``df.attrs["metadata"]``.
+
+    Raises
+    ------
+    TableFormatError
+        Not UTF-8, not JSON (e.g. truncated), not a gyroblock table, a row count other than the
+        metadata's ``n_rows``, a row with a missing or an extra column, a cell of the wrong type
+        (a non-bool in a bool column, a bool in a number column, ...), or a documented column
+        whose metadata type contradicts the schema.
     """
-    data = json.loads(Path(path).read_text(encoding="utf-8"))
-    if not isinstance(data, dict) or "rows" not in data or "metadata" not in data:
-        raise InvalidParameterError(f"path {str(path)!r} is not a gyroblock JSON table (expected 'metadata' and 'rows')")
+    p = Path(path)
+    text = _read_text(p)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TableFormatError(p, f"is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
+                                  "truncated or edited?") from exc
+    if not isinstance(data, dict) or not isinstance(data.get("rows"), list) or not isinstance(data.get("metadata"), dict):
+        raise TableFormatError(p, "is not a gyroblock JSON table (expected 'metadata' and 'rows')")
     meta = data["metadata"]
-    cols = list(meta.get("columns", {}))
-    kinds = {c: v.get("type", "str") for c, v in meta.get("columns", {}).items()}
-    df = pd.DataFrame(data["rows"], columns=cols or None)
-    df = _restore_types(df, kinds)
+    colmeta = meta.get("columns")
+    if not isinstance(colmeta, dict) or not all(isinstance(v, dict) for v in colmeta.values()):
+        raise TableFormatError(p, "metadata has no 'columns' block (name -> description and type)")
+    cols = list(colmeta)
+    kinds = {c: colmeta[c].get("type", "str") for c in cols}
+    for c, k in kinds.items():
+        if k not in KINDS:
+            raise TableFormatError(p, f"metadata gives the unknown type {k!r} (expected one of {KINDS})", None, c)
+        _check_documented_type(p, c, k)
+    rows = data["rows"]
+    n = meta.get("n_rows")
+    if n is not None and n != len(rows):
+        raise TableFormatError(p, f"has {len(rows)} rows, its metadata says {n} (truncated or edited?)")
+    out: dict[str, list[Any]] = {c: [] for c in cols}
+    want = set(cols)
+    for k, r in enumerate(rows):
+        if not isinstance(r, dict):
+            raise TableFormatError(p, f"a row must be an object {{column: value}}, got {type(r).__name__}", k)
+        if set(r) != want:
+            missing = [c for c in cols if c not in r]
+            extra = [c for c in r if c not in want]
+            what = f"missing {missing}" if missing else f"columns not in the metadata {extra}"
+            raise TableFormatError(p, what, k, (missing or extra)[0])
+        for c in cols:
+            out[c].append(_json_cell(p, k, c, kinds[c], r[c]))
+    df = _frame(cols, kinds, out)
     df.attrs["metadata"] = meta
     return df
+
+
+def _csv_cell(path: Path, k: int, c: str, kind: str, v: str) -> Any:
+    def bad(expected: str) -> TableFormatError:
+        return TableFormatError(path, f"expected {expected} for a {kind} column, got {v!r}", k, c)
+
+    if kind == "bool":
+        if v not in ("True", "False"):
+            raise bad("True or False")
+        return v == "True"
+    if kind == "int":
+        try:
+            return int(v)
+        except ValueError:
+            raise bad("an integer") from None
+    if kind == "float":
+        if v == "":
+            return math.nan
+        if v in ("True", "False"):
+            raise bad("a number or an empty cell")
+        try:
+            return float(v)
+        except ValueError:
+            raise bad("a number or an empty cell") from None
+    if kind == "complex_list":
+        try:
+            return parse_complex_list(v)
+        except InvalidParameterError:
+            raise bad("'re+imj;...' or an empty cell") from None
+    return v
+
+
+def _companion_metadata(p: Path, header: list[str]) -> dict[str, Any] | None:
+    """The metadata of ``<stem>.json`` beside the CSV when it describes this table (same columns)."""
+    j = p.with_suffix(".json")
+    if not j.is_file():
+        return None
+    try:
+        meta = json.loads(j.read_text(encoding="utf-8")).get("metadata", {})
+        cols = list(meta.get("columns", {}))
+    except (OSError, ValueError, AttributeError):
+        return None
+    if cols == header:
+        return meta
+    if set(header) < set(cols):  # the CSV lost columns that its table has
+        missing = [c for c in cols if c not in header]
+        raise TableFormatError(p, f"lacks the columns {missing} that its table has (metadata of {j.name})", None,
+                               missing[0])
+    return None
 
 
 def read_csv_table(path: str | Path) -> pd.DataFrame:
     """Read a CSV table written by :func:`write_table` back (eigenvalues parsed to complex tuples).
 
-    Empty cells are NaN in numeric columns and '' in text columns.
+    Empty cells are NaN in numeric columns and '' in text columns. Column types come from the
+    metadata of a JSON table of the same stem beside the file when it lists the same columns,
+    else from the schema (:func:`~gyroblock.reports.schema.column_type`); undocumented columns
+    are read as pandas infers them.
+
+    Raises
+    ------
+    TableFormatError
+        Not UTF-8, no trailing newline (truncated), a record with another number of fields than
+        the header, duplicate column names, a cell of the wrong type (e.g. ``1`` in a bool
+        column, ``True`` in a number column), fewer columns or rows than the companion JSON's
+        metadata says.
     """
-    df = pd.read_csv(path, keep_default_na=False, na_values=[""])
-    kinds = {}
-    for c in df.columns:
-        if c in COMPLEX_COLUMNS:
-            kinds[c] = "complex_list"
-        elif c in STR_COLUMNS:
-            kinds[c] = "str"
-        elif c in BOOL_COLUMNS:
-            kinds[c] = "bool"
-        elif c in COLUMNS:
-            kinds[c] = "float"
-    return _restore_types(df, kinds)
+    p = Path(path)
+    text = _read_text(p)
+    if not text:
+        raise TableFormatError(p, "is empty")
+    if not text.endswith("\n"):
+        raise TableFormatError(p, "does not end with a newline: truncated?")
+    records = list(csv.reader(io.StringIO(text, newline="")))
+    header = records[0]
+    if len(set(header)) != len(header):
+        dup = next(c for c in header if header.count(c) > 1)
+        raise TableFormatError(p, "has a duplicate column name", None, dup)
+    for k, rec in enumerate(records[1:]):
+        if len(rec) != len(header):
+            raise TableFormatError(p, f"has {len(rec)} fields, the header {len(header)} (truncated or edited?)", k)
+    meta = _companion_metadata(p, header)
+    body = records[1:]
+    if meta is not None and meta.get("n_rows") is not None and meta["n_rows"] != len(body):
+        raise TableFormatError(p, f"has {len(body)} rows, the metadata of {p.with_suffix('.json').name} says "
+                                  f"{meta['n_rows']} (truncated or edited?)")
+    kinds: dict[str, str] = {}
+    for c in header:
+        k = (meta["columns"][c].get("type") if meta is not None else None) or column_type(c)
+        kinds[c] = k if k in KINDS else "infer"
+    data: dict[str, list[Any]] = {c: [] for c in header}
+    for k, rec in enumerate(body):
+        for c, v in zip(header, rec):
+            data[c].append(v if kinds[c] == "infer" else _csv_cell(p, k, c, kinds[c], v))
+    infer = [c for c in header if kinds[c] == "infer"]
+    inferred = pd.read_csv(io.StringIO(text), usecols=infer, keep_default_na=False, na_values=[""]) if infer else None
+    series = {}
+    for c in header:
+        if kinds[c] == "infer":
+            series[c] = inferred[c] if inferred is not None else pd.Series([], dtype=object)
+        else:
+            dtype = {"bool": bool, "int": "int64", "float": float}.get(kinds[c], object)
+            series[c] = pd.Series(data[c], dtype=dtype)
+    return pd.DataFrame(series, columns=header)
 
 
 def read_table(path: str | Path) -> pd.DataFrame:

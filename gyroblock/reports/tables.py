@@ -40,15 +40,25 @@ from ..execution import progress_bar
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, dcm
 from ..paper_method import evaluate_orientation, paper_route, realizable_bands
 from ..params import as_weights
-from ..simulation import auto_t_end, simulate, step_profile
-from ..validation import finite_scalar, positive_scalar
-from .schema import BOOL_COLUMNS, COMPLEX_COLUMNS, DESIGN_COLUMNS, DISPLAY_COLUMNS, ORIENTATION_COLUMNS, SIM_COLUMNS, \
-    STR_COLUMNS, TABLE_STEMS
+from ..simulation import auto_t_end, direction_columns, simulate, step_profile
+from ..validation import finite_scalar, flag, positive_scalar
+from .schema import (
+    BOOL_COLUMNS,
+    COMPLEX_COLUMNS,
+    DESIGN_COLUMNS,
+    EXCERPTS,
+    INT_COLUMNS,
+    ORIENTATION_COLUMNS,
+    SIM_COLUMNS,
+    STR_COLUMNS,
+    SWEEP_COLUMNS,
+    TABLE_STEMS,
+)
 from .table_io import FORMATS, check_formats, check_writable, iso_date, table_metadata, write_table
 
 __all__ = [
     "NAMED_DESIGNS", "ExportResult", "NamedDesign", "SimulationSettings", "designs_table", "export_tables",
-    "orientation_table", "overshoot_frame", "simulate_row", "theta21_grid", "write_tables",
+    "orientation_table", "overshoot_frame", "simulate_row", "table_caption", "theta21_grid", "write_tables",
 ]
 
 @dataclass(frozen=True)
@@ -58,13 +68,19 @@ class SimulationSettings:
     Attributes
     ----------
     t_end : float or "auto"
-        Span, s; "auto": :func:`gyroblock.simulate.auto_t_end` (x settles slowly near rank W < 3).
+        Span, s; "auto": :func:`gyroblock.simulation.auto_t_end` (12 time constants of the slowest mode of
+        F or of the block at its steady state, at least 0.1 s).
     n_points : int
         Output points.
     rtol, atol : float
-        CVODES tolerances (those of :func:`gyroblock.simulate.overshoot_sweep`).
+        CVODES tolerances (those of :func:`gyroblock.simulation.overshoot_sweep`).
     amplitude : float
         Step of w on each axis, rad/s.
+    max_auto_t_end : float
+        Longest "auto" span, s. A nearly singular block (the ill-conditioned rows near 180 deg)
+        has modes of seconds to minutes that are also stiff; its full span costs seconds of
+        integration per row. Capped, such a row reports what happened within the cap (e.g.
+        "not settled") and its status says that the span was capped and what auto would have been.
     """
 
     t_end: float | str = "auto"
@@ -72,22 +88,26 @@ class SimulationSettings:
     rtol: float = 1e-8
     atol: float = 1e-11
     amplitude: float = 0.10472
+    max_auto_t_end: float = 2.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.t_end, str) and self.t_end == "auto"):
             object.__setattr__(self, "t_end", positive_scalar(self.t_end, "t_end"))
+        object.__setattr__(self, "max_auto_t_end", positive_scalar(self.max_auto_t_end, "max_auto_t_end"))
         if isinstance(self.n_points, bool) or not isinstance(self.n_points, (int, np.integer)) or self.n_points < 3:
             raise InvalidParameterError(f"n_points must be an integer >= 3, got {self.n_points!r}")
         object.__setattr__(self, "amplitude", positive_scalar(self.amplitude, "amplitude"))
 
     def as_dict(self) -> dict[str, Any]:
         return {"t_end": self.t_end, "n_points": int(self.n_points), "rtol": float(self.rtol),
-                "atol": float(self.atol), "amplitude_rad_s": float(self.amplitude)}
+                "atol": float(self.atol), "amplitude_rad_s": float(self.amplitude),
+                "max_auto_t_end_s": float(self.max_auto_t_end)}
 
 
 def _nan_sim(status: str) -> dict[str, Any]:
     row: dict[str, Any] = {c: math.nan for c in SIM_COLUMNS}
     row["sim_diverged"] = False
+    row["sim_outcome"] = "not simulated"
     row["sim_status"] = status
     return row
 
@@ -100,17 +120,25 @@ def _maxf(v: Any) -> float:
 def simulate_row(orientation: Any, settings: SimulationSettings = SimulationSettings()) -> dict[str, Any]:
     """The simulation columns (:data:`SIM_COLUMNS`) of one orientation: the paper's step response.
 
-    Uses :func:`gyroblock.simulate.simulate`; a diverged simulation gives ``sim_diverged`` True,
-    its status and NaN metrics.
+    Uses :func:`gyroblock.simulation.simulate` (the paper's step along (1, 1, 1)) and
+    :func:`gyroblock.simulation.direction_columns` (linearized overshoot over the 26 step
+    directions); a simulation without metrics gives its outcome and status and NaN metrics.
     """
-    T = auto_t_end(orientation) if settings.t_end == "auto" else float(settings.t_end)
+    capped = ""
+    if settings.t_end == "auto":
+        T = auto_t_end(orientation, amplitude=settings.amplitude)
+        if T > settings.max_auto_t_end:
+            capped = f" (span capped at {settings.max_auto_t_end:g} s; auto: {T:.3g} s)"
+            T = settings.max_auto_t_end
+    else:
+        T = float(settings.t_end)
     try:
         s = simulate(orientation, None, step_profile(settings.amplitude), T, n_points=int(settings.n_points),
                      rtol=settings.rtol, atol=settings.atol)
     except GyroblockError as exc:
         return _nan_sim(f"not simulated: {type(exc).__name__}: {exc}") | {"sim_t_end_s": T}
     ce = np.abs(np.asarray(s.classic_error_pct, float))
-    return {
+    return direction_columns(orientation) | {
         "overshoot_1_pct": float(s.overshoot_pct[0]), "overshoot_2_pct": float(s.overshoot_pct[1]),
         "overshoot_3_pct": float(s.overshoot_pct[2]), "overshoot_mean_pct": float(s.overshoot_mean_pct),
         "settling_time_s": _maxf(s.settling_time_s), "settling_time_2pct_s": _maxf(s.settling_time_2pct_s),
@@ -118,7 +146,8 @@ def simulate_row(orientation: Any, settings: SimulationSettings = SimulationSett
         "settling_ratio": float(s.settling_ratio),
         "static_error_max_pct": _maxf(np.abs(s.static_error_pct)),
         "classic_error_max_pct": float(np.nanmax(ce)) if np.any(np.isfinite(ce)) else math.nan,
-        "sim_t_end_s": float(T), "sim_diverged": bool(s.diverged), "sim_status": str(s.status),
+        "sim_t_end_s": float(T), "sim_outcome": s.outcome, "sim_diverged": bool(s.diverged),
+        "sim_status": str(s.status) + capped,
     }
 
 
@@ -188,9 +217,10 @@ def orientation_table(
     """
     w = as_weights(weights).a
     grid = np.arange(0.0, 360.0, 1.0) if theta21_deg is None else np.atleast_1d(np.asarray(theta21_deg, float))
-    show = (None if grid.size > 50 else False) if progress is None else bool(progress)
+    show = (None if grid.size > 50 else False) if progress is None else flag(progress, "progress")
     tic = time.perf_counter()
     sw = sweep(grid, weights=w, n_starts=n_starts, progress=show, executor=executor)
+    present = [c for c in SWEEP_COLUMNS if c in sw.columns]
     rows = []
     bar = progress_bar(len(sw), "simulate rows", show if simulate else False)
     for r in sw.itertuples(index=False):
@@ -203,6 +233,8 @@ def orientation_table(
                                "realizable": bool(r.realizable), **_eig_columns(r.eigenvalues, ok),
                                "sigma_min_output": float(r.sigma_min_output) if ok else math.nan,
                                "sigma_min_input": float(r.sigma_min_input) if ok else math.nan}
+        for c in present:
+            row[c] = getattr(r, c)
         if not ok:
             row.update(_nan_sim("not simulated: no design"))
         elif simulate:
@@ -214,10 +246,12 @@ def orientation_table(
         rows.append(row)
         bar.update()
     bar.close()
-    df = pd.DataFrame(rows, columns=ORIENTATION_COLUMNS)
+    cols = [c for c in ORIENTATION_COLUMNS if c not in SWEEP_COLUMNS or c in present]
+    df = pd.DataFrame(rows, columns=cols)
     _fix_dtypes(df)
     df.attrs["parameters"] = {
-        "theta21_deg": _grid_description(grid), "weights": list(w), "n_starts": int(n_starts),
+        "theta21_deg": _grid_description(grid), **{k: v for k, v in sw.attrs.get("parameters", {}).items()
+                                                   if k in ("ill_conditioned_threshold", "equal_J_rtol")}, "weights": list(w), "n_starts": int(n_starts),
         "design": "gyroblock.sweep (free='theta3', continuation in theta21)", "simulate": bool(simulate),
         "simulation": sim.as_dict() if simulate else None, "wall_time_s": round(time.perf_counter() - tic, 3),
     }
@@ -237,6 +271,8 @@ def _fix_dtypes(df: pd.DataFrame) -> None:
             df[c] = df[c].astype(object)
         elif c in BOOL_COLUMNS:
             df[c] = df[c].astype(bool)
+        elif c in INT_COLUMNS and not df[c].isna().any():
+            df[c] = df[c].astype("int64")
         elif c in STR_COLUMNS:
             df[c] = df[c].astype(object)
         else:
@@ -439,7 +475,7 @@ def designs_table(
     step = positive_scalar(band_step_deg, "band_step_deg")
     ctx: dict[str, Any] = {"band_step_deg": step, "min_singular_value": min_singular_value}
     tic = time.perf_counter()
-    bar = progress_bar(len(chosen), "named designs", True if progress else False)
+    bar = progress_bar(len(chosen), "named designs", flag(progress, "progress"))
     rows = []
     for n in chosen:
         spec = NAMED_DESIGNS[n]
@@ -492,10 +528,17 @@ class ExportResult:
         return [p for d in self.files.values() for p in d.values()]
 
 
-_CAPTIONS = {
-    "orientation": "Optimal orientation of gyro 3 over theta21 (physical convention, a = (1, 1, 1))",
-    "designs": "Named designs (conventions per row)",
-}
+def table_caption(table: str, df: pd.DataFrame, weights: Any = (1.0, 1.0, 1.0)) -> str:
+    """The caption of an export table: what it shows and how it was computed (from ``df.attrs``)."""
+    p = df.attrs.get("parameters", {})
+    simp = p.get("simulation") or {}
+    how = (f"step {simp.get('amplitude_rad_s', 0.10472):g} rad/s on each axis, t_end {simp.get('t_end', 'auto')}, "
+           f"rtol {simp.get('rtol', 1e-8):g}" if simp else "not simulated")
+    if table == "orientation":
+        a = ", ".join(f"{float(v):g}" for v in as_weights(weights).a)
+        return (f"J-optimal orientation of gyro 3 against theta21 (physical convention, gyro 1 N1 = I, a = ({a}); "
+                f"gyroblock.sweep; {how}); every 10 deg shown, the full table in CSV and JSON")
+    return f"Named designs (convention per row; {how})"
 
 
 def write_tables(
@@ -572,7 +615,7 @@ def export_tables(
     """Write already computed export tables (name -> DataFrame, names from :data:`TABLE_STEMS`).
 
     Each table goes to ``folder/<stem>.<fmt>`` with its metadata block (parameters from the
-    DataFrame's ``attrs``), LaTeX/Markdown showing :data:`DISPLAY_COLUMNS`.
+    DataFrame's ``attrs``), LaTeX/Markdown showing the excerpts :data:`~gyroblock.reports.schema.EXCERPTS`.
     """
     fs = check_formats(formats)
     bad = [t for t in tables if t not in TABLE_STEMS]
@@ -588,15 +631,17 @@ def export_tables(
             meta = table_metadata(df, t, convention="physical", weights=(1.0, 1.0, 1.0), date=date_s)
             meta["convention_note"] = "per row: see the columns 'convention' and a1, a2, a3"
         res.tables[t] = df
-        res.files[t] = write_table(df, out, TABLE_STEMS[t], fs, metadata=meta, display_columns=DISPLAY_COLUMNS[t],
-                                   caption=_CAPTIONS[t])
+        res.files[t] = write_table(df, out, TABLE_STEMS[t], fs, metadata=meta, display_columns=EXCERPTS[t],
+                                   caption=table_caption(t, df, weights if t == "orientation" else (1.0, 1.0, 1.0)))
     return res
 
 
 def overshoot_frame(table: pd.DataFrame) -> pd.DataFrame:
-    """The rows of an orientation table with a simulated design, columns as
-    :func:`gyroblock.plots.plot_fig2` expects them (``sigma_j_pct``, ``sigma_mean_pct``)."""
-    ok = table[table["success"].astype(bool) & ~table["sim_diverged"].astype(bool)
-               & table["overshoot_mean_pct"].notna()]
-    ren = {f"overshoot_{j}_pct": f"sigma_{j}_pct" for j in (1, 2, 3)} | {"overshoot_mean_pct": "sigma_mean_pct"}
-    return ok.rename(columns=ren).reset_index(drop=True)
+    """An orientation table for :func:`gyroblock.reports.figures.plot_fig2`: every row, sorted by
+    theta^2_1, with NaN overshoots where no design or no converged simulation exists (the
+    figure breaks its lines there)."""
+    df = table.sort_values("theta21_deg").reset_index(drop=True).copy()
+    bad = ~df["success"].astype(bool) | df["overshoot_mean_pct"].isna()
+    cols = [c for c in df.columns if c.startswith("overshoot_")]
+    df.loc[bad, cols] = math.nan
+    return df

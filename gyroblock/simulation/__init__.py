@@ -4,21 +4,24 @@ Modules, in the order of the data flow:
 
 * :mod:`~gyroblock.simulation.profiles` — the angular velocity w(t) (step, ramp, sines, samples);
 * :mod:`~gyroblock.simulation.integrators` — gyros (1) + onboard algorithm (2) as one CVODES
-  integrator per structure, and the gyros' steady state;
+  integrator per structure, the gyros' steady state and the equilibria of (2);
 * :mod:`~gyroblock.simulation.metrics` — overshoot, settling times, settling ratio, static
-  errors (shared with the sampled onboard computer of :mod:`gyroblock.robustness`);
-* :mod:`~gyroblock.simulation.simulator` — :func:`simulate` and its result :class:`Simulation`;
+  errors, located as events independent of the output grid (shared with the sampled onboard
+  computer of :mod:`gyroblock.robustness`);
+* :mod:`~gyroblock.simulation.simulator` — :func:`simulate` and its result :class:`Simulation`
+  (with its outcome: converged, not settled, too short, other equilibrium, unstable
+  equilibrium, diverged);
 * :mod:`~gyroblock.simulation.experiments` — the paper's step (:func:`simulate_step`) and the
-  Fig. 2 sweep (:func:`overshoot_sweep`).
+  Fig. 2 sweep (:func:`overshoot_sweep`), with the overshoot over step directions.
 """
 
-from .experiments import PAPER_STEP_RAD_S, auto_t_end, overshoot_sweep, simulate_step
-from .metrics import BAND_2PCT, BAND_5PCT, last_exit_time
+from .experiments import PAPER_STEP_RAD_S, auto_t_end, direction_columns, overshoot_sweep, simulate_step, sweep_columns
+from .metrics import BAND_2PCT, BAND_5PCT, clip_overshoot, last_exit_time
 from .profiles import Profile, Sine, as_profile, ramp_profile, sampled_profile, sine_profile, step_profile
-from .simulator import Simulation, simulate
+from .simulator import OUTCOMES, Simulation, describe_orientation, simulate, steady_state_modes
 
 __all__ = [
-    "BAND_2PCT", "BAND_5PCT", "PAPER_STEP_RAD_S", "Profile", "Simulation", "Sine", "as_profile", "auto_t_end",
-    "last_exit_time", "overshoot_sweep", "ramp_profile", "sampled_profile", "simulate", "simulate_step",
-    "sine_profile", "step_profile",
+    "BAND_2PCT", "BAND_5PCT", "OUTCOMES", "PAPER_STEP_RAD_S", "Profile", "Simulation", "Sine", "as_profile",
+    "auto_t_end", "clip_overshoot", "describe_orientation", "direction_columns", "last_exit_time", "overshoot_sweep",
+    "ramp_profile", "sampled_profile", "simulate", "simulate_step", "sine_profile", "steady_state_modes", "step_profile", "sweep_columns",
 ]

@@ -16,17 +16,18 @@ import numpy as np
 import pandas as pd
 
 from ..direct_design import design as direct_design
-from ..errors import InvalidParameterError, ShapeError
+from ..errors import GyroblockError, InvalidParameterError, ShapeError
 from ..execution import progress_bar
-from ..model import linearized_F_t
+from ..model import gyro3_angles, linearized_F, linearized_F_t
 from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams
-from ..validation import finite_array, finite_scalar, positive_scalar
+from ..step_response import STEP_DIRECTIONS, direction_overshoot_summary
+from ..validation import angle_array_deg, angle_deg, choice, flag, integer, positive_scalar
 from .profiles import step_profile
-from .simulator import DEFAULT_N_POINTS, Simulation, simulate
+from .simulator import DEFAULT_N_POINTS, Simulation, simulate, steady_state_modes
 
-__all__ = ["PAPER_STEP_RAD_S", "auto_t_end", "overshoot_sweep", "simulate_step"]
+__all__ = ["PAPER_STEP_RAD_S", "auto_t_end", "direction_columns", "overshoot_sweep", "simulate_step", "sweep_columns"]
 
 #: The paper's step of the angular velocity on each axis (Sec. 3), rad/s: :data:`gyroblock.paper_data.STEP_RAD_S`.
 PAPER_STEP_RAD_S = STEP_RAD_S
@@ -48,17 +49,48 @@ def _design_orientation(d: Any, theta21_deg: float) -> BlockOrientation:
     return BlockOrientation.paper(theta21_deg, np.asarray(d.theta3_deg, float))
 
 
-def auto_t_end(orientation: BlockOrientation, params: Any = None, minimum: float = 0.1, time_constants: float = 12.0) -> float:
+def direction_columns(orientation: BlockOrientation) -> dict[str, float]:
+    """Worst-case, RMS and best linearized overshoot over the 26 step directions (%), as table columns.
+
+    ``overshoot_worst_pct``, ``overshoot_rms_pct``, ``overshoot_best_pct`` from
+    :func:`gyroblock.step_response.direction_overshoot_summary` of F = -M^-1 N_in of the block
+    (over :data:`gyroblock.step_response.STEP_DIRECTIONS`: cube faces, edges and corners); NaN
+    when F is not Hurwitz.
+    """
+    try:
+        d = direction_overshoot_summary(linearized_F(orientation=orientation))
+    except GyroblockError:
+        return {"overshoot_worst_pct": np.nan, "overshoot_rms_pct": np.nan, "overshoot_best_pct": np.nan}
+    return {"overshoot_worst_pct": d["worst_pct"], "overshoot_rms_pct": d["rms_pct"], "overshoot_best_pct": d["best_pct"]}
+
+
+def sweep_columns(s: Simulation) -> dict[str, Any]:
+    """The columns of one :func:`overshoot_sweep` row from a step response (named like the export tables)."""
+    m = s.metrics()
+    out: dict[str, Any] = {f"overshoot_{j}_pct": m.pop(f"sigma_{j}_pct") for j in (1, 2, 3)}
+    out["overshoot_mean_pct"] = m.pop("sigma_mean_pct")
+    out.update(m)
+    return out
+
+
+def auto_t_end(orientation: BlockOrientation, params: Any = None, minimum: float = 0.1, time_constants: float = 12.0,
+               amplitude: Any = STEP_RAD_S) -> float:
     """A span long enough for x to settle: ``max(minimum, time_constants / slowest decay rate)`` s.
 
-    The slowest decay rate is ``-max Re(eig F_t)`` of the linearized inverse problem (1/s);
-    ``minimum`` covers the gyros' own transient (about 0.06 s for the paper's gyro). Returns
-    ``minimum`` for an unstable orientation.
+    The slowest decay rate is the smaller of ``-max Re(eig F_t)`` of the linearized inverse
+    problem and ``-max Re`` of the block's modes at the steady state of the step ``amplitude``
+    (:func:`~gyroblock.simulation.simulator.steady_state_modes`; the gimbal angles and the B term
+    can make it much slower), 1/s; ``minimum`` covers the gyros' own transient (about 0.06 s for
+    the paper's gyro). Returns ``minimum`` for an unstable F; when x = w is unstable at the steady
+    state, F's rate is used (the simulation then reports that outcome).
     """
     ev = np.linalg.eigvals(linearized_F_t(orientation, params))
     rate = -float(np.max(ev.real))
     if rate <= 0:
         return float(minimum)
+    modes = steady_state_modes(orientation, params, amplitude)
+    if modes.size and float(np.max(modes.real)) < 0:
+        rate = min(rate, -float(np.max(modes.real)))
     return float(max(minimum, time_constants / rate))
 
 
@@ -79,8 +111,10 @@ def simulate_step(
     ----------
     theta21_deg : float
         theta^2_1, degrees.
-    theta3_deg : (3,) array_like, optional
-        Gyro 3's angles, degrees; default the J-optimal design at ``theta21_deg`` (``design``).
+    theta3_deg : (3,) array_like or DesignResult, optional
+        Gyro 3's angles, degrees, or a design (its ``theta3_deg``; a design made at another
+        theta^2_1 gives a :class:`~gyroblock.errors.DesignAngleWarning`); default the J-optimal
+        design at ``theta21_deg`` (``design``).
     amplitude : float or (3,)
         Step of w, rad/s.
     params : GyroParams, optional
@@ -93,8 +127,21 @@ def simulate_step(
         ``theta21_deg -> object with .theta3_deg, .success`` (see :func:`overshoot_sweep`).
     **kwargs
         Passed to :func:`simulate` (dt, n_points, rtol, atol, x0, onboard_*).
+
+    Returns
+    -------
+    Simulation
+        Trajectories and metrics (overshoots, settling times, static errors, outcome).
+
+    Examples
+    --------
+    >>> import numpy as np, gyroblock as gb
+    >>> d = gb.design(40.0)
+    >>> s = gb.simulate_step(40.0, d.theta3_deg)
+    >>> s.outcome, np.round(s.overshoot_pct, 1).tolist(), round(s.settling_ratio, 1)
+    ('converged', [36.0, 20.1, 23.6], 5.1)
     """
-    t21 = finite_scalar(theta21_deg, "theta21_deg")
+    t21 = angle_deg(theta21_deg, "theta21_deg")
     if theta3_deg is None:
         d, why = _call_design(design or direct_design, t21)
         if d is None or not getattr(d, "success", False):
@@ -103,7 +150,7 @@ def simulate_step(
                 "expected a theta21_deg with a design, or give theta3_deg"
             )
         theta3_deg = d.theta3_deg
-    o = BlockOrientation.paper(t21, finite_array(theta3_deg, "theta3_deg", shape=(3,)), gyro1_deg)
+    o = BlockOrientation.paper(t21, gyro3_angles(theta3_deg, t21), gyro1_deg)
     return simulate(o, params, step_profile(amplitude), t_end, **kwargs)
 
 
@@ -144,11 +191,17 @@ def overshoot_sweep(
     Returns
     -------
     pandas.DataFrame
-        One row per theta^2_1: ``theta21_deg, success, J, theta3_1_deg..theta3_3_deg`` and the
-        metrics of :meth:`Simulation.metrics`, plus ``t_end_s`` and ``wall_time_s``.
-        ``df.attrs["wall_time_s"]`` is the total time.
+        One row per theta^2_1: ``theta21_deg, success, J, theta3_1_deg..theta3_3_deg``, the
+        overshoots ``overshoot_1_pct..overshoot_3_pct, overshoot_mean_pct`` of the paper's step
+        (along (1, 1, 1)), the linearized ``overshoot_worst_pct, overshoot_rms_pct,
+        overshoot_best_pct`` over the :data:`~gyroblock.step_response.STEP_DIRECTIONS`
+        (:func:`direction_columns`), the other metrics of :meth:`Simulation.metrics`, ``outcome``,
+        ``status``, ``t_end_s`` and ``wall_time_s``. ``df.attrs["parameters"]`` records how it
+        was computed (design, step, span, tolerances), ``df.attrs["wall_time_s"]`` the total time.
     """
-    grid = finite_array(theta21_deg, "theta21_deg")
+    grid = angle_array_deg(theta21_deg, "theta21_deg")
+    t_end = choice(t_end, "t_end", ("auto",)) if isinstance(t_end, str) else positive_scalar(t_end, "t_end")
+    n_points = integer(n_points, "n_points", minimum=3)
     grid = np.atleast_1d(grid)
     if grid.ndim != 1 or grid.size == 0:
         raise ShapeError(f"theta21_deg must be a non-empty 1-D array, got shape {grid.shape}")
@@ -158,7 +211,7 @@ def overshoot_sweep(
     it: Any = grid
     rows = []
     tic = time.perf_counter()
-    bar = progress_bar(grid.size, "overshoot sweep", True if progress else False)
+    bar = progress_bar(grid.size, "overshoot sweep", flag(progress, "progress"))
     for t21 in it:
         t21 = float(t21)
         d, why = _call_design(dfn, t21)
@@ -171,16 +224,25 @@ def overshoot_sweep(
             row[f"theta3_{k + 1}_deg"] = th3[k] if th3.shape == (3,) else np.nan
         if ok:
             o = _design_orientation(d, t21)
-            T = auto_t_end(o, params) if isinstance(t_end, str) else float(t_end)
+            T = auto_t_end(o, params, amplitude=amplitude) if isinstance(t_end, str) else float(t_end)
             s = simulate(o, params, step_profile(amplitude), T, n_points=n_points, rtol=rtol, atol=atol)
-            row.update(s.metrics())
+            row.update(sweep_columns(s))
+            row.update(direction_columns(o))
             row["t_end_s"] = T
             row["wall_time_s"] = s.wall_time_s
         else:
+            row["outcome"] = "no design"
             row["status"] = "no design" + (f" ({why})" if why else "")
         rows.append(row)
         bar.update()
     bar.close()
     df = pd.DataFrame(rows)
     df.attrs["wall_time_s"] = time.perf_counter() - tic
+    name = getattr(dfn, "__qualname__", type(dfn).__name__)
+    df.attrs["parameters"] = {
+        "design": f"{getattr(dfn, '__module__', '')}.{name}", "convention": "physical",
+        "amplitude_rad_s": np.broadcast_to(np.asarray(amplitude, float), (3,)).tolist(),
+        "t_end": t_end if isinstance(t_end, str) else float(t_end), "n_points": int(n_points), "rtol": float(rtol),
+        "atol": float(atol), "directions": len(STEP_DIRECTIONS),
+    }
     return df

@@ -17,21 +17,29 @@ import numpy as np
 
 from ..codegen import compile_function
 from ..model import gyro_dynamics_function, inverse_problem_function
+from ..solver_options import interrupt_safe
 from .profiles import profile_expression, profile_length
 
 __all__ = [
     "FALLBACK_CHUNK",
+    "FALLBACK_STEPS",
     "beta_index",
     "block_dae",
     "cvodes_integrator",
     "gyro_steady_reading",
+    "gyro_steady_state",
     "integrate_until_failure",
+    "onboard_equilibrium",
+    "rates_jacobian",
     "signals_map",
     "steady_state_solver",
+    "t0_index",
 ]
 
 #: Output intervals per chunk of the fallback integration after a failure.
 FALLBACK_CHUNK = 64
+#: CVODES steps per output interval in the fallback integration.
+FALLBACK_STEPS = 2000
 
 
 @cache
@@ -39,6 +47,9 @@ def block_dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, .
     """Gyros (1) + onboard algorithm (2) in normalized time s in [0, 1], t = t0 + T s.
 
     Parameters ``P = [theta (9), p (gyros), theta_ob (9), p_ob (onboard, zero order), t0, T, pw]``.
+    Returns a dict: ``dae`` (state X = [z, x], ``ode`` = T dX/dt), ``signals`` ((X, s, P) -> w, w',
+    Q, beta'', dx/dt, dQ/dt, all in physical time), ``jacobian`` ((X, s, P) -> d(dX/dt)/dX, 1/s),
+    ``gyro_dae`` (the gyros alone) and the sizes ``nz``, ``npar``, ``nob``, ``npw``.
     """
     gyro = gyro_dynamics_function(orders)
     inv = inverse_problem_function((0, 0, 0))
@@ -65,8 +76,13 @@ def block_dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, .
     dx = inv(theta_ob, p_ob, x, beta, dbeta, ddbeta, Q)
     P = ca.vertcat(theta, p, theta_ob, p_ob, t0, T, pw)
     X = ca.vertcat(z, x)
-    sig = ca.Function("signals", [X, s, P], [w, dw, Q, ddbeta], ["X", "s", "P"], ["w", "dw", "Q", "ddbeta"])
-    return {"dae": {"x": X, "t": s, "p": P, "ode": T * ca.vertcat(dz, dx)}, "signals": sig, "nz": nz,
+    rates = ca.vertcat(dz, dx)  # dX/dt, physical time
+    # Q is a function of the gyro states only: dQ/dt = (dQ/dz) dz/dt, exact
+    dQ = ca.jtimes(Q, z, dz)
+    sig = ca.Function("signals", [X, s, P], [w, dw, Q, ddbeta, dx, dQ], ["X", "s", "P"],
+                      ["w", "dw", "Q", "ddbeta", "dx", "dQ"])
+    jac = ca.Function("rates_jacobian", [X, s, P], [ca.jacobian(rates, X)], ["X", "s", "P"], ["J"])
+    return {"dae": {"x": X, "t": s, "p": P, "ode": T * rates}, "signals": sig, "jacobian": jac, "nz": nz,
             "npar": npar, "nob": nob, "npw": npw, "gyro_dae": {"x": z, "t": s, "p": P, "ode": T * dz}}
 
 
@@ -93,8 +109,8 @@ def cvodes_integrator(orders: tuple[int, int, int], structure: Any, n_points: in
     """
     d = block_dae(orders, structure)
     grid = np.linspace(0.0, 1.0, n_points)
-    return ca.integrator(f"gyroblock_{which}_{n_points}", "cvodes", d[which], 0.0, grid,
-                         _cvodes_options(rtol, atol, max_num_steps))
+    return interrupt_safe(ca.integrator(f"gyroblock_{which}_{n_points}", "cvodes", d[which], 0.0, grid,
+                                        _cvodes_options(rtol, atol, max_num_steps)))  # Ctrl-C: solver_options
 
 
 @lru_cache(maxsize=64)
@@ -106,6 +122,12 @@ def signals_map(orders: tuple[int, int, int], structure: Any, n_points: int) -> 
     """
     f = block_dae(orders, structure)["signals"].map(f"signals_map{n_points}", "serial", n_points, [2], [])
     return compile_function(f) or f
+
+
+@lru_cache(maxsize=16)
+def segment_signals(orders: tuple[int, int, int], structure: Any, n_points: int) -> ca.Function:
+    """Like :func:`signals_map`, not compiled: for the metrics grid's segments (sizes 2^k + 1)."""
+    return block_dae(orders, structure)["signals"].map(f"segment_signals{n_points}", "serial", n_points, [2], [])
 
 
 @cache
@@ -124,20 +146,33 @@ def steady_state_solver(orders: tuple[int, int, int]) -> ca.Function:
     par = ca.SX.sym("par", 9 + gyro.size1_in(1) + 3)
     zs = rf(zq, par)
     Qs = gyro(par[0:9], par[9 : 9 + gyro.size1_in(1)], zs, par[-3:], ca.SX.zeros(3))[1]
-    return ca.Function("gyro_ss", [zq, par], [zs, Qs])
+    return interrupt_safe(ca.Function("gyro_ss", [zq, par], [zs, Qs]))  # Newton inside: Ctrl-C deferred
+
+
+def t0_index(structure: Any, n_params: int) -> int:
+    """Index of t0 in the parameter vector P (T follows it): t0 and T come before the profile's coefficients."""
+    return n_params - profile_length(structure) - 2
+
+
+def rates_jacobian(orders: tuple[int, int, int], structure: Any, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """d(dX/dt)/dX of gyros (1) + onboard algorithm (2) at the state X (1/s), at s = 1 (t = t0 + T)."""
+    return np.asarray(block_dae(orders, structure)["jacobian"](X, 1.0, P).full())
 
 
 def integrate_until_failure(orders, structure, n, rtol, atol, max_num_steps, X0, P, T, bound):
     """Chunk by chunk, keeping the trajectory up to a failure or a blow-up (NaN after it).
 
     Chunks of :data:`FALLBACK_CHUNK` output intervals; a failed chunk is redone interval by
-    interval to locate the failure. Integration stops once max|x| exceeds ``bound``.
+    interval to locate the failure. Integration stops once max|x| exceeds ``bound``. At most
+    :data:`FALLBACK_STEPS` steps per output interval (fewer than a whole run's budget: near a
+    blow-up CVODES would spend them all before failing).
     """
+    max_num_steps = min(int(max_num_steps), FALLBACK_STEPS)
     X = np.full((X0.size, n), np.nan)
     X[:, 0] = X0
     dt = T / (n - 1)
     Pk = P.copy()
-    k_t0 = P.size - profile_length(structure) - 2  # t0 and T follow theta, p, theta_ob, p_ob
+    k_t0 = t0_index(structure, P.size)
     nz = X0.size - 3
     k, xk = 0, X0
     while k < n - 1:
@@ -168,17 +203,65 @@ def integrate_until_failure(orders, structure, n, rtol, atol, max_num_steps, X0,
     return X, None
 
 
-def gyro_steady_reading(orders, P, X, w_final, gyros_ob) -> np.ndarray:
-    """Classic readings -Q_i/H_i at the steady state of (1) for the constant final w."""
-    nz = sum(2 + ell for ell in orders)
+def gyro_steady_state(orders: tuple[int, int, int], P: np.ndarray, z_guess: np.ndarray, w_final: np.ndarray,
+                      A_scale: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """The gyros' steady state (z_ss, Q_ss) of (1) for the constant w = ``w_final`` (Newton from ``z_guess``).
+
+    None when Newton does not converge (residual of dz/dt above ``1e-8 max(1, |w| / A_scale)``).
+    """
     npar = gyro_dynamics_function(orders).size1_in(1)
     par = np.concatenate([P[:9], P[9 : 9 + npar], w_final])
-    zs, Qs = steady_state_solver(orders)(X[:nz, -1], par)
+    zs, Qs = steady_state_solver(orders)(z_guess, par)
     zs = zs.full().ravel()
     Qs = Qs.full().ravel()
-    # accept only a converged root near the simulated end state (the physical equilibrium)
     dz = gyro_dynamics_function(orders)(P[:9], P[9 : 9 + npar], zs, w_final, np.zeros(3))[0].full().ravel()
-    if not np.all(np.isfinite(zs)) or np.max(np.abs(dz)) > 1e-8 * max(1.0, np.max(np.abs(w_final)) / gyros_ob[0].A):
+    if not np.all(np.isfinite(zs)) or np.max(np.abs(dz)) > 1e-8 * max(1.0, np.max(np.abs(w_final)) / A_scale):
+        return None
+    return zs, Qs
+
+
+def gyro_steady_reading(orders, P, X, w_final, gyros_ob) -> np.ndarray:
+    """Classic readings -Q_i/H_i at the steady state of (1) for the constant final w (NaN if not found)."""
+    nz = sum(2 + ell for ell in orders)
+    ss = gyro_steady_state(orders, P, X[:nz, -1], w_final, gyros_ob[0].A)
+    if ss is None:
         return np.full(3, np.nan)
     H = np.array([g.H for g in gyros_ob])
-    return -Qs / H
+    return -ss[1] / H
+
+
+@cache
+def _equilibrium_solver() -> Any:
+    """Newton solver of x' = 0 in (2) (zero-order onboard model) for given steady gyro signals."""
+    inv = inverse_problem_function((0, 0, 0))
+    x = ca.SX.sym("x", 3)
+    theta_ob = ca.SX.sym("theta_ob", 9)
+    p_ob = ca.SX.sym("p_ob", inv.size1_in(1))
+    beta = ca.SX.sym("beta", 3)
+    Q = ca.SX.sym("Q", 3)
+    par = ca.vertcat(theta_ob, p_ob, beta, Q)
+    g = ca.Function("g", [x, par], [inv(theta_ob, p_ob, x, beta, ca.SX.zeros(3), ca.SX.zeros(3), Q)])
+    rf = ca.rootfinder("onboard_equilibrium", "newton", g, {"abstol": 1e-13, "max_iter": 60, "error_on_fail": False})
+    return interrupt_safe(rf)  # Newton inside: Ctrl-C deferred
+
+
+def onboard_equilibrium(P: np.ndarray, n_gyro_params: int, beta_ss: np.ndarray, Q_ss: np.ndarray,
+                        x_guess: np.ndarray, rate_scale: float) -> np.ndarray | None:
+    """The equilibrium of the onboard algorithm (2) nearest ``x_guess`` (Newton), rad/s; None if not found.
+
+    At the gyros' steady state (beta' = beta'' = 0) an equilibrium solves
+    ``H_i d^i_2 . x + B_i (d^i_2 . x)(d^i_3 . x) = -Q_i`` (i = 1, 2, 3), D^i = K(beta_i) N^i of the
+    onboard model: three quadratic equations, so besides the intended x = w (for an exact onboard
+    model) there can be others, at |x| of order H/B.
+    """
+    nob = inverse_problem_function((0, 0, 0)).size1_in(1)
+    k = 9 + n_gyro_params
+    par = np.concatenate([P[k : k + 9], P[k + 9 : k + 9 + nob], beta_ss, Q_ss])
+    xe = np.asarray(_equilibrium_solver()(x_guess, par).full()).ravel()
+    if not np.all(np.isfinite(xe)):
+        return None
+    res = np.asarray(inverse_problem_function((0, 0, 0))(P[k : k + 9], P[k + 9 : k + 9 + nob], xe, beta_ss, np.zeros(3),
+                                                         np.zeros(3), Q_ss).full()).ravel()
+    if np.max(np.abs(res)) > 1e-8 * rate_scale * max(float(np.max(np.abs(xe))), 1e-12):
+        return None
+    return xe

@@ -26,11 +26,25 @@ Conventions
   ``x*_i = -Q_i / H_i`` (H_i of the onboard model), the estimate of the rate about its input
   axis, ``n^i_2 . w``.
 
-The metrics (:class:`Simulation`) are defined in :mod:`gyroblock.simulation.metrics`.
+Outcomes
+--------
+Every simulation ends with an :attr:`Simulation.outcome` (:data:`OUTCOMES`) and a status that says
+what is true, with the numbers: ``converged`` (x reached w; status ``"ok"``), ``not_settled``
+(converging, outside the 5 % band at t_end), ``too_short`` (t_end shorter than a few time constants
+of the slowest mode and x not yet near w: nothing to judge), ``other_equilibrium`` ((2) is
+quadratic in x through its B term; x went to another of its equilibria, which the status names),
+``unstable_equilibrium`` (x = w is unstable at the gyros' steady state although F at beta = 0 is
+stable: the modes of the full model decide), ``diverged`` (F unstable, integration failed, or x
+grew with no equilibrium in reach).
+
+The metrics (:class:`Simulation`) are defined in :mod:`gyroblock.simulation.metrics`; for a step
+they are events of the trajectory, independent of the output grid.
 """
 
 from __future__ import annotations
 
+import html
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -40,26 +54,41 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 from ..model import check_output_axes, linearized_F_t, param_vector, theta_rad, zero_order_vector
-from ..orientation import BlockOrientation
+from ..orientation import PAPER_GYRO1_DEG, PAPER_PRINTED_GYRO1_DEG, BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
-from ..validation import finite_array, finite_scalar, integer, positive_scalar
-from .integrators import beta_index, cvodes_integrator, gyro_steady_reading, integrate_until_failure, signals_map
+from ..validation import choice, finite_array, finite_scalar, integer, positive_scalar
+from .integrators import (
+    beta_index,
+    cvodes_integrator,
+    gyro_steady_state,
+    integrate_until_failure,
+    onboard_equilibrium,
+    rates_jacobian,
+    segment_signals,
+    signals_map,
+    t0_index,
+)
 from .metrics import (
     BAND_2PCT,
     BAND_5PCT,
     BLOWUP_FACTOR,
     GYRO_MIN_INPUT_FRACTION,
+    JUDGE_TIME_CONSTANTS,
+    clip_overshoot,
+    hermite_last_exit,
+    hermite_peak,
     mean_or_nan,
-    overshoot_pct,
+    metric_segments,
+    resolves,
     safe_div,
     settling_ratio,
     settling_times,
 )
 from .profiles import Profile, as_profile
 
-__all__ = ["ATOL_RANGE", "DEFAULT_N_POINTS", "MAX_POINTS", "RTOL_RANGE", "Simulation", "check_orientation", "readonly",
-           "simulate"]
+__all__ = ["ATOL_RANGE", "DEFAULT_N_POINTS", "MAX_POINTS", "OTHER_EQUILIBRIUM_FRACTION", "OUTCOMES", "RTOL_RANGE",
+           "Simulation", "check_orientation", "describe_orientation", "readonly", "simulate", "steady_state_modes"]
 
 #: Allowed ranges of the integrator tolerances.
 RTOL_RANGE = (1e-14, 1e-2)
@@ -69,6 +98,31 @@ ATOL_RANGE = (1e-16, 1e-2)
 DEFAULT_N_POINTS = 4001
 MAX_POINTS = 2_000_001
 
+#: x(t_end) is at "another equilibrium" when the equilibrium of (2) nearest it is farther than
+#: this fraction of |w| from the intended one (and x(t_end) is nearer to it)
+OTHER_EQUILIBRIUM_FRACTION = 1e-3
+
+
+#: Outcomes of a simulation (:attr:`Simulation.outcome`), each with its own status text.
+OUTCOMES = ("converged", "not_settled", "too_short", "other_equilibrium", "unstable_equilibrium", "diverged")
+
+
+def describe_orientation(o: BlockOrientation) -> str:
+    """A one-line description of a block: theta^2_1 and theta^3 for the paper's placement, with its convention.
+
+    E.g. ``"theta21 = 40 deg, theta3 = (283.512, 23.905, 190.127) deg, physical convention"``; a
+    placement other than the paper's lists the three gyros' angles.
+    """
+    g1 = tuple(float(v) for v in o.theta1_deg)
+    g2 = tuple(float(v) for v in o.theta2_deg)
+    th3 = ", ".join(f"{v:.3f}" for v in o.theta3_deg)
+    conv = {PAPER_GYRO1_DEG: "physical convention", PAPER_PRINTED_GYRO1_DEG: "paper-printed convention"}.get(g1)
+    if conv is not None and g2[1:] == (0.0, 90.0):
+        return f"theta21 = {g2[0]:g} deg, theta3 = ({th3}) deg, {conv}"
+    fmt = ", ".join
+    return (f"gyro 1 at ({fmt(f'{v:g}' for v in g1)}) deg, gyro 2 at ({fmt(f'{v:g}' for v in g2)}) deg, "
+            f"gyro 3 at ({th3}) deg")
+
 
 @dataclass(frozen=True, eq=False)
 class Simulation:
@@ -76,7 +130,9 @@ class Simulation:
 
     Arrays have one row per output time (n,) and one column per body axis j (x, omega) or per
     gyro i (beta, Q, x_classic); they are read-only. The metrics are defined in
-    :mod:`gyroblock.simulation.metrics`.
+    :mod:`gyroblock.simulation.metrics`; for a step they are located as events of the trajectory
+    (not read off the output grid), so they do not depend on ``n_points`` nor, once x has
+    settled, on ``t_end``.
 
     Attributes
     ----------
@@ -95,8 +151,12 @@ class Simulation:
         True rates about the gyros' input axes, ``n^i_2 . w``.
     x_classic_steady : (3,) rad/s
         Classic readings at the gyros' exact steady state (step profiles; NaN otherwise).
+    peak_deviation_pct : (3,) %
+        ``max_t (x_j - w_j)/w_j * 100``, signed (negative when x_j never passes w_j).
+    peak_time_s : (3,) s
+        Where the peak deviation is reached.
     overshoot_pct, overshoot_mean_pct : (3,), float
-        sigma_j and their mean, %.
+        Overshoot ``OS_j = max(0, peak deviation)`` and its mean, %.
     settling_time_s, settling_time_2pct_s : (3,) s
         Of x_j, 5 % and 2 % bands.
     gyro_settling_time_s, gyro_settling_time_2pct_s : (3,) s
@@ -109,12 +169,32 @@ class Simulation:
         Of the onboard model's linearized inverse problem (4) (``linearized_F_t``).
     stable : bool
         All eigenvalues in the open left half-plane.
+    outcome : str
+        One of :data:`OUTCOMES`: ``"converged"`` (x reached w: within the 5 % band at t_end),
+        ``"not_settled"`` (converging, still outside the 5 % band at t_end), ``"too_short"``
+        (t_end shorter than :data:`~gyroblock.simulation.metrics.JUDGE_TIME_CONSTANTS` time
+        constants of the slowest mode and x not yet in the band: nothing to judge),
+        ``"other_equilibrium"`` (x converged to an equilibrium of (2) other than w, see
+        ``equilibrium``), ``"unstable_equilibrium"`` (x = w is an unstable equilibrium of the full
+        model at the gyros' steady state, see ``modes``, although F is stable: x leaves it),
+        ``"diverged"`` (F unstable, integration failed, non-finite values, or |x - w| grew with
+        no equilibrium in reach). Metrics of x exist for the first two only.
     diverged : bool
-        Not stable, integration failed, non-finite values, or |x - w| at t_end larger than at 0+.
+        ``outcome == "diverged"``.
+    equilibrium : (3,) rad/s
+        The equilibrium of (2) that x approaches at t_end (Newton from x(t_end), step profiles);
+        NaN where none was found.
+    modes : (m,) complex, 1/s
+        Eigenvalues of the linearization of gyros (1) + algorithm (2) at the steady state
+        (beta = beta_ss, x = w) of a step; unlike ``eigenvalues`` (F at beta = 0, without the B
+        term) they include the gimbal angles and the B term at x = w. Empty for other profiles.
     status : str
-        ``"ok"``, or why metrics are missing.
+        ``"ok"``, or what happened, with the numbers (one text per outcome).
+    metric_points : int
+        Points of the grid on which the step metrics were located (the output grid, or a finer
+        one where the output grid does not resolve the block's modes).
     wall_time_s : float
-        Wall-clock time of the integration call(s).
+        Wall-clock time of the integration over the output grid (not the metrics' events).
     """
 
     t: np.ndarray
@@ -136,6 +216,8 @@ class Simulation:
     x0: np.ndarray
     rtol: float
     atol: float
+    peak_deviation_pct: np.ndarray
+    peak_time_s: np.ndarray
     overshoot_pct: np.ndarray
     overshoot_mean_pct: float
     settling_time_s: np.ndarray
@@ -148,9 +230,16 @@ class Simulation:
     classic_error_pct: np.ndarray
     eigenvalues: np.ndarray
     stable: bool
-    diverged: bool
+    outcome: str
+    equilibrium: np.ndarray
+    modes: np.ndarray
     status: str
+    metric_points: int = 0
     wall_time_s: float = field(default=float("nan"))
+
+    @property
+    def diverged(self) -> bool:
+        return self.outcome == "diverged"
 
     @property
     def t_end(self) -> float:
@@ -162,13 +251,17 @@ class Simulation:
         return self.x - self.omega
 
     def metrics(self) -> dict[str, Any]:
-        """The metrics as a flat dict (one row of a table)."""
+        """The metrics as a flat dict (one row of a table).
+
+        Keys ``sigma_j_pct`` / ``sigma_mean_pct`` are the overshoots OS_j and their mean (the
+        paper's sigma); the other keys are named like the attributes.
+        """
         out: dict[str, Any] = {}
         for j in range(3):
             out[f"sigma_{j + 1}_pct"] = self.overshoot_pct[j]
         out["sigma_mean_pct"] = self.overshoot_mean_pct
-        for name in ("settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s", "gyro_settling_time_2pct_s",
-                     "static_error_pct", "classic_error_pct"):
+        for name in ("peak_deviation_pct", "settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s",
+                     "gyro_settling_time_2pct_s", "static_error_pct", "classic_error_pct"):
             v = getattr(self, name)
             for j in range(3):
                 out[f"{name}_{j + 1}"] = v[j]
@@ -177,8 +270,37 @@ class Simulation:
         out["slowest_decay_rate_1_s"] = float(-np.max(self.eigenvalues.real))
         out["stable"] = self.stable
         out["diverged"] = self.diverged
+        out["outcome"] = self.outcome
         out["status"] = self.status
         return out
+
+    def summary(self) -> str:
+        """A few lines: the block, the input, the outcome and the main metrics."""
+        p = self.profile
+        what = (f"step of w = ({', '.join(f'{v:g}' for v in p.step_rad_s)}) rad/s" if p.is_step else "w(t) profile")
+        lines = [
+            f"Simulation: {describe_orientation(self.orientation)}",
+            f"  {what}, t_end = {self.t_end:g} s, {self.t.size} output points, rtol {self.rtol:g}, atol {self.atol:g}",
+            f"  outcome: {self.outcome}; status: {self.status}",
+        ]
+        if np.any(np.isfinite(self.overshoot_pct)):
+            lines.append("  overshoot OS_j (%): " + ", ".join(f"{v:.3g}" for v in self.overshoot_pct)
+                         + f" (mean {self.overshoot_mean_pct:.3g})")
+        if np.any(np.isfinite(self.settling_time_s)):
+            lines.append("  settling x_j 5 % (ms): " + ", ".join(f"{v * 1e3:.3g}" for v in self.settling_time_s)
+                         + f"; gyros / x: {self.settling_ratio:.3g}")
+        if np.any(np.isfinite(self.classic_error_pct)):
+            lines.append("  classic reading error (%): " + ", ".join(f"{v:.3g}" for v in self.classic_error_pct))
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"<{self.summary()}>"
+
+    def _repr_html_(self) -> str:
+        esc = html.escape
+        rows = self.summary().splitlines()
+        body = "".join(f"<li>{esc(r.strip())}</li>" for r in rows[1:])
+        return f"<div><b>{esc(rows[0])}</b><ul>{body}</ul></div>"
 
 
 def readonly(a: Any) -> np.ndarray:
@@ -212,7 +334,7 @@ def _time_points(t_end: float, dt: Any, n_points: Any) -> int:
         d = positive_scalar(dt, "dt")
         if d > t_end:
             raise InvalidParameterError(f"dt must be <= t_end={t_end!r}, got {d!r}")
-        n = int(round(t_end / d)) + 1
+        n = round(t_end / d) + 1
     else:
         n = integer(DEFAULT_N_POINTS if n_points is None else n_points, "n_points", minimum=3)
     if n < 3 or n > MAX_POINTS:
@@ -241,6 +363,10 @@ class _Run:
     omega_input: np.ndarray
     finite: bool
     failed_at: str | None
+    dx: np.ndarray  # dx/dt on the output grid (exact, from (2))
+    dx_classic: np.ndarray  # d(x*)/dt = -Q'/H
+    X0: np.ndarray  # the state at t = 0+
+    integration_s: float = float("nan")  # wall time of the CVODES calls
 
 
 def simulate(
@@ -315,37 +441,46 @@ def simulate(
 
     p, orders = param_vector(gyros)
     P = np.concatenate([theta_rad(o), p, theta_rad(o_ob), zero_order_vector(gyros_ob), [0.0, T], prof.coefficients()])
-    tic = time.perf_counter()
-    run, X = _integrate(o, gyros_ob, prof, orders, P, T, n, rtol, atol, steps, xx0)
-    wall = time.perf_counter() - tic
-
     ev = np.linalg.eigvals(linearized_F_t(o_ob, gyros_ob))
     stable = bool(np.all(ev.real < 0))
-    diverged, status = _verdict(run, stable, xx0)
-    xm = _x_metrics(run, prof, diverged)
-    if status == "ok" and not np.all(np.isfinite(xm["ts2"])):
+    run, X = _integrate(o, gyros_ob, prof, orders, P, T, n, rtol, atol, steps, xx0, chunked=not stable)
+    wall = run.integration_s
+    steady = _steady(run, X, prof, orders, P, gyros_ob, p.size)
+    outcome, status, x_eq = _verdict(run, stable, xx0, prof, steady, ev, T)
+    solver = _Solver(orders, prof.structure, P, rtol, atol, steps, np.array([g.H for g in gyros_ob]))
+    xm, n_metric, limited = _x_metrics(run, X, prof, outcome, steady, solver)
+    if limited:
+        status += f" (metrics grid limited to {n_metric} points: the modes are not fully resolved)"
+    if outcome == "converged" and not np.all(np.isfinite(xm["ts2"])):
         status = "ok (some x_j not settled within the 2 % band at t_end)"
-    xc_ss = gyro_steady_reading(orders, P, X, run.w[-1], gyros_ob) if prof.is_step and \
-        np.all(np.isfinite(run.x_classic)) else np.full(3, np.nan)
-    gm = _gyro_metrics(run, prof, xc_ss)
+    xc_ss = -steady.Q / np.array([g.H for g in gyros_ob]) if steady is not None else np.full(3, np.nan)
+    gm = _gyro_metrics(run, prof, xc_ss, xm.get("grid"), gyros_ob)
     return Simulation(
         t=readonly(run.t), x=readonly(run.x), omega=readonly(run.w), domega=readonly(run.dw), beta=readonly(run.beta),
         dbeta=readonly(run.dbeta), ddbeta=readonly(run.ddbeta), Q=readonly(run.Q), x_classic=readonly(run.x_classic),
         omega_input=readonly(run.omega_input), x_classic_steady=readonly(xc_ss), orientation=o, params=gyros,
         onboard_orientation=o_ob, onboard_params=gyros_ob, profile=prof, x0=readonly(xx0), rtol=rtol, atol=atol,
-        overshoot_pct=readonly(xm["sigma"]), overshoot_mean_pct=mean_or_nan(xm["sigma"]),
+        peak_deviation_pct=readonly(xm["peak"]), peak_time_s=readonly(xm["t_peak"]),
+        overshoot_pct=readonly(clip_overshoot(xm["peak"])), overshoot_mean_pct=mean_or_nan(clip_overshoot(xm["peak"])),
         settling_time_s=readonly(xm["ts5"]), settling_time_2pct_s=readonly(xm["ts2"]),
         gyro_settling_time_s=readonly(gm["ts5"]), gyro_settling_time_2pct_s=readonly(gm["ts2"]),
         settling_ratio=settling_ratio(gm["ts5"], xm["ts5"]), settling_ratio_2pct=settling_ratio(gm["ts2"], xm["ts2"]),
         static_error_pct=readonly(xm["static"]), classic_error_pct=readonly(gm["classic"]), eigenvalues=readonly(ev),
-        stable=stable, diverged=bool(diverged), status=status, wall_time_s=float(wall),
+        stable=stable, outcome=outcome, equilibrium=readonly(x_eq),
+        modes=readonly(steady.modes if steady is not None else np.zeros(0, complex)), status=status,
+        metric_points=int(n_metric),
+        wall_time_s=float(wall),
     )
 
 
 def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profile, orders: tuple[int, int, int],
-               P: np.ndarray, T: float, n: int, rtol: float, atol: float, steps: int, x0: np.ndarray
-               ) -> tuple[_Run, np.ndarray]:
-    """Integrate from t = 0+ and evaluate the signals on the output grid (NaN after a failure)."""
+               P: np.ndarray, T: float, n: int, rtol: float, atol: float, steps: int, x0: np.ndarray,
+               chunked: bool = False) -> tuple[_Run, np.ndarray]:
+    """Integrate from t = 0+ and evaluate the signals on the output grid (NaN after a failure).
+
+    ``chunked``: integrate chunk by chunk from the start, stopping at a blow-up (an unstable
+    onboard model: one CVODES call over the span would spend its step budget near the blow-up).
+    """
     # initial state at t = 0+: beta = 0, beta'(0+) = -n^i_1 . delta_w, regulator states 0, x = x0
     nz = sum(2 + ell for ell in orders)
     z0 = np.zeros(nz)
@@ -356,7 +491,10 @@ def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profil
     X0 = np.concatenate([z0, x0])
     structure = prof.structure
     failed_at = None
+    tic = time.perf_counter()
     try:
+        if chunked:
+            raise RuntimeError("unstable onboard model: integrate chunk by chunk")
         X = cvodes_integrator(orders, structure, n, rtol, atol, steps)(x0=X0, p=P)["xf"].full()
     except RuntimeError:
         wscale = float(np.max(np.abs(prof.evaluate(np.linspace(0.0, T, 201))[0])))
@@ -367,66 +505,275 @@ def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profil
                 X[:nz] = cvodes_integrator(orders, structure, n, rtol, atol, steps, "gyro_dae")(x0=z0, p=P)["xf"].full()
             except RuntimeError:
                 pass
+    integration_s = time.perf_counter() - tic
     s_grid = np.linspace(0.0, 1.0, n)
     good = np.all(np.isfinite(X[:nz]), axis=0)
     Xs = np.where(np.isfinite(X), X, 0.0)
     sig = signals_map(orders, structure, n)(Xs, s_grid[None, :], P)
-    w, dw, Q, ddb = (np.asarray(v.full()).T for v in sig)
+    w, dw, Q, ddb, dx, dQ = (np.asarray(v.full()).T for v in sig)
     # w, dw are known everywhere; the gyro signals only where the state is
     Q[~good] = np.nan
     ddb[~good] = np.nan
+    dQ[~good] = np.nan
+    dx[~np.all(np.isfinite(X), axis=0)] = np.nan
     H_ob = np.array([g.H for g in gyros_ob])
     run = _Run(t=T * s_grid, x=X[nz:, :].T, w=w, dw=dw, beta=X[ib, :].T, dbeta=X[[k + 1 for k in ib], :].T, ddbeta=ddb,
                Q=Q, x_classic=-Q / H_ob[None, :], omega_input=w @ o.input_axes.T, finite=bool(np.all(np.isfinite(X))),
-               failed_at=failed_at)
+               failed_at=failed_at, dx=dx, dx_classic=-dQ / H_ob[None, :], X0=X0, integration_s=integration_s)
     return run, X
 
 
-def _verdict(run: _Run, stable: bool, x0: np.ndarray) -> tuple[bool, str]:
-    """(diverged, status) of a run."""
-    err = np.abs(run.x - run.w)
-    # the error grew: larger at t_end than both its initial value and the size of w and x0
-    ref = max(float(np.max(np.abs(run.x[0] - run.w[0]))), float(np.max(np.abs(run.w))), float(np.max(np.abs(x0))))
-    grew = run.finite and float(np.max(err[-1])) > ref
-    if run.failed_at is not None:
-        return True, f"diverged: {run.failed_at}"
-    if not run.finite:
-        return True, "diverged: non-finite values"
-    if not stable:
-        return True, "diverged: the onboard inverse problem is unstable (eigenvalue with Re >= 0)"
-    if grew:
-        return True, ("diverged: |x - w| at t_end exceeds its initial value and the size of w (x did not converge "
-                      "to w: (2) is quadratic in x through the B term and can have other equilibria)")
-    return False, "ok"
+@dataclass(frozen=True)
+class _Solver:
+    """What re-integrating a piece of the response needs (the metrics grid)."""
+
+    orders: tuple[int, int, int]
+    structure: Any
+    P: np.ndarray
+    rtol: float
+    atol: float
+    steps: int
+    H: np.ndarray  # H_i of the onboard model (x* = -Q / H)
 
 
-def _x_metrics(run: _Run, prof: Profile, diverged: bool) -> dict[str, np.ndarray]:
-    """Overshoot, settling times (5 %, 2 %) and static error of x (NaN when diverged)."""
+@dataclass(frozen=True, eq=False)
+class _SteadyState:
+    """The gyros' steady state for the final w, and the intended equilibrium of (2)."""
+
+    z: np.ndarray
+    Q: np.ndarray
+    beta: np.ndarray
+    x_target: np.ndarray | None  # the equilibrium of (2) reached from w (= w for an exact onboard model)
+    x_end: np.ndarray | None  # the equilibrium of (2) nearest x(t_end)
+    modes: np.ndarray  # eigenvalues of the linearization of (1) + (2) at (z, x_target), 1/s
+
+
+def _steady(run: _Run, X: np.ndarray, prof: Profile, orders: tuple[int, int, int], P: np.ndarray,
+            gyros_ob: Sequence[GyroParams], n_gyro_params: int) -> _SteadyState | None:
+    """For a step: the gyros' steady state (Newton on (1)) and the equilibria of (2) near w and near x(t_end)."""
+    nz = X.shape[0] - 3
+    if not prof.is_step or not np.all(np.isfinite(X[:nz, -1])):
+        return None
+    wf = run.w[-1]
+    ss = gyro_steady_state(orders, P, X[:nz, -1], wf, gyros_ob[0].A)
+    if ss is None:
+        return None
+    zs, Qs = ss
+    beta = zs[beta_index(orders)]
+    scale = gyros_ob[0].H / gyros_ob[0].A
+    # the gyros do not depend on x: their steady state exists even when (2) failed; its equilibria need x
+    x_ok = run.finite and run.failed_at is None
+    x_target = onboard_equilibrium(P, n_gyro_params, beta, Qs, wf, scale) if x_ok else None
+    x_end = onboard_equilibrium(P, n_gyro_params, beta, Qs, run.x[-1], scale) if x_ok else None
+    Xe = np.concatenate([zs, x_target if x_target is not None else wf])
+    modes = np.linalg.eigvals(rates_jacobian(orders, prof.structure, Xe, P)) if x_ok else np.zeros(0, complex)
+    return _SteadyState(z=zs, Q=Qs, beta=beta, x_target=x_target, x_end=x_end, modes=modes)
+
+
+def steady_state_modes(orientation: BlockOrientation, params: GyroParams | Sequence[GyroParams] | None = None,
+                       amplitude: Any = STEP_RAD_S, which: str = "x") -> np.ndarray:
+    """Modes of gyros (1) + algorithm (2) at the steady state of a step of w (1/s).
+
+    The eigenvalues of their linearization at beta = beta_ss, x = w (exact onboard model): unlike
+    those of F (beta = 0, no B term) they include the gimbal angles and the B term, and decide
+    whether x = w is stable. The gyros do not depend on x, so the linearization is block
+    triangular: ``which="x"`` gives the 3 modes of x (the eigenvalues of d(x')/dx), ``"all"``
+    those of the gyros too. Empty when the gyros' steady state is not found.
+
+    Parameters
+    ----------
+    orientation : BlockOrientation
+    params : GyroParams or sequence of 3, optional
+    amplitude : float or (3,)
+        The step of w, rad/s (default the paper's 0.10472 rad/s on each axis).
+    which : {"x", "all"}
+    """
+    choice(which, "which", ("x", "all"))
+    o = check_orientation(orientation, "orientation")
+    gyros = as_gyro_triple(params)
+    prof = as_profile(amplitude) if not isinstance(amplitude, Profile) else amplitude
+    if not prof.is_step:
+        raise InvalidParameterError("amplitude must be a step (scalar or (3,) rad/s)")
+    p, orders = param_vector(gyros)
+    P = np.concatenate([theta_rad(o), p, theta_rad(o), zero_order_vector(gyros), [0.0, 1.0], prof.coefficients()])
+    wf = np.asarray(prof.step_rad_s, float)
+    nz = sum(2 + ell for ell in orders)
+    ss = gyro_steady_state(orders, P, np.zeros(nz), wf, gyros[0].A)
+    if ss is None:
+        return np.zeros(0, complex)
+    J = rates_jacobian(orders, prof.structure, np.concatenate([ss[0], wf]), P)
+    return np.linalg.eigvals(J[nz:, nz:] if which == "x" else J)
+
+
+def _instability_note(steady: _SteadyState) -> str:
+    if not steady.modes.size or float(np.max(steady.modes.real)) <= 0:
+        return ""
+    lam = steady.modes[int(np.argmax(steady.modes.real))]
+    return (f"; x = w itself is unstable at the gyros' steady state (eigenvalue {lam.real:+.4g} 1/s of the "
+            "linearization of (1) + (2) at beta = beta_ss, x = w)")
+
+
+def _fmt3(v: np.ndarray) -> str:
+    return "(" + ", ".join(f"{float(a):.6g}" for a in v) + ")"
+
+
+def _verdict(run: _Run, stable: bool, x0: np.ndarray, prof: Profile, steady: _SteadyState | None, ev: np.ndarray,
+             T: float) -> tuple[str, str, np.ndarray]:
+    """(outcome, status, equilibrium) of a run (see :data:`OUTCOMES`)."""
     nan3 = np.full(3, np.nan)
-    if diverged:
-        return {"sigma": nan3, "ts5": nan3, "ts2": nan3, "static": nan3}
+    if run.failed_at is not None:
+        return "diverged", f"diverged: {run.failed_at}", nan3
+    if not run.finite:
+        return "diverged", "diverged: non-finite values", nan3
+    if not stable:
+        return "diverged", ("diverged: the onboard inverse problem is unstable (eigenvalue of its linearization with "
+                            f"Re >= 0: max Re = {float(np.max(ev.real)):.4g} 1/s)"), nan3
+    w_end = run.w[-1]
+    wscale = max(float(np.max(np.abs(run.w))), 1e-300)
+    if steady is not None and steady.x_end is not None and steady.x_target is not None:
+        gap = float(np.max(np.abs(steady.x_end - steady.x_target)))
+        near_end = float(np.max(np.abs(run.x[-1] - steady.x_end)))
+        near_target = float(np.max(np.abs(run.x[-1] - steady.x_target)))
+        if gap > OTHER_EQUILIBRIUM_FRACTION * wscale and near_end < near_target:
+            intended = (f"w = {_fmt3(w_end)} rad/s" if np.allclose(steady.x_target, w_end, rtol=1e-9, atol=0) else
+                        f"the intended {_fmt3(steady.x_target)} rad/s (w = {_fmt3(w_end)} rad/s)")
+            return "other_equilibrium", (
+                f"other equilibrium: x converged to {_fmt3(steady.x_end)} rad/s, an equilibrium of (2) other than "
+                f"{intended} ((2) is quadratic in x through its B term; |x(t_end) - that equilibrium| = {near_end:.2g} "
+                f"rad/s){_instability_note(steady)}; no metrics of x"), readonly(steady.x_end)
+    if steady is not None and steady.modes.size and float(np.max(steady.modes.real)) > 0:
+        lam = steady.modes[int(np.argmax(steady.modes.real))]
+        return "unstable_equilibrium", (
+            f"unstable equilibrium: x = w is unstable in the full model at the gyros' steady state (eigenvalue "
+            f"{lam.real:+.4g} 1/s of the linearization of (1) + (2) at beta = beta_ss, x = w, while F at beta = 0 is "
+            f"stable, max Re {float(np.max(ev.real)):.4g} 1/s): x leaves w (at t_end |x - w| = "
+            f"{float(np.max(np.abs(run.x[-1] - w_end))):.3g} rad/s), towards another equilibrium of (2); no metrics of x"), \
+            nan3
+    rate = -float(np.max(ev.real))
+    rel_end = float(np.max(np.abs(run.x[-1] - w_end))) / wscale
+    judge = JUDGE_TIME_CONSTANTS / rate
+    x_eq = readonly(steady.x_end) if steady is not None and steady.x_end is not None else nan3
+    if T < judge and rel_end > BAND_5PCT:
+        return "too_short", (
+            f"too short: t_end = {T:.3g} s is less than {JUDGE_TIME_CONSTANTS:g} time constants of the slowest mode of x "
+            f"({JUDGE_TIME_CONSTANTS:g} / {rate:.4g} 1/s = {judge:.3g} s) and x is still {100 * rel_end:.3g} % of w "
+            "away from w: convergence cannot be judged, no metrics of x"), x_eq
+    err = np.abs(run.x - run.w)
+    ref = max(float(np.max(np.abs(run.x[0] - run.w[0]))), wscale, float(np.max(np.abs(x0))))
+    if float(np.max(err[-1])) > ref:
+        return "diverged", ("diverged: |x - w| at t_end exceeds its initial value and the size of w, with no "
+                            "equilibrium of (2) found in reach of x(t_end)"), x_eq
+    if prof.is_step and rel_end > BAND_5PCT:
+        far = [j + 1 for j in range(3) if abs(run.x[-1, j] - w_end[j]) > BAND_5PCT * abs(w_end[j])]
+        slow = ""
+        if steady is not None and steady.modes.size:
+            lam = float(np.max(steady.modes.real))
+            slow = (f"; the slowest mode of the block at its steady state decays at {-lam:.4g} 1/s "
+                    f"({-lam * T:.3g} time constants in the span)")
+        return "not_settled", (
+            f"not settled: x_{', x_'.join(map(str, far))} outside the 5 % band at t_end = {T:.3g} s ({T * rate:.3g} time "
+            f"constants of the slowest mode of F{slow}): no settling time"), x_eq
+    return "converged", "ok", x_eq
+
+
+def _metric_trajectory(run: _Run, X: np.ndarray, steady: _SteadyState | None, solver: _Solver
+                       ) -> tuple[dict[str, np.ndarray], bool]:
+    """t, x, x', x*, x*' on a grid that resolves the block's modes (see :mod:`gyroblock.simulation.metrics`).
+
+    The modes are the eigenvalues of the linearization of (1) + (2) at the final equilibrium.
+    Where the output grid already resolves them it is used as it is; elsewhere the response is
+    integrated again, segment by segment, on finer uniform grids; after the last mode has died
+    the output grid is used.
+    """
+    T = float(run.t[-1])
+    if steady is not None:
+        modes = steady.modes
+    else:
+        modes = np.linalg.eigvals(rates_jacobian(solver.orders, solver.structure, X[:, -1], solver.P))
+    segs, limited = metric_segments(modes, T)
+    out = {"t": run.t, "x": run.x, "dx": run.dx, "xc": run.x_classic, "dxc": run.dx_classic}
+    if resolves(run.t, segs):
+        return out, limited
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in out}
+    Xa = run.X0
+    nz = Xa.size - 3
+    k_t0 = t0_index(solver.structure, solver.P.size)
+    H = 1.0 / solver.H
+    Pk = solver.P.copy()
+    for a, b, h in segs:
+        n_int = _segment_size((b - a) / h)
+        Pk[k_t0], Pk[k_t0 + 1] = a, b - a
+        Xs = cvodes_integrator(solver.orders, solver.structure, n_int + 1, solver.rtol, solver.atol,
+                               solver.steps)(x0=Xa, p=Pk)["xf"].full()
+        sgrid = np.linspace(0.0, 1.0, n_int + 1)
+        _w, _dw, Q, _ddb, dx, dQ = (np.asarray(v.full()).T for v in
+                                    segment_signals(solver.orders, solver.structure, n_int + 1)(Xs, sgrid[None, :], Pk))
+        sl = slice(1, None) if parts["t"] else slice(None)
+        parts["t"].append((a + (b - a) * sgrid)[sl])
+        parts["x"].append(Xs[nz:, :].T[sl])
+        parts["dx"].append(dx[sl])
+        parts["xc"].append((-Q * H[None, :])[sl])
+        parts["dxc"].append((-dQ * H[None, :])[sl])
+        Xa = Xs[:, -1]
+    t_seg_end = segs[-1][1]
+    after = run.t > t_seg_end * (1 + 1e-12)
+    for key in out:
+        parts[key].append(out[key][after])
+    return {k: np.concatenate(v) for k, v in parts.items()}, limited
+
+
+def _segment_size(n: float) -> int:
+    """Intervals of a metrics segment: at least n, rounded up to 2^k (k >= 6) so that few integrators are built."""
+    return int(2 ** max(6, math.ceil(math.log2(max(n, 1.0)))))
+
+
+def _x_metrics(run: _Run, X: np.ndarray, prof: Profile, outcome: str, steady: _SteadyState | None,
+               solver: _Solver) -> tuple[dict[str, Any], int, bool]:
+    """Peak deviation, settling times (5 %, 2 %) and static error of x (NaN unless x converges or approaches w)."""
+    nan3 = np.full(3, np.nan)
+    none = {"peak": nan3, "t_peak": nan3, "ts5": nan3, "ts2": nan3, "static": nan3, "grid": None}
+    if outcome not in ("converged", "not_settled"):
+        return none, 0, False
     w = run.w
-    scale = w[-1] if prof.is_step else np.max(np.abs(w), axis=0)
-    err = np.abs(run.x - w)
-    return {
-        "sigma": overshoot_pct(run.x, w[-1]) if prof.is_step else nan3,
-        "ts5": settling_times(run.t, err, scale, BAND_5PCT),
-        "ts2": settling_times(run.t, err, scale, BAND_2PCT),
-        "static": safe_div(run.x[-1] - w[-1], scale) * 100.0,
-    }
+    if not prof.is_step:
+        scale = np.max(np.abs(w), axis=0)
+        err = np.abs(run.x - w)
+        return ({"peak": nan3, "t_peak": nan3, "ts5": settling_times(run.t, err, scale, BAND_5PCT),
+                 "ts2": settling_times(run.t, err, scale, BAND_2PCT),
+                 "static": safe_div(run.x[-1] - w[-1], scale) * 100.0, "grid": None}, run.t.size, False)
+    g, limited = _metric_trajectory(run, X, steady, solver)
+    wf = w[-1]
+    peak, t_peak = nan3.copy(), nan3.copy()
+    ts5, ts2 = nan3.copy(), nan3.copy()
+    for j in range(3):
+        if wf[j] == 0:
+            continue
+        r = (g["x"][:, j] - wf[j]) / wf[j]
+        v, tp = hermite_peak(g["t"], r, g["dx"][:, j] / wf[j])
+        peak[j], t_peak[j] = 100.0 * v, tp
+        e, de = g["x"][:, j] - wf[j], g["dx"][:, j]
+        ts5[j] = hermite_last_exit(g["t"], e, de, BAND_5PCT * abs(wf[j]))
+        ts2[j] = hermite_last_exit(g["t"], e, de, BAND_2PCT * abs(wf[j]))
+    return ({"peak": peak, "t_peak": t_peak, "ts5": ts5, "ts2": ts2,
+             "static": safe_div(run.x[-1] - wf, wf) * 100.0, "grid": g}, int(g["t"].size), limited)
 
 
-def _gyro_metrics(run: _Run, prof: Profile, xc_ss: np.ndarray) -> dict[str, np.ndarray]:
+def _gyro_metrics(run: _Run, prof: Profile, xc_ss: np.ndarray, grid: dict[str, np.ndarray] | None,
+                  gyros_ob: Sequence[GyroParams]) -> dict[str, np.ndarray]:
     """Settling times of the classic readings around their steady state, and their static error."""
     nan3 = np.full(3, np.nan)
-    ts5, ts2 = nan3, nan3
+    ts5, ts2 = nan3.copy(), nan3.copy()
     oi = run.omega_input
-    if prof.is_step and np.all(np.isfinite(xc_ss)):
-        gerr = np.abs(run.x_classic - xc_ss[None, :])
+    if prof.is_step and np.all(np.isfinite(xc_ss)) and np.all(np.isfinite(run.x_classic)):
+        g = grid if grid is not None else {"t": run.t, "xc": run.x_classic, "dxc": run.dx_classic}
         # a gyro whose input axis is (nearly) perpendicular to w has no meaningful relative band
         defined = np.abs(oi[-1]) >= GYRO_MIN_INPUT_FRACTION * np.max(np.abs(run.w[-1]))
-        ts5 = np.where(defined, settling_times(run.t, gerr, xc_ss, BAND_5PCT), np.nan)
-        ts2 = np.where(defined, settling_times(run.t, gerr, xc_ss, BAND_2PCT), np.nan)
+        for i in range(3):
+            if not defined[i]:
+                continue
+            e, de = g["xc"][:, i] - xc_ss[i], g["dxc"][:, i]
+            ts5[i] = hermite_last_exit(g["t"], e, de, BAND_5PCT * abs(xc_ss[i]))
+            ts2[i] = hermite_last_exit(g["t"], e, de, BAND_2PCT * abs(xc_ss[i]))
     if prof.is_step:
         # the static error of a gyro is that of its steady state (exact, not the value at t_end, where the
         # gyro's own slow transient may still be visible)

@@ -1,0 +1,347 @@
+"""Tests of gyroblock.reports.table_io: writers, round trips, readers that refuse damaged files, atomic writes.
+
+The tables here are small synthetic ones with documented columns (no computation): the formats,
+not the numbers, are under test. LaTeX is compiled when pdflatex is installed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import gyroblock as gb
+from gyroblock.reports import schema as sc
+from gyroblock.reports import table_io as tio
+
+DATE = "2026-01-02T03:04:05Z"
+
+
+@pytest.fixture
+def table():
+    """A small table with every column type: float, bool, int, text, complex list; NaN and None in places."""
+    df = pd.DataFrame({
+        "theta21_deg": [0.0, 10.0, 20.0],
+        "branch": [0, 0, 1],
+        "J": [math.nan, 12.5, 1.0 / 3.0],
+        "eigenvalues": [None, (complex(-1, 2), complex(-1, -2), complex(-3, 0)), (complex(-0.5, 0),) * 3],
+        "success": [False, True, True],
+        "status": ["rank W < 3", "Solve_Succeeded", "Solve_Succeeded"],
+    })
+    df["eigenvalues"] = df["eigenvalues"].astype(object)
+    df["status"] = df["status"].astype(object)
+    return df
+
+
+def _listing(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir())
+
+
+# --------------------------------------------------------------------------------------------
+# round trips and formats
+
+
+def test_csv_and_json_round_trip(tmp_path, table):
+    files = tio.write_table(table, tmp_path, "t", date=DATE)
+    assert set(files) == set(tio.FORMATS) and all(p.is_file() for p in files.values())
+    for fmt in ("json", "csv"):
+        back = tio.read_table(files[fmt])
+        pd.testing.assert_frame_equal(back, table)  # same numbers, NaN in the same places, complex eigenvalues
+    assert not list(tmp_path.glob(".*"))  # no temporary files left
+
+
+def test_json_is_strict_and_has_the_metadata(table):
+    meta = tio.table_metadata(table, "orientation", parameters={"step": 10.0}, date=DATE)
+    data = json.loads(tio.to_json_text(table, meta), parse_constant=lambda c: pytest.fail(f"non-strict JSON {c}"))
+    m = data["metadata"]
+    assert m["date"] == DATE and m["n_rows"] == 3 and m["schema_version"] == tio.JSON_SCHEMA_VERSION
+    assert set(m["versions"]) == {"gyroblock", "python", "numpy", "scipy", "casadi", "pandas"}
+    assert {c: v["type"] for c, v in m["columns"].items()} == {
+        "theta21_deg": "float", "branch": "int", "J": "float", "eigenvalues": "complex_list", "success": "bool",
+        "status": "str"}
+    assert m["columns"]["J"]["description"] == sc.COLUMNS["J"]
+    rows = data["rows"]
+    assert rows[0]["J"] is None and rows[0]["eigenvalues"] is None  # NaN -> null
+    assert rows[1]["eigenvalues"] == [[-1.0, 2.0], [-1.0, -2.0], [-3.0, 0.0]]
+
+
+def test_date_defaults_to_now_utc(table):
+    import re
+
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", tio.table_metadata(table)["date"])
+
+
+@given(st.lists(st.complex_numbers(allow_nan=True, allow_infinity=True), min_size=1, max_size=4))
+def test_complex_list_text_round_trip(values):
+    back = tio.parse_complex_list(tio.format_complex_list(values))
+    for a, b in zip(values, back):
+        for x, y in ((a.real, b.real), (a.imag, b.imag)):
+            assert (math.isnan(x) and math.isnan(y)) or x == y
+
+
+def test_complex_list_edge_cases():
+    assert tio.format_complex_list(None) == "" and tio.parse_complex_list("") is None
+    assert tio.parse_complex_list(float("nan")) is None
+    with pytest.raises(gb.InvalidParameterError, match="eigenvalues"):
+        tio.parse_complex_list("1+2j;abc")
+
+
+def test_cells_are_formatted_for_a_report():
+    assert tio.format_cell("theta21_deg", 40.0, integer=True) == "40"
+    assert tio.format_cell("theta21_deg", 40.25) == "40.250"
+    assert tio.format_cell("n3_12", -0.61354) == "-0.6135"
+    assert tio.format_cell("settling_time_s", 0.00678) == "6.78"
+    assert tio.format_cell("overshoot_mean_pct", 26.5888) == "26.6"
+    assert tio.format_cell("J", float("nan")) == "" and tio.format_cell("success", True) == "yes"
+
+
+# --------------------------------------------------------------------------------------------
+# excerpts: LaTeX and Markdown
+
+
+@pytest.fixture
+def wide():
+    """36 rows every 5 deg, the orientation excerpt's columns, two distinct statuses."""
+    th = np.arange(0.0, 180.0, 5.0)
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame({"theta21_deg": th})
+    for c in sc.EXCERPTS["orientation"].columns:
+        if c not in df:
+            df[c] = rng.uniform(-1, 1, th.size) if c.startswith("n3_") else rng.uniform(0, 400, th.size)
+    # every other row at the widest formats: J in e-notation, sigma_min ~ 1e-7 (near 180 deg), huge overshoot
+    wide_values = {"J": 1.2345e7, "closed_form_gap": 1234.5, "max_real_eig": -1.5e-6, "sigma_min_output": 7e-7,
+                   "sigma_min_input": 2e-3, "overshoot_mean_pct": 1234.5, "overshoot_worst_pct": 12345.0,
+                   "overshoot_rms_pct": 1234.5, "theta3_1_deg": 359.999, "theta3_2_deg": -89.999}
+    for c, v in wide_values.items():
+        df.loc[::2, c] = v
+    df["branch"] = (th > 90).astype("int64") + 10
+    df["status"] = np.where(th > 100, "Solve_Succeeded", "no stable orientation found (searched 1296 starts)")
+    df["sim_status"] = "ok"
+    return df
+
+
+def test_orientation_excerpt_every_10_deg_with_numbered_notes(wide):
+    parts, notes = tio.excerpt_frames(wide, sc.EXCERPTS["orientation"])
+    assert len(parts) == len(sc.EXCERPTS["orientation"].parts)
+    for _title, frame in parts:
+        assert list(frame["theta21_deg"]) == [f"{int(v)}" for v in np.arange(0, 180, 10)]  # integers on an integer grid
+    assert notes == ["no stable orientation found (searched 1296 starts)", "Solve_Succeeded"]  # each text once
+    assert set(parts[-1][1]["note"]) == {"1", "2"}
+    md = tio.to_markdown_text(wide, sc.EXCERPTS["orientation"], caption="cap")
+    assert md.count("| θ²₁ (deg) |") == len(parts)
+    assert "1. no stable orientation found" in md and "2. Solve_Succeeded" in md
+    assert md.count("Solve_Succeeded") == 1  # once, as a note
+    for line in (x for x in md.splitlines() if x.startswith("|")):
+        assert line.endswith("|")
+
+
+def test_latex_is_booktabs_escaped_and_ascii(wide):
+    tex = tio.to_latex_text(wide, sc.EXCERPTS["orientation"], caption="orientation_table 100%")
+    n = len(sc.EXCERPTS["orientation"].parts)
+    for rule in (r"\toprule", r"\midrule", r"\bottomrule"):
+        assert tex.count(rule) == n
+    assert r"orientation\_table 100\%" in tex and "\\begin{enumerate}" in tex
+    assert tex.isascii()
+    long = tio.to_latex_text(pd.concat([wide] * 2, ignore_index=True), ["theta21_deg", "J", "status"])
+    assert r"\begin{longtable}" in long and r"\endhead" in long and "p{5cm}" in long
+
+
+@pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex is not installed")
+def test_latex_compiles_and_fits_a_page(tmp_path, wide):
+    """With a Debian LaTeX (texlive-latex-base + texlive-latex-recommended): no error, no overfull box."""
+    (tmp_path / "t.tex").write_text(tio.to_latex_text(wide, sc.EXCERPTS["orientation"], caption="orientation"))
+    (tmp_path / "l.tex").write_text(tio.to_latex_text(pd.concat([wide] * 2, ignore_index=True),
+                                                      ["theta21_deg", "J", "status"], caption="long"))
+    doc = ("\\documentclass{article}\n\\usepackage{" + ",".join(tio.LATEX_PACKAGES) + "}\n\\begin{document}\n"
+           "\\input{t.tex}\n\\clearpage\n\\input{l.tex}\n\\end{document}\n")
+    (tmp_path / "doc.tex").write_text(doc)
+    r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120, check=False)
+    log = (tmp_path / "doc.log").read_text(errors="replace")
+    assert r.returncode == 0, log[-2000:]
+    assert "Overfull \\hbox" not in log and "Overfull \\vbox" not in log
+
+
+# --------------------------------------------------------------------------------------------
+# readers refuse damaged files
+
+
+def _written(tmp_path, table, fmt):
+    return tio.write_table(table, tmp_path, "t", ("csv", "json"), date=DATE)[fmt]
+
+
+def test_truncated_csv_is_refused(tmp_path, table):
+    p = _written(tmp_path, table, "csv")
+    text = p.read_text()
+    p.write_text(text[: len(text) - 20])  # cut inside the last record
+    with pytest.raises(tio.TableFormatError, match="truncated") as info:
+        tio.read_csv_table(p)
+    assert str(p) in str(info.value)
+    p.write_text(text[: text.rindex("\n", 0, len(text) - 1) + 1])  # a whole record removed
+    with pytest.raises(tio.TableFormatError, match="has 2 rows, the metadata of t.json says 3"):
+        tio.read_csv_table(p)
+
+
+def test_csv_cells_of_the_wrong_type_are_refused(tmp_path, table):
+    p = _written(tmp_path, table, "csv")
+    lines = p.read_text().splitlines()
+    header = lines[0].split(",")
+    for col, bad in (("success", "1"), ("J", "True"), ("branch", "1.5")):
+        cells = lines[2].split(",")
+        cells[header.index(col)] = bad
+        p.write_text("\n".join([lines[0], lines[1], ",".join(cells), *lines[3:]]) + "\n")
+        with pytest.raises(tio.TableFormatError) as info:
+            tio.read_csv_table(p)
+        assert info.value.row == 1 and info.value.column == col and str(p) in str(info.value)
+
+
+def test_csv_missing_a_column_of_its_table_is_refused(tmp_path, table):
+    p = _written(tmp_path, table, "csv")
+    table.drop(columns="J").to_csv(p, index=False, lineterminator="\n")
+    with pytest.raises(tio.TableFormatError, match="lacks the columns") as info:
+        tio.read_csv_table(p)
+    assert info.value.column == "J"
+
+
+def test_csv_without_companion_json_uses_the_schema(tmp_path, table):
+    p = tio.write_table(table, tmp_path, "alone", ("csv",))["csv"]
+    pd.testing.assert_frame_equal(tio.read_csv_table(p), table)
+    p.write_text(p.read_text().replace("True", "yes", 1))
+    with pytest.raises(tio.TableFormatError, match="True or False"):
+        tio.read_csv_table(p)
+
+
+@pytest.mark.parametrize("edit, match, column", [
+    (lambda d: d["rows"][1].update(success=1), "true or false", "success"),
+    (lambda d: d["rows"][1].update(success="true"), "true or false", "success"),
+    (lambda d: d["rows"][1].update(success=None), "true or false", "success"),
+    (lambda d: d["rows"][1].update(J=True), "a number or null", "J"),
+    (lambda d: d["rows"][1].update(branch=0.5), "an integer", "branch"),
+    (lambda d: d["rows"][1].update(status=3), "text or null", "status"),
+    (lambda d: d["rows"][1].update(eigenvalues=[1, 2]), "pairs", "eigenvalues"),
+    (lambda d: d["rows"][1].pop("J"), "missing", "J"),
+    (lambda d: d["rows"][1].update(extra=1.0), "not in the metadata", "extra"),
+])
+def test_json_cells_of_the_wrong_type_or_missing_are_refused(tmp_path, table, edit, match, column):
+    p = _written(tmp_path, table, "json")
+    data = json.loads(p.read_text())
+    edit(data)
+    p.write_text(json.dumps(data))
+    with pytest.raises(tio.TableFormatError, match=match) as info:
+        tio.read_json_table(p)
+    assert info.value.row == 1 and info.value.column == column and str(p) in str(info.value)
+
+
+def test_json_table_damaged_as_a_whole_is_refused(tmp_path, table):
+    p = _written(tmp_path, table, "json")
+    text = p.read_text()
+    data = json.loads(text)
+    p.write_text(text[: len(text) // 2])
+    with pytest.raises(tio.TableFormatError, match=r"not valid JSON \(line \d+") as info:
+        tio.read_json_table(p)
+    assert str(p) in str(info.value)
+    p.write_bytes(text.encode()[:40] + b"\xff\xfe" + text.encode()[40:])
+    with pytest.raises(tio.TableFormatError, match="not UTF-8"):
+        tio.read_json_table(p)
+    data["rows"].pop()
+    p.write_text(json.dumps(data))
+    with pytest.raises(tio.TableFormatError, match="has 2 rows, its metadata says 3"):
+        tio.read_json_table(p)
+    del data["metadata"]["columns"]["J"]
+    data["metadata"]["n_rows"] = 2
+    p.write_text(json.dumps(data))
+    with pytest.raises(tio.TableFormatError, match="not in the metadata"):
+        tio.read_json_table(p)
+    data = json.loads(text)
+    data["metadata"]["columns"]["success"]["type"] = "float"
+    p.write_text(json.dumps(data))
+    with pytest.raises(tio.TableFormatError, match="schema documents 'bool'"):
+        tio.read_json_table(p)
+    p.write_text("[1, 2]")
+    with pytest.raises(gb.InvalidParameterError, match="not a gyroblock JSON table"):
+        tio.read_json_table(p)
+    assert issubclass(tio.TableFormatError, gb.GyroblockError) and issubclass(tio.TableFormatError, ValueError)
+
+
+# --------------------------------------------------------------------------------------------
+# atomic writes
+
+
+@pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt()])
+def test_atomic_write_leaves_no_partial_file(tmp_path, exc):
+    target = tmp_path / "t.json"
+
+    def half(fh):
+        fh.write('{"half": ')
+        raise exc
+
+    with pytest.raises(type(exc)):
+        tio.atomic_write(target, half)
+    assert _listing(tmp_path) == []
+    target.write_text("old")
+    with pytest.raises(type(exc)):
+        tio.atomic_write(target, half)
+    assert _listing(tmp_path) == ["t.json"] and target.read_text() == "old"
+
+
+def test_stale_temporaries_of_the_same_target_are_removed(tmp_path):
+    """A killed write leaves .<name>.XXXX.tmp; the next write of that target removes it (not others')."""
+    stale = tmp_path / ".t.csv.abcd1234.tmp"
+    stale.write_text("")
+    other = tmp_path / ".u.csv.abcd1234.tmp"
+    other.write_text("")
+    fresh = tmp_path / ".t.csv.fresh999.tmp"  # a write in progress elsewhere: recent, kept
+    fresh.write_text("")
+    old = time.time() - 2 * tio.STALE_TEMPORARY_S
+    os.utime(stale, (old, old))
+    os.utime(other, (old, old))
+    tio.atomic_write_text(tmp_path / "t.csv", "a\n1\n")
+    assert _listing(tmp_path) == [".t.csv.fresh999.tmp", ".u.csv.abcd1234.tmp", "t.csv"]
+
+
+def test_a_serializer_failure_writes_nothing(tmp_path, monkeypatch, table):
+    def broken(*args, **kwargs):
+        raise TypeError("cannot serialize")
+
+    monkeypatch.setattr(tio.json, "dumps", broken)
+    with pytest.raises(TypeError, match="cannot serialize"):
+        tio.write_table(table, tmp_path, "t")
+    assert _listing(tmp_path) == []
+
+
+def test_a_failure_in_the_rename_leaves_no_temporary(tmp_path, monkeypatch, table):
+    def broken(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(tio.os, "replace", broken)
+    with pytest.raises(OSError, match="No space"):
+        tio.write_table(table, tmp_path, "t", ("csv",))
+    assert _listing(tmp_path) == []
+
+
+def test_written_files_have_ordinary_permissions(tmp_path, table):
+    p = tio.write_table(table, tmp_path, "t", ("md",))["md"]
+    assert p.stat().st_mode & 0o044 == 0o044  # readable by group and others (umask 022), not mkstemp's 0600
+
+
+def test_bad_arguments(tmp_path, table):
+    with pytest.raises(gb.InvalidParameterError, match="formats"):
+        tio.write_table(table, tmp_path, "t", ("xls",))
+    with pytest.raises(gb.InvalidParameterError, match="stem"):
+        tio.write_table(table, tmp_path, "a/b")
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(NotADirectoryError, match="is a file"):
+        tio.check_writable(f / "sub")
+    with pytest.raises(gb.InvalidParameterError, match="must end in"):
+        tio.read_table(tmp_path / "x.xlsx")
