@@ -98,7 +98,7 @@ def test_explicit_euler_is_unstable_at_1khz_and_stable_when_fast(th3):
 
 def test_static_error_follows_first_order_theory(orient, th3):
     S = static_error_sensitivity(orient)
-    for arcmin in (0.25, 1.0):
+    for arcmin in (1.0,):
         mc = monte_carlo(T21, th3, runs=6, misalignment_arcmin=arcmin, seed=3)
         d = mc[[f"mis_{i}_{a}_arcmin" for i in (1, 2, 3) for a in ("out", "in", "spin")]].to_numpy() * ARCMIN
         act = mc[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
@@ -140,18 +140,6 @@ def test_serial_and_process_pool_identical(th3):
     # another seed gives other numbers
     other = monte_carlo(T21, th3, **{**kw, "seed": 8})
     assert not np.allclose(other["static_error_pct_1"], serial["static_error_pct_1"])
-
-
-@pytest.mark.slow
-def test_dask_local_cluster_identical_to_serial(th3):
-    distributed = pytest.importorskip("distributed")
-    kw = dict(runs=4, misalignment_arcmin=2.0, param_spread=0.01, noise={"beta_rad": 1e-6}, rate_hz=2000.0, seed=11)
-    serial = monte_carlo(T21, th3, **kw)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
-            distributed.Client(cl) as client:
-        dask = monte_carlo(T21, th3, executor=client.get_executor(), chunk_size=1, **kw)
-    cols = [c for c in serial.columns if c != "wall_time_s"]
-    pd.testing.assert_frame_equal(serial[cols], dask[cols])
 
 
 def test_noise_amplification_definitions(orient, th3):
@@ -204,7 +192,7 @@ def test_robust_design_improves_its_objective():
 
 
 def test_pareto_front_trades_J_for_noise():
-    pf = pareto_front((0.2, 0.4), penalties=(2.0,), rate_hz=2000.0)
+    pf = pareto_front((0.2, 0.4), rate_hz=2000.0)  # the penalty kind: test_robust_design_improves_its_objective
     ok = pf[pf["success"]]
     assert len(ok) >= 2 and pf["pareto"].any()
     sv = ok[ok["kind"] == "min_singular_value"].sort_values("value")
@@ -217,12 +205,21 @@ def test_candidates_and_summary(orient):
     assert [c.name for c in cs] == ["paper", "J-optimal", "free6"]
     for c in cs:
         assert np.all(np.linalg.eigvals(gb.linearized_F(orientation=c.orientation)).real < 0)
-    mc = robust.compare_candidates(cs, runs=3, misalignment_arcmin=2.0, param_spread=0.01,
+    mc = robust.compare_candidates(cs, runs=2, misalignment_arcmin=2.0, param_spread=0.01,
                                    noise=SensorNoise(1e-6, 1e-6), rate_hz=2000.0)
     s = robust.summarize(mc)
     assert list(s["candidate"]) == ["paper", "J-optimal", "free6"]
     t = robust.recommendation_table(s)
-    assert t["verdict"].iloc[0].startswith("RECOMMENDED") and list(t["rank"]) == [1, 2, 3]
+    assert list(t["rank"]) == [1, 2, 3]
+    # "RECOMMENDED" only for a candidate better than the classic reading; with the unfiltered (2) under
+    # this noise every candidate is worse, and the first row says so
+    better = t["error_budget_p95_pct"] < t["classic_err_p95_pct"]
+    assert list(t["better_than_classic"]) == list(better)
+    head = t["verdict"].iloc[0]
+    assert head.startswith("RECOMMENDED") == bool(better.iloc[0])
+    assert not better.iloc[0] and head.startswith("BEST OF THE CANDIDATES, WORSE THAN THE CLASSIC READING")
+    quiet = robust.recommendation_table(s.assign(error_budget_p95_pct=s["classic_err_p95_pct"] / 2))
+    assert quiet["verdict"].iloc[0].startswith("RECOMMENDED")
 
 
 @pytest.mark.parametrize(

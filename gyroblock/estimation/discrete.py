@@ -25,16 +25,16 @@ trade-off is shown by :func:`gyroblock.noise_amplification` against ``rate_hz``.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache, lru_cache
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from ..errors import InvalidParameterError
 from ..model import gyro_param_len, inverse_problem_function, theta_rad, zero_order_vector
 from ..orientation import BlockOrientation
 from ..params import as_gyro_triple
-from ..errors import InvalidParameterError
 from ..validation import choice, finite_array, finite_scalar, positive_scalar
 
 __all__ = ["METHODS", "NEWTON_ITERS", "check_rate", "discrete_integrator", "finite_differences", "sampled_onboard", "step_function"]
@@ -87,7 +87,7 @@ def finite_differences(beta: Any, h: float, dbeta0: Any = None) -> tuple[np.ndar
     return db, ddb
 
 
-@lru_cache(maxsize=None)
+@cache
 def step_function(method: str) -> ca.Function:
     """One step x_k -> x_{k+1} of the discrete onboard algorithm (2), CasADi.
 

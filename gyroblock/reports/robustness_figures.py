@@ -2,6 +2,13 @@
 
 Plain functions taking the tables of :mod:`gyroblock.robustness` and returning a matplotlib Figure
 (save with :func:`gyroblock.reports.figures.save_figure`). No computation beyond unit conversion.
+The caller gives the title (the designs, the convention and the run's parameters).
+
+"Noise amplification" everywhere here is the RMS noise of the onboard estimate x at steady state
+divided by the sensors' rate-equivalent noise sigma_in
+(:func:`gyroblock.error_budget.rate_equivalent_noise`): 1 for a reading as noisy as the sensors,
+about 0.1 for the classic reading (its Q noise alone), several hundred for the paper's algorithm
+(2) fed with differenced beta.
 """
 
 from __future__ import annotations
@@ -11,10 +18,14 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["plot_distributions", "plot_pareto", "plot_misalignment_slope"]
+__all__ = ["NOISE_AMPLIFICATION_LABEL", "plot_distributions", "plot_misalignment_slope", "plot_pareto"]
+
+#: axis label of the noise amplification (module docstring)
+NOISE_AMPLIFICATION_LABEL = "noise amplification = RMS noise of x / sensors' rate-equivalent noise"
 
 
-def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mean_pct", "noise_amplification")) -> Any:
+def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mean_pct", "noise_amplification"),
+                       title: str = "") -> Any:
     """Box plots per candidate of the worst-axis |static error| (%) of x and of the classic
     body-rate estimate, the mean overshoot (%) and the noise amplification (log scale).
 
@@ -42,7 +53,9 @@ def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mea
         else:
             data = [mc.loc[mc["candidate"] == n, col].to_numpy(float) for n in names]
             labels = names
-            ax.set_ylabel({"sigma_mean_pct": "mean overshoot, %", "noise_amplification": "noise amplification"}.get(col, col))
+            ax.set_ylabel({"sigma_mean_pct": "mean overshoot of x, %",
+                           "noise_amplification": "noise amplification of x\n(RMS noise / sensors' rate-equivalent)"
+                           }.get(col, col))
             if col == "noise_amplification":
                 ax.set_yscale("log")
         data = [d[np.isfinite(d)] for d in data]
@@ -50,31 +63,42 @@ def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mea
         ax.set_xticks(range(1, len(labels) + 1), labels)
         ax.tick_params(axis="x", labelsize=7, rotation=45)
         ax.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return fig
 
 
-def plot_pareto(front: Any) -> Any:
-    """J (trace P) against noise amplification, Pareto points joined, labelled by their setting."""
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+def plot_pareto(front: Any, title: str = "") -> Any:
+    """J (trace P) against noise amplification, Pareto points joined, each point labelled by its setting.
+
+    Circles: free six-angle designs, labelled by the lower bound imposed on sigma_min(M) and
+    sigma_min(N_in); squares: the J-optimal block at 40 deg with a penalty on ||M^{-1}||_F^2,
+    labelled by the penalty weight (:func:`gyroblock.pareto_front`).
+    """
+    fig, ax = plt.subplots(figsize=(6.2, 4.6))
+    labels = {"min_singular_value": "free six-angle design; label = bound on sigma_min(M), sigma_min(N_in)",
+              "penalty": "J-optimal at 40 deg + penalty; label = weight on ||M^-1||_F^2"}
     for kind, marker in (("min_singular_value", "o"), ("penalty", "s")):
         g = front[(front["kind"] == kind) & front["success"].astype(bool)]
         if len(g):
-            ax.scatter(g["noise_amplification"], g["J"], marker=marker, label=kind.replace("_", " "))
+            ax.scatter(g["noise_amplification"], g["J"], marker=marker, label=labels[kind])
             for _, r in g.iterrows():
                 ax.annotate(f"{r['value']:g}", (r["noise_amplification"], r["J"]), fontsize=7, xytext=(3, 3),
                             textcoords="offset points")
     p = front[front["pareto"]].sort_values("noise_amplification")
     ax.plot(p["noise_amplification"], p["J"], "k--", lw=0.8, label="Pareto front")
-    ax.set_xlabel("noise amplification (steady state)")
-    ax.set_ylabel("J = trace(P)")
+    ax.set_xlabel(NOISE_AMPLIFICATION_LABEL, fontsize=8)
+    ax.set_ylabel("J = trace(P), tau units")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig
 
 
-def plot_misalignment_slope(arcmin: Any, std_mc: Any, std_theory: Any) -> Any:
+def plot_misalignment_slope(arcmin: Any, std_mc: Any, std_theory: Any, title: str = "") -> Any:
     """Standard deviation of the static error (%) against the misalignment spread (arcmin):
     Monte Carlo (points, per axis) and first-order theory (lines)."""
     fig, ax = plt.subplots(figsize=(5.5, 4.0))
@@ -84,9 +108,11 @@ def plot_misalignment_slope(arcmin: Any, std_mc: Any, std_theory: Any) -> Any:
     for j in range(mc.shape[1]):
         ax.plot(a, mc[:, j], "o", color=f"C{j}", label=f"Monte Carlo, axis {j + 1}")
         ax.plot(a, th[:, j], "-", color=f"C{j}", label=f"first-order theory, axis {j + 1}")
-    ax.set_xlabel("misalignment spread, arcmin")
-    ax.set_ylabel("std of static error, %")
+    ax.set_xlabel("misalignment spread (std of each mounting angle), arcmin")
+    ax.set_ylabel("std of the static error of x, % of the step")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig

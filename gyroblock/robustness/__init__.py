@@ -9,9 +9,15 @@ Modules, in the order of the data flow:
 * :mod:`~gyroblock.robustness.sensitivity` — first-order theory: static-error sensitivity,
   noise amplification;
 * :mod:`~gyroblock.robustness.comparison` — the candidate orientations compared side by side;
-* :mod:`~gyroblock.robustness.scenario` — the scenario-robust design and the J-noise Pareto front.
+* :mod:`~gyroblock.robustness.scenario` — the scenario-robust design and the J-noise Pareto front;
+* :mod:`~gyroblock.robustness.estimator_comparison` — the onboard estimators compared under an
+  error budget (:func:`compare_estimators`), their trade-off and the designer's goals;
+* :mod:`~gyroblock.robustness.noise_design` — orientations designed for noise: the J-noise front
+  of the transient+noise criterion, and the orientation's weight for the Kalman filter.
 """
 
+from .estimator_comparison import compare_estimators, goals, recommend, tradeoff
+from .noise_design import kalman_orientation_study, noise_pareto
 from .comparison import Candidate, candidates, compare_candidates, make_candidate, recommendation_table, summarize
 from .perturbations import ARCMIN, PARAM_NAMES, misalign, perturb_params
 from .scenario import RobustDesign, pareto_front, robust_design
@@ -19,7 +25,8 @@ from .sensitivity import Sensitivity, noise_amplification, static_error_sensitiv
 from .trials import STARTS, STEADY_FRACTION, MonteCarloSpec, monte_carlo, run_one
 
 __all__ = [
-    "ARCMIN", "PARAM_NAMES", "STARTS", "STEADY_FRACTION", "Candidate", "MonteCarloSpec", "RobustDesign", "Sensitivity",
+    "ARCMIN", "PARAM_NAMES", "compare_estimators", "goals", "kalman_orientation_study", "noise_pareto", "recommend",
+    "tradeoff", "STARTS", "STEADY_FRACTION", "Candidate", "MonteCarloSpec", "RobustDesign", "Sensitivity",
     "candidates", "compare_candidates", "make_candidate", "misalign", "monte_carlo", "noise_amplification",
     "pareto_front", "perturb_params", "recommendation_table", "robust_design", "run_one", "static_error_sensitivity",
     "summarize",

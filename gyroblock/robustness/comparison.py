@@ -22,7 +22,7 @@ from ..model import cost_matrix, linearized_F
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..paper_method import paper_route
-from ..validation import finite_scalar
+from ..validation import angle_deg, flag
 from .trials import monte_carlo
 
 __all__ = ["Candidate", "candidates", "compare_candidates", "make_candidate", "recommendation_table", "summarize"]
@@ -83,10 +83,11 @@ def _candidates_cached(theta21_deg: float, include_joint: bool) -> tuple[Candida
 def candidates(theta21_deg: float = 40.0, include_joint: bool = True) -> list[Candidate]:
     """The four candidate orientations compared side by side (computed once per process).
 
-    * ``paper``: the paper's best theta^2_1 = 220 deg. Its printed theta^3 is unstable as
-      printed (reproduction notes item 4), and in the physical convention no orientation exists
-      at 220 deg; the paper's own (printed) convention is a physical block with gyro 1 turned
-      180 deg about its output axis (notes item 2b), so the candidate is that block with gyro 3
+    * ``paper``: the paper's best theta^2_1 = 220 deg. Its printed theta^3 gives an unstable
+      inverse problem as printed (see :mod:`gyroblock.reports.audit`), and in the physical
+      convention no orientation exists at 220 deg; the paper's own (printed) convention is a
+      physical block with gyro 1 turned 180 deg about its output axis
+      (:mod:`gyroblock.conventions`), so the candidate is that block with gyro 3
       from the admissible closed-form branch of the paper-printed route (weights (0, 1, 1) as
       the paper's Riccati equations; its J below is with weights (1, 1, 1)). Mapped to the
       physical convention the paper's 220 deg is 40 deg, i.e. the ``J-optimal`` candidate.
@@ -94,7 +95,7 @@ def candidates(theta21_deg: float = 40.0, include_joint: bool = True) -> list[Ca
     * ``joint``: ``gb.design(free="theta21+theta3")`` (about 10 s; ``include_joint=False`` skips it).
     * ``free6``: ``gb.design(free="gyro2+gyro3", min_singular_value=0.3)``.
     """
-    return list(_candidates_cached(finite_scalar(theta21_deg, "theta21_deg"), bool(include_joint)))
+    return list(_candidates_cached(angle_deg(theta21_deg, "theta21_deg"), flag(include_joint, "include_joint")))
 
 
 def compare_candidates(
@@ -162,8 +163,12 @@ def summarize(mc: pd.DataFrame, amplitude: float = STEP_RAD_S) -> pd.DataFrame:
 def recommendation_table(summary: pd.DataFrame) -> pd.DataFrame:
     """Rank the candidates of :func:`summarize` by ``error_budget_p95_pct`` (smaller is better).
 
-    Adds ``rank`` and a ``verdict`` that names the dominating error and compares it with the
-    classic reading.
+    Adds ``rank``, ``better_than_classic`` (the candidate's p95 budget below the classic reading's
+    p95 static error of the same runs) and a ``verdict`` that names the dominating error and
+    compares it with the classic reading. The first row is marked "RECOMMENDED" only when it is
+    better than the classic reading; otherwise "BEST OF THE CANDIDATES, WORSE THAN THE CLASSIC
+    READING": with the unfiltered onboard algorithm (2) none of them should be built (the onboard
+    estimators of :func:`gyroblock.compare_estimators` remove the noise).
     """
     t = summary.sort_values(["error_budget_p95_pct", "J"]).reset_index(drop=True)
     t.insert(0, "rank", np.arange(1, len(t) + 1))
@@ -178,6 +183,9 @@ def recommendation_table(summary: pd.DataFrame) -> pd.DataFrame:
         verdicts.append(f"{dom} dominates; p95 budget {r['error_budget_p95_pct']:.3g} % is {better} than the classic "
                         f"reading's p95 static error {r['classic_err_p95_pct']:.3g} %")
     t["verdict"] = verdicts
+    t["better_than_classic"] = (t["error_budget_p95_pct"] < t["classic_err_p95_pct"]) & (t["diverged_frac"] == 0)
     if len(t):
-        t.loc[0, "verdict"] = "RECOMMENDED: " + t.loc[0, "verdict"]
+        head = "RECOMMENDED: " if bool(t.loc[0, "better_than_classic"]) else \
+            "BEST OF THE CANDIDATES, WORSE THAN THE CLASSIC READING (do not build with this estimator): "
+        t.loc[0, "verdict"] = head + t.loc[0, "verdict"]
     return t

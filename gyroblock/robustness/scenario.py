@@ -24,7 +24,7 @@ from ..matrix_equations import leading_minors_sym, lyapunov_sym
 from ..model import axes_F, cost_matrix
 from ..orientation import BlockOrientation, dcm_rad
 from ..solver_options import ipopt_options, solve, succeeded
-from ..validation import choice, integer, positive_scalar
+from ..validation import choice, finite_array, integer, positive_scalar
 from .comparison import make_candidate
 from .perturbations import ARCMIN
 from .sensitivity import noise_amplification
@@ -262,8 +262,10 @@ def pareto_front(
         smaller noise amplification).
     """
     nz = as_noise(noise) or SensorNoise(beta_rad=1e-6, Q=1e-6)
-    args = [("min_singular_value", float(s), rate_hz, nz) for s in min_singular_values]
-    args += [("penalty", float(p), rate_hz, nz) for p in penalties]
+    args = [("min_singular_value", float(s), rate_hz, nz) for s in finite_array(min_singular_values, "min_singular_values").ravel()]
+    args += [("penalty", float(p), rate_hz, nz) for p in finite_array(penalties, "penalties").ravel()]
+    if not args:
+        raise InvalidParameterError("pareto_front needs at least one min_singular_values or penalties entry, got none")
     for a in args:
         if a[0] == "min_singular_value" and not 0 < a[1] < 1:
             raise InvalidParameterError(f"min_singular_values must be in (0, 1), got {a[1]!r}")

@@ -33,7 +33,8 @@ from ..orientation import BlockOrientation, dcm_rad
 from ..paper_data import STEP_RAD_S
 from ..params import as_gyro_triple
 from ..simulation.integrators import steady_state_solver
-from ..validation import choice, integer, vector3
+from ..solver_options import interrupt_safe
+from ..validation import choice, integer, memory_budget, vector3
 from .perturbations import ARCMIN
 
 __all__ = ["Sensitivity", "euler_sym", "noise_amplification", "static_error_sensitivity", "steady_gyros"]
@@ -127,7 +128,7 @@ def static_error_sensitivity(orientation: BlockOrientation, params: Any = None, 
     xs = rf2(ca.DM(w), ca.vertcat(beta, Qs))
     e = (xs - ca.DM(w)) / ca.DM(w) * 100.0
     Jf = ca.Function("S", [par], [ca.jacobian(e, par), e])
-    Jv, e0 = Jf(np.zeros(24))
+    Jv, e0 = interrupt_safe(Jf)(np.zeros(24))  # two Newton rootfinders inside: Ctrl-C deferred
     Jv = np.asarray(Jv.full())
     if np.max(np.abs(np.asarray(e0.full()))) > 1e-8:  # pragma: no cover - the nominal block has no static error
         raise InvalidParameterError("the nominal onboard steady state does not reproduce w; is the orientation stable?")
@@ -167,6 +168,7 @@ def noise_amplification(
     rate = check_rate(rate_hz, allow_none=False)
     choice(method, "method", METHODS)
     n_samples = integer(n_samples, "n_samples", minimum=100)
+    memory_budget(n_samples * 1e3, f"noise_amplification(n_samples={n_samples})")  # ~1 kB a sample, as monte_carlo
     gyros = as_gyro_triple(params)
     p, _ = param_vector(gyros)
     w = np.asarray(vector3(amplitude, "amplitude"))
@@ -175,7 +177,7 @@ def noise_amplification(
     kap = np.array([g.kappa for g in gyros])
     H = np.array([g.H for g in gyros])
     Q = kap * beta  # paper regulator Q = kappa beta (q1 beta' = 0 at steady state)
-    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    rng = np.random.default_rng(np.random.SeedSequence(integer(seed, "seed", minimum=0)))
     nb = rng.standard_normal((n_samples, 3))
     nq = rng.standard_normal((n_samples, 3))
     b, q = measure(np.broadcast_to(beta, (n_samples, 3)), np.broadcast_to(Q, (n_samples, 3)), nz, nb, nq)

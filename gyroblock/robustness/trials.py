@@ -72,7 +72,7 @@ from ..simulation.metrics import (
     settling_ratio,
     settling_times,
 )
-from ..validation import choice, integer, positive_scalar, vector3
+from ..validation import choice, flag, integer, memory_budget, positive_scalar, vector3
 from .perturbations import ARCMIN, draws, drawn_columns, misalign, perturb_params
 
 __all__ = ["STARTS", "STEADY_FRACTION", "MonteCarloSpec", "classic_body_error", "monte_carlo", "run_chunk", "run_one",
@@ -272,8 +272,9 @@ def monte_carlo(
     ----------
     theta21_deg : float
         theta^2_1 of the paper's placement, degrees.
-    theta3_deg : (3,) array_like
-        Gyro 3's angles, degrees.
+    theta3_deg : (3,) array_like or DesignResult
+        Gyro 3's angles, degrees, or a design (a design made at another theta^2_1 gives a
+        :class:`~gyroblock.errors.DesignAngleWarning`).
     runs : int
         Number of runs (>= 1).
     misalignment_arcmin : float
@@ -313,7 +314,7 @@ def monte_carlo(
     Returns
     -------
     pandas.DataFrame
-        One row per run, sorted by ``run``: the :meth:`~gyroblock.simulate.Simulation.metrics`
+        One row per run, sorted by ``run``: the :meth:`gyroblock.Simulation.metrics`
         columns, ``classic_body_error_pct_j``, the noise columns, ``rate_hz``, ``mode``, the drawn
         errors ``mis_<gyro>_<out|in|spin>_arcmin`` and ``d<H|A|B|c|kappa>_<gyro>`` (relative
         deviation of the true value), and ``wall_time_s``. ``df.attrs`` records the settings and
@@ -324,6 +325,17 @@ def monte_carlo(
     InvalidParameterError
         runs < 1 or not an integer, negative spreads, rate_hz <= 0, noise without rate_hz,
         unknown method or executor.
+
+    Examples
+    --------
+    Three runs with 1 arcmin of unknown misalignment on the J-optimal block at 40 deg; the exact
+    onboard algorithm then has a static error of about 0.1 %:
+
+    >>> import gyroblock as gb
+    >>> d = gb.design(40.0)
+    >>> mc = gb.monte_carlo(40.0, d.theta3_deg, runs=3, misalignment_arcmin=1.0, seed=0)
+    >>> len(mc), bool(mc["diverged"].any()), round(float(mc["static_error_pct_1"].abs().max()), 2)
+    (3, False, 0.12)
     """
     n_runs = integer(runs, "runs", minimum=1)
     seed = integer(seed, "seed", minimum=0)
@@ -343,6 +355,8 @@ def monte_carlo(
     T = positive_scalar(t_end, "t_end")
     if rate is not None and rate * T < 10:
         raise InvalidParameterError(f"rate_hz * t_end must be >= 10 samples, got rate_hz={rate!r}, t_end={T!r}")
+    memory_budget(n_runs * 20e3 + (0.0 if rate is None else (rate * T + 1.0) * 1e3),  # measured: 18 kB a row, 0.8 kB a sample
+                  f"monte_carlo(runs={n_runs}, rate_hz={rate!r}, t_end={T!r})")
     o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
     check_output_axes(o)
     spec = MonteCarloSpec(o, as_gyro_triple(params), vector3(amplitude, "amplitude"), T, mis, ps, nz, rate, seed,
@@ -354,7 +368,7 @@ def monte_carlo(
         size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
     chunks = [range(k, min(k + size, n_runs)) for k in range(0, n_runs, size)]
     rows = run_chunks(run_chunk, [(spec, c) for c in chunks], executor=ex, n_workers=nw,
-                      progress=True if progress else False, desc="monte carlo", sizes=[len(c) for c in chunks])
+                      progress=flag(progress, "progress"), desc="monte carlo", sizes=[len(c) for c in chunks])
     rows.sort(key=lambda r: r["run"])
     df = pd.DataFrame(rows)
     df.attrs.update(runs=int(runs), misalignment_arcmin=mis, param_spread=ps, noise=None if nz is None else asdict(nz),

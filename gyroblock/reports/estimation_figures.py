@@ -1,0 +1,206 @@
+"""Figures of the onboard-estimation study (:mod:`gyroblock.robustness.estimator_comparison`,
+:mod:`gyroblock.robustness.noise_design`): the trade-off, the J-noise front, the Kalman filter's
+dependence on the orientation.
+
+Plain functions taking those tables and returning a matplotlib Figure (save with
+:func:`gyroblock.reports.figures.save_figure`); the caller gives the title (design, convention,
+budget, runs). No computation beyond unit conversion.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.ticker import FuncFormatter
+
+from ..errors import InvalidParameterError
+
+__all__ = ["angles_text", "budget_caption", "plot_kalman_orientation", "plot_noise_pareto", "plot_responses", "plot_tradeoff"]
+
+_MARKERS = {"classic": "*", "classic-static": "D", "compensated": "s", "compensated+filter": "o", "kalman": "^"}
+_COLORS = {"classic": "0.35", "classic-static": "tab:purple", "compensated": "tab:red",
+           "compensated+filter": "tab:blue", "kalman": "tab:green"}
+
+
+def angles_text(theta_deg: Any, digits: int = 2) -> str:
+    """Euler angles as ``(a, b, c) deg`` with ``digits`` decimals (for titles)."""
+    return "(" + ", ".join(f"{float(v):.{digits}f}" for v in np.asarray(theta_deg, float).ravel()) + ") deg"
+
+
+def budget_caption(budget: Any) -> str:
+    """One line naming an error budget's values (for titles)."""
+    d = budget.as_dict() if hasattr(budget, "as_dict") else dict(budget)
+    n = d["noise"]
+    rate = "continuous" if d["rate_hz"] is None else f"{d['rate_hz']:g} Hz"
+    return (f"misalignment {d['misalignment_arcmin']:g} arcmin, parameter spread {d['param_spread']:g}, "
+            f"noise beta {n['beta_rad']:g} rad / Q {n['Q']:g}, {rate}")
+
+
+def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = None, ax: Any = None) -> Any:
+    """Total error (p95, %) against settling time (s), log-log, one line per estimator family.
+
+    Tuned families are drawn slow to fast with each point labelled by its tuning (the filter's
+    cutoff in Hz, the Kalman filter's q in rad^2/s^3); the untuned ones are single points. Dashed
+    lines: the gyros' settling time and a third of it (vertical), the classic reading's total
+    error and a tenth of it (horizontal); the shaded band is below the first-order static error
+    floor of the budget (no estimator with the nominal model reaches it) when given.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        :func:`gyroblock.compare_estimators` (or :func:`~gyroblock.robustness.tradeoff`).
+    title : str
+    static_floor_pct : float, optional
+        :func:`gyroblock.noise_model.static_error_floor_pct` of the block and budget.
+    """
+    need = {"estimator", "tuning", "settling_time_s", "total_error_p95_pct", "gyro_settling_time_s"}
+    if not need <= set(getattr(df, "columns", ())):
+        raise InvalidParameterError(f"df must be a compare_estimators table with columns {sorted(need)}")
+    fig, ax = (plt.subplots(figsize=(10.0, 5.2)) if ax is None else (ax.figure, ax))
+    for fam in dict.fromkeys(df["estimator"]):
+        g = df[df["estimator"] == fam].sort_values("settling_time_s")
+        x = g["settling_time_s"].to_numpy(float)
+        y = g["total_error_p95_pct"].to_numpy(float)
+        ok = np.isfinite(x) & np.isfinite(y)
+        style = "-" if len(g) > 1 else ""
+        ax.plot(1e3 * x[ok], y[ok], style, marker=_MARKERS.get(fam, "o"), color=_COLORS.get(fam), label=fam,
+                ms=11 if fam == "classic" else 6)
+        if len(g) > 1:
+            for xi, yi, t in zip(x[ok], y[ok], g["tuning"].to_numpy(float)[ok]):
+                lab = f"{t:g} Hz" if fam == "compensated+filter" else f"q={t:.0e}"
+                ax.annotate(lab, (1e3 * xi, yi), fontsize=6.5, xytext=(3, 3), textcoords="offset points",
+                            color=_COLORS.get(fam))
+        n_bad = int((~ok).sum())
+        if n_bad:
+            ax.plot([], [], " ", label=f"  ({n_bad} {fam} tuning(s) not settled in the span: not drawn)")
+    g_ts = float(np.nanmedian(df["gyro_settling_time_s"].to_numpy(float)))
+    ax.axvline(1e3 * g_ts, color="grey", ls="--", lw=0.9, label=f"gyros' settling time {1e3 * g_ts:.1f} ms")
+    ax.axvline(1e3 * g_ts / 3, color="grey", ls=":", lw=0.9, label="a third of it")
+    cl = df[df["estimator"] == "classic"]
+    e = float("nan")
+    if len(cl):
+        e = float(cl["total_error_p95_pct"].iloc[0])
+        ax.axhline(e, color="black", ls="--", lw=0.8, label=f"classic reading's total error {e:.3g} %")
+        ax.axhline(e / 10, color="black", ls=":", lw=0.8, label="a tenth of it")
+    if static_floor_pct is not None and np.isfinite(static_floor_pct):
+        ax.axhspan(1e-12, static_floor_pct, color="tab:orange", alpha=0.12,
+                   label=f"below the budget's static-error floor {static_floor_pct:.3g} % (first order)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    plain = FuncFormatter(lambda v, _: f"{v:g}")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(plain)
+        axis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if str(f"{v:g}")[0] in "25" else ""))
+    ys = df["total_error_p95_pct"].to_numpy(float)
+    ys = ys[np.isfinite(ys) & (ys > 0)]
+    if ys.size:
+        marks = [v for v in (ys.min(), static_floor_pct, e / 10) if v is not None and np.isfinite(v) and v > 0]
+        ax.set_ylim(min(marks) / 1.5, ys.max() * 2)
+    ax.set_xlabel("settling time (5 % band, run without noise, median over runs), ms")
+    ax.set_ylabel("total error: p95 of worst-axis |x - w| / |w|, %")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    return fig
+
+
+def plot_noise_pareto(front: Any, title: str = "") -> Any:
+    """The transient+noise designs over noise_weight: J against the estimate's noise RMS (left) and
+    against the budget's static error RMS (right); each point labelled by its noise_weight."""
+    need = {"noise_weight", "J", "noise_rms_rad_s", "static_rms_rad_s", "success"}
+    if not need <= set(getattr(front, "columns", ())):
+        raise InvalidParameterError(f"front must be a noise_pareto table with columns {sorted(need)}")
+    g = front[front["success"].astype(bool)]
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.2))
+    for ax, col, lab in ((axes[0], "noise_rms_rad_s", "noise RMS of the estimate (exact, Lyapunov), rad/s"),
+                         (axes[1], "static_rms_rad_s", "static error RMS left by the budget (first order), rad/s")):
+        ax.plot(g[col], g["J"], "o-", color="tab:blue")
+        for _, r in g.iterrows():
+            ax.annotate(f"w={r['noise_weight']:g}", (r[col], r["J"]), fontsize=7, xytext=(3, 3),
+                        textcoords="offset points")
+        ax.set_xscale("log")
+        ax.set_xlabel(lab)
+        ax.set_ylabel("J = trace(P), tau units")
+        ax.grid(alpha=0.3, which="both")
+    axes[0].set_title("transient J against noise (labels: noise_weight)", fontsize=9)
+    axes[1].set_title("the same designs: their static error", fontsize=9)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def plot_kalman_orientation(table: Any, title: str = "") -> Any:
+    """Over gyro 3's orientations, against sigma_min(N_in): the steady Kalman filter's rate error and the
+    compensated estimator's noise (left, where (2) is stable), and the budget's static error (right).
+    Named orientations are starred and labelled."""
+    need = {"name", "kalman_rate_rms_rad_s", "compensated_noise_rms_rad_s", "static_rms_rad_s", "sigma_min_input"}
+    if not need <= set(getattr(table, "columns", ())):
+        raise InvalidParameterError(f"table must be a kalman_orientation_study table with columns {sorted(need)}")
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.4))
+    d = table[table["name"] == ""]
+    nm = table[table["name"] != ""]
+    axes[0].scatter(d["sigma_min_input"], d["kalman_rate_rms_rad_s"], s=10, alpha=0.6, color=_COLORS["kalman"],
+                    label="Kalman filter: steady rate error RMS")
+    axes[0].scatter(d["sigma_min_input"], d["compensated_noise_rms_rad_s"], s=10, alpha=0.6,
+                    color=_COLORS["compensated"], label="compensated (2): noise RMS (where (2) is stable)")
+    axes[1].scatter(d["sigma_min_input"], d["static_rms_rad_s"], s=10, alpha=0.6, label="random gyro-3 orientations")
+    for _, r in nm.iterrows():
+        pts = [(axes[0], r["kalman_rate_rms_rad_s"]), (axes[0], r["compensated_noise_rms_rad_s"]),
+               (axes[1], r["static_rms_rad_s"])]
+        for ax, y in pts:
+            if np.isfinite(y):
+                ax.plot(r["sigma_min_input"], y, "k*", ms=9)
+                ax.annotate(r["name"], (r["sigma_min_input"], y), fontsize=7, xytext=(4, 4), textcoords="offset points")
+    axes[0].set_ylabel("RMS of the estimate's error per axis, rad/s")
+    axes[0].set_title("the optimal filter hardly depends on the orientation", fontsize=9)
+    axes[1].set_ylabel("static error RMS left by the budget (first order), rad/s")
+    axes[1].set_title("what the orientation still sets: the static error", fontsize=9)
+    for ax in axes:
+        ax.set_yscale("log")
+        ax.set_xlabel("sigma_min(N_in), smallest singular value of the input axes")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def plot_responses(resp: Any, title: str = "", window_s: float | None = None) -> Any:
+    """Every estimator's output (with the sensor noise) on each body axis over one run, with the true rate.
+
+    Parameters
+    ----------
+    resp : dict
+        :func:`gyroblock.robustness.estimator_comparison.estimator_responses`.
+    title : str
+    window_s : float, optional
+        Show only ``t <= window_s`` (the transient).
+
+    Returns
+    -------
+    Figure
+        Three panels (body axes), rate in % of the step's final value.
+    """
+    if not isinstance(resp, dict) or not {"t", "w", "estimates"} <= set(resp):
+        raise InvalidParameterError("resp must be the dict of estimator_responses (keys t, w, estimates)")
+    t = np.asarray(resp["t"], float)
+    w = np.asarray(resp["w"], float)
+    keep = t <= window_s if window_s else np.ones(t.size, bool)
+    fig, axes = plt.subplots(3, 1, figsize=(8.0, 7.5), sharex=True)
+    for j, ax in enumerate(axes):
+        wf = w[-1, j]
+        ax.plot(1e3 * t[keep], w[keep, j] / wf * 100, "k-", lw=1.4, label="true rate w")
+        for k, (lab, d) in enumerate(resp["estimates"].items()):
+            fam = lab.split(" ")[0]
+            ax.plot(1e3 * t[keep], np.asarray(d["noisy"])[keep, j] / wf * 100, lw=0.8,
+                    color=_COLORS.get(fam, f"C{k}"), alpha=0.85, label=lab)
+        ax.set_ylabel(f"axis {j + 1}: x / w_final, %")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t, ms")
+    axes[0].legend(fontsize=7, ncol=2)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,57 @@
+"""Tests of gyroblock.reports.estimation_figures and the titles of the robustness figures."""
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+
+from gyroblock.errors import InvalidParameterError
+from gyroblock.reports import estimation_figures as ef
+from gyroblock.reports import robustness_figures as rf
+
+
+def test_tradeoff_figure_draws_every_family_and_the_reference_lines(estimator_table, reference_budget):
+    title = "Total error vs settling time, " + ef.budget_caption(reference_budget)
+    fig = ef.plot_tradeoff(estimator_table, title=title, static_floor_pct=0.27)
+    ax = fig.axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert {"classic", "classic-static", "compensated", "compensated+filter", "kalman"} <= set(labels)
+    assert any(lab.startswith("gyros' settling time") for lab in labels)
+    assert any("static-error floor 0.27 %" in lab for lab in labels)
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log" and ax.get_title() == title
+    assert "1 arcmin" in title and "2000 Hz" in title
+    plt.close(fig)
+    with pytest.raises(InvalidParameterError, match="compare_estimators table"):
+        ef.plot_tradeoff(pd.DataFrame({"x": [1]}))
+
+
+def test_noise_pareto_and_kalman_figures_label_their_points():
+    front = pd.DataFrame({"noise_weight": [0.0, 1e-3], "J": [12.35, 21.8], "noise_rms_rad_s": [4.2e-3, 3.1e-3],
+                          "static_rms_rad_s": [1e-4, 2e-4], "success": [True, True]})
+    fig = ef.plot_noise_pareto(front, title="t")
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert texts == ["w=0", "w=0.001"]
+    plt.close(fig)
+    tab = pd.DataFrame({"name": ["", "", "J-optimal"], "kalman_rate_rms_rad_s": [7e-5, 7.2e-5, 7.5e-5],
+                        "compensated_noise_rms_rad_s": [4e-3, np.nan, 4.2e-3], "static_rms_rad_s": [1e-4, 5e-5, 1.1e-4],
+                        "sigma_min_input": [0.3, 0.9, 0.29]})
+    fig = ef.plot_kalman_orientation(tab, title="t")
+    assert [t.get_text() for t in fig.axes[0].texts] == ["J-optimal", "J-optimal"]
+    plt.close(fig)
+
+
+def test_robustness_figures_say_what_noise_amplification_is():
+    front = pd.DataFrame({"kind": ["min_singular_value", "penalty"], "value": [0.3, 2.0], "success": [True, True],
+                          "J": [20.0, 14.0], "noise_amplification": [200.0, 300.0], "pareto": [True, True]})
+    fig = rf.plot_pareto(front, title="J vs noise")
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == rf.NOISE_AMPLIFICATION_LABEL and "sensors' rate-equivalent noise" in ax.get_xlabel()
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any("label = bound on sigma_min(M), sigma_min(N_in)" in lab for lab in labels)
+    assert any("label = weight on ||M^-1||_F^2" in lab for lab in labels)
+    assert ax.get_title() == "J vs noise"
+    plt.close(fig)

@@ -1,0 +1,149 @@
+"""Tests of gyroblock.compare_estimators and the reading of its table (trade-off, goals, recommendation)."""
+
+import pickle
+import threading
+from concurrent.futures import Executor, Future
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import gyroblock as gb
+from gyroblock.errors import InvalidParameterError
+from gyroblock.robustness import estimator_comparison as ec
+from gyroblock.simulation.metrics import max_defined, max_or_nan
+
+T21 = 40.0
+
+
+class PicklingExecutor(Executor):
+    """Runs every task in this process after a pickle round trip, the chunks in reverse order: what a
+    process pool needs (picklable work) and what it may do (any order), without its start-up cost."""
+
+    def __init__(self):
+        self.tasks = []
+
+    def submit(self, fn, *args):
+        f = Future()
+        self.tasks.append((f, pickle.loads(pickle.dumps((fn, args)))))
+        return f
+
+    def run_all(self):
+        for f, (fn, args) in reversed(self.tasks):
+            f.set_result(fn(*args))
+
+    def shutdown(self, wait=True, **kw):
+        pass
+
+
+def test_columns_and_noise_of_the_reference_table(estimator_table):
+    t = estimator_table
+    assert list(t.columns) == list(ec.COLUMNS)
+    assert list(t["label"]) == ["classic", "classic-static", "compensated", "compensated+filter 50 Hz",
+                                "kalman q=1e-06"]
+    assert (t["status"] == "ok").all() and (t["runs"] == 3).all()
+    by = t.set_index("estimator")
+    # the unfiltered algorithm (2) carries the differenced beta noise; the filter and the Kalman filter do not
+    assert by.loc["compensated", "noise_rms_rad_s"] > 30 * by.loc["compensated+filter", "noise_rms_rad_s"]
+    assert by.loc["compensated", "total_error_p95_pct"] > by.loc["classic", "total_error_p95_pct"]
+    # Monte Carlo noise against the Lyapunov prediction: 3 runs x 50 steady samples per axis, correlated:
+    # a factor 1.5 either way is far outside the sample's error only if the model were wrong by that
+    r = by["noise_rms_rad_s"] / by["noise_rms_lyapunov_rad_s"]
+    assert ((r > 0.67) & (r < 1.5)).all(), r
+    # the classic reading's error is its ~1 % steady nonlinearity; the others share the budget's static floor
+    assert 0.8 < by.loc["classic", "bias_p95_pct"] < 1.6
+    assert by.loc["kalman", "bias_p95_pct"] < 0.5
+
+
+def test_exact_budget_gives_the_exact_simulation_numbers(j_optimal_40):
+    th3 = j_optimal_40.theta3_deg
+    t = gb.compare_estimators(T21, th3, gb.ErrorBudget.exact(), estimators=["classic", "compensated"], runs=2)
+    sim = gb.simulate_step(T21, th3)
+    w = np.asarray(sim.omega)
+    steady = sim.t >= 0.75 * sim.t[-1]
+    by = t.set_index("estimator")
+    assert by.loc["compensated", "bias_p95_pct"] < 1e-10  # the exact x: CVODES' ~1e-13 %
+    xb = np.linalg.solve(j_optimal_40.orientation.input_axes, -np.asarray(sim.Q).T).T  # classic, H = 1
+    ref = np.max(np.abs(np.mean(xb[steady] - w[steady], axis=0)) / np.abs(w[-1]) * 100)
+    assert by.loc["classic", "bias_p95_pct"] == pytest.approx(ref, rel=1e-9)
+    # the same settling metrics as the simulation's (simulation.metrics on the same output grid; the
+    # simulation may locate its band exits on the integrator's own steps: 0.1 % allowed)
+    assert by.loc["compensated", "settling_time_s"] == pytest.approx(max_or_nan(sim.settling_time_s), rel=1e-3)
+    assert by.loc["compensated", "gyro_settling_time_s"] == pytest.approx(max_defined(sim.gyro_settling_time_s),
+                                                                          rel=1e-3)
+    assert by.loc["compensated", "noise_rms_rad_s"] == 0.0
+
+
+def test_seeded_and_executor_invariant(j_optimal_40, reference_budget):
+    kw = dict(theta21_deg=T21, theta3_deg=j_optimal_40.theta3_deg, budget=reference_budget,
+              estimators=["classic", "compensated", gb.estimation.make_estimator("kalman", 1e-4)], runs=2, seed=5)
+    serial = gb.compare_estimators(**kw)
+    ex = PicklingExecutor()
+
+    def later():
+        while len(ex.tasks) < 2:
+            threading.Event().wait(0.01)
+        ex.run_all()
+
+    th = threading.Thread(target=later)
+    th.start()
+    pooled = gb.compare_estimators(executor=ex, chunk_size=1, **kw)
+    th.join()
+    pd.testing.assert_frame_equal(serial, pooled)
+    other = gb.compare_estimators(**{**kw, "seed": 6})
+    assert not np.allclose(other["bias_p95_pct"], serial["bias_p95_pct"])
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(budget="reference"), "budget must be a gyroblock.ErrorBudget"),
+        (dict(budget=gb.ErrorBudget.exact(), estimators=["kalman"]), "needs budget.rate_hz"),
+        (dict(estimators=["wiener"]), "estimator must be one of"),
+        (dict(tunings={"kalman": []}), "at least one tuning"),
+        (dict(tunings={"kalman": [-1.0]}), "q must be > 0"),
+        (dict(runs=0), "runs must be an integer >= 1"),
+        (dict(t_end=1e-3), "must be >= 10 samples"),
+        (dict(executor="threads"), "executor must be"),
+    ],
+)
+def test_bad_input_is_named(j_optimal_40, kw, match):
+    args = dict(theta21_deg=T21, theta3_deg=j_optimal_40.theta3_deg, runs=1, estimators=["classic"])
+    args.update(kw)
+    with pytest.raises(InvalidParameterError, match=match):
+        gb.compare_estimators(**args)
+
+
+def _table(rows):
+    cols = ["estimator", "tuning", "label", "total_error_p95_pct", "settling_time_s", "gyro_settling_time_s",
+            "bias_p95_pct", "noise_rms_rad_s"]
+    return pd.DataFrame([dict(zip(cols, r)) for r in rows])
+
+
+def test_goals_tradeoff_and_recommendation_read_the_table():
+    t = _table([
+        ("classic", np.nan, "classic", 1.0, 0.030, 0.035, 1.0, 0.0),
+        ("kalman", 1e-8, "k slow", 0.08, 0.030, 0.035, 0.05, 1e-6),  # accurate and no slower than the gyros
+        ("kalman", 1e-4, "k fast", 0.50, 0.010, 0.035, 0.05, 1e-4),  # 3.5x faster, below classic
+        ("compensated", np.nan, "c", 5.00, 0.005, 0.035, 0.05, 1e-3),  # fastest but worse than classic
+        ("kalman", 1e-12, "k stuck", 0.01, np.nan, 0.035, 0.01, 1e-7),  # never settles
+    ])
+    g = ec.goals(t)
+    assert g["accurate"]["met"] and g["accurate"]["best"] == "k slow"
+    assert g["fast"]["met"] and g["fast"]["best"] == "k fast"
+    r = ec.recommend(t)
+    assert r["label"] == "k slow" and r["error_ratio_to_classic"] == pytest.approx(0.08)
+    f = ec.tradeoff(t)
+    assert dict(zip(f["label"], f["frontier"])) == {"classic": False, "k slow": True, "k fast": True, "c": True,
+                                                    "k stuck": False}
+    # goals that are not met say so, naming the closest row
+    t2 = _table([
+        ("classic", np.nan, "classic", 1.0, 0.030, 0.035, 1.0, 0.0),
+        ("kalman", 1e-6, "k", 0.2, 0.020, 0.035, 0.15, 1e-5),  # no slower than the gyros, but 1/5 only
+        ("compensated", np.nan, "c", 5.0, 0.005, 0.035, 0.05, 1e-3),  # fast, but worse than classic
+    ])
+    g2 = ec.goals(t2)
+    assert not g2["accurate"]["met"] and g2["accurate"]["best"] == "k"
+    assert not g2["fast"]["met"] and g2["fast"]["best"] == "c"
+    with pytest.raises(InvalidParameterError, match="must contain the 'classic' estimator"):
+        ec.goals(t[t["estimator"] != "classic"])
