@@ -16,14 +16,19 @@ $(STAMP): environment.txt pyproject.toml
 
 venv: $(STAMP)
 
+# One BLAS thread per process: the package's linear algebra is on 3x3..9x9 matrices, where BLAS
+# threads only add overhead (a 6x6 triangular solve: 7.7 ms with two threads, 0.04 ms with one),
+# and `run` already puts the notebooks on parallel kernels.
+BLAS1 := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+
 run: $(STAMP)
-	$(PY) -m gyroblock run --out results/
+	$(BLAS1) $(PY) -m gyroblock run --out results/
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(BLAS1) $(PY) -m pytest -q
 
 bench: $(STAMP)
-	$(PY) -m gyroblock.bench
+	$(BLAS1) $(PY) -m gyroblock.bench
 
 clean:
 	rm -rf results/ .pytest_cache .hypothesis

@@ -20,19 +20,26 @@ from .errors import (
     SingularOrientationError,
     UncontrollableError,
 )
-from .estimation import SensorNoise
+from .error_budget import ErrorBudget, SensorNoise
 from .model import cost_matrix, criterion_matrix, linearized_F, linearized_F_t, reduced_system
 from .orientation import BlockOrientation, dcm, euler_from_dcm, gimbal_matrix, is_orthonormal, is_proper_rotation
 from .paper_method import evaluate_orientation, paper_route
 from .params import PAPER_GYRO, GyroParams, Weights
-from .robustness import candidates, monte_carlo, noise_amplification, pareto_front, robust_design
+from .robustness import (
+    candidates,
+    compare_estimators,
+    monte_carlo,
+    noise_amplification,
+    pareto_front,
+    robust_design,
+)
 from .simulation import Simulation, overshoot_sweep, simulate, simulate_step
 from .version import __version__ as __version__
 
 __all__ = [
-    "BlockOrientation", "ConvergenceError", "DesignResult", "GyroParams", "GyroblockError", "InvalidParameterError",
+    "BlockOrientation", "ConvergenceError", "DesignResult", "ErrorBudget", "GyroParams", "GyroblockError", "InvalidParameterError",
     "PAPER_GYRO", "SensorNoise", "ShapeError", "Simulation", "SingularOrientationError", "UncontrollableError",
-    "Weights", "candidates", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",
+    "Weights", "candidates", "compare_estimators", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",
     "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",
     "linearized_F_t", "monte_carlo", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
     "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",

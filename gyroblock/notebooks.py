@@ -30,7 +30,7 @@ Contract between the runner and a notebook
   ``tables/01_branches.csv``) so that notebooks sharing ``out_dir`` never overwrite each other.
   The unprefixed files: ``summary.json`` at the top of ``out_dir`` belongs to notebook 01; the
   export tables ``tables/orientation_table.*`` and ``tables/named_designs.*``
-  (:data:`gyroblock.tables.TABLE_STEMS`) to notebook 04 (``gyroblock run`` writes them itself
+  (:data:`gyroblock.reports.schema.TABLE_STEMS`) to notebook 04 (``gyroblock run`` writes them itself
   when notebook 04 is not run); notebook 03 also writes ``fig2_*``/``fig3_*`` figures and table.
 * A ``notebooks/*.ipynb`` file that is not registered is not run (``gyroblock run`` says so).
 """
@@ -89,12 +89,16 @@ class NotebookSpec:
     small : mapping
         papermill parameters of the tests (``gyroblock run --small``, tests/test_notebooks.py):
         the same code paths, a few seconds of work.
+    cost_s : float
+        Measured wall time of the ``full`` run on the reference 2-core machine, s: the order in
+        which ``gyroblock run`` starts the notebooks on parallel kernels (longest first), nothing else.
     """
 
     file: str
     description: str = ""
     full: Mapping[str, Any] = field(default_factory=dict)
     small: Mapping[str, Any] = field(default_factory=dict)
+    cost_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.file.endswith(".ipynb") or Path(self.file).name != self.file:
@@ -112,42 +116,62 @@ class NotebookSpec:
 NOTEBOOKS: dict[str, NotebookSpec] = {
     "01_model_and_paper_route": NotebookSpec(
         file="01_model_and_paper_route.ipynb",
+        cost_s=7.3,
         description="linearized model, reduced system (7), Riccati (9), closed form (10)-(12), realizable bands",
         full={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 0.5},
         small={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 10.0},
     ),
     "02_direct_design": NotebookSpec(
         file="02_direct_design.ipynb",
+        cost_s=11.0,
         description="direct NLP design over theta^2_1: J against the LQR bound, joint and free designs, conditioning",
         full={"theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "free": "theta3",
               "weights": [1.0, 1.0, 1.0], "min_singular_value": 0.3},
-        small={"theta21_step": 30.0},
+        small={"theta21_step": 30.0, "tradeoff_bounds": [0.1], "tradeoff_unconstrained": False,
+               "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
     "03_simulation": NotebookSpec(
         file="03_simulation.ipynb",
+        cost_s=20.3,
         description="Section 3: step responses of the gyros and the onboard algorithm, Fig. 2 sweep, Fig. 3, static errors",
         full={},  # the notebook's own defaults are the main job
-        small={"theta21_step_deg": 10.0, "n_points": 1001, "t_end": 0.08, "rtol": 1e-9, "atol": 1e-11},
+        small={"theta21_step_deg": 20.0, "theta21_range_deg": [-40.0, 40.0], "n_points": 1001, "t_end": 0.08,
+               "rtol": 1e-9, "atol": 1e-11, "t_end_checks": [0.08, 10.0], "tolerance_checks": [1e-8],
+               "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
     "04_tables": NotebookSpec(
         file="04_tables.ipynb",
+        cost_s=53.4,
         description="export tables (orientation over theta^2_1, named designs) in CSV, JSON, LaTeX, Markdown",
         full={"theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "designs": "all"},
-        small={"theta21_step": 45.0,
-               "designs": ["printed_N3_140", "printed_theta3_220", "paper_printed_140", "band_edge_upper",
-                           "physical_220", "free_six_angle"]},
+        small={"theta21_step": 60.0, "designs": ["printed_N3_140", "paper_printed_140", "physical_220"],
+               "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
     "05_reproduction_audit": NotebookSpec(
         file="05_reproduction_audit.ipynb",
+        cost_s=8.5,
         description="reproduction audit: every printed number beside the project's, both conventions, status and why",
         full={"band_step_deg": 1.0, "n_points": 4001},
-        small={"band_step_deg": 10.0, "n_points": 1001},
+        small={"band_step_deg": 10.0, "n_points": 1001, "figure_formats": ["png"], "figure_dpi": 60,
+               "show_figures": False},
     ),
     "06_robustness": NotebookSpec(
         file="06_robustness.ipynb",
+        cost_s=46.3,
         description="robustness: Monte Carlo over misalignment and parameter spread, sampled sensors",
-        full={"runs": 200, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0},
-        small={"runs": 6, "rate_hz": 2000.0},
+        full={"runs": 100, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0},
+        small={"runs": 6, "rate_hz": 2000.0, "convergence_rates_hz": [100000.0], "noise_rates_hz": [],
+               "noise_samples": 2000, "pareto_bounds": [0.3], "pareto_penalties": [2.0], "robust_arcmin": []},
+    ),
+    "07_estimation": NotebookSpec(
+        file="07_estimation.ipynb",
+        cost_s=49.4,
+        description="onboard estimators under the reference error budget: trade-off, noise-aware and Kalman "
+                    "orientations, recommendation",
+        full={"runs": 60, "seed": 0},  # the notebook's defaults are the reference budget and full sweeps
+        small={"runs": 2, "filter_cutoffs_hz": [100.0], "kalman_q": [1e-6], "noise_weights": [1e-3],
+               "n_orientations": 2, "n_starts": 1, "candidates": ["J-optimal", "kalman-optimal"],
+               "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
 }
 
@@ -238,6 +262,7 @@ def run_notebook(
     kernel_name: str = "python3",
     progress: bool = True,
     size: str = "full",
+    cell_timeout_s: float | None = None,
 ) -> Path:
     """Execute a registered notebook with papermill.
 
@@ -258,6 +283,9 @@ def run_notebook(
         Show papermill's per-cell progress bar (on stderr).
     size : {"full", "small"}
         Which registered parameter set to use when ``parameters`` is None.
+    cell_timeout_s : float, optional
+        Longest time a cell may run (s): beyond it the kernel is interrupted and the run fails
+        with a NotebookError naming the cell (default: no limit).
 
     Returns
     -------
@@ -275,6 +303,7 @@ def run_notebook(
     """
     import papermill  # lazy: the notebook stack is only needed to run notebooks
     from papermill.exceptions import PapermillExecutionError  # lazy: as above
+    from traitlets.config import Config  # lazy: as above
 
     spec = _spec(name)
     choice(size, "size", SIZES)
@@ -302,6 +331,10 @@ def run_notebook(
             kernel_name=kernel_name,
             progress_bar=progress,
             cwd=str(out),
+            execution_timeout=cell_timeout_s,
+            # CurveZMQ keys for the kernel's sockets (when its kernelspec supports them): encrypted
+            # traffic, and no "Kernel is running over TCP without encryption" warning per notebook
+            config=Config({"KernelManager": {"transport_encryption": "auto"}}),
         )
     except PapermillExecutionError as exc:
         first = (exc.source or "").strip().splitlines()

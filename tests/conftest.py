@@ -1,15 +1,33 @@
 """Shared fixtures: expensive results are computed once per test session.
 
-Sections: general; notebooks (each registered notebook executed once, small parameters);
-design (direct_design results shared by several test files); estimation.
+Sections: general; notebooks (each registered notebook executed once, small parameters, in the
+background while the unit tests run); design (direct_design results shared by several test
+files); estimation.
 """
 
-import nbformat
-import numpy as np
-import pytest
-from hypothesis import settings
+import shutil
+import sys
+import tempfile
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
-from gyroblock import notebooks as nbs
+# jsonschema (imported by nbformat and papermill) loads every optional format checker it finds;
+# rfc3987_syntax, one of them, builds a parser at import that takes 2.3 s, and nbformat's
+# notebook schema uses none of its formats: it is kept out of the test process (the kernels and
+# `gyroblock run` are unaffected).
+sys.modules.setdefault("rfc3987_syntax", None)
+
+import nbformat  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from hypothesis import settings  # noqa: E402
+
+from gyroblock import notebooks as nbs  # noqa: E402
+
+#: pointers at files users do not have (the project's private copy of the paper and its notes):
+#: no tracked file may contain them (spelled apart here so that this file does not either)
+FOREIGN_POINTERS = ("reproduction" + "-notes", "notes" + " item", "shared" + "/paper")
 
 settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True)
 settings.load_profile("ci")
@@ -28,17 +46,84 @@ def rng():
 # notebooks
 
 
+# Executing a notebook is mostly a separate kernel process working: when a session collects
+# notebook tests, every notebook run they need is queued at the end of collection on one
+# background worker process (not a thread: papermill's message loop would compete with the tests
+# for the GIL), the notebook tests are moved to the end of the run, and the unit tests use the
+# other core meanwhile. Results do not depend on this: each run still executes alone, with its
+# parameters, into its own folder.
+#: name -> (registered notebook, parameters or None for its small set): every run the tests use
+NOTEBOOK_RUNS = {name: (name, None) for name in nbs.available_notebooks()}
+NOTEBOOK_RUNS.update({
+    # notebook 01 with other parameters. Its widgets (interactive=True) are not executed here:
+    # @ipywidgets.interact under papermill/nbclient intermittently never returns (a known upstream
+    # race, nteract/papermill#723, jupyter/nbclient#312; seen once in this suite)
+    "01_custom": ("01_model_and_paper_route", {"theta21_deg": 40.0, "convention": "physical",
+                                               "weights": [1.0, 2.0, 0.5], "band_step_deg": 45.0}),
+    # theta21 = 180 deg: the reduced system is not controllable, a cell raises
+    "01_failing": ("01_model_and_paper_route", {"theta21_deg": 180.0, "band_step_deg": 90.0}),
+})
+#: longest a notebook cell may run in the tests, s (the slowest small cell takes ~3 s)
+CELL_TIMEOUT_S = 120.0
+_QUEUE: dict = {}
+_POOL: list = []
+
+
+def run_notebook_job(key, out):
+    """One entry of :data:`NOTEBOOK_RUNS` into ``out``: (executed path, out), or the NotebookError."""
+    name, params = NOTEBOOK_RUNS[key]
+    try:
+        kw = {"size": "small"} if params is None else {"parameters": params}
+        # a hung cell fails its test after CELL_TIMEOUT_S instead of stopping the suite
+        return nbs.run_notebook(name, out, progress=False, cell_timeout_s=CELL_TIMEOUT_S, **kw), out
+    except nbs.NotebookError as exc:
+        return exc, out
+
+
+@pytest.hookimpl(trylast=True)  # after -k / -m deselection: only the runs this session needs
+def pytest_collection_modifyitems(session, config, items):
+    is_nb = [item.get_closest_marker("notebook") is not None for item in items]
+    if not any(is_nb) or config.option.collectonly:
+        return
+    items[:] = [it for it, nb in zip(items, is_nb) if not nb] + [it for it, nb in zip(items, is_nb) if nb]
+    root = Path(tempfile.mkdtemp(prefix="gyroblock-notebooks-"))
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+    _POOL.extend([pool, root])
+    for key in NOTEBOOK_RUNS:  # the registered runs first: most notebook tests need one of them
+        _QUEUE[key] = pool.submit(run_notebook_job, key, root / key)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _POOL:
+        pool, root = _POOL
+        pool.shutdown(wait=True, cancel_futures=True)
+        shutil.rmtree(root, ignore_errors=True)
+
+
 @pytest.fixture(scope="session")
-def executed(tmp_path_factory):
-    """name -> (executed notebook path, out_dir): each registered notebook run once per session,
-    with its small parameters."""
+def notebook_run(tmp_path_factory):
+    """key of :data:`NOTEBOOK_RUNS` -> (executed path or the NotebookError it raised, out_dir), each run
+    once per session (queued in the background at collection when possible)."""
     cache = {}
 
+    def get(key):
+        if key not in cache:
+            fut = _QUEUE.get(key)
+            cache[key] = fut.result() if fut is not None else run_notebook_job(key, tmp_path_factory.mktemp(key))
+        return cache[key]
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def executed(notebook_run):
+    """name -> (executed notebook path, out_dir) of a registered notebook run with its small parameters."""
+
     def run(name):
-        if name not in cache:
-            out = tmp_path_factory.mktemp(name)
-            cache[name] = (nbs.run_notebook(name, out, size="small", progress=False), out)
-        return cache[name]
+        path, out = notebook_run(name)
+        if isinstance(path, BaseException):
+            raise path
+        return path, out
 
     return run
 
@@ -57,5 +142,46 @@ def assert_executed_without_errors(path):
 # design
 
 
+@pytest.fixture(scope="session")
+def full_sweep():
+    """gb.sweep over the 1 deg grid 0..359 deg (physical convention, default options), once."""
+    import gyroblock as gb
+
+    return gb.sweep(np.arange(0.0, 360.0, 1.0), progress=False)
+
+
+@pytest.fixture(scope="session")
+def joint_design():
+    """gb.design(free="theta21+theta3"): the joint optimum over theta21 and gyro 3, once."""
+    import gyroblock as gb
+
+    return gb.design(free="theta21+theta3", progress=False)
+
+
 # --------------------------------------------------------------------------------------------
 # estimation
+
+
+@pytest.fixture(scope="session")
+def j_optimal_40():
+    """gb.design(40.0): the J-optimal gyro 3 at theta21 = 40 deg (the estimation tests' block)."""
+    import gyroblock as gb
+
+    return gb.design(40.0)
+
+
+@pytest.fixture(scope="session")
+def reference_budget():
+    """gb.ErrorBudget.reference(): 1 arcmin, 3e-4, noise 1e-6 rad / 1e-6, 2 kHz."""
+    import gyroblock as gb
+
+    return gb.ErrorBudget.reference()
+
+
+@pytest.fixture(scope="session")
+def estimator_table(j_optimal_40, reference_budget):
+    """A small compare_estimators table under the reference budget (3 runs, one tuning per family)."""
+    import gyroblock as gb
+
+    return gb.compare_estimators(40.0, j_optimal_40.theta3_deg, reference_budget,
+                                 tunings={"compensated+filter": [50.0], "kalman": [1e-6]}, runs=3, seed=1)

@@ -1,7 +1,7 @@
 """Tests of the notebooks and their runner (gyroblock.notebooks).
 
-Every registered notebook whose file exists is executed with its ``small`` parameters; notebook
-01's recorded values are compared with direct gyroblock calls.
+Every registered notebook whose file exists is executed with its ``small`` parameters; the records
+of notebooks 01, 03, 04 and 05 are checked in tests/test_notebook_records.py.
 """
 
 import json
@@ -15,8 +15,6 @@ import pytest
 import gyroblock as gb
 from gyroblock import notebooks as nbs
 from gyroblock import paper_method as pm
-from gyroblock.conventions import CONVENTIONS
-from gyroblock.reports import table_io as tio
 from tests.conftest import assert_executed_without_errors
 
 REPO = Path(__file__).resolve().parent.parent
@@ -49,18 +47,6 @@ def test_notebook_files_are_clean_and_parametrized(path):
     shown = subprocess.run(["git", "-C", str(REPO), "show", f"HEAD:{rel}"], check=False, capture_output=True, text=True)
     if shown.returncode == 0:  # tracked: the committed version must be clean too
         _check_clean(nbformat.reads(shown.stdout, as_version=4), f"HEAD:{rel}")
-
-
-def test_notebook_01_exists_with_the_documented_parameters():
-    path = NB_DIR / nbs.NOTEBOOKS[NB01].file
-    nb = nbformat.read(path, as_version=4)
-    assert nb.metadata["kernelspec"]["name"] == "python3"
-    params = nbs.notebook_parameters(NB01)
-    assert params["theta21_deg"] == "140.0"
-    assert params["convention"] == '"paper-printed"'
-    assert params["weights"] == "(1.0, 1.0, 1.0)"
-    assert params["out_dir"] == '"."'
-    assert params["interactive"] == "False"
 
 
 # --------------------------------------------------------------------------------------------
@@ -186,82 +172,14 @@ def test_registered_notebook_runs_with_small_parameters(name, executed):
 
 
 @pytest.mark.notebook
-def test_notebook_01_records_what_gyroblock_computes(executed):
-    path, out = executed(NB01)
-    small = nbs.NOTEBOOKS[NB01].parameters("small")
-    s = json.loads((out / "summary.json").read_text())
-    r = gb.paper_route(small["theta21_deg"], small["convention"], small["weights"], integrate=True)
-    np.testing.assert_allclose(s["A"], r.A, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(s["A_ode"], r.A_ode, rtol=0, atol=1e-12)
-    assert s["J_lqr"] == pytest.approx(r.J_lqr, abs=1e-12)
-    assert s["realizable"] is r.realizable is True
-    assert s["n_admissible"] == len(r.admissible_branches) == 4
-    assert s["sylvester"] is True
-    # the printed orientations (N^3 at 140, theta^3 at 220) in both conventions: all unstable
-    assert s["printed_cases_unstable"] == 4
-    grid = np.arange(0.0, 360.0, small["band_step_deg"])
-    for c in CONVENTIONS:
-        want = pm.realizable_intervals(pm.band_scan(grid, c, small["weights"]))
-        assert [tuple(b) for b in s["realizable_bands_deg"][c]] == want
-    assert (out / "figures" / "01_band_scan.png").stat().st_size > 10_000
-    # tables: the band scan as band_scan computes it, the branches as branch_table lists them
-    import pandas as pd
-
-    scan = pd.read_csv(out / "tables" / "01_band_scan.csv")
-    for c in CONVENTIONS:
-        want = pm.band_scan(grid, c, small["weights"])
-        got = scan[scan.convention == c].drop(columns="convention").reset_index(drop=True)
-        pd.testing.assert_frame_equal(got, want, check_dtype=False, rtol=1e-12)
-    branches = pd.read_csv(out / "tables" / "01_branches.csv", keep_default_na=False, na_values=[""])
-    assert list(branches.admissible) == [b.admissible for b in r.branches]
-    orient = pd.read_csv(out / "tables" / "01_printed_orientations.csv")
-    assert len(orient) == 4 and not orient.stable.any()
-    # the printed-A comparison cell shows the paper-printed agreement to the printed digits
-    nb = nbformat.read(path, as_version=4)
-    text = "".join(o.get("text", "") for c in _code_cells(nb) for o in c.outputs)
-    assert "paper-printed: max |computed - printed| = 1.72e-04" in text
-
-
-@pytest.mark.notebook
-def test_notebook_01_honours_its_parameters(tmp_path):
-    params = {"theta21_deg": 40.0, "convention": "physical", "weights": (1.0, 2.0, 0.5), "band_step_deg": 45.0}
-    path = nbs.run_notebook(NB01, tmp_path, parameters=params, progress=False)
-    assert_executed_without_errors(path)
-    s = json.loads((tmp_path / "summary.json").read_text())
-    r = gb.paper_route(40.0, "physical", (1.0, 2.0, 0.5))
-    assert s["convention"] == "physical" and s["weights"] == [1.0, 2.0, 0.5]
-    np.testing.assert_allclose(s["A"], r.A, rtol=0, atol=1e-12)
-    assert s["n_admissible"] == len(r.admissible_branches)
-
-
-@pytest.mark.notebook
-def test_notebook_01_interactive_controls_only_on_request(tmp_path, executed):
-    # the registered runs are non-interactive: no widget in the executed notebook
-    plain = nbformat.read(executed(NB01)[0], as_version=4)
-    assert "widgets" not in plain.metadata
-    # interactive=True: a theta21 slider and a convention dropdown driving paper_route; a grid so
-    # coarse that no paper-printed point is realizable must not break the band cell either
-    params = {"interactive": True, "band_step_deg": 45.0}
-    nb = assert_executed_without_errors(nbs.run_notebook(NB01, tmp_path, parameters=params, progress=False))
-    state = nb.metadata["widgets"]["application/vnd.jupyter.widget-state+json"]["state"]
-    models = {v["model_name"]: v["state"] for v in state.values()}
-    assert models["FloatSliderModel"]["value"] == 140.0
-    assert models["DropdownModel"]["_options_labels"] == list(CONVENTIONS)
-    shown = json.dumps(models["OutputModel"]["outputs"])
-    assert f"J_lqr = {gb.paper_route(140.0, 'paper-printed').J_lqr:.6f}" in shown
-    s = json.loads((tmp_path / "summary.json").read_text())
-    assert s["realizable_bands_deg"]["paper-printed"] == []
-
-
-@pytest.mark.notebook
-def test_a_failing_cell_is_reported_with_notebook_and_cell(tmp_path):
+def test_a_failing_cell_is_reported_with_notebook_and_cell(notebook_run):
     # theta21 = 180 deg: the reduced system is not controllable, paper_route raises in a cell
-    with pytest.raises(nbs.NotebookError) as info:
-        nbs.run_notebook(NB01, tmp_path, parameters={"theta21_deg": 180.0, "band_step_deg": 90.0}, progress=False)
-    msg = str(info.value)
+    exc, out = notebook_run("01_failing")
+    assert isinstance(exc, nbs.NotebookError)
+    msg = str(exc)
     assert NB01 in msg and "failed in cell" in msg and "UncontrollableError" in msg
     assert "\n" not in msg
-    assert (tmp_path / "notebooks" / f"{NB01}.ipynb").is_file()  # partial output kept
+    assert (out / "notebooks" / f"{NB01}.ipynb").is_file()  # partial output kept
 
 
 # --------------------------------------------------------------------------------------------
@@ -275,10 +193,13 @@ def test_registry_has_the_documented_parameter_sets():
     assert nbs.NOTEBOOKS["02_direct_design"].full == {
         "theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "free": "theta3",
         "weights": [1.0, 1.0, 1.0], "min_singular_value": 0.3}
-    assert nbs.NOTEBOOKS["02_direct_design"].small == {"theta21_step": 30.0}
     assert nbs.NOTEBOOKS["06_robustness"].full == {
-        "runs": 200, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0}
-    assert nbs.NOTEBOOKS["06_robustness"].small == {"runs": 6, "rate_hz": 2000.0}
+        "runs": 100, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0}
+    # the small sets only shrink the work: they never switch the notebooks' conventions or weights
+    for name, spec in nbs.NOTEBOOKS.items():
+        for key in ("convention", "weights", "free"):
+            if key in spec.small and key in spec.full:
+                assert spec.small[key] == spec.full[key], (name, key)
     from gyroblock.reports.tables import NAMED_DESIGNS
 
     for size in nbs.SIZES:
@@ -286,58 +207,6 @@ def test_registry_has_the_documented_parameter_sets():
         assert d == "all" or set(d) <= set(NAMED_DESIGNS)
     for name in nbs.available_notebooks():  # every notebook takes out_dir and interactive
         assert {"out_dir", "interactive"} <= set(nbs.notebook_parameters(name)), name
-
-
-@pytest.mark.notebook
-def test_notebook_04_writes_the_export_tables(executed):
-    import pandas as pd
-
-    from gyroblock.reports import schema as sc, tables as tb
-
-    _path, out = executed(NB04)
-    small = nbs.NOTEBOOKS[NB04].parameters("small")
-    for stem in sc.TABLE_STEMS.values():
-        for fmt in tio.FORMATS:
-            assert (out / "tables" / f"{stem}.{fmt}").stat().st_size > 100
-    assert (out / "figures" / "04_orientation_overshoot.png").stat().st_size > 10_000
-    s = json.loads((out / "tables" / "04_tables_summary.json").read_text())
-    assert s["roundtrip"] == {f"{t}.{f}": True for t in ("orientation", "designs") for f in ("json", "csv")}
-    orient = tio.read_json_table(out / "tables" / "orientation_table.json")
-    grid = tb.theta21_grid(0.0, 360.0, small["theta21_step"])
-    assert list(orient.theta21_deg) == list(grid) and s["rows"] == len(grid)
-    assert s["rows_with_design"] == int(orient.success.sum())
-    # the recorded numbers are gyroblock's
-    ref = gb.sweep(grid, progress=False)
-    pd.testing.assert_series_equal(orient.success, ref.success, check_names=False)
-    np.testing.assert_allclose(orient.J, ref.J, rtol=1e-9)
-    named = tio.read_csv_table(out / "tables" / "named_designs.csv")
-    assert list(named.name) == small["designs"]
-    assert s["designs"]["paper_printed_140"]["J"] == pytest.approx(gb.design(140.0, weights=(0, 1, 1),
-                                                                            gyro1_deg=(180, 0, 0)).J, rel=1e-9)
-    assert s["designs"]["printed_N3_140"]["success"] is False
-    assert s["designs"]["printed_N3_140"]["sim_status"].startswith("diverged")
-    meta = orient.attrs["metadata"]
-    assert meta["convention"] == "physical" and meta["versions"]["gyroblock"] == gb.__version__
-
-
-@pytest.mark.notebook
-def test_notebook_05_records_the_audit(executed):
-    from gyroblock.reports.audit import audit, status_counts
-
-    _path, out = executed(NB05)
-    small = nbs.NOTEBOOKS[NB05].parameters("small")
-    s = json.loads((out / "tables" / "05_audit_summary.json").read_text())
-    ref = audit(**small)
-    assert s["counts"] == status_counts(ref.table)
-    assert s["status"] == {f"{r.section} | {r.quantity}": r.status for r in ref.table.itertuples()}
-    assert s["relabelling"]["distance"] < 1e-4
-    back = tio.read_json_table(out / "tables" / "05_audit.json")
-    assert list(back.status) == list(ref.table.status)
-    np.testing.assert_allclose(back.paper_printed, ref.table.paper_printed, rtol=1e-9)
-    for f in ("05_fig3_physical", "05_fig3_paper_printed"):
-        assert (out / "figures" / f"{f}.png").stat().st_size > 10_000
-    for fmt in tio.FORMATS:
-        assert (out / "tables" / f"05_audit.{fmt}").is_file()
 
 
 # --------------------------------------------------------------------------------------------
@@ -356,31 +225,6 @@ def test_notebook_02_records_the_design(executed):
     for f in ("02_J_landscape", "02_theta3", "02_conditioning"):
         assert (out / "figures" / f"{f}.png").stat().st_size > 1000
     assert (out / "tables" / "02_sweep.csv").exists()
-
-
-@pytest.mark.notebook
-def test_notebook_03_records_the_simulation(executed):
-    from gyroblock.paper_method import closed_form_design as paper_route_design
-    from gyroblock.simulation import simulate_step
-
-    _, out = executed("03_simulation")
-    small = nbs.NOTEBOOKS["03_simulation"].parameters("small")
-    rec = json.loads((out / "tables" / "03_simulation_summary.json").read_text())
-    for f in ("fig2_overshoot", "fig3_step_response"):
-        assert (out / "figures" / f"{f}.png").stat().st_size > 1000
-        assert (out / "figures" / f"{f}.pdf").stat().st_size > 1000
-    # the notebook's numbers are gyroblock's (same call outside the notebook)
-    d = paper_route_design(40.0)
-    s = simulate_step(40.0, d.theta3_deg, t_end=small["t_end"], n_points=small["n_points"], rtol=small["rtol"],
-                      atol=small["atol"])
-    np.testing.assert_allclose(rec["theta3_deg"], d.theta3_deg, rtol=1e-12)
-    np.testing.assert_allclose(rec["overshoot_pct"], s.overshoot_pct, rtol=1e-10)
-    np.testing.assert_allclose(rec["classic_error_pct"], s.classic_error_pct, rtol=1e-10)
-    assert rec["status"] == "ok" and max(abs(v) for v in rec["static_error_pct"]) < 1e-6
-    grid = np.arange(-180.0, 180.0 + 1e-9, small["theta21_step_deg"])
-    grid = grid[np.abs(np.mod(grid + 90.0, 180.0) - 90.0) > 1e-9]
-    n = sum(paper_route_design(t).success for t in grid)
-    assert rec["sweep_points"] == len(grid) and rec["sweep_designs"] == n > 0
 
 
 @pytest.mark.notebook

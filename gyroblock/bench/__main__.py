@@ -3,7 +3,7 @@
 import importlib
 import sys
 
-BENCHES = ("design", "simulate", "robust")
+BENCHES = ("design", "simulate", "robust", "riccati", "estimation")
 
 
 def main(argv: list[str] | None = None) -> int:
