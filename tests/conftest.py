@@ -80,17 +80,41 @@ def run_notebook_job(key, out):
         return exc, out
 
 
-@pytest.hookimpl(trylast=True)  # after -k / -m deselection: only the runs this session needs
-def pytest_collection_modifyitems(session, config, items):
-    is_nb = [item.get_closest_marker("notebook") is not None for item in items]
-    if not any(is_nb) or config.option.collectonly:
-        return
-    items[:] = [it for it, nb in zip(items, is_nb) if not nb] + [it for it, nb in zip(items, is_nb) if nb]
+def _start_notebook_runs():
     root = Path(tempfile.mkdtemp(prefix="gyroblock-notebooks-"))
     pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
     _POOL.extend([pool, root])
     for key in NOTEBOOK_RUNS:  # the registered runs first: most notebook tests need one of them
         _QUEUE[key] = pool.submit(run_notebook_job, key, root / key)
+
+
+def _whole_suite(config) -> bool:
+    """The session runs every test (no -k, -m, or file selection): it will need every notebook run."""
+    opt = config.option
+    root = Path(config.rootpath).resolve()
+    whole = {root} | {(root / t).resolve() for t in config.getini("testpaths")}
+    return not (opt.keyword or opt.markexpr or opt.collectonly or getattr(opt, "lf", False)) and all(
+        (root / a).resolve() in whole for a in (config.args or ["."]))
+
+
+def pytest_sessionstart(session):
+    # the whole suite: start the notebooks now, so that they also run during the collection (~5 s)
+    if _whole_suite(session.config):
+        _start_notebook_runs()
+
+
+@pytest.hookimpl(trylast=True)  # after -k / -m deselection: only the runs this session needs
+def pytest_collection_modifyitems(session, config, items):
+    is_nb = [item.get_closest_marker("notebook") is not None for item in items]
+    if config.option.collectonly:
+        return
+    if not any(is_nb):
+        for fut in _QUEUE.values():
+            fut.cancel()
+        return
+    items[:] = [it for it, nb in zip(items, is_nb) if not nb] + [it for it, nb in zip(items, is_nb) if nb]
+    if not _POOL:
+        _start_notebook_runs()
 
 
 def pytest_sessionfinish(session, exitstatus):
