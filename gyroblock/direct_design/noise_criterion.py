@@ -453,6 +453,11 @@ def design_kalman(problem: DesignProblem, options: DesignOptions, budget: ErrorB
     def orient(a: np.ndarray) -> BlockOrientation:
         return BlockOrientation(*(tuple(r) for r in np.asarray(a).reshape(3, 3)))
 
+    def reported(o: BlockOrientation) -> BlockOrientation:
+        # gyros 2 and 3 in the canonical form of gb.design (a spin turn changes neither F nor the filter)
+        g2 = canonical_gyro(o.theta2_deg) if problem.free == "gyro2+gyro3" else o.theta2_deg
+        return BlockOrientation(o.theta1_deg, tuple(g2), tuple(canonical_gyro(o.theta3_deg)))
+
     scored = []
     for c in cands:
         r, st = kalman_objective(orient(c), b, qq, include_static, gy)
@@ -492,7 +497,7 @@ def design_kalman(problem: DesignProblem, options: DesignOptions, budget: ErrorB
     if best is None:
         o = orient(scored[0][1])
         r, st = kalman_objective(o, b, qq, include_static, gy)
-        return KalmanDesign(o, r, st, math.sqrt(start_v), math.sqrt(start_v),
+        return KalmanDesign(reported(o), r, st, math.sqrt(start_v), math.sqrt(start_v),
                             float(np.linalg.svd(o.output_axes, compute_uv=False)[-1]),
                             float(np.linalg.svd(o.input_axes, compute_uv=False)[-1]), qq,
                             "no verified NLP solution (best start returned): " + "; ".join(dict.fromkeys(statuses)),
@@ -503,6 +508,6 @@ def design_kalman(problem: DesignProblem, options: DesignOptions, budget: ErrorB
         r, st = kalman_objective(o, b, qq, include_static, gy)
         v = r**2 + st**2
         status = f"{status} (best start kept: the NLP did not improve on it)"
-    return KalmanDesign(o, r, st, math.sqrt(v), math.sqrt(start_v),
+    return KalmanDesign(reported(o), r, st, math.sqrt(v), math.sqrt(start_v),
                         float(np.linalg.svd(o.output_axes, compute_uv=False)[-1]),
                         float(np.linalg.svd(o.input_axes, compute_uv=False)[-1]), qq, status, True, dt)
