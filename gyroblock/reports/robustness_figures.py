@@ -24,6 +24,16 @@ __all__ = ["NOISE_AMPLIFICATION_LABEL", "plot_distributions", "plot_misalignment
 NOISE_AMPLIFICATION_LABEL = "noise amplification = RMS noise of x / sensors' rate-equivalent noise"
 
 
+def _finish(fig: Any, ax: Any, title: str) -> Any:
+    """Grid, legend, the title (when given), tight layout: the common end of the figures here."""
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
 def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mean_pct", "noise_amplification"),
                        title: str = "") -> Any:
     """Box plots per candidate of the worst-axis |static error| (%) of x and of the classic
@@ -90,12 +100,7 @@ def plot_pareto(front: Any, title: str = "") -> Any:
     ax.plot(p["noise_amplification"], p["J"], "k--", lw=0.8, label="Pareto front")
     ax.set_xlabel(NOISE_AMPLIFICATION_LABEL, fontsize=8)
     ax.set_ylabel("J = trace(P), tau units")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, title)
 
 
 def plot_misalignment_slope(arcmin: Any, std_mc: Any, std_theory: Any, title: str = "") -> Any:
@@ -110,9 +115,4 @@ def plot_misalignment_slope(arcmin: Any, std_mc: Any, std_theory: Any, title: st
         ax.plot(a, th[:, j], "-", color=f"C{j}", label=f"first-order theory, axis {j + 1}")
     ax.set_xlabel("misalignment spread (std of each mounting angle), arcmin")
     ax.set_ylabel("std of the static error of x, % of the step")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    if title:
-        ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, title)
