@@ -34,6 +34,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -169,14 +170,27 @@ def _build_lock(lock: Path) -> Iterator[None]:
             fcntl.flock(f.fileno(), fcntl.LOCK_UN)
 
 
+#: serializes the working-folder change of :func:`_generated_code` between threads
+_CWD_LOCK = threading.Lock()
+
+
 def _generated_code(generate: Callable[[str], object], name: str) -> str:
-    """The C code ``generate(filename)`` writes, with the canonical symbol prefix ``name``."""
+    """The C code ``generate(filename)`` writes, with the canonical symbol prefix ``name``.
+
+    CasADi writes the file into the working folder and refuses a path in the name (the name is
+    also the C symbol prefix), so the working folder is changed, for the call only and under a
+    lock, to a private temporary folder: nothing is written into the user's folder (a read-only
+    one does not matter, and a process killed mid-call leaves nothing there).
+    """
     tmp_name = f"gbtmp_{os.getpid()}_{next(_COUNTER)}"
-    try:
-        generate(f"{tmp_name}.c")
-        return Path(f"{tmp_name}.c").read_text().replace(tmp_name, name)
-    finally:
-        Path(f"{tmp_name}.c").unlink(missing_ok=True)
+    with _CWD_LOCK, tempfile.TemporaryDirectory(prefix="gyroblock_codegen_") as tmp:
+        home = os.getcwd()
+        os.chdir(tmp)
+        try:
+            generate(f"{tmp_name}.c")
+        finally:
+            os.chdir(home)
+        return (Path(tmp) / f"{tmp_name}.c").read_text().replace(tmp_name, name)
 
 
 #: build folders and manifest temporaries older than this (s) are left over from a killed build

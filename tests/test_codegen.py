@@ -199,3 +199,21 @@ def test_concurrent_builders_agree(fresh):
     codegen._VERIFIED.clear()
     assert library_matches_manifest(out[0]) is True
     assert sorted(p.suffix for p in fresh.iterdir()) == [".json", ".lock", ".so"]  # no temporaries left
+
+
+@needs_cc
+def test_code_is_generated_outside_the_working_folder(fresh, monkeypatch, tmp_path):
+    """CasADi writes generated code into the working folder: it must not be the user's folder."""
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    seen = []
+
+    def generate(fn):
+        seen.append(os.getcwd())
+        return _function("gb_test_cwd").generate(fn, {"with_header": False})
+
+    assert compiled_library(generate, "gb_test_cwd") is not None
+    assert seen and Path(seen[0]) != work  # generated elsewhere ...
+    assert os.getcwd() == str(work) and list(work.iterdir()) == []  # ... and the folder untouched
+    assert not Path(seen[0]).exists()  # the private folder is removed
