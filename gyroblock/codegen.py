@@ -291,10 +291,24 @@ def compile_nlp(solver: ca.Function, name: str, opts: dict) -> ca.Function | Non
         return None
 
 
-def compile_function(f: ca.Function) -> ca.Function | None:
-    """``f`` compiled (evaluation only: no derivatives of it are taken), or None."""
+def compile_function(f: ca.Function, with_jacobian: bool = False) -> ca.Function | None:
+    """``f`` compiled, or None.
+
+    Without ``with_jacobian`` only evaluation is compiled (no derivatives of it may be taken).
+    With it, ``f.jacobian()`` (named ``jac_<name>``) goes into the same library, where CasADi's
+    ``external`` finds it: a solver that asks for the Jacobian of the loaded function (CVODES's
+    Newton iteration) gets compiled code for it too.
+    """
     name = f.name()
-    lib = compiled_library(lambda fn: f.generate(fn, {"with_header": False}), name)
+
+    def generate(fn: str) -> None:
+        cg = ca.CodeGenerator(fn, {"with_header": False})
+        cg.add(f)
+        if with_jacobian:
+            cg.add(f.jacobian())
+        cg.generate()
+
+    lib = compiled_library(generate, name)
     if lib is None:
         return None
     try:

@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from ..casadi_io import evaluate
 from ..errors import InvalidParameterError
 from ..model import check_output_axes, linearized_F_t, param_vector, theta_rad, zero_order_vector
 from ..orientation import PAPER_GYRO1_DEG, PAPER_PRINTED_GYRO1_DEG, BlockOrientation
@@ -65,7 +66,6 @@ from .integrators import (
     integrate_until_failure,
     onboard_equilibrium,
     rates_jacobian,
-    segment_signals,
     signals_map,
     t0_index,
 )
@@ -495,22 +495,22 @@ def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profil
     try:
         if chunked:
             raise RuntimeError("unstable onboard model: integrate chunk by chunk")
-        X = cvodes_integrator(orders, structure, n, rtol, atol, steps)(x0=X0, p=P)["xf"].full()
+        X = evaluate(cvodes_integrator(orders, structure, n, rtol, atol, steps), {"x0": X0, "p": P}, n_out=1)[0]
     except RuntimeError:
         wscale = float(np.max(np.abs(prof.evaluate(np.linspace(0.0, T, 201))[0])))
         bound = BLOWUP_FACTOR * max(wscale, float(np.max(np.abs(x0))), 1e-12)
         X, failed_at = integrate_until_failure(orders, structure, n, rtol, atol, steps, X0, P, T, bound)
         if not np.all(np.isfinite(X[:nz])):
             try:  # the gyros' own motion over the whole span, so that their signals stay available
-                X[:nz] = cvodes_integrator(orders, structure, n, rtol, atol, steps, "gyro_dae")(x0=z0, p=P)["xf"].full()
+                X[:nz] = evaluate(cvodes_integrator(orders, structure, n, rtol, atol, steps, "gyro_dae"),
+                                  {"x0": z0, "p": P}, n_out=1)[0]
             except RuntimeError:
                 pass
     integration_s = time.perf_counter() - tic
     s_grid = np.linspace(0.0, 1.0, n)
     good = np.all(np.isfinite(X[:nz]), axis=0)
     Xs = np.where(np.isfinite(X), X, 0.0)
-    sig = signals_map(orders, structure, n)(Xs, s_grid[None, :], P)
-    w, dw, Q, ddb, dx, dQ = (np.asarray(v.full()).T for v in sig)
+    w, dw, Q, ddb, dx, dQ = (v.T for v in evaluate(signals_map(orders, structure, n), [Xs, s_grid, P]))
     # w, dw are known everywhere; the gyro signals only where the state is
     Q[~good] = np.nan
     ddb[~good] = np.nan
@@ -703,11 +703,11 @@ def _metric_trajectory(run: _Run, X: np.ndarray, steady: _SteadyState | None, so
     for a, b, h in segs:
         n_int = _segment_size((b - a) / h)
         Pk[k_t0], Pk[k_t0 + 1] = a, b - a
-        Xs = cvodes_integrator(solver.orders, solver.structure, n_int + 1, solver.rtol, solver.atol,
-                               solver.steps)(x0=Xa, p=Pk)["xf"].full()
+        Xs = evaluate(cvodes_integrator(solver.orders, solver.structure, n_int + 1, solver.rtol, solver.atol,
+                                        solver.steps), {"x0": Xa, "p": Pk}, n_out=1)[0]
         sgrid = np.linspace(0.0, 1.0, n_int + 1)
-        _w, _dw, Q, _ddb, dx, dQ = (np.asarray(v.full()).T for v in
-                                    segment_signals(solver.orders, solver.structure, n_int + 1)(Xs, sgrid[None, :], Pk))
+        _w, _dw, Q, _ddb, dx, dQ = (v.T for v in evaluate(signals_map(solver.orders, solver.structure, n_int + 1),
+                                                          [Xs, sgrid, Pk]))
         sl = slice(1, None) if parts["t"] else slice(None)
         parts["t"].append((a + (b - a) * sgrid)[sl])
         parts["x"].append(Xs[nz:, :].T[sl])
