@@ -32,8 +32,9 @@ def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | No
         A Function with dense outputs (an :class:`~gyroblock.solver_options.InterruptSafe`
         wrapper is unwrapped and its call deferred-interrupt, as when it is called).
     args : sequence or mapping of array_like
-        The inputs in order, or by name (``{"x0": ..., "p": ...}``); each a scalar (broadcast),
-        an array of the input's shape, or a 1-D array of its elements in column-major order.
+        The inputs in order, or by name (``{"x0": ..., "p": ...}``); each a scalar or one
+        column (broadcast to every column, as a call does), an array of the input's shape, or a
+        1-D array of all its elements in column-major order.
         Inputs not given (or None) are 0.
     n_out : int, optional
         Only the first ``n_out`` outputs (default all).
@@ -65,6 +66,8 @@ def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | No
             a = np.asarray(args[i], dtype=float)
             if a.size == 1 and rows * cols != 1:
                 a = np.full(rows * cols, float(a.reshape(-1)[0]))
+            elif cols > 1 and a.size == rows and (a.ndim == 1 or a.shape == (rows, 1)):
+                a = np.tile(a.reshape(-1), cols)  # one column for every column, as a call broadcasts it
             elif a.ndim == 2 and a.shape == (rows, cols):
                 a = np.ascontiguousarray(a.T).reshape(-1)
             else:

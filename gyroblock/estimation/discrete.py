@@ -31,13 +31,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..casadi_io import evaluate
+from ..codegen import compile_function
 from ..errors import InvalidParameterError
 from ..model import gyro_param_len, inverse_problem_function, theta_rad, zero_order_vector
 from ..orientation import BlockOrientation
 from ..params import as_gyro_triple
 from ..validation import choice, finite_array, finite_scalar, positive_scalar
 
-__all__ = ["METHODS", "NEWTON_ITERS", "check_rate", "discrete_integrator", "finite_differences", "sampled_onboard", "step_function"]
+__all__ = ["METHODS", "NEWTON_ITERS", "check_rate", "compiled_step", "discrete_integrator", "finite_differences", "sampled_onboard", "step_function"]
 
 #: discrete schemes of the onboard algorithm
 METHODS = ("backward_euler", "trapezoidal", "forward_euler")
@@ -125,10 +127,17 @@ def step_function(method: str) -> ca.Function:
                        ["x_next", "residual"])
 
 
+@cache
+def compiled_step(method: str) -> ca.Function:
+    """:func:`step_function` compiled C when possible (evaluation only; the same expressions)."""
+    f = step_function(method)
+    return compile_function(f) or f
+
+
 @lru_cache(maxsize=32)
 def discrete_integrator(method: str, n_steps: int) -> ca.Function:
-    """``n_steps`` steps of :func:`step_function` chained (CasADi ``mapaccum``)."""
-    return step_function(method).mapaccum(f"onboard_{method}_{n_steps}", n_steps)
+    """``n_steps`` steps of :func:`step_function` chained (CasADi ``mapaccum``), on its compiled step."""
+    return compiled_step(method).mapaccum(f"onboard_{method}_{n_steps}", n_steps)
 
 
 def sampled_onboard(
@@ -176,7 +185,8 @@ def sampled_onboard(
     S = np.hstack([b, db, ddb, q])  # (n, 12)
     pairs = np.hstack([S[:-1], S[1:]]).T  # (24, n-1)
     xx0 = np.zeros(3) if x0 is None else finite_array(x0, "x0", shape=(3,))
-    out = discrete_integrator(method, n - 1)(xx0, pairs, theta_rad(orientation), zero_order_vector(as_gyro_triple(params)), h)
-    x = np.vstack([xx0[None, :], np.asarray(out[0].full()).T])
-    r = np.asarray(out[1].full()).ravel()
+    xs, r = evaluate(discrete_integrator(method, n - 1),
+                     [xx0, pairs, theta_rad(orientation), zero_order_vector(as_gyro_triple(params)), h])
+    x = np.vstack([xx0[None, :], xs.T])
+    r = r.ravel()
     return x, float(np.max(r)) if r.size else 0.0

@@ -59,9 +59,11 @@ def lowpass(u: np.ndarray, h: float, cutoff_hz: float, order: int = 2, y0: Any =
         return y
     init = y[0].copy() if y0 is None else np.asarray(y0, float)
     b = 1.0 - a
-    for _ in range(k):
-        prev = init.copy()
-        for i in range(y.shape[0]):  # in place: y[i] becomes this section's output
-            prev = a * prev + b * y[i]
-            y[i] = prev
+    if y.ndim == 1:
+        return lowpass(y[:, None], h, cutoff_hz, order, None if y0 is None else np.atleast_1d(y0))[:, 0]
+    from scipy.signal import lfilter  # lazy: importing scipy.signal takes 0.6 s (scipy.stats with it)
+
+    zi = a * np.broadcast_to(init, y.shape[1:])[None, :]  # the section's state before u_0: a y_{-1}
+    for _ in range(k):  # each section y_k = a y_{k-1} + b u_k, from the same state y_{-1} = init
+        y, _zf = lfilter([b], [1.0, -a], y, axis=0, zi=zi)
     return y

@@ -29,6 +29,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..casadi_io import evaluate
 from ..codegen import compile_function
 from ..error_budget import ErrorBudget
 from ..estimator_models import kalman_model, kalman_process_noise, kalman_substeps
@@ -121,9 +122,8 @@ def ekf_run(orientation: BlockOrientation, params: tuple[GyroParams, GyroParams,
     sd[0] = np.sqrt(np.diag(ks.P_filt)[6:9])
     if n > 1:
         f = ekf_trajectory_function(n_sub, n - 1)
-        X, PP = f(xi0, P0, b[1:].T, qm[:-1].T, theta_rad(orientation), zero_order_vector(params), h, float(q), r2, sq2)
-        X = np.asarray(X.full())
-        PP = np.asarray(PP.full())
+        X, PP = evaluate(f, [xi0, P0, b[1:].T, qm[:-1].T, theta_rad(orientation), zero_order_vector(params), h,
+                             float(q), r2, sq2])
         w[1:] = X[6:9].T
         diag = PP[[0 + 9 * k + k for k in range(9)]]  # column-major vec: P[k, k] at 10 k
         sd[1:] = np.sqrt(np.maximum(diag[6:9].T, 0.0))
