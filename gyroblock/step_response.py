@@ -91,22 +91,21 @@ def linear_overshoot_pct(F: np.ndarray, directions: np.ndarray = STEP_DIRECTIONS
     dtau = 1.0 / (slow * _PER_TIME_CONSTANT)
     n = int(_SPAN_TIME_CONSTANTS * _PER_TIME_CONSTANT) + 1
     Y = _trajectories(F, D, dtau, n)
-    out = np.empty(D.shape[0])
-    for m, d in enumerate(D):
-        axes = np.flatnonzero(np.abs(d) > 1e-12)
-        sig = []
-        for j in axes:
-            r = -Y[:, j, m] / d[j]
-            k = int(np.argmax(r))
-            peak = r[k]
-            if 0 < k < n - 1:  # parabola through the maximum and its neighbours
-                a, b, c = r[k - 1], r[k], r[k + 1]
-                den = a - 2 * b + c
-                if den < 0:
-                    peak = b - 0.125 * (c - a) ** 2 / den
-            sig.append(max(0.0, float(peak)) * 100.0)
-        out[m] = float(np.mean(sig))
-    return out
+    on = np.abs(D.T) > 1e-12  # (3, m): the axes each direction steps
+    with np.errstate(divide="ignore", invalid="ignore"):
+        R = -Y / np.where(on, D.T, 1.0)[None, :, :]  # (n, 3, m): -(exp(F tau) d)_j / d_j
+    k = np.argmax(R, axis=0)  # (3, m)
+    take = np.take_along_axis
+    peak = take(R, k[None], axis=0)[0]
+    inner = (k > 0) & (k < n - 1)
+    a = take(R, np.clip(k - 1, 0, n - 1)[None], axis=0)[0]
+    c = take(R, np.clip(k + 1, 0, n - 1)[None], axis=0)[0]
+    den = a - 2 * peak + c
+    refine = inner & (den < 0)  # parabola through the maximum and its neighbours
+    with np.errstate(divide="ignore", invalid="ignore"):
+        peak = np.where(refine, peak - 0.125 * (c - a) ** 2 / np.where(refine, den, -1.0), peak)
+    sig = np.maximum(0.0, peak) * 100.0
+    return np.sum(np.where(on, sig, 0.0), axis=0) / np.sum(on, axis=0)
 
 
 def _trajectories(F: np.ndarray, D: np.ndarray, dtau: float, n: int) -> np.ndarray:
@@ -117,7 +116,8 @@ def _trajectories(F: np.ndarray, D: np.ndarray, dtau: float, n: int) -> np.ndarr
         tau = dtau * np.arange(n)
         C = np.linalg.solve(V, D.T)  # (3, m) modal coordinates
         E = np.exp(np.outer(tau, lam))  # (n, 3)
-        return np.einsum("ij,kj,jm->kim", V, E, C).real
+        W = (V[None, :, :] * E[:, None, :]).reshape(3 * n, 3)  # V diag(E_k), stacked over k
+        return (W @ C).real.reshape(n, 3, D.shape[0])
     step = sla.expm(F * dtau)
     Y = np.empty((n, 3, D.shape[0]))
     Y[0] = D.T

@@ -256,3 +256,24 @@ def test_bad_input_other_functions(orient):
         pareto_front((1.5,))
     with pytest.raises(InvalidParameterError, match="theta21_deg and theta3_deg are required"):
         monte_carlo(runs=1)
+
+
+def test_steady_static_errors_are_the_simulated_static_errors_run_by_run():
+    """The same draws as monte_carlo; the Newton steady state is where the simulated x goes.
+
+    t_end = 1 s: with a parameter spread the block has a slow mode (at 0.1 s x is still 1e-3
+    percentage points away); at 1 s the two agree to the simulation's tolerance.
+    """
+    from gyroblock.robustness import steady_static_errors
+
+    o = gb.design(40.0).orientation
+    st = steady_static_errors(o, 3, misalignment_arcmin=2.0, param_spread=0.01, seed=5)
+    mc = monte_carlo(orientation=o, runs=3, misalignment_arcmin=2.0, param_spread=0.01, seed=5, t_end=1.0)
+    for j in (1, 2, 3):
+        np.testing.assert_allclose(st[f"static_error_pct_{j}"], mc[f"static_error_pct_{j}"], rtol=0, atol=2e-6)
+    assert st.newton_residual.max() < 1e-8
+    # and their spread follows the first-order theory for small errors (a 0.1 arcmin spread: the
+    # quadratic terms are 1e-3 of the linear ones); 400 draws: the sample std is within 3 x 3.5 %
+    small = steady_static_errors(o, 400, misalignment_arcmin=0.1, seed=1)
+    std = small[[f"static_error_pct_{j}" for j in (1, 2, 3)]].std(ddof=1).to_numpy()
+    np.testing.assert_allclose(std, static_error_sensitivity(o).std_pct(misalignment_arcmin=0.1), rtol=0.11)

@@ -21,7 +21,7 @@ from .noise_design import kalman_orientation_study, noise_pareto
 from .comparison import Candidate, candidates, compare_candidates, make_candidate, recommendation_table, summarize
 from .perturbations import ARCMIN, PARAM_NAMES, misalign, perturb_params
 from .scenario import RobustDesign, pareto_front, robust_design
-from .sensitivity import Sensitivity, noise_amplification, static_error_sensitivity
+from .sensitivity import Sensitivity, noise_amplification, static_error_sensitivity, steady_static_errors
 from .trials import STARTS, STEADY_FRACTION, MonteCarloSpec, monte_carlo, run_one
 
 __all__ = [
@@ -29,5 +29,5 @@ __all__ = [
     "tradeoff", "STARTS", "STEADY_FRACTION", "Candidate", "MonteCarloSpec", "RobustDesign", "Sensitivity",
     "candidates", "compare_candidates", "make_candidate", "misalign", "monte_carlo", "noise_amplification",
     "pareto_front", "perturb_params", "recommendation_table", "robust_design", "run_one", "static_error_sensitivity",
-    "summarize",
+    "steady_static_errors", "summarize",
 ]

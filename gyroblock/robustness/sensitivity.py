@@ -17,7 +17,9 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+import pandas as pd
 
+from ..casadi_io import evaluate
 from ..errors import InvalidParameterError
 from ..estimation.discrete import METHODS, check_rate, sampled_onboard
 from ..estimation.sensors import SensorNoise, as_noise, measure, rate_equivalent_noise
@@ -34,10 +36,11 @@ from ..paper_data import STEP_RAD_S
 from ..params import as_gyro_triple
 from ..simulation.integrators import steady_state_solver
 from ..solver_options import interrupt_safe
-from ..validation import choice, integer, memory_budget, vector3
-from .perturbations import ARCMIN
+from ..validation import choice, integer, memory_budget, positive_scalar, vector3
+from .perturbations import ARCMIN, draws
 
-__all__ = ["Sensitivity", "euler_sym", "noise_amplification", "static_error_sensitivity", "steady_gyros"]
+__all__ = ["STEADY_RESIDUAL_TOL", "Sensitivity", "euler_sym", "noise_amplification", "static_error_function",
+           "static_error_sensitivity", "steady_gyros", "steady_static_errors"]
 
 
 def euler_sym(N: ca.SX) -> list[ca.SX]:
@@ -75,18 +78,21 @@ class Sensitivity:
         return np.sqrt(np.sum(a**2, axis=1) + np.sum(b**2, axis=1))
 
 
-def static_error_sensitivity(orientation: BlockOrientation, params: Any = None, amplitude: Any = STEP_RAD_S) -> Sensitivity:
-    """Jacobian of the steady-state static error of x in the misalignment and parameter errors.
+def static_error_function(orientation: BlockOrientation, params: Any = None, amplitude: Any = STEP_RAD_S
+                          ) -> tuple[ca.Function, np.ndarray]:
+    """The exact steady-state static error of x as a CasADi function of the block's errors.
 
     At the steady state of a step w the true gyros (mounting ``R(delta) N``, parameters
-    ``p (1 + r)``) settle to beta_ss, Q_ss (root of (1) with w' = 0); the onboard algorithm, with
-    the nominal mounting and parameters, settles to the root x_ss of (2) fed with them (beta' =
-    beta'' = 0). The static error ``(x_ss - w)/w * 100`` is differentiated at delta = 0, r = 0 by
-    CasADi through both root-finders (implicit function theorem). Zero-order regulators only.
+    ``p (1 + r)``) settle to beta_ss, Q_ss (root of (1) with w' = 0, Newton from the nominal
+    steady state); the onboard algorithm, with the nominal mounting and parameters, settles to the
+    root x_ss of (2) fed with them (beta' = beta'' = 0, Newton from w). Zero-order regulators only.
 
     Returns
     -------
-    Sensitivity
+    (casadi.Function, ndarray)
+        ``f(par) -> (e, residual)`` with ``par = [delta (9, rad, gyro-major: out, in, spin), r (15,
+        gyro-major in the order PARAM_NAMES)]``, ``e = (x_ss - w) / w * 100`` (3,) and the larger
+        Newton residual of the two root-finders; and w (3,), rad/s.
     """
     gyros = as_gyro_triple(params)
     p_nom, orders = param_vector(gyros)
@@ -125,14 +131,93 @@ def static_error_sensitivity(orientation: BlockOrientation, params: Any = None, 
     g2 = ca.Function("g2", [x, ca.vertcat(bsym, qsym)],
                      [inv(ca.DM(th_nom), ca.DM(zero_order_vector(gyros)), x, bsym, ca.DM.zeros(3), ca.DM.zeros(3), qsym)])
     rf2 = ca.rootfinder("rf_onboard", "newton", g2, {"abstol": 1e-15, "error_on_fail": False})
-    xs = rf2(ca.DM(w), ca.vertcat(beta, Qs))
+    bq = ca.vertcat(beta, Qs)
+    xs = rf2(ca.DM(w), bq)
     e = (xs - ca.DM(w)) / ca.DM(w) * 100.0
+    res = ca.fmax(ca.norm_inf(g1(zs, par)), ca.norm_inf(g2(xs, bq)))
+    return ca.Function("static_error", [par], [e, res], ["par"], ["e", "residual"]), w
+
+
+def static_error_sensitivity(orientation: BlockOrientation, params: Any = None, amplitude: Any = STEP_RAD_S) -> Sensitivity:
+    """Jacobian of the steady-state static error of x in the misalignment and parameter errors.
+
+    The static error ``(x_ss - w)/w * 100`` of :func:`static_error_function` is differentiated at
+    delta = 0, r = 0 by CasADi through both root-finders (implicit function theorem). Zero-order
+    regulators only.
+
+    Returns
+    -------
+    Sensitivity
+    """
+    f, _ = static_error_function(orientation, params, amplitude)
+    par = ca.SX.sym("par", 24)
+    e = f(par)[0]
     Jf = ca.Function("S", [par], [ca.jacobian(e, par), e])
     Jv, e0 = interrupt_safe(Jf)(np.zeros(24))  # two Newton rootfinders inside: Ctrl-C deferred
     Jv = np.asarray(Jv.full())
     if np.max(np.abs(np.asarray(e0.full()))) > 1e-8:  # pragma: no cover - the nominal block has no static error
         raise InvalidParameterError("the nominal onboard steady state does not reproduce w; is the orientation stable?")
     return Sensitivity(misalignment=Jv[:, :9], params=Jv[:, 9:])
+
+
+#: largest Newton residual (of dz/dt and of (2)) accepted by :func:`steady_static_errors`. The
+#: equations' terms are of the size (H/A)|w| ~ 1e2; Newton's floor is 3e-11 at the nominal block
+#: and up to 1e-8 with arc-minute misalignments (measured): 1e-6 accepts rounding (1e-8 relative)
+#: and rejects a root-finder that stopped away from a root
+STEADY_RESIDUAL_TOL = 1e-6
+
+
+def steady_static_errors(orientation: BlockOrientation, runs: int, misalignment_arcmin: float = 0.0,
+                         param_spread: float = 0.0, seed: int = 0, *, params: Any = None,
+                         amplitude: Any = STEP_RAD_S) -> pd.DataFrame:
+    """The exact (nonlinear) steady-state static errors of x of ``runs`` drawn blocks, without simulating.
+
+    Run i draws the same misalignment and parameter errors as run i of
+    :func:`gyroblock.monte_carlo` with the same seed and spreads
+    (:func:`gyroblock.robustness.perturbations.draws`), and its static error is the root of the
+    steady-state equations of :func:`static_error_function`: what the continuous simulation's
+    ``static_error_pct_j`` tends to as t_end grows (a test checks the two agree run by run; with a
+    parameter spread the block has a slow mode, and at the default t_end = 0.1 s the simulated
+    value is still 1e-3 percentage points away for 1 % spread). About 0.2 ms a run against 25 ms for a simulated one, so that the distribution of the
+    static error (and the first-order theory of :func:`static_error_sensitivity`) can be checked
+    on many draws.
+
+    Parameters
+    ----------
+    orientation : BlockOrientation
+        The nominal mounting (the onboard computer's).
+    runs : int
+        >= 1.
+    misalignment_arcmin, param_spread : float
+        Standard deviations, as in :func:`gyroblock.monte_carlo`.
+    seed : int
+    params : GyroParams or 3, optional
+        The nominal gyros (zero-order regulators).
+    amplitude : float or (3,)
+        The step, rad/s.
+
+    Returns
+    -------
+    DataFrame
+        ``run``, ``static_error_pct_1..3`` (%), ``newton_residual``; rows whose Newton residual
+        exceeds :data:`STEADY_RESIDUAL_TOL` (no steady state found) have NaN errors.
+    """
+    n = integer(runs, "runs", minimum=1)
+    mis = positive_scalar(misalignment_arcmin, "misalignment_arcmin", allow_zero=True)
+    spread = positive_scalar(param_spread, "param_spread", allow_zero=True)
+    sd = integer(seed, "seed", minimum=0)
+    memory_budget(n * 30 * 8.0, f"runs={n} draws and static errors (30 floats a run)")
+    f, _ = static_error_function(orientation, params, amplitude)
+    P = np.empty((24, n))
+    for i in range(n):
+        delta, factors, _, _ = draws(sd, i, mis * ARCMIN, spread, 0)
+        P[:9, i] = delta.reshape(-1)
+        P[9:, i] = (factors - 1.0).reshape(-1)
+    e, res = evaluate(interrupt_safe(f.map(n)), [P])
+    res = res.ravel()
+    e = np.where(res[None, :] <= STEADY_RESIDUAL_TOL, e, np.nan)
+    return pd.DataFrame({"run": np.arange(n), **{f"static_error_pct_{j + 1}": e[j] for j in range(3)},
+                         "newton_residual": res})
 
 
 # --------------------------------------------------------------------------------------------
