@@ -21,7 +21,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import solve_ivp
 
 from .conventions import CONVENTIONS, base_orientation, convention_setup
 from .errors import ConvergenceError, InvalidParameterError, UncontrollableError
@@ -105,6 +104,8 @@ def riccati_ode_solution(
     ConvergenceError
         If no steady state is reached by ``max_time``.
     """
+
+    from scipy.integrate import solve_ivp  # lazy: scipy.integrate takes 0.25 s of every import gyroblock
 
     def f(_t: float, v: np.ndarray) -> np.ndarray:
         return riccati_rhs(_sym_from_vec(v), system)[_IU]

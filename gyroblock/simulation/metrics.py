@@ -226,6 +226,23 @@ def _interior_extrema(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray
     return out
 
 
+def _cubic_roots(a: float, b: float, c: float, d: float, band: float) -> np.ndarray:
+    """The complex roots of ``a s^3 + b s^2 + c s + d = +band`` and ``= -band`` (what ``np.roots``
+    gives for each: the eigenvalues of the companion matrices, here of both in one call; leading
+    zero coefficients lower the degree as there)."""
+    coef = np.array([a, b, c], float)
+    nz = np.flatnonzero(coef != 0.0)
+    if nz.size == 0:
+        return np.zeros(0, complex)
+    lead = coef[nz[0]:]  # the leading nonzero coefficient and those after it
+    deg = lead.size
+    comp = np.zeros((2, deg, deg))
+    for k, rhs in enumerate((d - band, d + band)):
+        comp[k, 0, :] = -np.append(lead[1:], rhs) / lead[0]
+        comp[k, 1:, :-1] = np.eye(deg - 1)
+    return np.linalg.eigvals(comp).ravel()
+
+
 def hermite_peak(t: np.ndarray, y: np.ndarray, dy: np.ndarray) -> tuple[float, float]:
     """Global maximum of the piecewise cubic Hermite interpolant of (t, y, y'): (value, time).
 
@@ -295,10 +312,8 @@ def hermite_last_exit(t: np.ndarray, e: np.ndarray, de: np.ndarray, band: float)
     if not out:
         return float(t[0])
     k = int(max(out))
-    roots = []
-    for sign in (1.0, -1.0):
-        r = np.roots([a[k], b[k], c[k], d[k] - sign * band])
-        roots += [float(z.real) for z in r if abs(z.imag) <= 1e-9 and -1e-12 <= z.real <= 1 + 1e-12]
+    roots = [float(z.real) for z in _cubic_roots(a[k], b[k], c[k], d[k], band)
+             if abs(z.imag) <= 1e-9 and -1e-12 <= z.real <= 1 + 1e-12]
     if not roots:  # numerically degenerate (a touch of the band): the linear crossing of the grid
         return last_exit_time(t[k : k + 2], np.abs(e[k : k + 2]), band)
     return float(t[k] + min(max(max(roots), 0.0), 1.0) * h[k])
