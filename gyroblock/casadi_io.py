@@ -5,9 +5,9 @@ list of every element: for a 15 x 4001 trajectory that is about 4.5 ms, against 
 CasADi to write the same numbers into a buffer it is given. :func:`evaluate` uses CasADi's
 ``Function.buffer()`` for that: the inputs are read from, and the outputs written straight
 into, numpy arrays (CasADi's column-major layout is the C layout of the transposed array, so no
-copy is made). Failures raise what a call raises (``RuntimeError``), and with
-``interruptible=False`` the call runs under :func:`gyroblock.solver_options.deferred_interrupt`
-like any solver plugin's call.
+copy is made). Failures raise what a call raises (``RuntimeError``), and a Function wrapped in
+:class:`~gyroblock.solver_options.InterruptSafe` (a solver plugin) runs under
+:func:`gyroblock.solver_options.deferred_interrupt`, as its call does.
 """
 
 from __future__ import annotations
@@ -22,15 +22,14 @@ from .solver_options import InterruptSafe, deferred_interrupt
 __all__ = ["evaluate"]
 
 
-def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | None = None,
-             interruptible: bool = True) -> tuple[np.ndarray, ...]:
+def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | None = None) -> tuple[np.ndarray, ...]:
     """The dense outputs of ``f(*args)`` as numpy arrays of the outputs' shapes.
 
     Parameters
     ----------
     f : casadi.Function or InterruptSafe
-        A Function with dense outputs (an :class:`~gyroblock.solver_options.InterruptSafe`
-        wrapper is unwrapped and its call deferred-interrupt, as when it is called).
+        A Function with dense outputs; an :class:`~gyroblock.solver_options.InterruptSafe`
+        wrapper is unwrapped and its evaluation holds SIGINT back, as its call does.
     args : sequence or mapping of array_like
         The inputs in order, or by name (``{"x0": ..., "p": ...}``); each a scalar or one
         column (broadcast to every column, as a call does), an array of the input's shape, or a
@@ -38,8 +37,6 @@ def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | No
         Inputs not given (or None) are 0.
     n_out : int, optional
         Only the first ``n_out`` outputs (default all).
-    interruptible : bool
-        False: run under :func:`~gyroblock.solver_options.deferred_interrupt` (solver plugins).
 
     Returns
     -------
@@ -51,8 +48,9 @@ def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | No
     RuntimeError
         What calling ``f`` raises (e.g. CVODES's "too much work").
     """
-    if isinstance(f, InterruptSafe):
-        f, interruptible = f.function, False
+    deferred = isinstance(f, InterruptSafe)
+    if deferred:
+        f = f.function
     if isinstance(args, Mapping):
         unknown = set(args) - set(f.name_in())
         if unknown:
@@ -86,9 +84,9 @@ def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | No
         o = np.empty((sp.size2(), sp.size1()))
         buf.set_res(k, memoryview(o))
         outs.append(o)
-    if interruptible:
-        trigger()
-    else:
+    if deferred:
         with deferred_interrupt():
             trigger()
+    else:
+        trigger()
     return tuple(o.T for o in outs)

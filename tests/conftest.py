@@ -6,6 +6,7 @@ files); estimation.
 """
 
 import shutil
+import subprocess
 import sys
 import tempfile
 import multiprocessing
@@ -24,6 +25,7 @@ import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
 from gyroblock import notebooks as nbs  # noqa: E402
+from gyroblock.reports import table_io as tio  # noqa: E402
 
 #: pointers at files users do not have (the project's private copy of the paper and its notes):
 #: no tracked file may contain them (spelled apart here so that this file does not either)
@@ -160,6 +162,16 @@ def assert_executed_without_errors(path):
         errors = [o for o in c.outputs if o.output_type == "error"]
         assert not errors, f"{path.name}: code cell {i} raised {errors[0].ename}: {errors[0].evalue}"
     return nb
+
+
+def compile_latex(folder, body):
+    """pdflatex (non-stop, halting on the first error) on an article with the packages the
+    exported tables need (``table_io.LATEX_PACKAGES``) around ``body``: (exit status, log)."""
+    (folder / "doc.tex").write_text("\\documentclass{article}\n\\usepackage{" + ",".join(tio.LATEX_PACKAGES)
+                                    + "}\n\\begin{document}\n" + body + "\n\\end{document}\n")
+    r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"], cwd=folder,
+                       capture_output=True, text=True, timeout=120, check=False)
+    return r.returncode, (folder / "doc.log").read_text(errors="replace")
 
 
 # --------------------------------------------------------------------------------------------

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import shutil
-import subprocess
 
 import numpy as np
 import pandas as pd
@@ -16,7 +15,7 @@ from gyroblock import paper_data as pdat
 from gyroblock.conventions import CONVENTIONS
 from gyroblock.reports import audit as ga
 from gyroblock.reports import table_io as tio
-from tests.conftest import FOREIGN_POINTERS
+from tests.conftest import FOREIGN_POINTERS, compile_latex
 
 SMALL = {"band_step_deg": 20.0, "n_points": 1001}
 
@@ -178,13 +177,8 @@ def test_summary_and_files(result, tmp_path):
     n_reasons = len(result.table.groupby(["section", "reason"]))
     assert md.count("\n1. ") == 1 and f"\n{n_reasons}. " in md and f"\n{n_reasons + 1}. " not in md
     if shutil.which("pdflatex"):
-        doc = ("\\documentclass{article}\n\\usepackage{" + ",".join(tio.LATEX_PACKAGES) + "}\n\\begin{document}\n"
-               "\\input{audit.tex}\n\\end{document}\n")
-        (tmp_path / "doc.tex").write_text(doc)
-        r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"], cwd=tmp_path,
-                           capture_output=True, text=True, timeout=120, check=False)
-        log = (tmp_path / "doc.log").read_text(errors="replace")
-        assert r.returncode == 0 and "Overfull" not in log, log[-2000:]
+        status, log = compile_latex(tmp_path, "\\input{audit.tex}")
+        assert status == 0 and "Overfull" not in log, log[-2000:]
 
 
 def test_bad_arguments():

@@ -10,7 +10,6 @@ import json
 import math
 import os
 import shutil
-import subprocess
 import time
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from hypothesis import strategies as st
 import gyroblock as gb
 from gyroblock.reports import schema as sc
 from gyroblock.reports import table_io as tio
+from tests.conftest import compile_latex
 
 DATE = "2026-01-02T03:04:05Z"
 
@@ -162,13 +162,8 @@ def test_latex_compiles_and_fits_a_page(tmp_path, wide):
     (tmp_path / "t.tex").write_text(tio.to_latex_text(wide, sc.EXCERPTS["orientation"], caption="orientation"))
     (tmp_path / "l.tex").write_text(tio.to_latex_text(pd.concat([wide] * 2, ignore_index=True),
                                                       ["theta21_deg", "J", "status"], caption="long"))
-    doc = ("\\documentclass{article}\n\\usepackage{" + ",".join(tio.LATEX_PACKAGES) + "}\n\\begin{document}\n"
-           "\\input{t.tex}\n\\clearpage\n\\input{l.tex}\n\\end{document}\n")
-    (tmp_path / "doc.tex").write_text(doc)
-    r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"], cwd=tmp_path,
-                       capture_output=True, text=True, timeout=120, check=False)
-    log = (tmp_path / "doc.log").read_text(errors="replace")
-    assert r.returncode == 0, log[-2000:]
+    status, log = compile_latex(tmp_path, "\\input{t.tex}\n\\clearpage\n\\input{l.tex}")
+    assert status == 0, log[-2000:]
     assert "Overfull \\hbox" not in log and "Overfull \\vbox" not in log
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ from gyroblock.reports import schema as sc
 from gyroblock.reports import table_io as tio
 from gyroblock.reports import tables as tb
 from gyroblock.simulation import direction_columns
+from tests.conftest import compile_latex
 
 REPO = Path(__file__).resolve().parent.parent
 GRID = [0.0, 30.0, 47.0, 100.0, 180.0]
@@ -196,14 +196,9 @@ def test_export_writes_every_format_and_reads_back(tmp_path, orient, named):
 @pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex is not installed")
 def test_exported_latex_compiles_and_fits_a_page(tmp_path, orient, named):
     res = tb.export_tables({"orientation": orient, "designs": named}, tmp_path, ("tex",), date=DATE)
-    doc = ("\\documentclass{article}\n\\usepackage{" + ",".join(tio.LATEX_PACKAGES) + "}\n\\begin{document}\n"
-           + "\n\\clearpage\n".join(f"\\input{{{p.name}}}" for p in (res.files[t]["tex"] for t in res.files))
-           + "\n\\end{document}\n")
-    (tmp_path / "doc.tex").write_text(doc)
-    r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "doc.tex"], cwd=tmp_path,
-                       capture_output=True, text=True, timeout=120, check=False)
-    log = (tmp_path / "doc.log").read_text(errors="replace")
-    assert r.returncode == 0, log[-2000:]
+    status, log = compile_latex(tmp_path, "\n\\clearpage\n".join(f"\\input{{{p.name}}}"
+                                                                 for p in (res.files[t]["tex"] for t in res.files)))
+    assert status == 0, log[-2000:]
     assert "Overfull \\hbox" not in log and "Overfull \\vbox" not in log
 
 

@@ -78,8 +78,7 @@ class Sensitivity:
         return np.sqrt(np.sum(a**2, axis=1) + np.sum(b**2, axis=1))
 
 
-def static_error_function(orientation: BlockOrientation, params: Any = None, amplitude: Any = STEP_RAD_S
-                          ) -> tuple[ca.Function, np.ndarray]:
+def static_error_function(orientation: BlockOrientation, params: Any = None, amplitude: Any = STEP_RAD_S) -> ca.Function:
     """The exact steady-state static error of x as a CasADi function of the block's errors.
 
     At the steady state of a step w the true gyros (mounting ``R(delta) N``, parameters
@@ -89,10 +88,10 @@ def static_error_function(orientation: BlockOrientation, params: Any = None, amp
 
     Returns
     -------
-    (casadi.Function, ndarray)
+    casadi.Function
         ``f(par) -> (e, residual)`` with ``par = [delta (9, rad, gyro-major: out, in, spin), r (15,
         gyro-major in the order PARAM_NAMES)]``, ``e = (x_ss - w) / w * 100`` (3,) and the larger
-        Newton residual of the two root-finders; and w (3,), rad/s.
+        Newton residual of the two root-finders.
     """
     gyros = as_gyro_triple(params)
     p_nom, orders = param_vector(gyros)
@@ -135,7 +134,7 @@ def static_error_function(orientation: BlockOrientation, params: Any = None, amp
     xs = rf2(ca.DM(w), bq)
     e = (xs - ca.DM(w)) / ca.DM(w) * 100.0
     res = ca.fmax(ca.norm_inf(g1(zs, par)), ca.norm_inf(g2(xs, bq)))
-    return ca.Function("static_error", [par], [e, res], ["par"], ["e", "residual"]), w
+    return ca.Function("static_error", [par], [e, res], ["par"], ["e", "residual"])
 
 
 def static_error_sensitivity(orientation: BlockOrientation, params: Any = None, amplitude: Any = STEP_RAD_S) -> Sensitivity:
@@ -149,7 +148,7 @@ def static_error_sensitivity(orientation: BlockOrientation, params: Any = None, 
     -------
     Sensitivity
     """
-    f, _ = static_error_function(orientation, params, amplitude)
+    f = static_error_function(orientation, params, amplitude)
     par = ca.SX.sym("par", 24)
     e = f(par)[0]
     Jf = ca.Function("S", [par], [ca.jacobian(e, par), e])
@@ -178,9 +177,9 @@ def steady_static_errors(orientation: BlockOrientation, runs: int, misalignment_
     steady-state equations of :func:`static_error_function`: what the continuous simulation's
     ``static_error_pct_j`` tends to as t_end grows (a test checks the two agree run by run; with a
     parameter spread the block has a slow mode, and at the default t_end = 0.1 s the simulated
-    value is still 1e-3 percentage points away for 1 % spread). About 0.2 ms a run against 25 ms for a simulated one, so that the distribution of the
-    static error (and the first-order theory of :func:`static_error_sensitivity`) can be checked
-    on many draws.
+    value is still 1e-3 percentage points away for 1 % spread). About 0.2 ms a run against 25 ms
+    for a simulated one, so that the distribution of the static error (and the first-order theory
+    of :func:`static_error_sensitivity`) can be checked on many draws.
 
     Parameters
     ----------
@@ -207,7 +206,7 @@ def steady_static_errors(orientation: BlockOrientation, runs: int, misalignment_
     spread = positive_scalar(param_spread, "param_spread", allow_zero=True)
     sd = integer(seed, "seed", minimum=0)
     memory_budget(n * 30 * 8.0, f"runs={n} draws and static errors (30 floats a run)")
-    f, _ = static_error_function(orientation, params, amplitude)
+    f = static_error_function(orientation, params, amplitude)
     P = np.empty((24, n))
     for i in range(n):
         delta, factors, _, _ = draws(sd, i, mis * ARCMIN, spread, 0)

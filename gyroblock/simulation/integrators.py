@@ -16,6 +16,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..casadi_io import evaluate
 from ..codegen import compile_function
 from ..model import gyro_dynamics_function, inverse_problem_function
 from ..solver_options import interrupt_safe
@@ -37,6 +38,7 @@ __all__ = [
     "signals_point",
     "steady_state_solver",
     "t0_index",
+    "trajectory",
 ]
 
 #: Output intervals per chunk of the fallback integration after a failure.
@@ -107,6 +109,12 @@ def _structure_tag(orders: tuple[int, int, int], structure: Any) -> str:
     return hashlib.sha256(repr((tuple(orders), structure)).encode()).hexdigest()[:10]
 
 
+def _named_copy(f: ca.Function, name: str) -> ca.Function:
+    """``f`` rebuilt from its own SX expressions under ``name`` (the name of its compiled code)."""
+    args = f.sx_in()
+    return ca.Function(name, args, f.call(args), f.name_in(), f.name_out())
+
+
 @cache
 def dae_function(orders: tuple[int, int, int], structure: Any, which: str = "dae") -> ca.Function | dict[str, Any]:
     """The ODE ``which`` of :func:`block_dae` for CVODES, compiled with its Jacobian when possible.
@@ -120,9 +128,7 @@ def dae_function(orders: tuple[int, int, int], structure: Any, which: str = "dae
     """
     d = block_dae(orders, structure)[which]
     oracle = ca.integrator("gyroblock_oracle", "cvodes", d, 0.0, [0.0, 1.0]).oracle()
-    args = oracle.sx_in()
-    f = ca.Function(f"gyroblock_{which}_rhs_{_structure_tag(orders, structure)}", args, oracle.call(args),
-                    oracle.name_in(), oracle.name_out())
+    f = _named_copy(oracle, f"gyroblock_{which}_rhs_{_structure_tag(orders, structure)}")
     return compile_function(f, with_jacobian=True) or d
 
 
@@ -144,9 +150,7 @@ def cvodes_integrator(orders: tuple[int, int, int], structure: Any, n_points: in
 def signals_point(orders: tuple[int, int, int], structure: Any) -> ca.Function:
     """The ``signals`` Function of :func:`block_dae` at one point, compiled C when possible."""
     f = block_dae(orders, structure)["signals"]
-    g = ca.Function(f"gyroblock_signals_{_structure_tag(orders, structure)}", f.sx_in(), f.call(f.sx_in()),
-                    f.name_in(), f.name_out())
-    return compile_function(g) or f
+    return compile_function(_named_copy(f, f"gyroblock_signals_{_structure_tag(orders, structure)}")) or f
 
 
 @lru_cache(maxsize=64)
@@ -159,6 +163,14 @@ def signals_map(orders: tuple[int, int, int], structure: Any, n_points: int) -> 
     return signals_point(orders, structure).map(f"signals_map{n_points}", "serial", n_points, [2], [])
 
 
+def trajectory(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: float, atol: float,
+               max_num_steps: int, x0: np.ndarray, P: np.ndarray, which: str = "dae") -> np.ndarray:
+    """The states (rows) at the n_points outputs (columns) of :func:`cvodes_integrator` from ``x0``.
+
+    Raises ``RuntimeError`` when CVODES fails (as the integrator's call does).
+    """
+    return evaluate(cvodes_integrator(orders, structure, n_points, rtol, atol, max_num_steps, which),
+                    {"x0": x0, "p": P}, n_out=1)[0]
 
 @cache
 def steady_state_solver(orders: tuple[int, int, int]) -> ca.Function:
@@ -209,18 +221,17 @@ def integrate_until_failure(orders, structure, n, rtol, atol, max_num_steps, X0,
         m = min(FALLBACK_CHUNK, n - 1 - k)
         Pk[k_t0], Pk[k_t0 + 1] = k * dt, m * dt
         try:
-            Xc = cvodes_integrator(orders, structure, m + 1, rtol, atol, max_num_steps)(x0=xk, p=Pk)["xf"].full()  # m intervals
+            Xc = trajectory(orders, structure, m + 1, rtol, atol, max_num_steps, xk, Pk)  # m intervals
         except RuntimeError:
             Xc = None
         if Xc is not None and np.all(np.isfinite(Xc)) and np.max(np.abs(Xc[nz:])) <= bound:
             X[:, k + 1 : k + m + 1] = Xc[:, 1:]
             k, xk = k + m, Xc[:, -1]
             continue
-        one = cvodes_integrator(orders, structure, 2, rtol, atol, max_num_steps)
         for kk in range(k, k + m):
             Pk[k_t0], Pk[k_t0 + 1] = kk * dt, dt
             try:
-                x1 = one(x0=xk, p=Pk)["xf"].full()[:, -1]
+                x1 = trajectory(orders, structure, 2, rtol, atol, max_num_steps, xk, Pk)[:, -1]
             except RuntimeError:
                 return X, f"integration failed at t = {kk * dt:.6g} s"
             if not np.all(np.isfinite(x1)):

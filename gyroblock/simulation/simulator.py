@@ -61,13 +61,13 @@ from ..params import GyroParams, as_gyro_triple
 from ..validation import choice, finite_array, finite_scalar, integer, positive_scalar
 from .integrators import (
     beta_index,
-    cvodes_integrator,
     gyro_steady_state,
     integrate_until_failure,
     onboard_equilibrium,
     rates_jacobian,
     signals_map,
     t0_index,
+    trajectory,
 )
 from .metrics import (
     BAND_2PCT,
@@ -495,15 +495,14 @@ def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profil
     try:
         if chunked:
             raise RuntimeError("unstable onboard model: integrate chunk by chunk")
-        X = evaluate(cvodes_integrator(orders, structure, n, rtol, atol, steps), {"x0": X0, "p": P}, n_out=1)[0]
+        X = trajectory(orders, structure, n, rtol, atol, steps, X0, P)
     except RuntimeError:
         wscale = float(np.max(np.abs(prof.evaluate(np.linspace(0.0, T, 201))[0])))
         bound = BLOWUP_FACTOR * max(wscale, float(np.max(np.abs(x0))), 1e-12)
         X, failed_at = integrate_until_failure(orders, structure, n, rtol, atol, steps, X0, P, T, bound)
         if not np.all(np.isfinite(X[:nz])):
             try:  # the gyros' own motion over the whole span, so that their signals stay available
-                X[:nz] = evaluate(cvodes_integrator(orders, structure, n, rtol, atol, steps, "gyro_dae"),
-                                  {"x0": z0, "p": P}, n_out=1)[0]
+                X[:nz] = trajectory(orders, structure, n, rtol, atol, steps, z0, P, "gyro_dae")
             except RuntimeError:
                 pass
     integration_s = time.perf_counter() - tic
@@ -703,8 +702,7 @@ def _metric_trajectory(run: _Run, X: np.ndarray, steady: _SteadyState | None, so
     for a, b, h in segs:
         n_int = _segment_size((b - a) / h)
         Pk[k_t0], Pk[k_t0 + 1] = a, b - a
-        Xs = evaluate(cvodes_integrator(solver.orders, solver.structure, n_int + 1, solver.rtol, solver.atol,
-                                        solver.steps), {"x0": Xa, "p": Pk}, n_out=1)[0]
+        Xs = trajectory(solver.orders, solver.structure, n_int + 1, solver.rtol, solver.atol, solver.steps, Xa, Pk)
         sgrid = np.linspace(0.0, 1.0, n_int + 1)
         _w, _dw, Q, _ddb, dx, dQ = (v.T for v in evaluate(signals_map(solver.orders, solver.structure, n_int + 1),
                                                           [Xs, sgrid, Pk]))
