@@ -6,8 +6,8 @@ CasADi to write the same numbers into a buffer it is given. :func:`evaluate` use
 ``Function.buffer()`` for that: the inputs are read from, and the outputs written straight
 into, numpy arrays (CasADi's column-major layout is the C layout of the transposed array, so no
 copy is made). Failures raise what a call raises (``RuntimeError``), and a Function wrapped in
-:class:`~gyroblock.solver_options.InterruptSafe` (a solver plugin) runs under
-:func:`gyroblock.solver_options.deferred_interrupt`, as its call does.
+:class:`~gyroblock.interrupts.InterruptSafe` (a solver plugin) runs under
+:func:`gyroblock.interrupts.deferred_interrupt`, as its call does.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .solver_options import InterruptSafe, deferred_interrupt
+from .interrupts import InterruptSafe, deferred_interrupt
 
 __all__ = ["evaluate"]
 
@@ -28,7 +28,7 @@ def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | No
     Parameters
     ----------
     f : casadi.Function or InterruptSafe
-        A Function with dense outputs; an :class:`~gyroblock.solver_options.InterruptSafe`
+        A Function with dense outputs; an :class:`~gyroblock.interrupts.InterruptSafe`
         wrapper is unwrapped and its evaluation holds SIGINT back, as its call does.
     args : sequence or mapping of array_like
         The inputs in order, or by name (``{"x0": ..., "p": ...}``); each a scalar or one

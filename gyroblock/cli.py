@@ -10,8 +10,11 @@ traceback: :class:`gyroblock.errors.GyroblockError`, :class:`OSError` and :class
 caught at the top. Commands that write files check the output folder before computing anything
 and write every file atomically (:func:`gyroblock.reports.table_io.atomic_write`), so a failure leaves no
 partial file. Ctrl-C stops a command every time with exit status 130 (``gyroblock: error:
-interrupted``): solver plugins never see the interrupt (:mod:`gyroblock.solver_options`), so
-nothing computed under an interrupt is written and an existing output file keeps its content.
+interrupted``): a computing command runs under :func:`gyroblock.interrupts.deferred_interrupt`,
+so the interrupt is never raised inside CasADi (where it would be lost or turned into another
+error) but at the next checkpoint (each solver call's end, each chunk, before output is
+committed); nothing computed under an interrupt is written and an existing output file keeps
+its content.
 A design that fails still prints its record (``--json``: ``"success": false`` and nulls), then
 exits with status 1. Progress bars are drawn on a terminal only; elsewhere long commands report
 one line per step.
@@ -22,6 +25,7 @@ Commands: ``paper-route``, ``design``, ``sweep``, ``simulate``, ``tables``, ``ru
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -38,6 +42,7 @@ from . import notebooks as nbs
 from .direct_design import design, sweep
 from .errors import GyroblockError, InvalidParameterError
 from .execution import run_chunks
+from .interrupts import deferred_interrupt
 from .orientation import BlockOrientation
 from .paper_method import paper_route
 from .reports.table_io import check_writable, table_metadata, to_json_text, write_table
@@ -76,6 +81,10 @@ class Command:
     help: str
     arguments: tuple[tuple[tuple[Any, ...], dict[str, Any]], ...]
     run: Callable[[argparse.Namespace], int]
+    #: run the whole command under :func:`gyroblock.interrupts.deferred_interrupt` (no Ctrl-C is
+    #: ever raised inside CasADi; it stops the command at the next checkpoint). Off for commands
+    #: that only wait for other processes (``run``: the notebooks' kernels get their own signal).
+    defer_interrupts: bool = True
 
 
 #: name -> Command, in the order the commands were defined
@@ -87,11 +96,12 @@ def arg(*flags: Any, **kwargs: Any) -> tuple[tuple[Any, ...], dict[str, Any]]:
     return flags, kwargs
 
 
-def subcommand(name: str, help: str, *arguments: tuple[tuple[Any, ...], dict[str, Any]]):
+def subcommand(name: str, help: str, *arguments: tuple[tuple[Any, ...], dict[str, Any]],
+               defer_interrupts: bool = True):
     """Register the decorated function as ``gyroblock <name>`` with the given :func:`arg` s."""
 
     def register(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
-        COMMANDS[name] = Command(name, help, tuple(arguments), fn)
+        COMMANDS[name] = Command(name, help, tuple(arguments), fn, defer_interrupts)
         return fn
 
     return register
@@ -109,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help)
         for flags, kwargs in cmd.arguments:
             p.add_argument(*flags, **kwargs)
-        p.set_defaults(_run=cmd.run)
+        p.set_defaults(_run=cmd.run, _defer_interrupts=cmd.defer_interrupts)
     return parser
 
 
@@ -141,6 +151,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv : sequence of str, optional
         Arguments without the program name; default ``sys.argv[1:]``.
     """
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # wherever it arrives: parsing, the command, printing an error
+        return _fail("interrupted", EXIT_INTERRUPTED)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -148,17 +165,41 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(_one_line(exc), EXIT_USAGE)
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0)
-    except KeyboardInterrupt:
-        return _fail("interrupted", EXIT_INTERRUPTED)
     try:
-        return int(args._run(args))
+        with deferred_interrupt() if args._defer_interrupts else contextlib.nullcontext():
+            status = int(args._run(args))
+        return status  # (a Ctrl-C after the last checkpoint is delivered as the block ends: 130)
     except BrokenPipeError:  # the reader went away (| head): stop quietly
         _silence_stdout()
         return EXIT_BROKEN_PIPE
-    except (GyroblockError, OSError, ValueError) as exc:
-        return _fail(_one_line(exc), EXIT_FAILURE)
-    except KeyboardInterrupt:
-        return _fail("interrupted", EXIT_INTERRUPTED)
+    except Exception as exc:
+        if _caused_by_interrupt(exc):
+            raise KeyboardInterrupt from exc
+        if isinstance(exc, (GyroblockError, OSError, ValueError)):
+            return _fail(_one_line(exc), EXIT_FAILURE)
+        raise
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    """Whether a ``KeyboardInterrupt`` is in ``exc``'s chain of causes and contexts.
+
+    Ctrl-C raises ``KeyboardInterrupt`` in whatever Python code runs when the signal is handled;
+    inside a conversion that C code drives (numpy reading a CasADi matrix through
+    ``__array__``, a SWIG wrapper) the C caller may replace it by its own error (``SystemError:
+    ... returned a result with an exception set``), with the interrupt as its cause or context.
+    Such an error is the interrupt, not a failure of the computation.
+    """
+    seen: set[int] = set()
+    todo: list[BaseException | None] = [exc]
+    while todo:
+        e = todo.pop()
+        if e is None or id(e) in seen:
+            continue
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        todo += [e.__cause__, e.__context__]
+    return False
 
 
 def _silence_stdout() -> None:
@@ -560,6 +601,7 @@ def _run_one_notebook(chunk: list[tuple]) -> list[Path]:
     arg("--no-progress", action="store_true", help="no per-cell progress bar"),
     arg("--jobs", type=int, default=None, metavar="N",
         help="notebooks executed at the same time, each on its own kernel (default: the machine's cores)"),
+    defer_interrupts=False,
 )
 def cmd_run(args: argparse.Namespace) -> int:
     """``gyroblock run [--out DIR] [--small] [--only NAME ...] [--kernel K] [--no-tables] [--no-progress]``."""

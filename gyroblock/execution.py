@@ -29,6 +29,7 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any, TypeVar
 
 from .errors import InvalidParameterError
+from .interrupts import checkpoint
 from .validation import flag, integer
 
 __all__ = ["EXECUTOR_KINDS", "Progress", "check_executor", "progress_bar", "run_chunks", "worker_count"]
@@ -169,6 +170,19 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
             pass
 
 
+#: seconds between the checks for a deferred interrupt while a pool's result is awaited
+POLL_S = 0.05
+
+
+def _result(future: Future) -> Any:
+    """``future.result()``, reaching a :func:`~gyroblock.interrupts.checkpoint` every :data:`POLL_S`."""
+    while True:
+        try:
+            return future.result(timeout=POLL_S)
+        except TimeoutError:  # concurrent.futures' and Dask's timeouts (both the builtin, Python >= 3.11)
+            checkpoint()
+
+
 def run_chunks(
     func: Callable[[T], Sequence[R]],
     chunks: Sequence[T],
@@ -206,8 +220,10 @@ def run_chunks(
     An interrupt (``KeyboardInterrupt``, in this process or raised by a worker's chunk) cancels the
     chunks not yet started, terminates the workers of a pool made for the call (chunks running
     there are abandoned) and propagates; nothing is returned. Inside a chunk, every solver call
-    defers a SIGINT to its end (:func:`gyroblock.solver_options.deferred_interrupt`), so no chunk
-    result ever depends on an interrupt.
+    defers a SIGINT to its end (:func:`gyroblock.interrupts.deferred_interrupt`), so no chunk
+    result ever depends on an interrupt; under a deferral of the caller (the CLI's commands) the
+    interrupt is delivered after the chunk at the latest, and while the results of a pool are
+    awaited within :data:`POLL_S`.
     """
     ex, nw = check_executor(executor, n_workers)
     units = [1] * len(chunks) if sizes is None else [int(s) for s in sizes]
@@ -216,6 +232,7 @@ def run_chunks(
         if ex is None:
             for c, u in zip(chunks, units):
                 out.extend(func(c))
+                checkpoint()
                 bar.update(u)
             return out
         own = ex == "process"
@@ -224,7 +241,7 @@ def run_chunks(
         try:
             futures = [pool.submit(func, c) for c in chunks]
             for f, u in zip(futures, units):
-                out.extend(f.result())
+                out.extend(_result(f))
                 bar.update(u)
         except BaseException:
             for f in futures:

@@ -4,38 +4,19 @@ The design NLP (:mod:`gyroblock.direct_design`), its phase 1 and the scenario-ro
 (:mod:`gyroblock.robustness.scenario`) differ only in tolerances and iteration limits; the quiet
 output, the no-exception-on-failure policy and the meaning of "success" are one definition here.
 
-Interrupts (Ctrl-C)
--------------------
-CasADi's solver plugins poll Python for signals while they run (IPOPT between iterations and in
-its callbacks, CVODES in its right-hand side, the Newton rootfinder): a ``KeyboardInterrupt``
-raised there is caught by the plugin and turned into a warning and a failed evaluation
-(measured with CasADi 3.8: IPOPT printed ``WARNING("KeyboardInterruptException")`` and went on
-to another optimum, CVODES printed ``rhs failed: KeyboardInterrupt`` and the simulation returned
-a failed trajectory, Newton raised a ``RuntimeError``; sometimes the Python error indicator was
-left set, so that the next numpy call raised ``SystemError``). The run then went on with a
-result that depended on whether it was interrupted.
-
-:func:`deferred_interrupt` prevents that: while a plugin runs, a first SIGINT is only recorded
-(the plugin sees no signal and completes its call normally) and delivered as soon as the call
-returns, so ``KeyboardInterrupt`` stops the run and no result of an interrupted call is ever
-used. A second SIGINT during the same call goes to the plugin at once (it stops early; its
-result is discarded, the interrupt raised all the same). :func:`solve` runs every NLP solve
-that way; :func:`interrupt_safe` wraps integrators and rootfinders.
+Every NLP solve goes through :func:`solve`, which runs it under
+:func:`gyroblock.interrupts.deferred_interrupt`: IPOPT never sees a Ctrl-C (it would turn it into
+a warning and another optimum); the interrupt is delivered when the solve returns.
 """
 
 from __future__ import annotations
 
-import signal
-import threading
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any
+
+from .interrupts import deferred_interrupt
 
 __all__ = [
     "SUCCESS_STATUSES",
-    "InterruptSafe",
-    "deferred_interrupt",
-    "interrupt_safe",
     "ipopt_options",
     "solve",
     "succeeded",
@@ -99,7 +80,8 @@ def solve(solver: Any, **arguments: Any) -> tuple[dict[str, Any], str, int]:
     Returns
     -------
     solution : dict
-        The solver's outputs (``x``, ``f``, ``g``...), CasADi DM.
+        The solver's outputs (``x``, ``f``, ``g``...) as 2-D numpy arrays, converted inside
+        the deferral (a CasADi-to-numpy conversion is where an interrupt gets mangled).
     status : str
         IPOPT's return status.
     iterations : int
@@ -108,106 +90,9 @@ def solve(solver: Any, **arguments: Any) -> tuple[dict[str, Any], str, int]:
     ------
     KeyboardInterrupt
         A SIGINT arrived during the solve (the solve's result is discarded;
-        see :func:`deferred_interrupt`).
+        see :func:`gyroblock.interrupts.deferred_interrupt`).
     """
     with deferred_interrupt():
-        sol = solver(**arguments)
+        sol = {k: v.full() for k, v in solver(**arguments).items()}
         stats = solver.stats()
     return sol, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
-
-
-class _Deferral:
-    """The state of one :func:`deferred_interrupt` block: SIGINTs received, the handler replaced."""
-
-    def __init__(self, previous: Any) -> None:
-        self.previous = previous
-        self.count = 0
-
-    def handler(self, signum: int, frame: Any) -> None:
-        self.count += 1
-        if self.count >= 2:  # a second Ctrl-C: stop the plugin now (its result is discarded anyway)
-            raise KeyboardInterrupt
-
-
-_ACTIVE: list[_Deferral] = []
-
-
-@contextmanager
-def deferred_interrupt() -> Iterator[None]:
-    """Hold back SIGINT while a CasADi solver plugin runs; deliver it when the block ends.
-
-    In the main thread, the block runs with a handler that records a first SIGINT instead of
-    raising (a second one raises ``KeyboardInterrupt`` at once). When the block ends, the previous
-    handler is restored and a recorded SIGINT is re-raised with :func:`signal.raise_signal`, so that
-    the previous handler (Python's ``KeyboardInterrupt``, a Jupyter kernel's, a custom one) acts on
-    it, after the plugin's call has returned and before its result can be used; an exception from
-    the block is then chained to that interrupt. Outside the main thread (signals are only
-    handled there) and when SIGINT is ignored, the block runs unchanged. Nested blocks are one.
-    """
-    if _ACTIVE or threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    try:
-        previous = signal.getsignal(signal.SIGINT)
-    except (ValueError, OSError):  # pragma: no cover - no signal support
-        previous = None
-    if previous is None or previous is signal.SIG_IGN:
-        yield
-        return
-    state = _Deferral(previous)
-    signal.signal(signal.SIGINT, state.handler)
-    _ACTIVE.append(state)
-    try:
-        yield
-    except BaseException as exc:
-        _ACTIVE.pop()
-        signal.signal(signal.SIGINT, previous)
-        if state.count:
-            _deliver(exc)
-        raise
-    else:
-        _ACTIVE.pop()
-        signal.signal(signal.SIGINT, previous)
-        if state.count:
-            _deliver(None)
-
-
-def _deliver(cause: BaseException | None) -> None:
-    """Re-raise a held-back SIGINT through the handler now installed."""
-    try:
-        signal.raise_signal(signal.SIGINT)
-    except KeyboardInterrupt as ki:
-        if cause is not None and not isinstance(cause, KeyboardInterrupt):
-            raise ki from cause
-        raise
-    # a custom handler that did not raise: the signal was delivered, nothing more to do
-
-
-class InterruptSafe:
-    """A CasADi Function whose numerical calls run under :func:`deferred_interrupt`.
-
-    Calling it calls the Function; every other attribute is the Function's (``.map``,
-    ``.size1_in``, ``.stats``...). Use it for Functions that run a solver plugin (integrators,
-    rootfinders, or Functions containing them).
-    """
-
-    __slots__ = ("function",)
-
-    def __init__(self, function: Any) -> None:
-        self.function = function
-
-    def __call__(self, *args: Any, **kwargs: Any) -> Any:
-        with deferred_interrupt():
-            return self.function(*args, **kwargs)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.function, name)
-
-    def __repr__(self) -> str:
-        return f"InterruptSafe({self.function!r})"
-
-
-def interrupt_safe(function: Any) -> InterruptSafe:
-    """``function`` (a CasADi Function running a solver plugin) wrapped in :class:`InterruptSafe`."""
-    return function if isinstance(function, InterruptSafe) else InterruptSafe(function)
-

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from gyroblock.casadi_io import evaluate
-from gyroblock.solver_options import interrupt_safe
+from gyroblock.interrupts import interrupt_safe
 
 
 def _function():

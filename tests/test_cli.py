@@ -1,6 +1,9 @@
 """Tests of the command-line interface (gyroblock.cli, python -m gyroblock)."""
 
+import dataclasses
 import json
+import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -354,7 +357,7 @@ from pathlib import Path
 import pandas as pd
 from gyroblock.cli import main
 
-work, trials, seed = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+work, hits_wanted, seed = Path(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 rng = random.Random(seed)
 ARGV = {
     "sweep": lambda out: ["sweep", "--start", "30", "--stop", "50", "--step", "10", "--out", str(out), "--no-progress"],
@@ -367,9 +370,12 @@ CSV = {"sweep": "a.csv", "tables": "orientation_table.csv"}
 def run(argv, clock):
     with contextlib.redirect_stdout(io.StringIO()):
         try:
-            return main(argv)
-        finally:
-            clock["end"] = time.perf_counter()
+            rc = main(argv)
+        except KeyboardInterrupt:  # main let the interrupt escape: a defect, recorded as "during"
+            clock["escaped"] = clock["end"] = time.perf_counter()
+            raise
+        clock["end"] = time.perf_counter()  # main has returned
+        return rc
 
 
 def rows(path):
@@ -383,14 +389,20 @@ for kind in ARGV:
     folder.mkdir()
     target = folder / "a.csv" if kind == "sweep" else folder / "t"
     assert run(ARGV[kind](target), {}) == 0  # warm: caches and compiled code loaded
-    t0 = time.perf_counter()
-    assert run(ARGV[kind](target), {}) == 0
+    took = []
+    for _ in range(3):  # the fastest of three: a trial on a less loaded machine is not quicker
+        t0 = time.perf_counter()
+        assert run(ARGV[kind](target), {}) == 0
+        took.append(time.perf_counter() - t0)
     csv = target if kind == "sweep" else target / CSV[kind]
-    ref[kind] = (time.perf_counter() - t0, rows(csv))
+    ref[kind] = (min(took), rows(csv))
 
-out = []
-for i in range(trials):
+# trials until `hits_wanted` signals of each kind have landed inside a run (at most 12 per kind):
+# a signal that lands after the run is a valid trial too, but it does not exercise the race
+out, i = [], 0
+while i < 24 and any(sum(t["during"] for t in out if t["kind"] == k) < hits_wanted for k in ARGV):
     kind = ("sweep", "tables")[i % 2]
+    i += 1
     folder = work / f"trial{i}"
     folder.mkdir()
     target = folder / "a.csv" if kind == "sweep" else folder / "t"
@@ -398,7 +410,7 @@ for i in range(trials):
     csv.parent.mkdir(exist_ok=True)
     csv.write_text("old\n")
     clock, rc = {}, None
-    delay = rng.uniform(0.01, 0.8 * ref[kind][0])
+    delay = rng.uniform(0.005, 0.7 * ref[kind][0])
     timer = threading.Timer(delay, lambda: (clock.__setitem__("fired", time.perf_counter()),
                                             os.kill(os.getpid(), signal.SIGINT)))
     try:
@@ -408,12 +420,14 @@ for i in range(trials):
         time.sleep(0.05)  # a signal sent just after main returned is delivered here
     except KeyboardInterrupt:
         pass  # the signal came after main had returned
-    during = "fired" in clock and clock["fired"] < clock["end"]
+    # inside the run: fired before main returned (a signal handled after main had returned, even
+    # before "end" was recorded, raised KeyboardInterrupt in this harness instead)
+    during = "fired" in clock and "end" in clock and clock["fired"] < clock["end"]
     files = sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
     rec = {"kind": kind, "delay": delay, "rc": rc, "during": during, "files": files,
-           "old_kept": csv.read_text() == "old\n"}
-    if rc == 0:
-        rec["same_as_uninterrupted"] = rows(csv) == ref[kind][1]
+           "old_kept": csv.read_text() == "old\n", "escaped": "escaped" in clock}
+    # a complete output is the uninterrupted run's, whether or not the signal came in time
+    rec["same_as_uninterrupted"] = not rec["old_kept"] and rows(csv) == ref[kind][1]
     out.append(rec)
 print(json.dumps(out), flush=True)
 
@@ -427,11 +441,47 @@ sys.exit(main(["sweep", "--start", "20", "--stop", "160", "--step", "2", "--out"
 '''
 
 
+def test_an_error_caused_by_an_interrupt_is_the_interrupt(capsys, monkeypatch):
+    # numpy reading a CasADi matrix turns a KeyboardInterrupt raised inside it into SystemError
+    # (measured, CasADi 3.8): the command was interrupted, not broken
+    import gyroblock.cli as cli
+
+    def mangled(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("<function DM.__array__> returned a result with an exception set") from ki
+
+    monkeypatch.setitem(cli.COMMANDS, "design", dataclasses.replace(cli.COMMANDS["design"], run=mangled))
+    rc, out, err = run_cli(capsys, "design", "40")
+    assert rc == 130 and err == "gyroblock: error: interrupted\n"
+    assert cli.COMMANDS["run"].defer_interrupts is False and cli.COMMANDS["sweep"].defer_interrupts
+
+
+def test_a_ctrl_c_during_a_command_is_delivered_at_a_checkpoint(capsys, monkeypatch, tmp_path):
+    # the command goes on to its next checkpoint (here: before its file is committed) and stops
+    import gyroblock.cli as cli
+
+    target = tmp_path / "a.csv"
+    target.write_text("old\n")
+    real = cli.sweep
+
+    def sweep_then_ctrl_c(*args, **kwargs):
+        df = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)  # recorded by the command's deferral, not raised here
+        return df
+
+    monkeypatch.setattr(cli, "sweep", sweep_then_ctrl_c)
+    rc, out, err = run_cli(capsys, "sweep", "--start", "40", "--stop", "41", "--out", str(target), "--no-progress")
+    assert rc == 130 and err == "gyroblock: error: interrupted\n" and out == ""
+    assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+
+
 def test_ctrl_c_stops_sweep_and_tables_every_time(tmp_path):
     import signal
     import time
 
-    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_HARNESS, str(tmp_path), "6", "12345"],
+    p = subprocess.Popen([sys.executable, "-c", INTERRUPT_HARNESS, str(tmp_path), "3", "12345"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         first = p.stdout.readline()
@@ -452,16 +502,21 @@ def test_ctrl_c_stops_sweep_and_tables_every_time(tmp_path):
             p.kill()
     err = "".join(err_lines) + rest_err
     hit = [t for t in trials if t["during"]]
-    # the random delays fall inside the runs most of the time: the race is exercised
-    assert len(hit) >= 4, trials
-    for t in hit:
-        assert t["rc"] == 130, t  # stopped, every time
-        assert t["old_kept"], t
+    # three signals of each kind landed inside a run: the race is exercised for both commands
+    for kind in ("sweep", "tables"):
+        assert sum(t["kind"] == kind for t in hit) >= 3, trials
+    for t in trials:
         want = ["a.csv"] if t["kind"] == "sweep" else ["t", "t/orientation_table.csv"]
         assert t["files"] == want, t  # no temporary or partial file left
-    for t in trials:
-        if not t["during"]:  # finished before the signal: the same rows as an uninterrupted run
-            assert t["rc"] == 0 and t["same_as_uninterrupted"], t
+        if t["during"]:
+            assert t["rc"] == 130 and not t["escaped"], t  # stopped, every time, with its exit status
+            # the old file kept; or, if the signal came while the finished output was being
+            # committed (the renames run with SIGINT held back), the complete new one
+            assert t["old_kept"] or t["same_as_uninterrupted"], t
+        else:  # finished before the signal: the same rows as an uninterrupted run
+            assert t["rc"] in (0, None) and t["same_as_uninterrupted"], t
+    # nearly every signal that landed inside a run found it before its commit
+    assert sum(t["old_kept"] for t in hit) >= len(hit) - 1, trials
     assert "KeyboardInterrupt" not in err  # CasADi never saw (and swallowed) the interrupt
     assert err.count("gyroblock: error: interrupted") == len(hit) + 1
     assert p.returncode == 130

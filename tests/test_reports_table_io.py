@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import shutil
 import time
 from pathlib import Path
@@ -322,6 +323,54 @@ def test_a_failure_in_the_rename_leaves_no_temporary(tmp_path, monkeypatch, tabl
     with pytest.raises(OSError, match="No space"):
         tio.write_table(table, tmp_path, "t", ("csv",))
     assert _listing(tmp_path) == []
+
+
+def test_a_multi_file_write_is_one_commit(tmp_path, monkeypatch):
+    """Several files: all staged, then all renamed; a failure of any stage or rename changes nothing."""
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text("old a")
+    with pytest.raises(FileNotFoundError):  # the second target's folder does not exist: staging fails
+        tio.atomic_write_texts({a: "new a", tmp_path / "missing" / "b.csv": "new b"})
+    assert _listing(tmp_path) == ["a.csv"] and a.read_text() == "old a"
+    real, calls = os.replace, []
+
+    def second_fails(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:
+            raise OSError(28, "No space left on device")
+        real(src, dst)
+
+    monkeypatch.setattr(tio.os, "replace", second_fails)
+    with pytest.raises(OSError, match="No space"):
+        tio.atomic_write_texts({a: "new a", b: "new b"})
+    assert _listing(tmp_path) == ["a.csv"]  # no temporary of b left behind
+    monkeypatch.setattr(tio.os, "replace", real)
+    assert tio.atomic_write_texts({a: "A", b: "B"}) == [a, b]
+    assert (a.read_text(), b.read_text()) == ("A", "B") and _listing(tmp_path) == ["a.csv", "b.csv"]
+
+
+def test_an_interrupt_recorded_before_the_commit_keeps_the_old_files(tmp_path):
+    """Under a deferral (a CLI command), a Ctrl-C recorded during the work stops the commit."""
+    from gyroblock.interrupts import deferred_interrupt
+
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text("old a")
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)  # recorded, not raised
+            tio.atomic_write_texts({a: "new a", b: "new b"})
+    assert _listing(tmp_path) == ["a.csv"] and a.read_text() == "old a"
+
+
+def test_the_write_probe_is_removed_under_an_interrupt(tmp_path):
+    from gyroblock.interrupts import deferred_interrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupt():
+            os.kill(os.getpid(), signal.SIGINT)
+            tio.check_writable(tmp_path / "out")
+            raise AssertionError("not reached: the probe's end is a checkpoint")
+    assert _listing(tmp_path) == ["out"] and _listing(tmp_path / "out") == []
 
 
 def test_written_files_have_ordinary_permissions(tmp_path, table):

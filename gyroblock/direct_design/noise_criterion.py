@@ -292,7 +292,7 @@ def design_transient_noise(problem: DesignProblem, options: DesignOptions, noise
             statuses.append(status)
             continue
         x = st.copy()
-        x[idx] = np.degrees(sol["x"].full().ravel())
+        x[idx] = np.degrees(sol["x"].ravel())
         parts = transient_noise_objective(problem, x, wgt, b, estimator=estimator, cutoff_hz=cutoff_hz, order=order,
                                           method=method, include_static=include_static, params=gy)
         if not parts["verified"]:
@@ -483,10 +483,10 @@ def design_kalman(problem: DesignProblem, options: DesignOptions, budget: ErrorB
             statuses.append(status)
             continue
         a = c.copy()
-        a[idx] = np.degrees(sol["x"].full().ravel()[: len(idx)])
+        a[idx] = np.degrees(sol["x"].ravel()[: len(idx)])
         o = orient(a)
         r, st = kalman_objective(o, b, qq, include_static, gy)  # scipy's DARE: the stabilizing solution
-        v_nlp = float(sol["f"]) * v0
+        v_nlp = sol["f"].item() * v0
         if abs(r**2 + st**2 - v_nlp) > 1e-6 * v_nlp:
             statuses.append(f"{status}; rejected: the NLP's Riccati solution is not scipy's stabilizing one")
             continue

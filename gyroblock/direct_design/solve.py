@@ -297,7 +297,7 @@ def solve_ipopt(problem: DesignProblem, x0_deg: np.ndarray, J_scale: float = 1.0
     if not succeeded(status):
         return None, status, iterations
     out = start.copy()
-    out[idx] = np.degrees(sol["x"].full().ravel())
+    out[idx] = np.degrees(sol["x"].ravel())
     ok, why, info = verify(problem, out)
     if not ok:
         return None, f"{status}; rejected: {why}", iterations
@@ -341,7 +341,7 @@ def solve_warm(problem: DesignProblem, x0_deg: np.ndarray, J_scale: float | None
         except RuntimeError:  # CasADi raises on evaluation errors it cannot recover from: IPOPT tries
             break
         iterations += it
-        x = sol["x"].full().ravel()
+        x = sol["x"].ravel()
         out = start.copy()
         out[idx] = np.degrees(x)
         ok, _, info = verify(problem, out)

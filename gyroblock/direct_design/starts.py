@@ -218,7 +218,7 @@ def phase1_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: 
             sol = solve(S, x0=x0, p=np.radians(c))[0]
         except RuntimeError:  # CasADi raises on evaluation errors it cannot recover from: skip the start
             continue
-        x = sol["x"].full().ravel()
+        x = sol["x"].ravel()
         best_s = min(best_s, x[-1])
         if x[-1] < -1e-6:
             starts.append(np.concatenate([c[:6], np.degrees(x[:3])]))

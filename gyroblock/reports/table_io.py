@@ -49,15 +49,16 @@ import pandas as pd
 import scipy
 
 from ..errors import InvalidParameterError
+from ..interrupts import checkpoint, deferred_interrupt
 from ..version import __version__
 from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Excerpt, column_type
 
 __all__ = [
     "FORMATS", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS", "NOTES_IN_FLOAT_CHARS",
     "STALE_TEMPORARY_S",
-    "TableFormatError", "atomic_write", "atomic_write_text", "check_formats", "check_writable", "excerpt_frames",
+    "TableFormatError", "atomic_write", "atomic_write_text", "atomic_write_texts", "check_formats", "check_writable", "excerpt_frames",
     "format_cell", "format_complex_list", "iso_date", "parse_complex_list", "read_csv_table", "read_json_table",
-    "read_table", "remove_stale_temporaries", "table_metadata", "to_csv_text", "to_json_text", "to_latex_text",
+    "read_table", "remove_stale_temporaries", "render_table", "table_metadata", "to_csv_text", "to_json_text", "to_latex_text",
     "to_markdown_text", "versions", "write_table",
 ]
 
@@ -214,22 +215,76 @@ def atomic_write(path: str | Path, write: Callable[[io.TextIOBase], Any], encodi
         ``path``.
     """
     target = Path(path)
-    remove_stale_temporaries(target)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    tmp = _stage(target, write, encoding)
+    _commit([(tmp, target)])
+    return target
+
+
+def atomic_write_texts(texts: Mapping[str | Path, str], encoding: str = "utf-8") -> list[Path]:
+    """Write several text files as one commit: every temporary first, then every rename.
+
+    Each file is staged like :func:`atomic_write`; only when all are written are they renamed
+    over their targets, with SIGINT held back during the renames
+    (:func:`~gyroblock.interrupts.deferred_interrupt`), so an error or an interrupt leaves
+    either every target as it was or every target new, and no temporary. Returns the targets.
+    """
+    staged: list[tuple[Path, Path]] = []
     try:
+        for path, text in texts.items():
+            target = Path(path)
+            staged.append((_stage(target, lambda fh, t=text: fh.write(t), encoding), target))
+    except BaseException:
+        _discard([tmp for tmp, _ in staged])
+        raise
+    _commit(staged)
+    return [target for _, target in staged]
+
+
+def _stage(target: Path, write: Callable[[io.TextIOBase], Any], encoding: str) -> Path:
+    """The temporary beside ``target`` holding ``write``'s text (removed again if anything fails)."""
+    remove_stale_temporaries(target)
+    fd = tmp = None
+    try:
+        with deferred_interrupt():  # an interrupt cannot fall between creating and recording it
+            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
         with os.fdopen(fd, "w", encoding=encoding, newline="") as fh:
+            fd = None  # closed by the file object from here on
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.chmod(tmp, _file_mode())  # mkstemp creates 0600; give the file the usual permissions
-        os.replace(tmp, target)
     except BaseException:
+        if fd is not None:
+            os.close(fd)
+        _discard([tmp] if tmp is not None else [])
+        raise
+    return Path(tmp)
+
+
+def _commit(staged: Sequence[tuple[Path, Path]]) -> None:
+    """Rename the staged temporaries over their targets; an interrupt is delivered after the last.
+
+    A failing rename (the target became a folder, the disk went read-only) removes the
+    temporaries not yet renamed and raises.
+    """
+    done = 0
+    try:
+        with deferred_interrupt():
+            checkpoint()  # an interrupt recorded before the commit stops it: the targets stay as they were
+            for tmp, target in staged:
+                os.replace(tmp, target)
+                done += 1
+    except BaseException:
+        _discard([tmp for tmp, _ in staged[done:]])
+        raise
+
+
+def _discard(paths: Iterable[str | Path]) -> None:
+    for p in paths:
         try:
-            os.unlink(tmp)
+            os.unlink(p)
         except FileNotFoundError:
             pass
-        raise
-    return target
 
 
 def _file_mode() -> int:
@@ -256,9 +311,10 @@ def check_writable(folder: str | Path) -> Path:
     if not anc.is_dir():
         raise NotADirectoryError(f"cannot use output folder {str(out)!r}: {str(anc)!r} is a file, not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    fd, probe = tempfile.mkstemp(prefix=".gyroblock-write-test.", dir=out)
-    os.close(fd)
-    os.unlink(probe)
+    with deferred_interrupt():  # the probe is removed even if Ctrl-C comes while it exists
+        fd, probe = tempfile.mkstemp(prefix=".gyroblock-write-test.", dir=out)
+        os.close(fd)
+        os.unlink(probe)
     return out
 
 
@@ -603,8 +659,8 @@ def write_table(
 ) -> dict[str, Path]:
     """Write ``df`` as ``folder/stem.<fmt>`` for each format, each file atomically.
 
-    All formats are rendered in memory first, so a serialization error writes nothing; then each
-    file is written with :func:`atomic_write`.
+    All formats are rendered in memory first, so a serialization error writes nothing; then the
+    files are written as one commit with :func:`atomic_write_texts` (all new or all as before).
 
     Parameters
     ----------
@@ -626,14 +682,31 @@ def write_table(
     dict
         format -> written path.
     """
+    texts = render_table(df, stem, formats, metadata=metadata, display_columns=display_columns, caption=caption,
+                         date=date)
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {f: out / f"{stem}.{f}" for f in texts}
+    atomic_write_texts({paths[f]: texts[f] for f in texts})
+    return paths
+
+
+def render_table(
+    df: pd.DataFrame,
+    stem: str,
+    formats: Iterable[str] = FORMATS,
+    *,
+    metadata: Mapping[str, Any] | None = None,
+    display_columns: Sequence[str] | Excerpt | None = None,
+    caption: str | None = None,
+    date: Any = None,
+) -> dict[str, str]:
+    """The texts :func:`write_table` writes: format -> file content (same arguments, no folder)."""
     fs = check_formats(formats)
     if not stem or Path(stem).name != stem:
         raise InvalidParameterError(f"stem must be a bare file name without folder, got {stem!r}")
     meta = table_metadata(df, stem, date=date) if metadata is None else metadata
-    texts = {f: _render(df, f, meta, display_columns, caption) for f in fs}
-    out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
-    return {f: atomic_write_text(out / f"{stem}.{f}", texts[f]) for f in fs}
+    return {f: _render(df, f, meta, display_columns, caption) for f in fs}
 
 
 # --------------------------------------------------------------------------------------------

@@ -17,7 +17,8 @@ is filled in silently.
 
 Both tables are written by :func:`write_tables` / :func:`export_tables` through
 :mod:`gyroblock.reports.table_io` as CSV, JSON (a metadata block: versions, parameters,
-convention, weights, date), LaTeX (booktabs) and Markdown, each file atomically.
+convention, weights, date), LaTeX (booktabs) and Markdown, all files of one export as one atomic
+commit.
 """
 
 
@@ -54,7 +55,9 @@ from .schema import (
     SWEEP_COLUMNS,
     TABLE_STEMS,
 )
-from .table_io import FORMATS, check_formats, check_writable, iso_date, table_metadata, write_table
+from .table_io import (
+    FORMATS, atomic_write_texts, check_formats, check_writable, iso_date, render_table, table_metadata,
+)
 
 __all__ = [
     "NAMED_DESIGNS", "ExportResult", "NamedDesign", "SimulationSettings", "designs_table", "export_tables",
@@ -616,6 +619,9 @@ def export_tables(
 
     Each table goes to ``folder/<stem>.<fmt>`` with its metadata block (parameters from the
     DataFrame's ``attrs``), LaTeX/Markdown showing the excerpts :data:`~gyroblock.reports.schema.EXCERPTS`.
+    Everything is rendered first and written as one commit
+    (:func:`~gyroblock.reports.table_io.atomic_write_texts`): after an error or an interrupt the
+    folder holds either every new file or the files it held before.
     """
     fs = check_formats(formats)
     bad = [t for t in tables if t not in TABLE_STEMS]
@@ -624,15 +630,19 @@ def export_tables(
     out = check_writable(folder)
     date_s = iso_date(date)
     res = ExportResult(out)
+    texts: dict[Path, str] = {}
     for t, df in tables.items():
         if t == "orientation":
             meta = table_metadata(df, t, convention="physical", weights=weights, date=date_s)
         else:
             meta = table_metadata(df, t, convention="physical", weights=(1.0, 1.0, 1.0), date=date_s)
             meta["convention_note"] = "per row: see the columns 'convention' and a1, a2, a3"
+        rendered = render_table(df, TABLE_STEMS[t], fs, metadata=meta, display_columns=EXCERPTS[t],
+                                caption=table_caption(t, df, weights if t == "orientation" else (1.0, 1.0, 1.0)))
         res.tables[t] = df
-        res.files[t] = write_table(df, out, TABLE_STEMS[t], fs, metadata=meta, display_columns=EXCERPTS[t],
-                                   caption=table_caption(t, df, weights if t == "orientation" else (1.0, 1.0, 1.0)))
+        res.files[t] = {f: out / f"{TABLE_STEMS[t]}.{f}" for f in rendered}
+        texts.update({res.files[t][f]: text for f, text in rendered.items()})
+    atomic_write_texts(texts)  # one commit: every file new, or (error, Ctrl-C) every file as it was
     return res
 
 

@@ -195,7 +195,7 @@ def robust_design(
     for start in (ang0[idx], ang0[idx] + np.radians(2.0)):
         sol, status, _ = solve(S, x0=start, p=np.concatenate([ang0, Rflat, [rho, 1e-12]]), lbg=0.0, ubg=np.inf)
         ang = ang0.copy()
-        ang[idx] = sol["x"].full().ravel()
+        ang[idx] = sol["x"].ravel()
         o = BlockOrientation(*(tuple(np.degrees(ang[3 * i : 3 * i + 3])) for i in range(3)))
         val = expected_J(o, Rs) + rho * float(np.linalg.norm(np.linalg.inv(o.output_axes)) ** 2)
         if np.isfinite(val) and (best is None or val < best[0]):

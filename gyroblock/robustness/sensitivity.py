@@ -35,7 +35,7 @@ from ..orientation import BlockOrientation, dcm_rad
 from ..paper_data import STEP_RAD_S
 from ..params import as_gyro_triple
 from ..simulation.integrators import steady_state_solver
-from ..solver_options import interrupt_safe
+from ..interrupts import interrupt_safe
 from ..validation import choice, integer, memory_budget, positive_scalar, vector3
 from .perturbations import ARCMIN, draws
 

@@ -19,7 +19,7 @@ import numpy as np
 from ..casadi_io import evaluate
 from ..codegen import compile_function
 from ..model import gyro_dynamics_function, inverse_problem_function
-from ..solver_options import interrupt_safe
+from ..interrupts import interrupt_safe
 from .profiles import profile_expression, profile_length
 
 __all__ = [

@@ -1,0 +1,148 @@
+"""Tests of gyroblock.interrupts: SIGINT recorded in a block, delivered at checkpoints and at its end."""
+
+import os
+import signal
+import threading
+
+import casadi as ca
+import pytest
+
+from gyroblock import solver_options as so
+from gyroblock.execution import run_chunks
+from gyroblock.interrupts import checkpoint, deferred_interrupt, interrupt_safe
+
+
+def _sigint():
+    os.kill(os.getpid(), signal.SIGINT)  # handled at the next bytecode boundary of the main thread
+
+
+def test_deferred_interrupt_delivers_after_the_block():
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupt() as state:
+            _sigint()
+            done.append("the block went on")
+            assert state.pending == 1 and state.received == 1
+    assert done == ["the block went on"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    with pytest.raises(KeyboardInterrupt):  # a second one stops the block at once
+        with deferred_interrupt():
+            _sigint()
+            _sigint()
+            done.append("not reached")
+    assert done == ["the block went on"]
+
+
+def test_a_checkpoint_delivers_a_recorded_interrupt_and_nothing_else():
+    done = []
+    with deferred_interrupt() as state:
+        checkpoint()  # nothing recorded: nothing happens
+        done.append("before")
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupt() as state:
+            _sigint()
+            done.append("recorded")
+            checkpoint()
+            done.append("not reached")
+    assert done == ["before", "recorded"] and state.pending == 0 and state.received == 1
+    checkpoint()  # outside a block: nothing to deliver
+
+
+def test_the_end_of_a_nested_block_is_a_checkpoint():
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupt() as outer:
+            with deferred_interrupt() as inner:
+                assert inner is outer  # nested blocks are one
+                _sigint()
+                done.append("the plugin call completes")
+            done.append("not reached: its result is never used")
+    assert done == ["the plugin call completes"]
+
+
+def test_deferred_interrupt_chains_an_error_of_the_block():
+    with pytest.raises(KeyboardInterrupt) as info:
+        with deferred_interrupt():
+            _sigint()
+            raise RuntimeError("Error in Function::call: KeyboardInterrupt")
+    assert isinstance(info.value.__cause__, RuntimeError)
+
+
+def test_deferred_interrupt_respects_an_ignored_sigint_and_other_threads():
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with deferred_interrupt() as state:
+            assert state is None
+            _sigint()  # ignored, as the process asked
+    finally:
+        signal.signal(signal.SIGINT, old)
+    out = []
+    x = ca.SX.sym("x", 2)
+    S = ca.nlpsol("q", "ipopt", {"x": x, "f": ca.sumsqr(x - 1)}, so.ipopt_options(tol=1e-10, max_iter=50))
+    t = threading.Thread(target=lambda: out.append(so.solve(S, x0=[0.0, 0.0])[1]))
+    t.start()
+    t.join()
+    assert so.succeeded(out[0])  # no signal handler is touched outside the main thread
+
+
+def test_a_custom_previous_handler_receives_the_signal():
+    got = []
+    old = signal.signal(signal.SIGINT, lambda s, f: got.append(s))
+    try:
+        with deferred_interrupt():
+            _sigint()
+            assert got == []  # held back
+        assert got == [signal.SIGINT]  # delivered to it once, at the end; it did not raise
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def test_interrupt_safe_forwards_the_function():
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [2 * x])
+    g = interrupt_safe(f)
+    assert interrupt_safe(g) is g
+    assert float(g(3.0)) == 6.0 and g.name() == "f" and g.n_in() == 1
+    assert "InterruptSafe" in repr(g)
+
+
+def _chunk(c):
+    if c == 1:
+        _sigint()
+    return [c]
+
+
+def test_run_chunks_stops_after_the_interrupted_chunk_under_a_deferral():
+    seen = []
+
+    def chunk(c):
+        seen.append(c)
+        return _chunk(c)
+
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_interrupt():
+            run_chunks(chunk, [0, 1, 2, 3], progress=False)
+    assert seen == [0, 1]  # chunk 1 completed (its result is not used), chunk 2 never started
+
+
+def test_run_chunks_delivers_while_waiting_for_a_pool():
+    from concurrent.futures import ThreadPoolExecutor
+
+    release, returned = threading.Event(), []
+
+    def slow(c):
+        release.wait(10.0)
+        returned.append(c)
+        return [c]
+
+    with ThreadPoolExecutor(1) as pool:
+        timer = threading.Timer(0.1, _sigint)
+        timer.start()
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                with deferred_interrupt():
+                    run_chunks(slow, [0, 1], executor=pool, progress=False)  # waits until released
+            assert returned == []  # delivered while the chunk was still running, not after it
+        finally:
+            release.set()
+            timer.join()
