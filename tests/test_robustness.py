@@ -72,6 +72,27 @@ def test_high_rate_reproduces_the_exact_metrics(th3):
     assert abs(lo["settling_time_s_1"] / ref.settling_time_s[0] - 1) > 0.2
 
 
+def test_a_sampled_row_describes_the_discrete_estimate(th3):
+    """Every metric of x in a sampled row is the discrete algorithm's: its peak, its settling, its outcome."""
+    noise = SensorNoise(beta_rad=1e-6, Q=1e-6)
+    cont = monte_carlo(T21, th3, runs=1)
+    mc = monte_carlo(T21, th3, runs=4, rate_hz=2000.0, noise=noise, misalignment_arcmin=2.0, seed=5)
+    assert list(mc.columns) == list(cont.columns)  # one schema for both modes
+    for _, r in mc.iterrows():
+        peak = np.array([r[f"peak_deviation_pct_{j}"] for j in (1, 2, 3)])
+        sigma = np.array([r[f"sigma_{j}_pct"] for j in (1, 2, 3)])
+        np.testing.assert_array_equal(sigma, np.maximum(peak, 0.0))  # the overshoot is the clipped peak
+        settled = np.all(np.isfinite([r[f"settling_time_s_{j}"] for j in (1, 2, 3)]))
+        assert r["outcome"] == ("converged" if settled else "not_settled") and not r["diverged"]
+        assert r["stable"] == cont["stable"].iloc[0]  # F of the nominal block, which the computer integrates
+        assert r["slowest_decay_rate_1_s"] == cont["slowest_decay_rate_1_s"].iloc[0]
+    # the sampled peak is not the continuous one: noise and sampling move it
+    assert not np.allclose(mc["peak_deviation_pct_1"], cont["peak_deviation_pct_1"].iloc[0], rtol=1e-6)
+    # a diverging discrete algorithm says so in outcome, status and metrics
+    bad = monte_carlo(T21, th3, runs=1, rate_hz=1000.0, method="forward_euler").iloc[0]
+    assert bad["outcome"] == "diverged" and np.isnan(bad["peak_deviation_pct_1"])
+
+
 def test_backward_euler_converges_at_first_order(th3):
     ref = gb.simulate_step(T21, th3).overshoot_pct
     e = []

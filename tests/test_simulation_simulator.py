@@ -265,3 +265,56 @@ def test_result_is_frozen_and_prints_a_summary(step, orient):
     assert html.startswith("<div>") and "<li>" in html and "array" not in html
     assert sim.describe_orientation(gb.BlockOrientation.paper(220.0, (1, 2, 3), (180, 0, 0))).endswith(
         "paper-printed convention")
+
+
+# --------------------------------------------------------------------------------------------
+# the gyros alone
+
+
+def test_the_gyros_alone_are_the_gyros_of_the_full_simulation(orient, step):
+    """(1) does not depend on (2): simulate_gyros gives simulate's gyro signals and classic metrics."""
+    g = sim.simulate_gyros(orient, None, W0, 0.1, rtol=1e-11, atol=1e-13)
+    # the same equations, other CVODES steps (x no longer in its error test): integration error only,
+    # measured 4e-10 relative at rtol 1e-10; bound 1e-7
+    for name in ("beta", "dbeta", "Q", "x_classic", "omega_input"):
+        a, b = getattr(step, name), getattr(g, name)
+        assert np.max(np.abs(a - b)) <= 1e-7 * np.max(np.abs(a)), name
+    np.testing.assert_array_equal(g.t, step.t)
+    np.testing.assert_allclose(g.x_classic_steady, step.x_classic_steady, rtol=1e-12)  # the same Newton solve
+    np.testing.assert_allclose(g.classic_error_pct, step.classic_error_pct, rtol=1e-9)
+    np.testing.assert_allclose(g.gyro_settling_time_s, step.gyro_settling_time_s, rtol=1e-7)
+    np.testing.assert_allclose(g.gyro_settling_time_2pct_s, step.gyro_settling_time_2pct_s, rtol=1e-7)
+    # its modes are the gyros' part of the full model's (block triangular linearization)
+    full = np.sort_complex(step.modes)
+    assert all(np.min(np.abs(full - m)) <= 1e-8 * np.max(np.abs(full)) for m in g.modes)
+    assert g.modes.size == full.size - 3 and g.status == "ok"
+    # the metrics do not depend on the output grid: 201 points give the same settling times
+    c = sim.simulate_gyros(orient, None, W0, 0.1, n_points=201, rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(c.gyro_settling_time_s, g.gyro_settling_time_s, rtol=1e-7)
+    with pytest.raises(ValueError):
+        g.beta[0, 0] = 1.0
+
+
+def test_the_gyros_alone_of_a_block_whose_algorithm_diverges():
+    # the paper's printed orientation at 140 deg taken literally: F unstable, the gyros are fine
+    o = gb.BlockOrientation.paper(140.0, paper_data.EXAMPLE_THETA3_DEG)
+    g = sim.simulate_gyros(o, None, W0, 0.03, n_points=301)
+    s = sim.simulate(o, None, W0, 0.03, n_points=301, max_num_steps=500)
+    assert s.outcome == "diverged" and g.status == "ok"
+    assert np.max(np.abs(g.Q - s.Q)) <= 1e-7 * np.max(np.abs(s.Q))
+    np.testing.assert_allclose(g.classic_error_pct, s.classic_error_pct, rtol=1e-9)
+
+
+def test_simulate_gyros_checks_its_arguments(orient):
+    with pytest.raises(gb.InvalidParameterError, match="t_end"):
+        sim.simulate_gyros(orient, t_end=0.0)
+    with pytest.raises(gb.InvalidParameterError, match="rtol"):
+        sim.simulate_gyros(orient, rtol=0.5)
+    with pytest.raises(gb.InvalidParameterError, match="orientation"):
+        sim.simulate_gyros("not an orientation")
+    with pytest.raises(gb.InvalidParameterError, match="cover"):
+        sim.simulate_gyros(orient, omega=(np.array([0.0, 0.05]), np.zeros((2, 3))), t_end=0.1)
+
+
+def test_metric_keys_are_the_metrics_of_a_simulation(step):
+    assert tuple(step.metrics()) == sim.METRIC_KEYS

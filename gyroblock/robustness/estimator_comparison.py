@@ -44,30 +44,28 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from ..direct_design import design
 from ..error_budget import ErrorBudget, as_budget
-from ..errors import InvalidParameterError, SingularOrientationError
+from ..errors import InvalidParameterError
 from ..estimation.estimators import TUNING_NAMES, Estimator, Measurements, Onboard, as_estimators
 from ..estimation.sensors import measure
 from ..execution import check_executor, run_chunks, worker_count
-from ..model import check_output_axes, linearized_F_t, param_vector, resolve_orientation, theta_rad
+from ..model import check_output_axes, param_vector, resolve_orientation, theta_rad
 from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
-from ..simulation import simulate, step_profile
+from ..simulation import simulate, simulate_gyros, step_profile
 from ..simulation.integrators import steady_state_solver
 from ..simulation.metrics import BAND_5PCT, BLOWUP_FACTOR, max_defined, max_or_nan, settling_times
 from ..validation import choice, flag, integer, memory_budget, positive_scalar, vector3
 from .perturbations import ARCMIN, draws, misalign, perturb_params
 from .trials import STARTS, STEADY_FRACTION
 
-__all__ = ["COLUMNS", "ComparisonSpec", "carrier_orientation", "compare_estimators", "comparison_chunk", "comparison_run",
+__all__ = ["COLUMNS", "ComparisonSpec", "compare_estimators", "comparison_chunk", "comparison_run",
            "estimator_label", "estimator_responses", "goals", "recommend", "run_measurements", "steady_beta", "tradeoff"]
 
 #: the columns of :func:`compare_estimators`, in order
@@ -111,8 +109,10 @@ class ComparisonSpec:
 def run_measurements(spec: ComparisonSpec, i: int) -> tuple[Any, Measurements, Measurements]:
     """Run ``i`` of ``spec``: the simulation of its true block and what the computer reads.
 
-    Returns ``(sim, clean, noisy)``: the :class:`gyroblock.Simulation` of the block drawn for run i
-    (misalignment, parameter spread: the draws of :func:`gyroblock.monte_carlo`'s run i), and the
+    Returns ``(sim, clean, noisy)``: the simulation of the block drawn for run i (misalignment,
+    parameter spread: the draws of :func:`gyroblock.monte_carlo`'s run i; a sampled budget: the
+    gyros alone, :class:`gyroblock.simulation.GyroResponse`; a continuous one: with the nominal
+    block's algorithm (2), :class:`gyroblock.Simulation`), and the
     :class:`~gyroblock.estimation.estimators.Measurements` without and with the sensor noise (the
     same object when the budget has no noise or is continuous).
     """
@@ -122,11 +122,12 @@ def run_measurements(spec: ComparisonSpec, i: int) -> tuple[Any, Measurements, M
     o_true = misalign(spec.orientation, delta)
     p_true = spec.params if b.param_spread == 0.0 else perturb_params(spec.params, factors)
     sampled = b.rate_hz is not None
-    kw: dict[str, Any] = {"rtol": spec.rtol, "atol": spec.atol, "onboard_params": spec.params,
-                          "onboard_orientation": carrier_orientation(spec.orientation) if sampled else spec.orientation}
-    if n:
-        kw["n_points"] = n
-    sim = simulate(o_true, p_true, step_profile(spec.amplitude), spec.t_end, **kw)
+    kw: dict[str, Any] = {"rtol": spec.rtol, "atol": spec.atol, "onboard_params": spec.params}
+    if sampled:  # the estimators run on samples of beta and Q: the gyros alone
+        sim = simulate_gyros(o_true, p_true, step_profile(spec.amplitude), spec.t_end, n_points=n, **kw)
+    else:  # the continuous algorithm (2) of the nominal block, integrated with the gyros
+        sim = simulate(o_true, p_true, step_profile(spec.amplitude), spec.t_end, onboard_orientation=spec.orientation,
+                       **kw)
     t = np.asarray(sim.t, float)
     beta, Q = np.asarray(sim.beta, float), np.asarray(sim.Q, float)
     d0 = np.asarray(sim.dbeta[0], float) if (sampled and spec.start == "after_step") else None
@@ -171,25 +172,6 @@ def comparison_run(spec: ComparisonSpec, i: int) -> dict[str, Any]:
             rel, bias, ss, cnt, ts = np.full(int(steady.sum()), np.nan), float("nan"), float("nan"), 0, float("nan")
         out["per"].append({"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "diverged": not ok})
     return out
-
-
-@lru_cache(maxsize=64)
-def carrier_orientation(orientation: BlockOrientation) -> BlockOrientation:
-    """The onboard block of the simulation's own continuous algorithm (2) in a sampled comparison.
-
-    Sampled estimators run on the samples of beta and Q only, which do not depend on what the
-    simulation's continuous onboard algorithm believes; that algorithm is integrated alongside
-    the gyros (:func:`gyroblock.simulate`) and is unused here. It is the nominal block when its F
-    is Hurwitz, else (an orientation chosen for the Kalman filter, which never integrates (2))
-    the J-optimal block of the paper's placement at 40 deg, so that a diverging (2) does not make
-    the integrator crawl through its fallback.
-    """
-    try:
-        if np.all(np.linalg.eigvals(linearized_F_t(orientation)).real < 0):
-            return orientation
-    except SingularOrientationError:
-        pass
-    return design(40.0).orientation
 
 
 def comparison_chunk(args: tuple[ComparisonSpec, Sequence[int]]) -> list[dict[str, Any]]:

@@ -57,17 +57,18 @@ from ..estimation.discrete import METHODS, check_rate, sampled_onboard
 from ..estimation.sensors import SensorNoise, as_noise, measure, rate_equivalent_noise
 from ..errors import InvalidParameterError
 from ..execution import check_executor, run_chunks, worker_count
-from ..model import check_output_axes, resolve_orientation
+from ..model import check_output_axes, linearized_F_t, resolve_orientation
 from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
-from ..simulation import Simulation, simulate, step_profile
+from ..simulation import METRIC_KEYS, GyroResponse, Simulation, simulate, simulate_gyros, step_profile
 from ..simulation.metrics import (
     BAND_2PCT,
     BAND_5PCT,
     BLOWUP_FACTOR,
+    clip_overshoot,
     mean_or_nan,
-    overshoot_pct,
+    peak_deviation_pct,
     safe_div,
     settling_ratio,
     settling_times,
@@ -147,30 +148,38 @@ def classic_body_error(sim: Any, o_nom: BlockOrientation) -> np.ndarray:
 
 
 def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
-    """Monte Carlo run ``i`` of ``spec``: one row (the metrics and the drawn errors)."""
+    """Monte Carlo run ``i`` of ``spec``: one row (the metrics and the drawn errors).
+
+    A continuous run simulates the true gyros with the onboard algorithm (2) of the nominal
+    block (:func:`gyroblock.simulate`); a sampled run simulates the true gyros alone
+    (:func:`gyroblock.simulation.simulate_gyros`) and runs the discrete algorithm on their
+    measured samples, so that every metric of x in its row is the discrete estimate's.
+    """
     tic = time.perf_counter()
     n = spec.n_samples
     delta, factors, nb, nq = draws(spec.seed, i, spec.misalignment_arcmin * ARCMIN, spec.param_spread, n)
     o_true = misalign(spec.orientation, delta)
     p_true = spec.params if spec.param_spread == 0.0 else perturb_params(spec.params, factors)
     kw: dict[str, Any] = {"rtol": spec.rtol, "atol": spec.atol}
-    if o_true is not spec.orientation:
-        kw["onboard_orientation"] = spec.orientation
     if p_true is not spec.params:
         kw["onboard_params"] = spec.params
+    sim: Simulation | GyroResponse
     if n:
-        kw["n_points"] = n
-    sim = simulate(o_true, p_true, step_profile(spec.amplitude), spec.t_end, **kw)
-    row: dict[str, Any] = {"run": i}
-    row.update(sim.metrics())
+        sim = simulate_gyros(o_true, p_true, step_profile(spec.amplitude), spec.t_end, n_points=n, **kw)
+        metrics, sampled = sampled_metrics(spec, sim, nb, nq)
+    else:
+        if o_true is not spec.orientation:
+            kw["onboard_orientation"] = spec.orientation
+        sim = simulate(o_true, p_true, step_profile(spec.amplitude), spec.t_end, **kw)
+        metrics, sampled = sim.metrics(), {}
+    row: dict[str, Any] = {"run": i, **metrics}
     cb = classic_body_error(sim, spec.orientation)
     for j in range(3):
         row[f"classic_body_error_pct_{j + 1}"] = cb[j]
     nan = float("nan")
     row.update(noise_rms_rad_s=nan, classic_noise_rms_rad_s=nan, noise_amplification=nan,
                classic_noise_amplification=nan, max_newton_residual=nan)
-    if n:
-        row.update(sampled_metrics(spec, sim, nb, nq))
+    row.update(sampled)
     row["rate_hz"] = nan if spec.rate_hz is None else spec.rate_hz
     row["mode"] = "continuous" if spec.rate_hz is None else f"sampled {spec.method}"
     row.update(drawn_columns(delta, factors))
@@ -178,20 +187,26 @@ def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
     return row
 
 
-def sampled_metrics(spec: MonteCarloSpec, sim: Simulation, nb: np.ndarray, nq: np.ndarray) -> dict[str, Any]:
-    """The columns of a sampled run: the discrete onboard estimate fed with the measured samples.
+def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, nq: np.ndarray
+                    ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The metric columns of a sampled run, and its own columns: the discrete onboard estimate fed with the samples.
 
-    Same metrics as the exact simulation (:mod:`gyroblock.simulation.metrics`) on the sample grid;
-    the static error is the mean over the steady window; the noise columns when noise is on.
+    The keys of :meth:`gyroblock.Simulation.metrics` (in its order), the metrics of x those of
+    the discrete estimate on the sample grid (:mod:`gyroblock.simulation.metrics`; the static
+    error is the mean over the steady window), the classic readings' from ``gyros``; ``stable``
+    and ``slowest_decay_rate_1_s`` are those of F of the nominal block, which the discrete
+    algorithm integrates; ``outcome`` is ``converged``, ``not_settled`` (some x_j outside the 5 %
+    band at t_end) or ``diverged``. The second dict: the columns that only a sampled run fills
+    (Newton residual; noise RMS and amplification when there is noise).
     """
     noise = spec.noise
-    beta, Q = np.asarray(sim.beta, float), np.asarray(sim.Q, float)
+    beta, Q = np.asarray(gyros.beta, float), np.asarray(gyros.Q, float)
     bm, qm = measure(beta, Q, noise, nb, nq)
-    d0 = np.asarray(sim.dbeta[0], float) if spec.start == "after_step" else None
+    d0 = np.asarray(gyros.dbeta[0], float) if spec.start == "after_step" else None
     x, res = sampled_onboard(spec.orientation, spec.params, spec.rate_hz, bm, qm, method=spec.method, dbeta0=d0)
-    out: dict[str, Any] = {"max_newton_residual": res}
-    t = np.asarray(sim.t, float)
-    w = np.asarray(sim.omega, float)
+    extra: dict[str, Any] = {"max_newton_residual": res}
+    t = np.asarray(gyros.t, float)
+    w = np.asarray(gyros.omega, float)
     wf = w[-1]
     err = np.abs(x - w)
     bound = BLOWUP_FACTOR * max(float(np.max(np.abs(w))), 1e-12)
@@ -201,39 +216,56 @@ def sampled_metrics(spec: MonteCarloSpec, sim: Simulation, nb: np.ndarray, nq: n
     steady = t >= (1.0 - STEADY_FRACTION) * t[-1]
     nan3 = np.full(3, np.nan)
     if ok:
-        sigma = overshoot_pct(x, wf)
+        peak = peak_deviation_pct(x, wf)
+        sigma = clip_overshoot(peak)
         ts5 = settling_times(t, err, wf, BAND_5PCT)
         ts2 = settling_times(t, err, wf, BAND_2PCT)
         e = x[steady] - w[steady]
         static = safe_div(e.mean(axis=0), wf) * 100.0
         noise_rms = float(np.sqrt(np.mean(e.std(axis=0) ** 2)))
-        status = "ok" if np.all(np.isfinite(ts2)) else "ok (some x_j not settled within the 2 % band at t_end)"
+        outcome = "converged" if np.all(np.isfinite(ts5)) else "not_settled"
+        status = ("ok" if np.all(np.isfinite(ts2)) else "ok (some x_j not settled within the 2 % band at t_end)") \
+            if outcome == "converged" else "not settled: some x_j outside the 5 % band at t_end: no settling time"
     else:
-        sigma = ts5 = ts2 = static = nan3
+        peak = sigma = ts5 = ts2 = static = nan3
         noise_rms = float("nan")
+        outcome = "diverged"
         why = "blow-up or non-finite values" if not grew else "|x - w| grew"
         status = f"diverged: the discrete onboard algorithm ({spec.method} at {spec.rate_hz:g} Hz): {why}"
-    for j in range(3):
-        out[f"sigma_{j + 1}_pct"] = sigma[j]
-        out[f"settling_time_s_{j + 1}"] = ts5[j]
-        out[f"settling_time_2pct_s_{j + 1}"] = ts2[j]
-        out[f"static_error_pct_{j + 1}"] = static[j]
+    ev = _nominal_F_eigenvalues(spec.orientation, spec.params)
+    per_axis = {"peak_deviation_pct": peak, "settling_time_s": ts5, "settling_time_2pct_s": ts2,
+                "gyro_settling_time_s": gyros.gyro_settling_time_s,
+                "gyro_settling_time_2pct_s": gyros.gyro_settling_time_2pct_s, "static_error_pct": static,
+                "classic_error_pct": gyros.classic_error_pct}
+    out: dict[str, Any] = {}
+    for key in METRIC_KEYS:
+        if key.startswith("sigma_") and key != "sigma_mean_pct":
+            out[key] = sigma[int(key[6]) - 1]
+        elif key[:-2] in per_axis:
+            out[key] = float(per_axis[key[:-2]][int(key[-1]) - 1])
     out["sigma_mean_pct"] = mean_or_nan(sigma)
-    out["settling_ratio"] = settling_ratio(sim.gyro_settling_time_s, ts5)
-    out["settling_ratio_2pct"] = settling_ratio(sim.gyro_settling_time_2pct_s, ts2)
-    # the discrete algorithm's own verdict (the continuous x integrated alongside is not used here)
+    out["settling_ratio"] = settling_ratio(gyros.gyro_settling_time_s, ts5)
+    out["settling_ratio_2pct"] = settling_ratio(gyros.gyro_settling_time_2pct_s, ts2)
+    out["slowest_decay_rate_1_s"] = float(-np.max(ev.real))
+    out["stable"] = bool(np.all(ev.real < 0))
     out["diverged"] = not ok
+    out["outcome"] = outcome
     out["status"] = status
     if noise is not None and not noise.is_zero:
         H = np.array([g.H for g in spec.params])
         sig_in = rate_equivalent_noise(noise, spec.params)
         cn = -(qm - Q)[steady] / H[None, :]
         cl_rms = float(np.sqrt(np.mean(cn.std(axis=0) ** 2)))
-        out["noise_rms_rad_s"] = noise_rms
-        out["classic_noise_rms_rad_s"] = cl_rms
-        out["noise_amplification"] = noise_rms / sig_in if sig_in > 0 else float("nan")
-        out["classic_noise_amplification"] = cl_rms / sig_in if sig_in > 0 else float("nan")
-    return out
+        extra["noise_rms_rad_s"] = noise_rms
+        extra["classic_noise_rms_rad_s"] = cl_rms
+        extra["noise_amplification"] = noise_rms / sig_in if sig_in > 0 else float("nan")
+        extra["classic_noise_amplification"] = cl_rms / sig_in if sig_in > 0 else float("nan")
+    return {k: out[k] for k in METRIC_KEYS}, extra
+
+
+def _nominal_F_eigenvalues(orientation: BlockOrientation, params: Sequence[GyroParams]) -> np.ndarray:
+    """Eigenvalues of F of the onboard (nominal) block, 1/s (as :attr:`gyroblock.Simulation.eigenvalues`)."""
+    return np.linalg.eigvals(linearized_F_t(orientation, params))
 
 
 def run_chunk(args: tuple[MonteCarloSpec, Sequence[int]]) -> list[dict[str, Any]]:

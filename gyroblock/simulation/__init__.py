@@ -10,7 +10,8 @@ Modules, in the order of the data flow:
   computer of :mod:`gyroblock.robustness`);
 * :mod:`~gyroblock.simulation.simulator` — :func:`simulate` and its result :class:`Simulation`
   (with its outcome: converged, not settled, too short, other equilibrium, unstable
-  equilibrium, diverged);
+  equilibrium, diverged); :func:`simulate_gyros` (:class:`GyroResponse`), the gyros alone, for
+  estimators that run on their samples;
 * :mod:`~gyroblock.simulation.experiments` — the paper's step (:func:`simulate_step`) and the
   Fig. 2 sweep (:func:`overshoot_sweep`), with the overshoot over step directions.
 """
@@ -18,10 +19,13 @@ Modules, in the order of the data flow:
 from .experiments import PAPER_STEP_RAD_S, auto_t_end, direction_columns, overshoot_sweep, simulate_step, sweep_columns
 from .metrics import BAND_2PCT, BAND_5PCT, clip_overshoot, last_exit_time
 from .profiles import Profile, Sine, as_profile, ramp_profile, sampled_profile, sine_profile, step_profile
-from .simulator import OUTCOMES, Simulation, describe_orientation, simulate, steady_state_modes
+from .simulator import (
+    METRIC_KEYS, OUTCOMES, GyroResponse, Simulation, describe_orientation, simulate, simulate_gyros, steady_state_modes,
+)
 
 __all__ = [
-    "BAND_2PCT", "BAND_5PCT", "OUTCOMES", "PAPER_STEP_RAD_S", "Profile", "Simulation", "Sine", "as_profile",
+    "BAND_2PCT", "BAND_5PCT", "METRIC_KEYS", "OUTCOMES", "PAPER_STEP_RAD_S", "GyroResponse", "Profile", "Simulation",
+    "Sine", "as_profile",
     "auto_t_end", "clip_overshoot", "describe_orientation", "direction_columns", "last_exit_time", "overshoot_sweep",
-    "ramp_profile", "sampled_profile", "simulate", "simulate_step", "sine_profile", "steady_state_modes", "step_profile", "sweep_columns",
+    "ramp_profile", "sampled_profile", "simulate", "simulate_gyros", "simulate_step", "sine_profile", "steady_state_modes", "step_profile", "sweep_columns",
 ]

@@ -87,8 +87,10 @@ from .metrics import (
 )
 from .profiles import Profile, as_profile
 
-__all__ = ["ATOL_RANGE", "DEFAULT_N_POINTS", "MAX_POINTS", "OTHER_EQUILIBRIUM_FRACTION", "OUTCOMES", "RTOL_RANGE",
-           "Simulation", "check_orientation", "describe_orientation", "readonly", "simulate", "steady_state_modes"]
+__all__ = ["ATOL_RANGE", "DEFAULT_N_POINTS", "MAX_POINTS", "METRIC_KEYS", "OTHER_EQUILIBRIUM_FRACTION", "OUTCOMES",
+           "RTOL_RANGE",
+           "GyroResponse", "Simulation", "check_orientation", "describe_orientation", "readonly", "simulate",
+           "simulate_gyros", "steady_state_modes"]
 
 #: Allowed ranges of the integrator tolerances.
 RTOL_RANGE = (1e-14, 1e-2)
@@ -102,6 +104,14 @@ MAX_POINTS = 2_000_001
 #: this fraction of |w| from the intended one (and x(t_end) is nearer to it)
 OTHER_EQUILIBRIUM_FRACTION = 1e-3
 
+
+_PER_AXIS_METRICS = ("peak_deviation_pct", "settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s",
+                     "gyro_settling_time_2pct_s", "static_error_pct", "classic_error_pct")
+
+#: The keys of :meth:`Simulation.metrics`, in its order (the metric columns of a Monte Carlo row).
+METRIC_KEYS = (*(f"sigma_{j}_pct" for j in (1, 2, 3)), "sigma_mean_pct",
+               *(f"{name}_{j}" for name in _PER_AXIS_METRICS for j in (1, 2, 3)), "settling_ratio",
+               "settling_ratio_2pct", "slowest_decay_rate_1_s", "stable", "diverged", "outcome", "status")
 
 #: Outcomes of a simulation (:attr:`Simulation.outcome`), each with its own status text.
 OUTCOMES = ("converged", "not_settled", "too_short", "other_equilibrium", "unstable_equilibrium", "diverged")
@@ -260,8 +270,7 @@ class Simulation:
         for j in range(3):
             out[f"sigma_{j + 1}_pct"] = self.overshoot_pct[j]
         out["sigma_mean_pct"] = self.overshoot_mean_pct
-        for name in ("peak_deviation_pct", "settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s",
-                     "gyro_settling_time_2pct_s", "static_error_pct", "classic_error_pct"):
+        for name in _PER_AXIS_METRICS:
             v = getattr(self, name)
             for j in range(3):
                 out[f"{name}_{j + 1}"] = v[j]
@@ -471,6 +480,174 @@ def simulate(
         metric_points=int(n_metric),
         wall_time_s=float(wall),
     )
+
+
+@dataclass(frozen=True, eq=False)
+class GyroResponse:
+    """Result of :func:`simulate_gyros`: the three gyros (1) alone, what the onboard computer measures.
+
+    Arrays have one row per output time (n,) and one column per gyro i (beta, Q, x_classic) or
+    body axis j (omega); they are read-only. The classic-reading metrics are those of
+    :class:`Simulation` (same definitions, on a grid that resolves the gyros' modes).
+
+    Attributes
+    ----------
+    t : (n,) s
+    omega : (n, 3) rad/s
+        The angular velocity w(t).
+    beta, dbeta : (n, 3) rad, rad/s
+        Gimbal angles and their rates.
+    Q : (n, 3) N m
+        Feedback moments.
+    x_classic : (n, 3) rad/s
+        Classic readings ``-Q_i / H_i`` (H_i of the onboard model).
+    omega_input : (n, 3) rad/s
+        The rates about the true input axes, ``n^i_2 . w``.
+    x_classic_steady : (3,) rad/s
+        The classic readings at the gyros' steady state for the final w (a step; NaN otherwise).
+    gyro_settling_time_s, gyro_settling_time_2pct_s : (3,) s
+        Last exits of the classic readings from the 5 % / 2 % band around their steady values.
+    classic_error_pct : (3,) %
+        Static error of the classic readings against ``n^i_2 . w`` (at the steady state for a step).
+    modes : (2 n_gyro_states,) complex, 1/s
+        Eigenvalues of the gyros' linearization at their steady state (empty if not found).
+    status : str
+        ``"ok"``, or what failed.
+    """
+
+    t: np.ndarray
+    omega: np.ndarray
+    beta: np.ndarray
+    dbeta: np.ndarray
+    Q: np.ndarray
+    x_classic: np.ndarray
+    omega_input: np.ndarray
+    x_classic_steady: np.ndarray
+    gyro_settling_time_s: np.ndarray
+    gyro_settling_time_2pct_s: np.ndarray
+    classic_error_pct: np.ndarray
+    modes: np.ndarray
+    orientation: BlockOrientation
+    params: tuple[GyroParams, GyroParams, GyroParams]
+    profile: Profile
+    rtol: float
+    atol: float
+    status: str
+    metric_points: int
+    wall_time_s: float
+
+
+def simulate_gyros(
+    orientation: BlockOrientation,
+    params: GyroParams | Sequence[GyroParams] | None = None,
+    omega: Any = STEP_RAD_S,
+    t_end: float = 0.1,
+    *,
+    dt: float | None = None,
+    n_points: int | None = None,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    onboard_params: GyroParams | Sequence[GyroParams] | None = None,
+    max_num_steps: int = 20000,
+) -> GyroResponse:
+    """Simulate the gyros (1) alone, driven by w(t): the signals a sampled onboard computer reads.
+
+    The gyros do not depend on the onboard algorithm, so this is :func:`simulate` without (2):
+    the same integrator of (1) (CVODES, the same tolerances), the same start at t = 0+ and the
+    same classic-reading metrics, for estimators that work on samples of beta and Q
+    (:mod:`gyroblock.estimation`) and have no use for a continuous x (which, for an orientation
+    whose F is not Hurwitz, would only diverge alongside).
+
+    Parameters
+    ----------
+    orientation, params, omega, t_end, dt, n_points, rtol, atol, max_num_steps :
+        As in :func:`simulate`.
+    onboard_params : GyroParams or sequence of 3, optional
+        The scale factors H_i of the classic readings ``-Q_i / H_i`` (default the true ones).
+
+    Returns
+    -------
+    GyroResponse
+
+    Raises
+    ------
+    InvalidParameterError, ShapeError
+        As :func:`simulate`.
+    RuntimeError
+        CVODES failed on the gyros (they are stable: not expected for physical parameters).
+    """
+    tic = time.perf_counter()
+    o = check_orientation(orientation, "orientation")
+    gyros = as_gyro_triple(params)
+    gyros_ob = gyros if onboard_params is None else as_gyro_triple(onboard_params)
+    prof = as_profile(omega)
+    T = positive_scalar(t_end, "t_end")
+    rtol = _check_tolerance(rtol, "rtol", RTOL_RANGE)
+    atol = _check_tolerance(atol, "atol", ATOL_RANGE)
+    steps = integer(max_num_steps, "max_num_steps", minimum=10)
+    n = _time_points(T, dt, n_points)
+    if prof.samples_t_s is not None and prof.samples_t_s[-1] < T * (1 - 1e-12):
+        raise InvalidParameterError(
+            f"the samples of omega must cover [0, t_end]: last sample at {prof.samples_t_s[-1]!r} s < t_end={T!r} s"
+        )
+    p, orders = param_vector(gyros)
+    # the parameter vector of the block's integrator; its onboard part is not read by the gyros' DAE
+    P = np.concatenate([theta_rad(o), p, theta_rad(o), zero_order_vector(gyros_ob), [0.0, T], prof.coefficients()])
+    nz = sum(2 + ell for ell in orders)
+    z0 = np.zeros(nz)
+    ib = beta_index(orders)
+    for i, k in enumerate(ib):  # beta_i'(0+) = -n^i_1 . delta_w (the module docstring)
+        z0[k + 1] = -o.output_axes[i] @ prof.jump
+    Z = trajectory(orders, prof.structure, n, rtol, atol, steps, z0, P, "gyro_dae")
+    s_grid = np.linspace(0.0, 1.0, n)
+    w, _dw, Q, _ddb, _dx, dQ = (v.T for v in evaluate(signals_map(orders, prof.structure, n),
+                                                       [np.vstack([Z, np.zeros((3, n))]), s_grid, P]))
+    H = np.array([g.H for g in gyros_ob])
+    t = T * s_grid
+    xc, dxc = -Q / H[None, :], -dQ / H[None, :]
+    oi = w @ o.input_axes.T
+    nan3 = np.full(3, np.nan)
+    xc_ss, modes, status = nan3, np.zeros(0, complex), "ok"
+    grid = {"t": t, "xc": xc, "dxc": dxc}
+    if prof.is_step:
+        ss = gyro_steady_state(orders, P, Z[:, -1], w[-1], gyros_ob[0].A)
+        if ss is None:
+            status = "the gyros' steady state was not found (Newton): no classic-reading metrics"
+        else:
+            xc_ss = -ss[1] / H
+            # the gyros do not depend on x: their modes are the eigenvalues of the z-block of the
+            # block's Jacobian (at any x)
+            J = rates_jacobian(orders, prof.structure, np.concatenate([ss[0], w[-1]]), P)
+            modes = np.linalg.eigvals(J[:nz, :nz])
+            segs, limited = metric_segments(modes, T)
+            if limited:
+                status += " (metrics grid limited: the gyros' modes are not fully resolved)"
+            if not resolves(t, segs):
+                grid = _resolved_classic_grid(grid, _Solver(orders, prof.structure, P, rtol, atol, steps, H), z0, segs)
+    gm = _classic_metrics(w, oi, xc, prof, xc_ss, grid)
+    return GyroResponse(
+        t=readonly(t), omega=readonly(w), beta=readonly(Z[ib, :].T), dbeta=readonly(Z[[k + 1 for k in ib], :].T),
+        Q=readonly(Q), x_classic=readonly(xc), omega_input=readonly(oi), x_classic_steady=readonly(xc_ss),
+        gyro_settling_time_s=readonly(gm["ts5"]), gyro_settling_time_2pct_s=readonly(gm["ts2"]),
+        classic_error_pct=readonly(gm["classic"]), modes=readonly(modes), orientation=o, params=gyros, profile=prof,
+        rtol=rtol, atol=atol, status=status, metric_points=int(grid["t"].size),
+        wall_time_s=time.perf_counter() - tic,
+    )
+
+
+def _resolved_classic_grid(out: dict[str, np.ndarray], solver: _Solver, z0: np.ndarray,
+                           segs: Sequence[tuple[float, float, float]]) -> dict[str, np.ndarray]:
+    """t, x*, x*' of the gyros alone on the metric segments, then the output grid after the last one."""
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in out}
+    for t, _Z, _dx, xc, dxc in _segment_trajectories(solver, z0, segs, "gyro_dae"):
+        sl = slice(1, None) if parts["t"] else slice(None)
+        parts["t"].append(t[sl])
+        parts["xc"].append(xc[sl])
+        parts["dxc"].append(dxc[sl])
+    after = out["t"] > segs[-1][1] * (1 + 1e-12)
+    for key in out:
+        parts[key].append(out[key][after])
+    return {k: np.concatenate(v) for k, v in parts.items()}
 
 
 def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profile, orders: tuple[int, int, int],
@@ -694,30 +871,42 @@ def _metric_trajectory(run: _Run, X: np.ndarray, steady: _SteadyState | None, so
     if resolves(run.t, segs):
         return out, limited
     parts: dict[str, list[np.ndarray]] = {k: [] for k in out}
-    Xa = run.X0
-    nz = Xa.size - 3
-    k_t0 = t0_index(solver.structure, solver.P.size)
-    H = 1.0 / solver.H
-    Pk = solver.P.copy()
-    for a, b, h in segs:
-        n_int = _segment_size((b - a) / h)
-        Pk[k_t0], Pk[k_t0 + 1] = a, b - a
-        Xs = trajectory(solver.orders, solver.structure, n_int + 1, solver.rtol, solver.atol, solver.steps, Xa, Pk)
-        sgrid = np.linspace(0.0, 1.0, n_int + 1)
-        _w, _dw, Q, _ddb, dx, dQ = (v.T for v in evaluate(signals_map(solver.orders, solver.structure, n_int + 1),
-                                                          [Xs, sgrid, Pk]))
+    nz = run.X0.size - 3
+    for t, Xs, dx, xc, dxc in _segment_trajectories(solver, run.X0, segs, "dae"):
         sl = slice(1, None) if parts["t"] else slice(None)
-        parts["t"].append((a + (b - a) * sgrid)[sl])
+        parts["t"].append(t[sl])
         parts["x"].append(Xs[nz:, :].T[sl])
         parts["dx"].append(dx[sl])
-        parts["xc"].append((-Q * H[None, :])[sl])
-        parts["dxc"].append((-dQ * H[None, :])[sl])
-        Xa = Xs[:, -1]
+        parts["xc"].append(xc[sl])
+        parts["dxc"].append(dxc[sl])
     t_seg_end = segs[-1][1]
     after = run.t > t_seg_end * (1 + 1e-12)
     for key in out:
         parts[key].append(out[key][after])
     return {k: np.concatenate(v) for k, v in parts.items()}, limited
+
+
+def _segment_trajectories(solver: _Solver, X0: np.ndarray, segs: Sequence[tuple[float, float, float]], which: str):
+    """Integrate ``which`` ("dae" or "gyro_dae") again over the metric segments ``(a, b, h)`` from X0 at t = 0+.
+
+    Yields per segment ``(t, X, x', x*, x*')`` on its uniform grid of step <= h (both ends
+    included; X has the state's rows; x' is meaningless for the gyros alone).
+    """
+    Xa = X0
+    k_t0 = t0_index(solver.structure, solver.P.size)
+    Hinv = 1.0 / solver.H
+    Pk = solver.P.copy()
+    for a, b, h in segs:
+        n_int = _segment_size((b - a) / h)
+        Pk[k_t0], Pk[k_t0 + 1] = a, b - a
+        Xs = trajectory(solver.orders, solver.structure, n_int + 1, solver.rtol, solver.atol, solver.steps, Xa, Pk,
+                        which)
+        sgrid = np.linspace(0.0, 1.0, n_int + 1)
+        Xfull = Xs if which == "dae" else np.vstack([Xs, np.zeros((3, n_int + 1))])  # signals need an x: unused
+        _w, _dw, Q, _ddb, dx, dQ = (v.T for v in evaluate(signals_map(solver.orders, solver.structure, n_int + 1),
+                                                          [Xfull, sgrid, Pk]))
+        yield a + (b - a) * sgrid, Xs, dx, -Q * Hinv[None, :], -dQ * Hinv[None, :]
+        Xa = Xs[:, -1]
 
 
 def _segment_size(n: float) -> int:
@@ -759,13 +948,18 @@ def _x_metrics(run: _Run, X: np.ndarray, prof: Profile, outcome: str, steady: _S
 def _gyro_metrics(run: _Run, prof: Profile, xc_ss: np.ndarray, grid: dict[str, np.ndarray] | None,
                   gyros_ob: Sequence[GyroParams]) -> dict[str, np.ndarray]:
     """Settling times of the classic readings around their steady state, and their static error."""
+    g = grid if grid is not None else {"t": run.t, "xc": run.x_classic, "dxc": run.dx_classic}
+    return _classic_metrics(run.w, run.omega_input, run.x_classic, prof, xc_ss, g)
+
+
+def _classic_metrics(w: np.ndarray, oi: np.ndarray, x_classic: np.ndarray, prof: Profile, xc_ss: np.ndarray,
+                     g: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """:func:`_gyro_metrics` on arrays: w and n^i_2 . w and x* on the output grid, ``g`` a grid resolving the modes."""
     nan3 = np.full(3, np.nan)
     ts5, ts2 = nan3.copy(), nan3.copy()
-    oi = run.omega_input
-    if prof.is_step and np.all(np.isfinite(xc_ss)) and np.all(np.isfinite(run.x_classic)):
-        g = grid if grid is not None else {"t": run.t, "xc": run.x_classic, "dxc": run.dx_classic}
+    if prof.is_step and np.all(np.isfinite(xc_ss)) and np.all(np.isfinite(x_classic)):
         # a gyro whose input axis is (nearly) perpendicular to w has no meaningful relative band
-        defined = np.abs(oi[-1]) >= GYRO_MIN_INPUT_FRACTION * np.max(np.abs(run.w[-1]))
+        defined = np.abs(oi[-1]) >= GYRO_MIN_INPUT_FRACTION * np.max(np.abs(w[-1]))
         for i in range(3):
             if not defined[i]:
                 continue
@@ -776,8 +970,8 @@ def _gyro_metrics(run: _Run, prof: Profile, xc_ss: np.ndarray, grid: dict[str, n
         # the static error of a gyro is that of its steady state (exact, not the value at t_end, where the
         # gyro's own slow transient may still be visible)
         classic = safe_div(xc_ss - oi[-1], oi[-1]) * 100.0
-    elif np.all(np.isfinite(run.x_classic)):
-        classic = safe_div(run.x_classic[-1] - oi[-1], np.max(np.abs(oi), axis=0)) * 100.0
+    elif np.all(np.isfinite(x_classic)):
+        classic = safe_div(x_classic[-1] - oi[-1], np.max(np.abs(oi), axis=0)) * 100.0
     else:
         classic = nan3
     return {"ts5": ts5, "ts2": ts2, "classic": classic}
