@@ -116,14 +116,14 @@ class NotebookSpec:
 NOTEBOOKS: dict[str, NotebookSpec] = {
     "01_model_and_paper_route": NotebookSpec(
         file="01_model_and_paper_route.ipynb",
-        cost_s=7.3,
+        cost_s=7.5,
         description="linearized model, reduced system (7), Riccati (9), closed form (10)-(12), realizable bands",
         full={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 0.5},
         small={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 10.0},
     ),
     "02_direct_design": NotebookSpec(
         file="02_direct_design.ipynb",
-        cost_s=11.2,
+        cost_s=8.6,
         description="direct NLP design over theta^2_1: J against the LQR bound, joint and free designs, conditioning",
         full={"theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "free": "theta3",
               "weights": [1.0, 1.0, 1.0], "min_singular_value": 0.3},
@@ -132,7 +132,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "03_simulation": NotebookSpec(
         file="03_simulation.ipynb",
-        cost_s=17.4,
+        cost_s=14.3,
         description="Section 3: step responses of the gyros and the onboard algorithm, Fig. 2 sweep, Fig. 3, static errors",
         full={},  # the notebook's own defaults are the main job
         small={"theta21_step_deg": 20.0, "theta21_range_deg": [-40.0, 40.0], "n_points": 1001, "t_end": 0.08,
@@ -141,7 +141,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "04_tables": NotebookSpec(
         file="04_tables.ipynb",
-        cost_s=33.0,
+        cost_s=32.6,
         description="export tables (orientation over theta^2_1, named designs) in CSV, JSON, LaTeX, Markdown",
         full={"theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "designs": "all"},
         small={"theta21_step": 60.0, "designs": ["printed_N3_140", "paper_printed_140", "physical_220"],
@@ -149,7 +149,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "05_reproduction_audit": NotebookSpec(
         file="05_reproduction_audit.ipynb",
-        cost_s=8.3,
+        cost_s=7.2,
         description="reproduction audit: every printed number beside the project's, both conventions, status and why",
         full={"band_step_deg": 1.0, "n_points": 4001},
         small={"band_step_deg": 10.0, "n_points": 1001, "figure_formats": ["png"], "figure_dpi": 60,
@@ -157,7 +157,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "06_robustness": NotebookSpec(
         file="06_robustness.ipynb",
-        cost_s=19.8,
+        cost_s=12.2,
         description="robustness: Monte Carlo over misalignment and parameter spread, sampled sensors",
         full={"runs": 100, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0},
         small={"runs": 6, "rate_hz": 2000.0, "convergence_rates_hz": [100000.0], "noise_rates_hz": [],
@@ -165,7 +165,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "07_estimation": NotebookSpec(
         file="07_estimation.ipynb",
-        cost_s=28.5,
+        cost_s=23.8,
         description="onboard estimators under the reference error budget: trade-off, noise-aware and Kalman "
                     "orientations, recommendation",
         full={"runs": 60, "seed": 0},  # the notebook's defaults are the reference budget and full sweeps

@@ -108,6 +108,36 @@ def test_save_figure_writes_png_and_pdf(step, tmp_path):
     assert paths[0].read_bytes()[:4] == b"\x89PNG" and paths[1].read_bytes()[:4] == b"%PDF"
 
 
+def test_show_figure_shows_the_saved_png_without_drawing_again(step, tmp_path, monkeypatch):
+    import IPython
+    import IPython.display
+
+    fig = plots.plot_fig3(step, gyro=0)
+    saved = plots.save_figure(fig, tmp_path / "f", ("png", "pdf"), dpi=150)
+    shown = []
+    monkeypatch.setattr(IPython, "get_ipython", lambda: object())  # as in a notebook
+    monkeypatch.setattr(IPython.display, "display", lambda obj: shown.append(obj))
+    draws = []
+    monkeypatch.setattr(fig.canvas, "draw", lambda *a, **k: draws.append(1))
+    plots.show_figure(fig, saved, dpi=150)
+    assert len(shown) == 1 and not draws and not plt.fignum_exists(fig.number)  # shown, not redrawn, closed
+    img = shown[0]
+    assert img.data == saved[0].read_bytes()  # the very file written
+    from PIL import Image
+
+    with Image.open(saved[0]) as im:
+        w_px = im.size[0]
+    # displayed at the inline resolution: the pixel width scaled by figure.dpi / savefig dpi
+    assert img.width == round(w_px * plt.rcParams["figure.dpi"] / 150)
+    # no PNG (or no IPython): the figure itself is shown
+    fig2 = plots.plot_fig3(step, gyro=0)
+    calls = []
+    monkeypatch.setattr(plt, "show", lambda: calls.append(1))
+    plots.show_figure(fig2, [tmp_path / "f.pdf"])
+    assert calls == [1] and shown == [img]
+    plt.close(fig2)
+
+
 def test_J_landscape_has_tau_units_and_breaks_at_missing_designs():
     df = pd.DataFrame({"theta21_deg": [10.0, 20.0, 30.0, 40.0], "J": [5.0, np.nan, 4.0, 3.0],
                        "J_lqr": [4.0, 4.0, 3.5, 3.0], "success": [True, False, True, True],

@@ -20,6 +20,7 @@ from ..errors import InvalidParameterError
 from ..simulation import describe_orientation
 
 __all__ = [
+    "DEFAULT_DPI",
     "plot_J_landscape",
     "plot_conditioning_tradeoff",
     "plot_design_angles",
@@ -28,6 +29,7 @@ __all__ = [
     "plot_static_errors",
     "plot_step_response",
     "save_figure",
+    "show_figure",
     "with_gaps",
 ]
 
@@ -48,7 +50,12 @@ def _axes(ax: Any, figsize: tuple[float, float]) -> tuple[Any, Any]:
     return ax.figure, ax
 
 
-def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pdf"), dpi: int = 150) -> list[Path]:
+#: Resolution of saved figures unless told otherwise, dots per inch.
+DEFAULT_DPI = 150
+
+
+def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pdf"), dpi: int = DEFAULT_DPI
+                ) -> list[Path]:
     """Save ``fig`` as ``path.<fmt>`` for each format (the suffix of ``path``, if any, is replaced).
 
     Creates the parent directory. Returns the written paths.
@@ -67,6 +74,41 @@ def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pd
         fig.savefig(f, dpi=dpi, bbox_inches=box)
         out.append(f)
     return out
+
+
+def show_figure(fig: Any, saved: Sequence[str | Path] = (), *, dpi: float = DEFAULT_DPI) -> None:
+    """Show a figure in a notebook, then close it: its saved PNG when there is one, else the figure.
+
+    A figure saved by :func:`save_figure` is shown as its PNG file (the exact image written,
+    scaled to the size the inline backend would draw), so it is not rendered a second time (the
+    inline backend draws a figure twice more, for its tight box and its PNG: about 0.4 s for a
+    three-panel figure). Outside IPython, or without a saved PNG, it falls back to
+    :func:`matplotlib.pyplot.show`.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    saved : sequence of path
+        What :func:`save_figure` returned.
+    dpi : float
+        The resolution the PNG was saved at (:func:`save_figure`'s ``dpi``); it is displayed
+        ``rcParams["figure.dpi"] / dpi`` times its pixel width.
+    """
+    png = next((Path(p) for p in saved if Path(p).suffix.lower() == ".png" and Path(p).is_file()), None)
+    try:
+        from IPython import get_ipython  # lazy: IPython only when there is a notebook to show the figure in
+        from IPython.display import Image, display  # lazy: as above
+    except ImportError:  # pragma: no cover - IPython is a dependency of the notebooks
+        get_ipython = None  # type: ignore[assignment]
+    if png is None or get_ipython is None or get_ipython() is None:
+        plt.show()
+        return
+    saved_dpi = float(dpi)
+    with png.open("rb") as fh:
+        head = fh.read(24)
+    width_px = int.from_bytes(head[16:20], "big")  # the PNG header's IHDR width
+    display(Image(filename=str(png), width=max(1, round(width_px * float(plt.rcParams["figure.dpi"]) / saved_dpi))))
+    plt.close(fig)
 
 
 def with_gaps(theta: np.ndarray, *columns: np.ndarray) -> tuple[np.ndarray, ...]:

@@ -298,25 +298,41 @@ def hermite_last_exit(t: np.ndarray, e: np.ndarray, de: np.ndarray, band: float)
         return math.nan
     if abs(e[-1]) > band:
         return math.nan
-    a, b, c, d, h = _hermite_coefficients(t, e, de)
-    ends = np.maximum(np.abs(e[:-1]), np.abs(e[1:]))
+    ae = np.abs(e)
+    ends = np.maximum(ae[:-1], ae[1:])
+    out = np.flatnonzero(ends > band)
+    k_end = int(out[-1]) if out.size else -1  # the last interval with an end outside the band
     # |p(s)| <= max(|e0|, |e1|) + (4/27) h (|e0'| + |e1'|) (bounds of the Hermite basis): only the
-    # intervals that may leave the band between their ends need their interior extrema
-    may = np.flatnonzero((ends <= band) & (ends + (4.0 / 27.0) * h * (np.abs(de[:-1]) + np.abs(de[1:])) > band))
-    out = set(np.flatnonzero(ends > band).tolist())
+    # later intervals that may leave the band between their ends need their interior extrema
+    h = np.diff(t)
+    tail = slice(k_end + 1, None)
+    may = k_end + 1 + np.flatnonzero(
+        (ends[tail] + (4.0 / 27.0) * h[tail] * (np.abs(de[:-1][tail]) + np.abs(de[1:][tail]))) > band)
+    k = k_end
     if may.size:
-        s = _interior_extrema(a[may], b[may], c[may])
+        a, b, c, d, _h = _hermite_coefficients_at(t, e, de, may)
+        s = _interior_extrema(a, b, c)
         with np.errstate(invalid="ignore"):
-            v = np.abs(((a[may, None] * s + b[may, None]) * s + c[may, None]) * s + d[may, None])
-        out.update(may[np.any(v > band, axis=1)].tolist())
-    if not out:
+            v = np.abs(((a[:, None] * s + b[:, None]) * s + c[:, None]) * s + d[:, None])
+        leave = may[np.any(v > band, axis=1)]
+        if leave.size:
+            k = int(leave[-1])
+    if k < 0:
         return float(t[0])
-    k = int(max(out))
-    roots = [float(z.real) for z in _cubic_roots(a[k], b[k], c[k], d[k], band)
+    a, b, c, d, hk = (float(v[0]) for v in _hermite_coefficients_at(t, e, de, np.array([k])))
+    roots = [float(z.real) for z in _cubic_roots(a, b, c, d, band)
              if abs(z.imag) <= 1e-9 and -1e-12 <= z.real <= 1 + 1e-12]
     if not roots:  # numerically degenerate (a touch of the band): the linear crossing of the grid
-        return last_exit_time(t[k : k + 2], np.abs(e[k : k + 2]), band)
-    return float(t[k] + min(max(max(roots), 0.0), 1.0) * h[k])
+        return last_exit_time(t[k : k + 2], ae[k : k + 2], band)
+    return float(t[k] + min(max(max(roots), 0.0), 1.0) * hk)
+
+
+def _hermite_coefficients_at(t: np.ndarray, y: np.ndarray, dy: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, ...]:
+    """:func:`_hermite_coefficients` of the intervals ``k`` only (the same arithmetic, element by element)."""
+    h = t[k + 1] - t[k]
+    y0, y1 = y[k], y[k + 1]
+    m0, m1 = dy[k] * h, dy[k + 1] * h
+    return 2 * y0 + m0 - 2 * y1 + m1, -3 * y0 - 2 * m0 + 3 * y1 - m1, m0, y0, h
 
 
 # --------------------------------------------------------------------------------------------
