@@ -37,6 +37,7 @@ Contract between the runner and a notebook
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,6 +55,7 @@ __all__ = [
     "NotebookError",
     "NotebookSpec",
     "available_notebooks",
+    "import_papermill",
     "missing_notebooks",
     "notebook_parameters",
     "notebook_path",
@@ -132,7 +134,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "03_simulation": NotebookSpec(
         file="03_simulation.ipynb",
-        cost_s=14.3,
+        cost_s=14.2,
         description="Section 3: step responses of the gyros and the onboard algorithm, Fig. 2 sweep, Fig. 3, static errors",
         full={},  # the notebook's own defaults are the main job
         small={"theta21_step_deg": 20.0, "theta21_range_deg": [-40.0, 40.0], "n_points": 1001, "t_end": 0.08,
@@ -141,7 +143,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "04_tables": NotebookSpec(
         file="04_tables.ipynb",
-        cost_s=32.6,
+        cost_s=29.1,
         description="export tables (orientation over theta^2_1, named designs) in CSV, JSON, LaTeX, Markdown",
         full={"theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "designs": "all"},
         small={"theta21_step": 60.0, "designs": ["printed_N3_140", "paper_printed_140", "physical_220"],
@@ -149,7 +151,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "05_reproduction_audit": NotebookSpec(
         file="05_reproduction_audit.ipynb",
-        cost_s=7.2,
+        cost_s=7.1,
         description="reproduction audit: every printed number beside the project's, both conventions, status and why",
         full={"band_step_deg": 1.0, "n_points": 4001},
         small={"band_step_deg": 10.0, "n_points": 1001, "figure_formats": ["png"], "figure_dpi": 60,
@@ -157,7 +159,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "06_robustness": NotebookSpec(
         file="06_robustness.ipynb",
-        cost_s=12.2,
+        cost_s=12.0,
         description="robustness: Monte Carlo over misalignment and parameter spread, sampled sensors",
         full={"runs": 100, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0},
         small={"runs": 6, "rate_hz": 2000.0, "convergence_rates_hz": [100000.0], "noise_rates_hz": [],
@@ -165,7 +167,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "07_estimation": NotebookSpec(
         file="07_estimation.ipynb",
-        cost_s=23.8,
+        cost_s=20.3,
         description="onboard estimators under the reference error budget: trade-off, noise-aware and Kalman "
                     "orientations, recommendation",
         full={"runs": 60, "seed": 0},  # the notebook's defaults are the reference budget and full sweeps
@@ -243,8 +245,8 @@ def notebook_parameters(name: str) -> dict[str, Any]:
     NotebookError
         If the file is missing or has no cell tagged ``parameters``.
     """
+    papermill = import_papermill()
     import nbformat  # lazy: the notebook stack is only needed to run notebooks
-    import papermill  # lazy: as above
 
     path = notebook_path(name)
     if not path.is_file():
@@ -253,6 +255,30 @@ def notebook_parameters(name: str) -> dict[str, Any]:
     if not any("parameters" in c.get("metadata", {}).get("tags", []) for c in nb.cells):
         raise NotebookError(f"notebook {name!r}: no cell tagged 'parameters' in {path}")
     return {k: v["default"] for k, v in papermill.inspect_notebook(str(path)).items()}
+
+
+def import_papermill() -> Any:
+    """The ``papermill`` module, imported without jsonschema's RFC 3987 IRI checker.
+
+    jsonschema (imported by nbformat, which papermill imports) registers every optional format
+    checker it can import; one of them, ``rfc3987_syntax`` (installed with the Jupyter server's
+    event schemas), compiles an Earley parser at import: 2.2 s on the reference machine, in every
+    process that runs a notebook (each worker of ``gyroblock run``). nbformat's notebook schemas
+    use no string formats and nbformat validates without a format checker, so that module is
+    kept out while papermill is imported. A later ``import rfc3987_syntax`` works as usual; this
+    process's jsonschema then checks no "iri" formats.
+    """
+    if "papermill" in sys.modules:
+        return sys.modules["papermill"]
+    block = "rfc3987_syntax" not in sys.modules and "jsonschema" not in sys.modules
+    if block:
+        sys.modules["rfc3987_syntax"] = None  # type: ignore[assignment]  # "import" raises ImportError
+    try:
+        import papermill  # lazy: the notebook stack is only needed to run notebooks
+    finally:
+        if block and sys.modules.get("rfc3987_syntax", 0) is None:
+            del sys.modules["rfc3987_syntax"]
+    return papermill
 
 
 def run_notebook(
@@ -301,8 +327,8 @@ def run_notebook(
     OSError
         ``out_dir`` cannot be created or written.
     """
-    import papermill  # lazy: the notebook stack is only needed to run notebooks
-    from papermill.exceptions import PapermillExecutionError  # lazy: as above
+    papermill = import_papermill()
+    from papermill.exceptions import PapermillExecutionError  # lazy: the notebook stack, as above
     from traitlets.config import Config  # lazy: as above
 
     spec = _spec(name)

@@ -7,24 +7,22 @@ files); estimation.
 
 import shutil
 import subprocess
-import sys
 import tempfile
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-# jsonschema (imported by nbformat and papermill) loads every optional format checker it finds;
-# rfc3987_syntax, one of them, builds a parser at import that takes 2.3 s, and nbformat's
-# notebook schema uses none of its formats: it is kept out of the test process (the kernels and
-# `gyroblock run` are unaffected).
-sys.modules.setdefault("rfc3987_syntax", None)
+from gyroblock import notebooks as nbs
+
+# papermill (and nbformat) without jsonschema's 2.2 s RFC 3987 parser, as `gyroblock run` does,
+# before any test module imports nbformat
+nbs.import_papermill()
 
 import nbformat  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
-from gyroblock import notebooks as nbs  # noqa: E402
 from gyroblock.reports import table_io as tio  # noqa: E402
 
 #: pointers at files users do not have (the project's private copy of the paper and its notes):

@@ -6,6 +6,7 @@ of notebooks 01, 03, 04 and 05 are checked in tests/test_notebook_records.py.
 
 import json
 import subprocess
+import sys
 from pathlib import Path
 
 import nbformat
@@ -236,3 +237,20 @@ def test_notebook_06_records_the_monte_carlo(executed):
     assert (out / "tables" / "06_recommendation.csv").is_file()
     for f in ("06_distributions", "06_pareto"):
         assert (out / "figures" / f"{f}.png").is_file()
+
+
+def test_papermill_is_imported_without_the_rfc3987_parser():
+    """A fresh process: papermill and nbformat work, jsonschema's 2.2 s IRI parser was not built, and no
+    entry is left in sys.modules that would keep a later ``import rfc3987_syntax`` from working."""
+    code = (
+        "import sys\n"
+        "from gyroblock import notebooks as nbs\n"
+        "pm = nbs.import_papermill()\n"
+        "import nbformat\n"
+        "nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell('1')])\n"
+        "nbformat.validate(nb)\n"
+        "assert 'rfc3987_syntax' not in sys.modules and pm is nbs.import_papermill()\n"  # no blocking entry left:
+        "print('ok')\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
