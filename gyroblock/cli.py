@@ -639,7 +639,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     jobs_list = [(name, str(out), args.kernel, size, i, len(order), available[name].description, bars)
                  for i, name in enumerate(order, 1)]
     done = run_chunks(_run_one_notebook, [[j] for j in jobs_list], executor=None if jobs == 1 else "process",
-                      n_workers=jobs, progress=False)
+                      n_workers=jobs, progress=False, defer_interrupts=False)  # papermill: no checkpoints
     if TABLES_NOTEBOOK not in names and not args.no_tables:
         print(f"export tables ({size} parameters; notebook {TABLES_NOTEBOOK} was not run) ...", flush=True)
         t0 = time.perf_counter()

@@ -26,10 +26,11 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
+from contextlib import nullcontext
 from typing import Any, TypeVar
 
 from .errors import InvalidParameterError
-from .interrupts import checkpoint
+from .interrupts import checkpoint, deferred_interrupt
 from .validation import flag, integer
 
 __all__ = ["EXECUTOR_KINDS", "Progress", "check_executor", "progress_bar", "run_chunks", "worker_count"]
@@ -192,6 +193,7 @@ def run_chunks(
     progress: bool | None = None,
     desc: str = "",
     sizes: Sequence[int] | None = None,
+    defer_interrupts: bool = True,
 ) -> list[R]:
     """``func(chunk)`` for every chunk, results concatenated in chunk order.
 
@@ -209,6 +211,10 @@ def run_chunks(
         Label of the progress report.
     sizes : sequence of int, optional
         Units of work per chunk for the progress report (default 1 per chunk).
+    defer_interrupts : bool
+        Run the call under :func:`~gyroblock.interrupts.deferred_interrupt` (see Notes). False for
+        chunks that reach no checkpoint for long (a notebook executed by papermill in this
+        process): a Ctrl-C then raises where it arrives.
 
     Returns
     -------
@@ -221,14 +227,17 @@ def run_chunks(
     chunks not yet started, terminates the workers of a pool made for the call (chunks running
     there are abandoned) and propagates; nothing is returned. Inside a chunk, every solver call
     defers a SIGINT to its end (:func:`gyroblock.interrupts.deferred_interrupt`), so no chunk
-    result ever depends on an interrupt; under a deferral of the caller (the CLI's commands) the
-    interrupt is delivered after the chunk at the latest, and while the results of a pool are
-    awaited within :data:`POLL_S`.
+    result ever depends on an interrupt. Unless ``defer_interrupts`` is False, the call runs under
+    one deferral (a caller's, such as a CLI command's, or its own): the interrupt is delivered at
+    the end of the next solver call or chunk at the latest, and within :data:`POLL_S` while the
+    results of a pool are awaited.
     """
     ex, nw = check_executor(executor, n_workers)
     units = [1] * len(chunks) if sizes is None else [int(s) for s in sizes]
     out: list[R] = []
-    with progress_bar(sum(units), desc, progress) as bar:
+    # the whole call under one deferral: a Ctrl-C (or a notebook's interrupt) is raised at a
+    # checkpoint of this package, never inside CasADi's conversions, where it gets lost
+    with deferred_interrupt() if defer_interrupts else nullcontext(), progress_bar(sum(units), desc, progress) as bar:
         if ex is None:
             for c, u in zip(chunks, units):
                 out.extend(func(c))

@@ -112,17 +112,27 @@ def _chunk(c):
     return [c]
 
 
-def test_run_chunks_stops_after_the_interrupted_chunk_under_a_deferral():
+def test_run_chunks_stops_after_the_interrupted_chunk():
     seen = []
 
     def chunk(c):
         seen.append(c)
-        return _chunk(c)
+        out = _chunk(c)
+        seen.append(f"{c} done")
+        return out
 
+    with pytest.raises(KeyboardInterrupt):  # its own deferral (a notebook's call)
+        run_chunks(chunk, [0, 1, 2, 3], progress=False)
+    assert seen == [0, "0 done", 1, "1 done"]  # chunk 1 completed (its result is not used), chunk 2 never started
+    seen.clear()
     with pytest.raises(KeyboardInterrupt):
-        with deferred_interrupt():
+        with deferred_interrupt():  # a caller's deferral (a CLI command's)
             run_chunks(chunk, [0, 1, 2, 3], progress=False)
-    assert seen == [0, 1]  # chunk 1 completed (its result is not used), chunk 2 never started
+    assert seen == [0, "0 done", 1, "1 done"]
+    seen.clear()
+    with pytest.raises(KeyboardInterrupt):  # not deferred: raised where it arrives, inside chunk 1
+        run_chunks(chunk, [0, 1, 2, 3], progress=False, defer_interrupts=False)
+    assert seen == [0, "0 done", 1]
 
 
 def test_run_chunks_delivers_while_waiting_for_a_pool():
