@@ -10,10 +10,14 @@ then running as a discrete-time integrator (:mod:`gyroblock.estimation.discrete`
 Metrics of a Monte Carlo run
 ----------------------------
 The columns of :meth:`gyroblock.Simulation.metrics`, with the same definitions, plus the
-drawn errors. For a sampled run the metrics of x are those of the discrete estimate on the sample
-grid (overshoot: the largest sample; settling: last exit by linear interpolation between
-samples), and the static error is the mean of ``(x_j - w_j) / w_j * 100`` over the *steady
-window*, the last :data:`STEADY_FRACTION` of the span, so that noise averages out.
+drawn errors. A sampled run simulates the true gyros alone
+(:func:`gyroblock.simulation.simulate_gyros`: the continuous algorithm (2) plays no part in it)
+and every metric of x in its row is that of the discrete estimate on the sample grid (peak
+deviation and overshoot: the largest sample; settling: last exit by linear interpolation between
+samples; outcome: converged, not_settled or diverged); the static error is the mean of
+``(x_j - w_j) / w_j * 100`` over the *steady window*, the last :data:`STEADY_FRACTION` of the
+span, so that noise averages out; ``stable`` and ``slowest_decay_rate_1_s`` are those of F of
+the nominal block, which the discrete algorithm integrates.
 
 Further columns: ``classic_body_error_pct_j`` is the static error of the classic body-rate
 estimate ``N_in,nominal^{-1} x*_ss`` (three classic readings at the gyros' exact steady state,
