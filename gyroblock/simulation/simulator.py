@@ -352,6 +352,30 @@ def _time_points(t_end: float, dt: Any, n_points: Any) -> int:
     return n
 
 
+def _run_arguments(omega: Any, t_end: Any, dt: Any, n_points: Any, rtol: Any, atol: Any, max_num_steps: Any
+                   ) -> tuple[Profile, float, float, float, int, int]:
+    """The checked ``(profile, t_end, rtol, atol, max_num_steps, n_points)`` of a simulation."""
+    prof = as_profile(omega)
+    T = positive_scalar(t_end, "t_end")
+    rtol = _check_tolerance(rtol, "rtol", RTOL_RANGE)
+    atol = _check_tolerance(atol, "atol", ATOL_RANGE)
+    steps = integer(max_num_steps, "max_num_steps", minimum=10)
+    n = _time_points(T, dt, n_points)
+    if prof.samples_t_s is not None and prof.samples_t_s[-1] < T * (1 - 1e-12):
+        raise InvalidParameterError(
+            f"the samples of omega must cover [0, t_end]: last sample at {prof.samples_t_s[-1]!r} s < t_end={T!r} s"
+        )
+    return prof, T, rtol, atol, steps, n
+
+
+def _gyro_start(o: BlockOrientation, prof: Profile, orders: tuple[int, int, int]) -> np.ndarray:
+    """The gyros' state at t = 0+: beta = 0, beta_i'(0+) = -n^i_1 . delta_w, regulator states 0."""
+    z0 = np.zeros(sum(2 + ell for ell in orders))
+    for i, k in enumerate(beta_index(orders)):
+        z0[k + 1] = -o.output_axes[i] @ prof.jump
+    return z0
+
+
 # --------------------------------------------------------------------------------------------
 # simulate
 
@@ -436,16 +460,7 @@ def simulate(
     o_ob = o if onboard_orientation is None else check_orientation(onboard_orientation, "onboard_orientation")
     gyros_ob = gyros if onboard_params is None else as_gyro_triple(onboard_params)
     check_output_axes(o_ob, "onboard_orientation" if onboard_orientation is not None else "orientation")
-    prof = as_profile(omega)
-    T = positive_scalar(t_end, "t_end")
-    rtol = _check_tolerance(rtol, "rtol", RTOL_RANGE)
-    atol = _check_tolerance(atol, "atol", ATOL_RANGE)
-    steps = integer(max_num_steps, "max_num_steps", minimum=10)
-    n = _time_points(T, dt, n_points)
-    if prof.samples_t_s is not None and prof.samples_t_s[-1] < T * (1 - 1e-12):
-        raise InvalidParameterError(
-            f"the samples of omega must cover [0, t_end]: last sample at {prof.samples_t_s[-1]!r} s < t_end={T!r} s"
-        )
+    prof, T, rtol, atol, steps, n = _run_arguments(omega, t_end, dt, n_points, rtol, atol, max_num_steps)
     xx0 = np.zeros(3) if x0 is None else finite_array(x0, "x0", shape=(3,))
 
     p, orders = param_vector(gyros)
@@ -580,24 +595,13 @@ def simulate_gyros(
     o = check_orientation(orientation, "orientation")
     gyros = as_gyro_triple(params)
     gyros_ob = gyros if onboard_params is None else as_gyro_triple(onboard_params)
-    prof = as_profile(omega)
-    T = positive_scalar(t_end, "t_end")
-    rtol = _check_tolerance(rtol, "rtol", RTOL_RANGE)
-    atol = _check_tolerance(atol, "atol", ATOL_RANGE)
-    steps = integer(max_num_steps, "max_num_steps", minimum=10)
-    n = _time_points(T, dt, n_points)
-    if prof.samples_t_s is not None and prof.samples_t_s[-1] < T * (1 - 1e-12):
-        raise InvalidParameterError(
-            f"the samples of omega must cover [0, t_end]: last sample at {prof.samples_t_s[-1]!r} s < t_end={T!r} s"
-        )
+    prof, T, rtol, atol, steps, n = _run_arguments(omega, t_end, dt, n_points, rtol, atol, max_num_steps)
     p, orders = param_vector(gyros)
     # the parameter vector of the block's integrator; its onboard part is not read by the gyros' DAE
     P = np.concatenate([theta_rad(o), p, theta_rad(o), zero_order_vector(gyros_ob), [0.0, T], prof.coefficients()])
-    nz = sum(2 + ell for ell in orders)
-    z0 = np.zeros(nz)
+    z0 = _gyro_start(o, prof, orders)
+    nz = z0.size
     ib = beta_index(orders)
-    for i, k in enumerate(ib):  # beta_i'(0+) = -n^i_1 . delta_w (the module docstring)
-        z0[k + 1] = -o.output_axes[i] @ prof.jump
     Z = trajectory(orders, prof.structure, n, rtol, atol, steps, z0, P, "gyro_dae")
     s_grid = np.linspace(0.0, 1.0, n)
     w, _dw, Q, _ddb, _dx, dQ = (v.T for v in evaluate(signals_map(orders, prof.structure, n),
@@ -658,13 +662,9 @@ def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profil
     ``chunked``: integrate chunk by chunk from the start, stopping at a blow-up (an unstable
     onboard model: one CVODES call over the span would spend its step budget near the blow-up).
     """
-    # initial state at t = 0+: beta = 0, beta'(0+) = -n^i_1 . delta_w, regulator states 0, x = x0
-    nz = sum(2 + ell for ell in orders)
-    z0 = np.zeros(nz)
-    M = o.output_axes
+    z0 = _gyro_start(o, prof, orders)  # and x(0+) = x0
+    nz = z0.size
     ib = beta_index(orders)
-    for i, k in enumerate(ib):
-        z0[k + 1] = -M[i] @ prof.jump
     X0 = np.concatenate([z0, x0])
     structure = prof.structure
     failed_at = None
