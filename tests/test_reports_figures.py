@@ -112,8 +112,8 @@ def test_show_figure_shows_the_saved_png_without_drawing_again(step, tmp_path, m
     import IPython
     import IPython.display
 
-    fig = plots.plot_fig3(step, gyro=0)
-    saved = plots.save_figure(fig, tmp_path / "f", ("png", "pdf"), dpi=150)
+    fig = plots.plot_static_errors(step)
+    saved = plots.save_figure(fig, tmp_path / "f", ("png",), dpi=150)
     shown = []
     monkeypatch.setattr(IPython, "get_ipython", lambda: object())  # as in a notebook
     monkeypatch.setattr(IPython.display, "display", lambda obj: shown.append(obj))
@@ -130,10 +130,10 @@ def test_show_figure_shows_the_saved_png_without_drawing_again(step, tmp_path, m
     # displayed at the inline resolution: the pixel width scaled by figure.dpi / savefig dpi
     assert img.width == round(w_px * plt.rcParams["figure.dpi"] / 150)
     # no PNG (or no IPython): the figure itself is shown
-    fig2 = plots.plot_fig3(step, gyro=0)
+    fig2 = plots.plot_static_errors(step)
     calls = []
     monkeypatch.setattr(plt, "show", lambda: calls.append(1))
-    plots.show_figure(fig2, [tmp_path / "f.pdf"])
+    plots.show_figure(fig2, [tmp_path / "f.pdf"])  # a path that is no PNG
     assert calls == [1] and shown == [img]
     plt.close(fig2)
 
