@@ -305,6 +305,14 @@ def test_the_gyros_alone_of_a_block_whose_algorithm_diverges():
     np.testing.assert_allclose(g.classic_error_pct, s.classic_error_pct, rtol=1e-9)
 
 
+def test_a_failed_integration_of_the_gyros_is_a_status_not_an_exception(orient):
+    g = sim.simulate_gyros(orient, n_points=201, max_num_steps=10)  # CVODES runs out of steps
+    assert g.status == ("the gyros' integration failed: CVODES returned CV_TOO_MUCH_WORK "
+                        "(max_num_steps=10 per output interval)")
+    assert np.all(np.isnan(g.beta)) and np.all(np.isnan(g.Q)) and np.all(np.isnan(g.gyro_settling_time_s))
+    assert np.all(np.isnan(g.classic_error_pct)) and g.modes.size == 0
+
+
 def test_simulate_gyros_checks_its_arguments(orient):
     with pytest.raises(gb.InvalidParameterError, match="t_end"):
         sim.simulate_gyros(orient, t_end=0.0)

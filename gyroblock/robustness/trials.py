@@ -236,6 +236,8 @@ def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, n
         outcome = "diverged"
         why = "blow-up or non-finite values" if not grew else "|x - w| grew"
         status = f"diverged: the discrete onboard algorithm ({spec.method} at {spec.rate_hz:g} Hz): {why}"
+        if not np.all(np.isfinite(beta)):  # nothing to estimate from: say why
+            status = f"diverged: no measurements ({gyros.status})"
     ev = _nominal_F_eigenvalues(spec.orientation, spec.params)
     per_axis = {"peak_deviation_pct": peak, "settling_time_s": ts5, "settling_time_2pct_s": ts2,
                 "gyro_settling_time_s": gyros.gyro_settling_time_s,

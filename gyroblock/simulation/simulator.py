@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -587,9 +588,8 @@ def simulate_gyros(
     Raises
     ------
     InvalidParameterError, ShapeError
-        As :func:`simulate`.
-    RuntimeError
-        CVODES failed on the gyros (they are stable: not expected for physical parameters).
+        As :func:`simulate`. A failed integration is no error: its signals are NaN and
+        :attr:`GyroResponse.status` says what failed.
     """
     tic = time.perf_counter()
     o = check_orientation(orientation, "orientation")
@@ -602,7 +602,14 @@ def simulate_gyros(
     z0 = _gyro_start(o, prof, orders)
     nz = z0.size
     ib = beta_index(orders)
-    Z = trajectory(orders, prof.structure, n, rtol, atol, steps, z0, P, "gyro_dae")
+    failed = None
+    try:
+        Z = trajectory(orders, prof.structure, n, rtol, atol, steps, z0, P, "gyro_dae")
+    except RuntimeError as exc:  # CVODES gave up (e.g. too much work for max_num_steps): NaN signals
+        Z = np.full((nz, n), np.nan)
+        code = re.search(r'returned "(\w+)"', str(exc))
+        failed = (f"the gyros' integration failed: CVODES returned {code.group(1) if code else 'an error'} "
+                  f"(max_num_steps={steps} per output interval)")
     s_grid = np.linspace(0.0, 1.0, n)
     w, _dw, Q, _ddb, _dx, dQ = (v.T for v in evaluate(signals_map(orders, prof.structure, n),
                                                        [np.vstack([Z, np.zeros((3, n))]), s_grid, P]))
@@ -611,9 +618,9 @@ def simulate_gyros(
     xc, dxc = -Q / H[None, :], -dQ / H[None, :]
     oi = w @ o.input_axes.T
     nan3 = np.full(3, np.nan)
-    xc_ss, modes, status = nan3, np.zeros(0, complex), "ok"
+    xc_ss, modes, status = nan3, np.zeros(0, complex), failed or "ok"
     grid = {"t": t, "xc": xc, "dxc": dxc}
-    if prof.is_step:
+    if prof.is_step and failed is None:
         ss = gyro_steady_state(orders, P, Z[:, -1], w[-1], gyros_ob[0].A)
         if ss is None:
             status = "the gyros' steady state was not found (Newton): no classic-reading metrics"
@@ -627,7 +634,11 @@ def simulate_gyros(
             if limited:
                 status += " (metrics grid limited: the gyros' modes are not fully resolved)"
             if not resolves(t, segs):
-                grid = _resolved_classic_grid(grid, _Solver(orders, prof.structure, P, rtol, atol, steps, H), z0, segs)
+                try:
+                    grid = _resolved_classic_grid(grid, _Solver(orders, prof.structure, P, rtol, atol, steps, H), z0,
+                                                  segs)
+                except RuntimeError:
+                    status += " (the metrics grid could not be integrated: metrics on the output grid)"
     gm = _classic_metrics(w, oi, xc, prof, xc_ss, grid)
     return GyroResponse(
         t=readonly(t), omega=readonly(w), beta=readonly(Z[ib, :].T), dbeta=readonly(Z[[k + 1 for k in ib], :].T),
