@@ -58,7 +58,7 @@ __all__ = [
     "STALE_TEMPORARY_S",
     "TableFormatError", "atomic_write", "atomic_write_text", "atomic_write_texts", "check_formats", "check_writable", "excerpt_frames",
     "format_cell", "format_complex_list", "iso_date", "parse_complex_list", "read_csv_table", "read_json_table",
-    "read_table", "remove_stale_temporaries", "render_table", "table_metadata", "to_csv_text", "to_json_text", "to_latex_text",
+    "read_table", "remove_stale_temporaries", "render_table", "table_files", "table_metadata", "to_csv_text", "to_json_text", "to_latex_text",
     "to_markdown_text", "versions", "write_table",
 ]
 
@@ -686,9 +686,14 @@ def write_table(
                          date=date)
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {f: out / f"{stem}.{f}" for f in texts}
+    paths = table_files(out, stem, texts)
     atomic_write_texts({paths[f]: texts[f] for f in texts})
     return paths
+
+
+def table_files(folder: str | Path, stem: str, formats: Iterable[str]) -> dict[str, Path]:
+    """format -> ``folder/stem.<format>``: where :func:`write_table` writes each format."""
+    return {f: Path(folder) / f"{stem}.{f}" for f in formats}
 
 
 def render_table(

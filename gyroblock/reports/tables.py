@@ -56,7 +56,7 @@ from .schema import (
     TABLE_STEMS,
 )
 from .table_io import (
-    FORMATS, atomic_write_texts, check_formats, check_writable, iso_date, render_table, table_metadata,
+    FORMATS, atomic_write_texts, check_formats, check_writable, iso_date, render_table, table_files, table_metadata,
 )
 
 __all__ = [
@@ -640,7 +640,7 @@ def export_tables(
         rendered = render_table(df, TABLE_STEMS[t], fs, metadata=meta, display_columns=EXCERPTS[t],
                                 caption=table_caption(t, df, weights if t == "orientation" else (1.0, 1.0, 1.0)))
         res.tables[t] = df
-        res.files[t] = {f: out / f"{TABLE_STEMS[t]}.{f}" for f in rendered}
+        res.files[t] = table_files(out, TABLE_STEMS[t], rendered)
         texts.update({res.files[t][f]: text for f, text in rendered.items()})
     atomic_write_texts(texts)  # one commit: every file new, or (error, Ctrl-C) every file as it was
     return res

@@ -243,13 +243,11 @@ def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, n
                 "gyro_settling_time_s": gyros.gyro_settling_time_s,
                 "gyro_settling_time_2pct_s": gyros.gyro_settling_time_2pct_s, "static_error_pct": static,
                 "classic_error_pct": gyros.classic_error_pct}
-    out: dict[str, Any] = {}
-    for key in METRIC_KEYS:
-        if key.startswith("sigma_") and key != "sigma_mean_pct":
-            out[key] = sigma[int(key[6]) - 1]
-        elif key[:-2] in per_axis:
-            out[key] = float(per_axis[key[:-2]][int(key[-1]) - 1])
+    out: dict[str, Any] = {f"sigma_{j + 1}_pct": float(sigma[j]) for j in range(3)}
     out["sigma_mean_pct"] = mean_or_nan(sigma)
+    for name, v in per_axis.items():
+        for j in range(3):
+            out[f"{name}_{j + 1}"] = float(v[j])
     out["settling_ratio"] = settling_ratio(gyros.gyro_settling_time_s, ts5)
     out["settling_ratio_2pct"] = settling_ratio(gyros.gyro_settling_time_2pct_s, ts2)
     out["slowest_decay_rate_1_s"] = float(-np.max(ev.real))
