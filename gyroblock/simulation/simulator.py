@@ -635,8 +635,8 @@ def simulate_gyros(
                 status += " (metrics grid limited: the gyros' modes are not fully resolved)"
             if not resolves(t, segs):
                 try:
-                    grid = _resolved_classic_grid(grid, _Solver(orders, prof.structure, P, rtol, atol, steps, H), z0,
-                                                  segs)
+                    grid = _on_metric_grid(grid, _Solver(orders, prof.structure, P, rtol, atol, steps, H), z0, segs,
+                                           "gyro_dae")
                 except RuntimeError:
                     status += " (the metrics grid could not be integrated: metrics on the output grid)"
     gm = _classic_metrics(w, oi, xc, prof, xc_ss, grid)
@@ -648,21 +648,6 @@ def simulate_gyros(
         rtol=rtol, atol=atol, status=status, metric_points=int(grid["t"].size),
         wall_time_s=time.perf_counter() - tic,
     )
-
-
-def _resolved_classic_grid(out: dict[str, np.ndarray], solver: _Solver, z0: np.ndarray,
-                           segs: Sequence[tuple[float, float, float]]) -> dict[str, np.ndarray]:
-    """t, x*, x*' of the gyros alone on the metric segments, then the output grid after the last one."""
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in out}
-    for t, _Z, _dx, xc, dxc in _segment_trajectories(solver, z0, segs, "gyro_dae"):
-        sl = slice(1, None) if parts["t"] else slice(None)
-        parts["t"].append(t[sl])
-        parts["xc"].append(xc[sl])
-        parts["dxc"].append(dxc[sl])
-    after = out["t"] > segs[-1][1] * (1 + 1e-12)
-    for key in out:
-        parts[key].append(out[key][after])
-    return {k: np.concatenate(v) for k, v in parts.items()}
 
 
 def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profile, orders: tuple[int, int, int],
@@ -881,27 +866,29 @@ def _metric_trajectory(run: _Run, X: np.ndarray, steady: _SteadyState | None, so
     out = {"t": run.t, "x": run.x, "dx": run.dx, "xc": run.x_classic, "dxc": run.dx_classic}
     if resolves(run.t, segs):
         return out, limited
+    return _on_metric_grid(out, solver, run.X0, segs, "dae"), limited
+
+
+def _on_metric_grid(out: dict[str, np.ndarray], solver: _Solver, X0: np.ndarray,
+                    segs: Sequence[tuple[float, float, float]], which: str) -> dict[str, np.ndarray]:
+    """The signals ``out`` (on the output grid, keyed as :func:`_segment_trajectories`' pieces) on
+    the metric segments, integrated again from X0, then on the output grid after the last segment."""
     parts: dict[str, list[np.ndarray]] = {k: [] for k in out}
-    nz = run.X0.size - 3
-    for t, Xs, dx, xc, dxc in _segment_trajectories(solver, run.X0, segs, "dae"):
-        sl = slice(1, None) if parts["t"] else slice(None)
-        parts["t"].append(t[sl])
-        parts["x"].append(Xs[nz:, :].T[sl])
-        parts["dx"].append(dx[sl])
-        parts["xc"].append(xc[sl])
-        parts["dxc"].append(dxc[sl])
-    t_seg_end = segs[-1][1]
-    after = run.t > t_seg_end * (1 + 1e-12)
+    for k, piece in enumerate(_segment_trajectories(solver, X0, segs, which)):
+        sl = slice(1, None) if k else slice(None)  # a segment's first point is the previous one's last
+        for key in out:
+            parts[key].append(piece[key][sl])
+    after = out["t"] > segs[-1][1] * (1 + 1e-12)
     for key in out:
         parts[key].append(out[key][after])
-    return {k: np.concatenate(v) for k, v in parts.items()}, limited
+    return {k: np.concatenate(v) for k, v in parts.items()}
 
 
 def _segment_trajectories(solver: _Solver, X0: np.ndarray, segs: Sequence[tuple[float, float, float]], which: str):
     """Integrate ``which`` ("dae" or "gyro_dae") again over the metric segments ``(a, b, h)`` from X0 at t = 0+.
 
-    Yields per segment ``(t, X, x', x*, x*')`` on its uniform grid of step <= h (both ends
-    included; X has the state's rows; x' is meaningless for the gyros alone).
+    Yields per segment a dict of ``t``, ``xc`` (x*) and ``dxc`` (x*') on its uniform grid of step
+    <= h (both ends included), and for ``"dae"`` also ``x`` and ``dx`` (x').
     """
     Xa = X0
     k_t0 = t0_index(solver.structure, solver.P.size)
@@ -916,7 +903,10 @@ def _segment_trajectories(solver: _Solver, X0: np.ndarray, segs: Sequence[tuple[
         Xfull = Xs if which == "dae" else np.vstack([Xs, np.zeros((3, n_int + 1))])  # signals need an x: unused
         _w, _dw, Q, _ddb, dx, dQ = (v.T for v in evaluate(signals_map(solver.orders, solver.structure, n_int + 1),
                                                           [Xfull, sgrid, Pk]))
-        yield a + (b - a) * sgrid, Xs, dx, -Q * Hinv[None, :], -dQ * Hinv[None, :]
+        piece = {"t": a + (b - a) * sgrid, "xc": -Q * Hinv[None, :], "dxc": -dQ * Hinv[None, :]}
+        if which == "dae":
+            piece["x"], piece["dx"] = Xs[-3:, :].T, dx
+        yield piece
         Xa = Xs[:, -1]
 
 
