@@ -184,6 +184,17 @@ def full_sweep():
     return gb.sweep(np.arange(0.0, 360.0, 1.0), progress=False)
 
 
+@pytest.fixture
+def fresh_search():
+    """The design search's remembered lattice designs forgotten before and after the test (for tests
+    that make the search's sources fail: what they compute must not be remembered for others)."""
+    from gyroblock.direct_design import search
+
+    search.clear_memo()
+    yield
+    search.clear_memo()
+
+
 @pytest.fixture(scope="session")
 def joint_design():
     """gb.design(free="theta21+theta3"): the joint optimum over theta21 and gyro 3, once."""

@@ -12,7 +12,7 @@ import gyroblock as gb
 from gyroblock import paper_data
 from gyroblock import direct_design as dm
 from gyroblock import paper_method as pr
-from gyroblock.direct_design import nlp, solve
+from gyroblock.direct_design import nlp, search, solve
 from gyroblock.direct_design.starts import canonical_start_grid, grid_candidates
 
 
@@ -141,10 +141,21 @@ def test_near_singular_designs_are_found_by_default_and_say_how():
     assert d.sigma_min_output > d.sigma_min_input  # the rule took the better-conditioned M
 
 
-def test_where_nothing_is_found_the_status_says_what_was_searched():
-    d = gb.design(179.5)
+def test_where_nothing_is_found_the_record_says_what_was_searched(monkeypatch, fresh_search):
+    # every source of starts fails: the start grid has no stable point, phase 1 reaches none
+    monkeypatch.setattr(search, "grid_starts", lambda *a, **k: ([], "start grid (15 deg, 4608 orientations): "
+                                                                     "no stable point"))
+    monkeypatch.setattr(search, "phase1_starts", lambda *a, **k: ([], "phase 1 (...): min max Re(lambda) = 0.1"))
+    d = gb.design(170.5)
     assert not d.success and np.isnan(d.J) and np.all(np.isnan(d.theta3_deg))
-    for words in ("no stable orientation found", "start grid (15 deg", "continuation from theta21", "phase 1"):
+    rec = d.search
+    assert [a.strategy for a in rec.attempts] == ["start grid", "continuation", "phase 1"]
+    assert all(a.found == 0 for a in rec.attempts) and rec.found_by == ()
+    cont = rec.attempt("continuation")
+    assert cont.source_deg == 170.0  # the lattice point on the side of 90 deg, not a neighbour of a sweep
+    # the design at 170 deg (its own chain down to 90 deg, all without stable starts) had nothing to give
+    assert "no design at theta21 = 170 deg" in cont.outcome
+    for words in ("no stable orientation found", "start grid (15 deg", "continuation", "phase 1"):
         assert words in d.status, (words, d.status)
 
 
@@ -164,17 +175,18 @@ def test_a_failed_result_answers_nan_or_a_clear_error(monkeypatch):
     assert "no design" in repr(d) and "no design" in d._repr_html_()
 
 
-def test_ipopt_failure_is_reported(monkeypatch):
-    import casadi as ca
+def test_solver_failure_from_stable_starts_is_reported(monkeypatch, fresh_search):
+    from gyroblock.direct_design import continuation
 
-    parts = nlp.nlp_parts("theta3", False)
-    quick = ca.nlpsol("quick", "ipopt", {"x": parts["x"], "p": parts["p"], "f": parts["f"], "g": parts["g"]},
-                      {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1,
-                       "error_on_fail": False, "show_eval_warnings": False})
-    monkeypatch.setattr(solve, "solver", lambda free, conditioning, fallback=False: quick)
+    monkeypatch.setattr(continuation, "solve_warm", lambda *a, **k: (None, "no convergence (test)", 7))
     d = gb.design(40.0)
     assert not d.success and np.isnan(d.J)
-    assert d.status.startswith("no verified optimum from 4 stable starts: Maximum_Iterations_Exceeded")
+    grid = d.search.attempt("start grid")
+    assert grid.stable_starts == 4 and grid.solves == 4 and grid.found == 0
+    # the failure is the solver's, not the starts': no other strategy is tried
+    assert [a.strategy for a in d.search.attempts] == ["start grid"]
+    assert d.status == "no verified optimum from 4 stable starts: no convergence (test)"
+    assert d.iterations == 28
 
 
 def test_result_prints_a_summary():

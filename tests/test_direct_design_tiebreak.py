@@ -33,12 +33,12 @@ def test_then_the_worst_case_overshoot():
     assert tb.choose([a, b])[0] is b
 
 
-def test_then_continuity_then_the_smallest_angles():
+def test_then_the_smallest_angles_whatever_the_order_or_branch():
     a = _c(10.0, 0.2, FAST, (5, 5, 5), lineage=7)
     b = _c(10.0, 0.2, FAST, (1, 1, 1), lineage=3)
-    assert tb.choose([a, b], previous_lineage=7)[0] is a
-    assert tb.choose([a, b], previous_lineage=3)[0] is b
+    # the rule looks at the candidates alone: never at a branch number or the order given
     assert tb.choose([a, b])[0] is b and tb.choose([b, a])[0] is b
+    assert tb.choose([a, b.with_(lineage=99)])[0].lineage == 99
 
 
 def test_a_family_is_equal_whatever_the_rounding_of_its_J():

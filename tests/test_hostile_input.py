@@ -109,7 +109,7 @@ CALLS = {
                     exhaustive=H("flag"))),
     "sweep": (dict(theta21_deg=[40.0], n_starts=1, progress=False),
               dict(theta21_deg=st.one_of(st.lists(HOSTILE, min_size=1, max_size=2), H("size")), free=H(),
-                   weights=H(), n_starts=H("count"), warm_starts=H("count"), grid_step_deg=H("size"),
+                   weights=H(), n_starts=H("count"), grid_step_deg=H("size"),
                    min_singular_value=H(), executor=H("executor"), progress=H("flag"))),
     "simulate": (dict(orientation=O40, n_points=101, rtol=1e-8, atol=1e-10),
                  dict(orientation=H(), params=H(), omega=H("size"), t_end=H("size"), dt=H("size"),

@@ -12,12 +12,13 @@ Modules, in the order of the data flow:
 * :mod:`~gyroblock.direct_design.starts` — start grids screened in batch, phase 1;
 * :mod:`~gyroblock.direct_design.tiebreak` — one optimum among orientations of equal J;
 * :mod:`~gyroblock.direct_design.result` — :class:`DesignResult`;
-* :mod:`~gyroblock.direct_design.continuation` — one theta^2_1, and the branches along theta^2_1;
+* :mod:`~gyroblock.direct_design.continuation` — optima continued from one theta^2_1 to another;
+* :mod:`~gyroblock.direct_design.search` — the design at one theta^2_1: strategies in order, their record;
 * :mod:`~gyroblock.direct_design.designer` — :func:`design` (gyro 3, joint, six angles);
 * :mod:`~gyroblock.direct_design.sweeps` — :func:`sweep` and :func:`conditioning_tradeoff`.
 """
 
-from .designer import SWEEP_BLOCK, design
+from .designer import design
 from .nlp import FREE_SETS, SOLVER_KIND
 from .problem import DEFAULT_MIN_SV_FREE, DesignOptions, DesignProblem
 from .result import DesignResult, NoDesignError
@@ -26,7 +27,7 @@ from .sweeps import ILL_CONDITIONED_SIGMA, SWEEP_COLUMNS, conditioning_tradeoff,
 from .tiebreak import EQUAL_J_RTOL
 
 __all__ = [
-    "DEFAULT_MIN_SV_FREE", "EQUAL_J_RTOL", "FREE_SETS", "ILL_CONDITIONED_SIGMA", "SOLVER_KIND", "SWEEP_BLOCK",
+    "DEFAULT_MIN_SV_FREE", "EQUAL_J_RTOL", "FREE_SETS", "ILL_CONDITIONED_SIGMA", "SOLVER_KIND",
     "SWEEP_COLUMNS", "DesignOptions", "DesignProblem", "DesignResult", "NoDesignError", "batch_cost",
     "conditioning_tradeoff", "design", "stable_start_grid", "sweep",
 ]

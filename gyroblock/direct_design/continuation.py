@@ -1,19 +1,19 @@
-"""Gyro 3's optima at one theta^2_1 and their continuation along theta^2_1.
+"""Continuing gyro 3's optima from one theta^2_1 to another (free="theta3").
 
-A :class:`Walker` keeps the optima of the previous point (every verified local optimum and every
-orientation of equal J, each on a numbered *branch*, its lineage) and continues each of them to
-the next point by a warm solve (:func:`~gyroblock.direct_design.solve.solve_warm`) from a secant
-prediction; a branch that does not converge is retried over 2, 4 and 8 substeps of theta^2_1.
-The start grid is screened again only where a branch is lost (or at the first point). A point
-whose start grid has no stable orientation (near theta^2_1 = 0 or 180 deg, where the stable set
-is a sliver near n^3_13 = 0) is reached by continuation from the nearest theta^2_1, stepping
-towards 90 deg (or 270 deg) by :data:`HOMOTOPY_STEP_DEG`, where the grid finds one; then phase 1,
-then (exhaustive mode) the fine grid. A point with no design says what was searched.
+A :class:`Walker` continues each optimum of one point (every verified local optimum, with the
+orientations of equal J, each on a numbered *branch*, its lineage) to another theta^2_1 by a
+warm solve (:func:`~gyroblock.direct_design.solve.solve_warm`) from a secant prediction; a
+branch that does not converge is retried over 2, 4 and 8 substeps of theta^2_1, and where every
+branch is lost, once more down to 1/64 of the step. :meth:`Walker.finish` completes what was
+found with the orientations of equal J and keeps the lowest classes. The design at one point,
+which uses these continuations where its start grid has no stable orientation, is
+:mod:`gyroblock.direct_design.search`; the joint design's coarse profile walks with
+:meth:`Walker.walk`.
 """
 
 from __future__ import annotations
 
-import math
+import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -21,15 +21,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .problem import DesignOptions, DesignProblem
-from .solve import Candidate, equal_optima, merge, quick_J, solve_ipopt, solve_warm, swap_for
-from .starts import grid_starts, phase1_starts
+from .result import Attempt, SearchRecord
+from .solve import Candidate, equal_optima, merge, quick_J, solve_warm, swap_for
+from .starts import grid_starts
 from .tiebreak import EQUAL_J_RTOL, equal_J
 
-__all__ = ["HOMOTOPY_STEP_DEG", "LINK_TOL_PER_DEG", "MAX_CLASSES", "MAX_TRACKED", "SUBSTEP_DEPTH", "PointResult",
+__all__ = ["DEEP_SUBSTEP_DEPTH", "LINK_TOL_PER_DEG", "MAX_CLASSES", "MAX_TRACKED", "SUBSTEP_DEPTH", "PointResult",
            "Walker", "j_classes"]
 
-#: theta^2_1 step of the search for a start grid with stable points, degrees
-HOMOTOPY_STEP_DEG = 4.0
 #: a lost branch is retried over 2**k substeps, k = 1..SUBSTEP_DEPTH
 SUBSTEP_DEPTH = 3
 #: where every branch is lost, they are retried once more down to 2**-DEEP_SUBSTEP_DEPTH of the
@@ -45,6 +44,11 @@ MAX_CLASSES = 2
 #: 0.3 or more)
 LINK_TOL_PER_DEG = 0.1
 _SOLVED = ("ipopt", "sqpmethod")
+#: the status of a point where rank W < 3
+UNCONTROLLABLE_STATUS = "uncontrollable: rank W < 3 (theta21 a multiple of 180 deg)"
+#: branch numbers, unique in the process: a branch continued from a remembered point never shares
+#: its number with one started here, whatever the order in which points were computed
+_LINEAGES = itertools.count()
 
 
 @dataclass
@@ -56,33 +60,37 @@ class PointResult:
     theta21_deg : float
     candidates : list of Candidate
         Verified orientations, lowest J first (empty: no design).
-    status : str
-        Why there is no design and what was searched ("" with candidates).
+    search : SearchRecord
+        What was tried, strategy by strategy; :attr:`status` renders it.
     J_lqr : float
     n_starts : int
-        Solves made (warm and cold).
+        Solves made for this point (warm and cold; not those of the points it was continued from).
     iterations : int
     solve_time_s : float
         Wall time of the solves.
     controllable : bool
         False at rank W < 3 (no solve made).
-    note : str
-        How the optima were reached when not from this point's grid or neighbour.
     """
 
     theta21_deg: float
     candidates: list[Candidate] = field(default_factory=list)
-    status: str = ""
+    search: SearchRecord | None = None
     J_lqr: float = float("nan")
     n_starts: int = 0
     iterations: int = 0
     solve_time_s: float = 0.0
     controllable: bool = True
-    note: str = ""
 
     @property
     def success(self) -> bool:
         return bool(self.candidates)
+
+    @property
+    def status(self) -> str:
+        """Why there is no design and what was searched ("" with candidates)."""
+        if not self.controllable:
+            return UNCONTROLLABLE_STATUS
+        return "" if self.candidates or self.search is None else self.search.status
 
     @property
     def n_distinct(self) -> int:
@@ -110,19 +118,16 @@ class Walker:
     """Continuation along theta^2_1 for one problem (free="theta3") and options.
 
     Deterministic: the same sequence of calls gives the same candidates, branch numbers included.
+    Counts the solves it makes (``n_solves``, ``iterations``, ``solve_time``).
     """
 
-    def __init__(self, problem: DesignProblem, options: DesignOptions, homotopy: bool = True,
-                 phase1: bool = True) -> None:
+    def __init__(self, problem: DesignProblem, options: DesignOptions) -> None:
         self.problem = problem
         self.options = options
-        self.homotopy = homotopy
-        self.phase1 = phase1
-        self._lineage = 0
         self.n_solves = 0
         self.iterations = 0
         self.solve_time = 0.0
-        self._statuses: list[str] = []
+        self.statuses: list[str] = []
 
     # ---------------------------------------------------------------- bookkeeping
 
@@ -130,8 +135,7 @@ class Walker:
         out = []
         for c in cands:
             if c.lineage < 0:
-                c = c.with_(lineage=self._lineage)
-                self._lineage += 1
+                c = c.with_(lineage=next(_LINEAGES))
             out.append(c)
         return out
 
@@ -178,26 +182,71 @@ class Walker:
             return None
         return self.continue_branch(prob, m, depth + 1, max_depth)
 
-    def _cold(self, prob: DesignProblem, starts: list[np.ndarray]) -> list[Candidate]:
+    def solve_cold(self, prob: DesignProblem, starts: Sequence[np.ndarray]) -> list[Candidate]:
+        """A solve from each start at ``prob``: the verified optima (distinct orientations); statuses in ``statuses``.
+
+        :func:`~gyroblock.direct_design.solve.solve_warm`: sqpmethod (exact Hessian, a fraction of
+        IPOPT's cost), accepted only when verified and stationary by the Newton decrement, IPOPT
+        from the same start otherwise (and for constrained problems). Over the 1 deg sweep it
+        reaches the same optima as IPOPT alone (J within 1e-9; 1e-6 at the near-singular points
+        near 180 deg, where J is known to about that).
+        """
         found: list[Candidate] = []
-        self._statuses = []
+        self.statuses = []
         for s in starts:
             t0 = time.perf_counter()
-            r, status, it = solve_ipopt(prob, s)
+            r, status, it = solve_warm(prob, s, None, fallback=True)
             self._count(t0, it)
-            self._statuses.append(status)
+            self.statuses.append(status)
             merge(found, r)
         return found
 
+    def continue_all(self, prob: DesignProblem, tracked: Sequence[Candidate]) -> tuple[list[Candidate], bool]:
+        """The optima of ``tracked`` (one point's candidates) continued to ``prob``'s theta21.
+
+        Each solved optimum is continued (:meth:`continue_branch`); where its branch is lost, the
+        orientations of its J derived by symmetry try. Where every branch is lost, once more with
+        substeps down to 2**-:data:`DEEP_SUBSTEP_DEPTH` of the step.
+
+        Returns
+        -------
+        found : list of Candidate
+            Not yet completed by :meth:`finish`.
+        lost : bool
+            True when some optimum's branch was lost (and not rescued by an equal-J orientation).
+        """
+        found: list[Candidate] = []
+        lost = False
+        solved = [c for c in tracked if c.origin in _SOLVED]
+        for c in solved:
+            r = self.continue_branch(prob, c)
+            if r is not None:
+                merge(found, r)
+                continue
+            members = [m for m in tracked if m.origin not in _SOLVED and abs(m.J - c.J) <= EQUAL_J_RTOL * c.J]
+            rescued = False
+            for m in members:
+                rm = self.continue_branch(prob, m.with_(origin="sqpmethod"))
+                if rm is not None:
+                    merge(found, rm)
+                    rescued = True
+            lost = lost or not rescued
+        if not found:
+            for c in solved:
+                merge(found, self.continue_branch(prob, c, max_depth=DEEP_SUBSTEP_DEPTH))
+        return found, lost
+
     # ---------------------------------------------------------------- points
 
-    def _finish(self, prob: DesignProblem, cands: list[Candidate], previous: Sequence[Candidate] = ()
-                ) -> list[Candidate]:
+    def finish(self, prob: DesignProblem, cands: list[Candidate], previous: Sequence[Candidate] = ()
+               ) -> list[Candidate]:
         """Add the equal-J orientations of every solved optimum, link or number their branches, prune.
 
         A derived orientation continues the branch of the nearest unclaimed candidate of
         ``previous`` (the previous point's) within :data:`LINK_TOL_PER_DEG`; otherwise, like a new
-        solved optimum, it starts a branch.
+        solved optimum, it starts a branch. Kept: the :data:`MAX_CLASSES` lowest classes of equal
+        J, at most :data:`MAX_TRACKED` candidates, ordered by J and then by their angles (never by
+        branch numbers, so that what is kept depends on the point alone).
         """
         swap = swap_for(prob)
         covered: list[Candidate] = []
@@ -230,156 +279,70 @@ class Walker:
         kept: list[Candidate] = []
         for cls in j_classes(cands)[:MAX_CLASSES]:
             kept += cls
-        return sorted(kept, key=lambda c: (c.J, c.lineage))[:MAX_TRACKED]
+        return sorted(kept, key=lambda c: (c.J, tuple(np.round(c.angles[6:], 9))))[:MAX_TRACKED]
 
-    def _snapshot(self) -> tuple[int, int, float]:
+    def snapshot(self) -> tuple[int, int, float]:
         return self.n_solves, self.iterations, self.solve_time
 
-    def _point(self, theta: float, cands: list[Candidate], snap: tuple[int, int, float], J_lqr: float,
-               status: str = "", note: str = "") -> PointResult:
-        n0, i0, t0 = snap
-        return PointResult(theta21_deg=theta, candidates=cands, status="" if cands else status, J_lqr=J_lqr,
-                           n_starts=self.n_solves - n0, iterations=self.iterations - i0,
-                           solve_time_s=self.solve_time - t0, note=note)
+    def grid_attempt(self, prob: DesignProblem, starts: Sequence[np.ndarray], note: str, found: Sequence[Candidate],
+                     solves: int) -> Attempt:
+        """The :class:`Attempt` of the start grid at ``prob`` (after :meth:`solve_cold` of its ``starts``)."""
+        if not starts:
+            return Attempt("start grid", solves, 0, note, stable_starts=0)
+        if found:
+            return Attempt("start grid", solves, len(found), f"start grid: {len(found)} optima from {len(starts)} "
+                           "stable starts", stable_starts=len(starts))
+        return Attempt("start grid", solves, 0, f"no verified optimum from {len(starts)} stable starts: "
+                       + "; ".join(dict.fromkeys(self.statuses)), stable_starts=len(starts))
 
-    def cold(self, theta21: float, J_lqr: float, extra: Sequence[np.ndarray] = (),
-             snap: tuple[int, int, float] | None = None, after: float | None = None) -> PointResult:
-        """The optima at theta21 from the start grid (and ``extra`` starts, 9 angles each).
-
-        ``after``: the theta21 from which every branch of a continuation was just lost here (the
-        search for a start by continuation is then not repeated).
-        """
-        snap = self._snapshot() if snap is None else snap
+    def cold(self, theta21: float, J_lqr: float, snap: tuple[int, int, float] | None = None) -> PointResult:
+        """The optima at theta21 from the start grid alone."""
+        snap = self.snapshot() if snap is None else snap
         prob = self.problem.at_theta21(theta21)
-        o = self.options
-        fixed = np.concatenate([prob.theta1, prob.theta2])
-        starts = [np.concatenate([fixed, np.asarray(e, float)[-3:]]) for e in extra]
-        grid, note = grid_starts(prob, o.n_starts, o.grid_step_deg, phase1=False)
-        found = self._cold(prob, starts + grid)
-        searched = [note] if note else []
-        if after is not None:
-            searched.insert(0, f"every branch continued from theta21 = {after:g} deg lost (substeps down to "
-                               f"1/{2 ** DEEP_SUBSTEP_DEPTH} of the step)")
-        how = ""
-        stable_start = bool(starts + grid)  # where the solver failed from stable starts, other starts would not help
-        if not found and self.homotopy and after is None and not stable_start:
-            found, how = self._homotopy(prob)
-            if not found:
-                searched.append(how)
-                how = ""
-        if not found and self.phase1 and not stable_start:
-            p1, p1_note = phase1_starts(prob, o.n_starts, o.grid_step_deg, starts)
-            found = self._cold(prob, p1)
-            searched.append(p1_note)
-        if not found and o.fine_step_deg and not stable_start:
-            fine, fine_note = grid_starts(prob, o.n_starts, o.grid_step_deg, fine_step_deg=o.fine_step_deg,
-                                          phase1=False)
-            found = self._cold(prob, fine)
-            searched.append(fine_note.split("; ", 1)[-1])
-        head = "no stable orientation found: "
-        if not found and stable_start:
-            head = (f"no verified optimum from {len(starts + grid)} stable starts: "
-                    + "; ".join(dict.fromkeys(self._statuses)))
-            searched = []
-        cands = self._finish(prob, found) if found else []
-        return self._point(theta21, cands, snap, J_lqr, head + "; ".join(searched), how)
+        grid, note = grid_starts(prob, self.options.n_starts, self.options.grid_step_deg, phase1=False)
+        n0 = self.n_solves
+        found = self.solve_cold(prob, grid)
+        attempt = self.grid_attempt(prob, grid, note, found, self.n_solves - n0)
+        cands = self.finish(prob, found) if found else []
+        status = cands[0].status if cands else ""
+        return self.point(theta21, cands, snap, J_lqr, SearchRecord(theta21, (attempt,), solver_status=status))
 
-    def warm(self, theta21: float, tracked: Sequence[Candidate], J_lqr: float, rescreen: bool = False
-             ) -> PointResult:
+    def point(self, theta: float, cands: list[Candidate], snap: tuple[int, int, float], J_lqr: float,
+              search: SearchRecord) -> PointResult:
+        """The :class:`PointResult` of ``cands`` with the solves counted since ``snap``."""
+        n0, i0, t0 = snap
+        return PointResult(theta21_deg=theta, candidates=cands, search=search, J_lqr=J_lqr,
+                           n_starts=self.n_solves - n0, iterations=self.iterations - i0,
+                           solve_time_s=self.solve_time - t0)
+
+    def warm(self, theta21: float, tracked: Sequence[Candidate], J_lqr: float) -> PointResult:
         """The optima at theta21 continued from ``tracked`` (the previous point's candidates).
 
-        The start grid is screened when a branch is lost, when ``rescreen``, or with
-        ``options.warm_starts`` grid starts at every point; a point where every branch is lost
-        gets the full :meth:`cold` search.
+        The start grid is screened again where a branch is lost; a point where every branch is
+        lost gets the :meth:`cold` search.
         """
-        snap = self._snapshot()
+        snap = self.snapshot()
         prob = self.problem.at_theta21(theta21)
-        found: list[Candidate] = []
-        lost = False
-        solved = [c for c in tracked if c.origin in _SOLVED]
-        for c in solved:
-            r = self.continue_branch(prob, c)
-            if r is not None:
+        found, lost = self.continue_all(prob, tracked)
+        if not found:
+            return self.cold(theta21, J_lqr, snap=snap)
+        if lost:
+            grid, _ = grid_starts(prob, self.options.n_starts, self.options.grid_step_deg, phase1=False)
+            for r in self.solve_cold(prob, grid):
                 merge(found, r)
-                continue
-            # the optimum's branch is lost: the orientations of its J (derived by symmetry) try
-            members = [m for m in tracked if m.origin not in _SOLVED and abs(m.J - c.J) <= EQUAL_J_RTOL * c.J]
-            rescued = False
-            for m in members:
-                rm = self.continue_branch(prob, m.with_(origin="sqpmethod"))
-                if rm is not None:
-                    merge(found, rm)
-                    rescued = True
-            lost = lost or not rescued
-        if not found:  # every branch lost: once more with deep substeps
-            for c in solved:
-                merge(found, self.continue_branch(prob, c, max_depth=DEEP_SUBSTEP_DEPTH))
-        if not found:  # no homotopy then: this walk was one
-            return self.cold(theta21, J_lqr, snap=snap, after=float(tracked[0].angles[3]))
-        n_grid = self.options.n_starts if (lost or rescreen) else self.options.warm_starts
-        if n_grid:
-            grid, _ = grid_starts(prob, n_grid, self.options.grid_step_deg, phase1=False)
-            for r in self._cold(prob, grid):
-                merge(found, r)
-        return self._point(theta21, self._finish(prob, found, tracked), snap, J_lqr)
+        cands = self.finish(prob, found, tracked)
+        how = Attempt("continuation", self.n_solves - snap[0], len(found),
+                      f"continued from theta21 = {float(tracked[0].angles[3]):g} deg",
+                      source_deg=float(tracked[0].angles[3]))
+        return self.point(theta21, cands, snap, J_lqr, SearchRecord(theta21, (how,), solver_status=cands[0].status))
 
-    def walk(self, thetas: Sequence[float], tracked: Sequence[Candidate] = (), J_lqrs: Sequence[float] | None = None,
-             controllable: Sequence[bool] | None = None, rescreen_first: bool = False) -> list[PointResult]:
-        """Points along ``thetas`` in order, each continued from the previous one's candidates.
-
-        Points with ``controllable`` False (rank W < 3) give a PointResult without solves and cut
-        the branches; the first point (and the first after a cut) is solved :meth:`cold` unless
-        ``tracked`` is given.
-        """
+    def walk(self, thetas: Sequence[float]) -> list[PointResult]:
+        """Points along ``thetas`` in order, each continued from the previous one's candidates (the
+        first, and any after a point without design, from the start grid)."""
         out: list[PointResult] = []
-        prev = list(tracked)
-        for k, t in enumerate(thetas):
-            J_lqr = float("nan") if J_lqrs is None else J_lqrs[k]
-            if controllable is not None and not controllable[k]:
-                out.append(PointResult(float(t), controllable=False, J_lqr=J_lqr,
-                                       status="uncontrollable: rank W < 3 (theta21 multiple of 180 deg)"))
-                prev = []
-                continue
-            p = self.warm(float(t), prev, J_lqr, rescreen_first and k == 0) if prev else self.cold(float(t), J_lqr)
+        prev: list[Candidate] = []
+        for t in thetas:
+            p = self.warm(float(t), prev, float("nan")) if prev else self.cold(float(t), float("nan"))
             out.append(p)
             prev = p.candidates
         return out
-
-    def _homotopy(self, prob: DesignProblem) -> tuple[list[Candidate], str]:
-        """Continuation from the nearest theta21 (towards 90 or 270 deg) whose start grid has stable points."""
-        t = float(prob.theta2[0])
-        target = 180.0 * math.floor(t / 180.0) + 90.0
-        step = math.copysign(HOMOTOPY_STEP_DEG, target - t) if target != t else 0.0
-        if step == 0.0:
-            return [], "continuation: no stable point on the start grid at 90 deg"
-        inner = Walker(self.problem, self.options, homotopy=False, phase1=False)
-        inner._lineage = self._lineage
-        tj = t
-        while True:
-            tj = tj + step
-            if (tj - target) * step > 0:
-                tj = target
-            origin = inner.cold(tj, float("nan"))
-            if origin.success or tj == target:
-                break
-        if not origin.success:
-            return [], f"continuation: no stable point on the start grids at theta21 = {t + step:g} .. {tj:g} deg"
-        n = max(1, int(math.ceil(abs(tj - t) - 1e-9)))
-        path = [tj + (t - tj) * (k + 1) / n for k in range(n)]
-        path[-1] = t
-        cands = origin.candidates
-        lost_at = None
-        for x in path:
-            p = inner.warm(x, cands, float("nan")) if cands else None
-            if p is None or not p.success:
-                lost_at = x
-                break
-            cands = p.candidates
-        self.n_solves += inner.n_solves
-        self.iterations += inner.iterations
-        self.solve_time += inner.solve_time
-        self._lineage = inner._lineage
-        if lost_at is not None:
-            return [], f"continuation from theta21 = {tj:g} deg: every branch lost at {lost_at:.6g} deg"
-        return [c.with_(previous=None) for c in cands], (f"continued from theta21 = {tj:g} deg: no stable point "
-                                                         "on the start grid here")

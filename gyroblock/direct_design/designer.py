@@ -7,6 +7,7 @@ theta^2_1), or all six angles of gyros 2 and 3 with conditioning constraints (fr
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -24,16 +25,13 @@ from .nlp import FREE_SETS
 from .noise_criterion import design_transient_noise
 from .problem import EXHAUSTIVE_STEP_DEG, DesignOptions, DesignProblem, conditioning_bounds, objective_matrix_of
 from .result import DesignResult, failed_result
+from .search import search_point
 from .solve import Candidate, lqr_bound, merge, solve_ipopt
 from .starts import grid_starts
 from .tiebreak import choose
 
-__all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "SWEEP_BLOCK", "design", "design_free", "design_joint",
-           "point_result"]
+__all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "design", "design_free", "design_joint", "point_result"]
 
-#: points per continuation block of a sweep: the block structure, not the executor, fixes the
-#: warm starts, so serial and parallel sweeps give identical rows
-SWEEP_BLOCK = 60
 #: step of the coarse theta21 continuation that starts the joint design, degrees
 JOINT_COARSE_STEP_DEG = 3.0
 #: local minima of the coarse J(theta21) profile polished by the joint NLP
@@ -42,22 +40,22 @@ JOINT_POLISH = 3
 CRITERIA = ("transient", "transient+noise")
 
 
-def point_result(problem: DesignProblem, point: PointResult, previous_lineage: int | None = None
-                 ) -> tuple[DesignResult, Candidate | None]:
+def point_result(problem: DesignProblem, point: PointResult) -> tuple[DesignResult, Candidate | None]:
     """The :class:`DesignResult` of one point's candidates (chosen by the tie-break) and the choice."""
     prob = problem.at_theta21(point.theta21_deg)
     if not point.candidates:
-        return failed_result(prob, point.status, point.J_lqr, point.n_starts, point.iterations), None
-    c, n_eq = choose(point.candidates, previous_lineage)
+        return failed_result(prob, point.status, point.J_lqr, point.n_starts, point.iterations, point.search), None
+    c, n_eq = choose(point.candidates)
     x = c.angles
-    status = c.status + (f"; {point.note}" if point.note else "")
+    record = replace(point.search, solver_status=c.status) if point.search is not None else None
     return DesignResult(
-        theta21_deg=float(x[3]), theta3_deg=x[6:].copy(), theta2_deg=x[3:6].copy(), theta1_deg=x[:3].copy(),
-        free=problem.free, J=c.J, P=c.P, F=c.F, eigenvalues=c.eigenvalues, J_lqr=point.J_lqr, success=True,
-        status=status, sigma_min_output=c.sigma_min_output, sigma_min_input=c.sigma_min_input,
-        min_singular_value=problem.bound, weights=problem.weights, n_starts=point.n_starts,
-        n_distinct=point.n_distinct, iterations=point.iterations, solve_time_s=point.solve_time_s,
-        n_equal_optima=n_eq,
+        theta21_deg=float(point.theta21_deg), theta3_deg=x[6:].copy(), theta2_deg=x[3:6].copy(),
+        theta1_deg=x[:3].copy(), free=problem.free, J=c.J, P=c.P.copy(), F=c.F.copy(),
+        eigenvalues=c.eigenvalues.copy(), J_lqr=point.J_lqr, success=True,
+        status=record.status if record is not None else c.status, sigma_min_output=c.sigma_min_output,
+        sigma_min_input=c.sigma_min_input, min_singular_value=problem.bound, weights=problem.weights,
+        n_starts=point.n_starts, n_distinct=point.n_distinct, iterations=point.iterations,
+        solve_time_s=point.solve_time_s, n_equal_optima=n_eq, search=record,
     ), c
 
 
@@ -228,8 +226,8 @@ def _transient_design(problem: DesignProblem, options: DesignOptions, extra: np.
                 f"theta21_deg={t21!r}: rank W = rank[b, Cb, C^2 b] < 3 (theta^2_1 a multiple of 180 deg for the "
                 "paper's placement); expected a controllable reduced system (7)"
             )
-        point = Walker(problem, options).cold(t21, lqr_bound(problem), () if extra is None else [extra])
-        return point_result(problem, point)[0]
+        point = search_point(problem, options, t21 % 360.0, () if extra is None else [extra])
+        return point_result(problem, replace(point, J_lqr=lqr_bound(problem)))[0]
     if free == "theta21+theta3":
         return design_joint(problem, options, progress)
     return design_free(problem, options, extra, progress)
@@ -255,7 +253,7 @@ def design_joint(problem: DesignProblem, options: DesignOptions, progress: bool 
     """
     coarse = _coarse_grid(problem)
     point_prob = problem.at_theta21(float(coarse[0])).with_free("theta3")
-    walker = Walker(point_prob, DesignOptions(options.n_starts, options.grid_step_deg), homotopy=False, phase1=False)
+    walker = Walker(point_prob, DesignOptions(options.n_starts, options.grid_step_deg))
     best: list[tuple[float, Candidate]] = []
     with progress_bar(coarse.size + JOINT_POLISH, "joint design", progress) as bar:
         prev: list[Candidate] = []

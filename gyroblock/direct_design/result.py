@@ -1,4 +1,5 @@
-"""The result of a direct design (:class:`DesignResult`), and what a failed one answers."""
+"""The result of a direct design (:class:`DesignResult`), what a failed one answers, and the
+record of what the search tried (:class:`SearchRecord`, one :class:`Attempt` per strategy)."""
 
 from __future__ import annotations
 
@@ -12,11 +13,84 @@ from ..errors import GyroblockError
 from ..orientation import BlockOrientation, dcm
 from ..symmetry import canonical_gyro  # re-exported: the sibling modules' one canonical form
 
-__all__ = ["DesignResult", "NoDesignError", "canonical_gyro", "failed_result"]
+__all__ = ["Attempt", "DesignResult", "NoDesignError", "SearchRecord", "canonical_gyro", "failed_result"]
 
 
 class NoDesignError(GyroblockError, ValueError):
     """An attribute that needs a design was asked of a failed :class:`DesignResult`."""
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """What one strategy of the design search tried at one theta^2_1.
+
+    Attributes
+    ----------
+    strategy : str
+        "start grid", "given start", "continuation", "phase 1" or "fine grid"
+        (:data:`gyroblock.direct_design.search.STRATEGIES`).
+    solves : int
+        Solver calls made by the strategy at this point.
+    found : int
+        Verified optima it returned (distinct orientations, before the equal-J completion).
+    outcome : str
+        What was searched and what came of it, in words.
+    stable_starts : int
+        Stable starts the strategy had (grids and phase 1; -1 where the notion does not apply).
+    source_deg : float
+        The theta^2_1 continued from (continuation; NaN otherwise).
+    """
+
+    strategy: str
+    solves: int
+    found: int
+    outcome: str
+    stable_starts: int = -1
+    source_deg: float = float("nan")
+
+
+@dataclass(frozen=True)
+class SearchRecord:
+    """What the search for the design at one theta^2_1 tried, in order (see :mod:`~gyroblock.direct_design.search`).
+
+    Attributes
+    ----------
+    theta21_deg : float
+        The point searched.
+    attempts : tuple of Attempt
+        The strategies run, in order.
+    mirrored_from : float or None
+        When the design is the mirror image of the one at 360 - theta^2_1: that angle.
+    solver_status : str
+        The convergence status of the reported optimum ("" without design).
+    """
+
+    theta21_deg: float
+    attempts: tuple[Attempt, ...] = ()
+    mirrored_from: float | None = None
+    solver_status: str = ""
+
+    @property
+    def found_by(self) -> tuple[str, ...]:
+        """The strategies that found a verified optimum."""
+        return tuple(a.strategy for a in self.attempts if a.found > 0)
+
+    def attempt(self, strategy: str) -> Attempt | None:
+        """The attempt of ``strategy`` (None when it did not run)."""
+        return next((a for a in self.attempts if a.strategy == strategy), None)
+
+    @property
+    def status(self) -> str:
+        """The record in one sentence: the solver status and how the optimum was reached, or why
+        there is no design and what was searched."""
+        tail = f"; mirror image of theta21 = {self.mirrored_from:g} deg" if self.mirrored_from is not None else ""
+        if self.solver_status:
+            how = [a.outcome for a in self.attempts if a.found > 0 and a.strategy not in ("start grid", "given start")]
+            return "; ".join([self.solver_status, *how]) + tail
+        grid = self.attempt("start grid")
+        if grid is not None and grid.stable_starts > 0:  # the solver failed from stable starts
+            return "; ".join(a.outcome for a in self.attempts) + tail
+        return "no stable orientation found: " + "; ".join(a.outcome for a in self.attempts) + tail
 
 
 @dataclass(frozen=True)
@@ -65,6 +139,8 @@ class DesignResult:
     noise_rms_rad_s : float
         RMS error of the estimate under sensor noise, rad/s (filled by noise-aware designs, NaN
         otherwise).
+    search : SearchRecord or None
+        What the search tried, strategy by strategy (free="theta3"; None for the other free sets).
 
     Notes
     -----
@@ -95,6 +171,7 @@ class DesignResult:
     solve_time_s: float = 0.0
     n_equal_optima: int = 0
     noise_rms_rad_s: float = float("nan")
+    search: SearchRecord | None = None
 
     @property
     def closed_form_gap(self) -> float:
@@ -156,7 +233,8 @@ class DesignResult:
         return f"<table><caption>DesignResult</caption>{body}</table>"
 
 
-def failed_result(problem: Any, status: str, J_lqr: float, n_starts: int = 0, iterations: int = 0) -> DesignResult:
+def failed_result(problem: Any, status: str, J_lqr: float, n_starts: int = 0, iterations: int = 0,
+                  search: SearchRecord | None = None) -> DesignResult:
     """A result without design: ``success`` False, ``status`` saying why, NaN numbers."""
     nan3 = np.full(3, np.nan)
     nan33 = np.full((3, 3), np.nan)
@@ -165,5 +243,5 @@ def failed_result(problem: Any, status: str, J_lqr: float, n_starts: int = 0, it
         theta1_deg=np.asarray(problem.theta1, float).copy(), free=problem.free, J=float("nan"), P=nan33, F=nan33,
         eigenvalues=np.full(3, np.nan + 0j), J_lqr=J_lqr, success=False, status=status,
         sigma_min_output=float("nan"), sigma_min_input=float("nan"), min_singular_value=problem.bound,
-        weights=problem.weights, n_starts=n_starts, iterations=iterations,
+        weights=problem.weights, n_starts=n_starts, iterations=iterations, search=search,
     )

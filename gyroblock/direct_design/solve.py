@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ConvergenceError
 from ..matrix_equations import solve_care
 from ..model import SINGULAR_M_TOL, controllability_rank, reduced_system
 from ..orientation import dcm_rad, euler_from_dcm
@@ -437,11 +438,15 @@ def lqr_bound(problem: DesignProblem) -> float:
     """trace(W A) of the stabilizing Riccati solution of the reduced problem (7) (NaN if undefined).
 
     No orientation of gyro 3 does better: with n^3_13 != 0 the third line of (7) is some linear
-    feedback U = k.y, so J(theta^3) >= the LQR optimum for every initial condition.
+    feedback U = k.y, so J(theta^3) >= the LQR optimum for every initial condition. NaN where
+    rank W < 3 or the Riccati equation has no finite stabilizing solution.
     """
     rs = reduced_system(problem.base_orientation(), problem.weights)
     if controllability_rank(rs) < 3 or rs.R <= 0:
         return float("nan")
-    A = solve_care(rs.C, rs.b, rs.Q, rs.R, rs.N)
+    try:
+        A = solve_care(rs.C, rs.b, rs.Q, rs.R, rs.N)
+    except ConvergenceError:  # no finite stabilizing solution (theta21 within ~1e-6 deg of 180)
+        return float("nan")
     return float(np.sum(problem.objective * A))
 

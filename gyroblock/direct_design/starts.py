@@ -26,8 +26,8 @@ from .nlp import phase1_solver
 from .problem import DesignProblem
 from .solve import numpy_F
 
-__all__ = ["batch_F", "batch_cost", "best_stable", "canonical_start_grid", "grid_candidates", "grid_starts",
-           "phase1_starts", "stable_start_grid"]
+__all__ = ["batch_F", "batch_cost", "best_stable", "canonical_start_grid", "cost_of_F", "grid_candidates", "grid_frames",
+           "grid_starts", "gyro3_F", "phase1_starts", "stable_start_grid"]
 
 
 def batch_F(angles_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -73,14 +73,20 @@ def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective
     max_real : (n,) ndarray or None
         Largest real part of the eigenvalues of F (tau units); inf where M is singular.
     """
+    F, ok = batch_F(angles_deg)
+    return cost_of_F(F, ok, weights, objective_matrix, max_real, preselect)
+
+
+def cost_of_F(F: np.ndarray, ok: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective_matrix: np.ndarray | None = None,
+              max_real: bool = True, preselect: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """:func:`batch_cost` of given closed loops F (n, 3, 3), ``ok`` False where M is singular."""
     a = as_weights(weights).diag
     Wj = np.eye(3) if objective_matrix is None else objective_matrix
-    n = angles_deg.shape[0]
-    F, ok = batch_F(angles_deg)
+    n = F.shape[0]
     c2 = -np.trace(F, axis1=1, axis2=2)
     c1 = (F[:, 0, 0] * F[:, 1, 1] - F[:, 0, 1] * F[:, 1, 0] + F[:, 0, 0] * F[:, 2, 2] - F[:, 0, 2] * F[:, 2, 0]
           + F[:, 1, 1] * F[:, 2, 2] - F[:, 1, 2] * F[:, 2, 1])
-    c0 = -np.linalg.det(F)
+    c0 = -_det3(F)
     margin = 1e-12 * (1.0 + np.abs(c2 * c1))
     stable = ok & (c2 > 0) & (c0 > 0) & (c2 * c1 - c0 > margin)
     J = np.full(n, np.inf)
@@ -104,6 +110,40 @@ def batch_cost(angles_deg: np.ndarray, weights: Any = (1.0, 1.0, 1.0), objective
             pick[np.argsort(-rh)[:preselect]] = True
         mr[pick] = np.linalg.eigvals(F[pick]).real.max(axis=1)
     return J, mr
+
+
+def _det3(A: np.ndarray) -> np.ndarray:
+    """Determinants of a stack of 3x3 matrices by the rule of Sarrus (no LAPACK call per matrix)."""
+    return (A[:, 0, 0] * (A[:, 1, 1] * A[:, 2, 2] - A[:, 1, 2] * A[:, 2, 1])
+            - A[:, 0, 1] * (A[:, 1, 0] * A[:, 2, 2] - A[:, 1, 2] * A[:, 2, 0])
+            + A[:, 0, 2] * (A[:, 1, 0] * A[:, 2, 1] - A[:, 1, 1] * A[:, 2, 0]))
+
+
+def gyro3_F(problem: DesignProblem, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """F = -M^{-1} N_in with gyros 1 and 2 of ``problem`` and gyro 3 at each of ``frames`` (n, 3, 3).
+
+    M has the rows m1, m2 (gyros 1, 2, fixed) and m3 (gyro 3's output axis), so its inverse has the
+    columns (m2 x m3, m3 x m1, m1 x m2) / det M with det M = m3 . (m1 x m2), and
+    ``F = -(c1 n1^T + c2 n2^T + c3 n3^T) / det M`` (n_i the input axes): closed form, vectorized.
+
+    Returns
+    -------
+    F : (n, 3, 3) ndarray
+        0 where M is singular.
+    ok : (n,) bool ndarray
+        False where |det M| <= 1e-12 (the same test as :func:`batch_F`).
+    """
+    (m1, m2), (n1, n2) = problem.base_rows
+    m3, n3 = frames[:, 0, :], frames[:, 1, :]
+    c3 = np.cross(m1, m2)
+    det = m3 @ c3
+    ok = np.abs(det) > 1e-12
+    c1 = np.cross(m2, m3)
+    c2 = np.cross(m3, m1)
+    num = c1[:, :, None] * n1[None, None, :] + c2[:, :, None] * n2[None, None, :] + c3[None, :, None] * n3[:, None, :]
+    F = np.zeros_like(num)
+    F[ok] = -num[ok] / det[ok, None, None]
+    return F, ok
 
 
 @cache
@@ -140,16 +180,32 @@ def canonical_start_grid(step_deg: float = 15.0) -> np.ndarray:
     return out
 
 
-def grid_candidates(problem: DesignProblem, grid: np.ndarray, chunk: int = 40000) -> tuple[np.ndarray, np.ndarray]:
+@cache
+def grid_frames(step_deg: float = 15.0) -> np.ndarray:
+    """N of every row of :func:`canonical_start_grid` (n, 3, 3), read-only: gyro 3's frames, built once."""
+    g = np.radians(canonical_start_grid(step_deg))
+    N = dcm_rad(g[:, 0], g[:, 1], g[:, 2])
+    N.setflags(write=False)
+    return N
+
+
+def grid_candidates(problem: DesignProblem, grid: np.ndarray, chunk: int = 40000,
+                    frames: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(angles (n, 9), J (n,)) with gyro 3 at every row of ``grid``, gyros 1 and 2 from ``problem``.
 
     Evaluated in chunks, so that the batched 9x9 Lyapunov systems of a fine grid fit in memory.
+    ``frames``: gyro 3's N of every row (:func:`grid_frames`), when known; F is then formed in
+    closed form (:func:`gyro3_F`) instead of by a batched solve per block.
     """
     base = np.concatenate([problem.theta1, problem.theta2])
     ang = np.hstack([np.broadcast_to(base, (grid.shape[0], 6)), grid])
-    J = np.concatenate([batch_cost(ang[k : k + chunk], problem.weights, problem.objective, max_real=False)[0]
-                        for k in range(0, ang.shape[0], chunk)])
-    return ang, J
+    if frames is None:
+        frames = dcm_rad(*np.radians(grid).T)
+    parts = []
+    for k in range(0, ang.shape[0], chunk):
+        F, ok = gyro3_F(problem, frames[k : k + chunk])
+        parts.append(cost_of_F(F, ok, problem.weights, problem.objective, max_real=False)[0])
+    return ang, np.concatenate(parts)
 
 
 def best_stable(ang: np.ndarray, J: np.ndarray, n: int, distinct: bool = True) -> list[np.ndarray]:
@@ -180,7 +236,7 @@ def grid_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: Se
         What was searched when the grid had no stable point ("" otherwise).
     """
     grid = canonical_start_grid(step_deg)
-    ang, J = grid_candidates(problem, grid)
+    ang, J = grid_candidates(problem, grid, frames=grid_frames(step_deg))
     starts = best_stable(ang, J, n)
     if starts:
         return starts, ""
@@ -190,7 +246,7 @@ def grid_starts(problem: DesignProblem, n: int, step_deg: float, phase1_from: Se
         note += "; " + p1_note
     if not starts and fine_step_deg:
         fine = canonical_start_grid(float(fine_step_deg))
-        starts = best_stable(*grid_candidates(problem, fine), n, distinct=False)
+        starts = best_stable(*grid_candidates(problem, fine, frames=grid_frames(float(fine_step_deg))), n, distinct=False)
         note += f"; fine grid ({fine_step_deg:g} deg, {fine.shape[0]} orientations): " + (
             "no stable point" if not starts else f"{len(starts)} stable points")
     return starts, note

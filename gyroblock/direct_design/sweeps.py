@@ -1,24 +1,26 @@
 """Sweeps: the optimal gyro 3 over a grid of theta^2_1, and the conditioning trade-off.
 
-A sweep solves each point of the grid once up to symmetry: where the mirror
-theta^2_1 -> 360 - theta^2_1 keeps J (:mod:`gyroblock.symmetry`; gyro 1 at (0, 0, 0), W = I)
-and the grid holds both a point t in (180, 360) and exactly 360 - t, the row at t is the mirror
-image of the row at 360 - t, verified again at t (its status says so). The points solved are cut
-into contiguous blocks of :data:`~gyroblock.direct_design.designer.SWEEP_BLOCK` points; within a
-block each point is continued from its neighbour's optima
-(:class:`~gyroblock.direct_design.continuation.Walker`), the first point of a block solved from
-the start grid. Blocks are independent, so an executor runs them in parallel and the rows are
-identical to a serial run. Then, serially and deterministically: the branches of consecutive
-blocks are joined (a warm solve from the last point of a block onto the first of the next), one
-optimum per row is chosen (:func:`~gyroblock.direct_design.tiebreak.choose`, continuity with the
-previous row as the last tie-break), and the branch numbers are assigned in row order.
+A sweep is the design of :func:`gyroblock.design` at every point of its grid, nothing else: each
+row is :func:`~gyroblock.direct_design.search.search_point` at that point, which depends on the
+point, the problem and the options alone, so a row never depends on the other points of the
+grid, their order, the executor or the chunking. What a sweep shares is work, not answers: the
+points are cut into chunks that an executor may run in parallel; within a process the designs at
+the lattice points that near-singular points are continued from are computed once; where the
+mirror theta^2_1 -> 360 - theta^2_1 keeps J (:mod:`gyroblock.symmetry`), the rows at t and
+360 - t come from one search.
+
+Then, serially: the ``branch`` column. Two consecutive rows are on one branch when the optimum
+reported at the first, continued to the second point by a warm solve
+(:meth:`~gyroblock.direct_design.continuation.Walker.continue_branch`), lands on the
+orientation reported there; a branch id changes where that fails (a jump to another local
+optimum, or to another orientation of equal J).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -26,17 +28,19 @@ import pandas as pd
 
 from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import check_executor, run_chunks
+from ..model import controllability_rank, reduced_system
 from ..paper_method import LqrPoint, lqr_point
 from ..params import as_weights
-from ..symmetry import mirror_applies, mirror_gyro3
-from ..validation import angle_array_deg, choice, flag
+from ..validation import angle_array_deg, choice, flag, memory_budget
 from .continuation import PointResult, Walker
-from .designer import EXHAUSTIVE_STEP_DEG, SWEEP_BLOCK, design, point_result
+from .designer import EXHAUSTIVE_STEP_DEG, design, point_result
 from .problem import DesignOptions, DesignProblem, conditioning_bounds
 from .result import DesignResult
-from .solve import lqr_bound, verify
+from .search import canonical_point, mirror_point, search_point
+from .solve import Candidate, equal_optima, lqr_bound, swap_for
 
-__all__ = ["ILL_CONDITIONED_SIGMA", "SWEEP_COLUMNS", "conditioning_tradeoff", "sweep", "sweep_block"]
+__all__ = ["BYTES_PER_POINT", "ILL_CONDITIONED_SIGMA", "SWEEP_CHUNK", "SWEEP_COLUMNS", "conditioning_tradeoff", "sweep",
+           "sweep_chunk"]
 
 #: a design with min(sigma_min(M), sigma_min(N_in)) below this is flagged ``ill_conditioned``:
 #: the onboard algorithm inverts M (errors amplified by 1/sigma_min(M)), and a nearly singular
@@ -51,12 +55,21 @@ SWEEP_COLUMNS = [
 ]
 
 
-@dataclass(frozen=True)
-class BlockResult:
-    """What one block of a sweep returns: its points, with the paper route's bound and band flag."""
+#: points per chunk of a sweep's work (the rows do not depend on it)
+SWEEP_CHUNK = 60
+#: memory a sweep holds per point until its table is built: the row (20 columns, about 2 kB as
+#: Python objects), the reported candidate (angles, P, F, eigenvalues and their wrappers, about
+#: 3 kB) and its share of the remembered lattice designs (measured: 4.6 kB a point over a 1 deg
+#: sweep, peak RSS over the 360 rows); 8 kB leaves a margin
+BYTES_PER_POINT = 8192.0
 
-    points: list[PointResult]
-    realizable: list[bool]
+
+@dataclass(frozen=True)
+class _Solved:
+    """The search at one canonical point of a sweep, with the paper route's bound and band flag."""
+
+    point: PointResult
+    realizable: bool
 
 
 def _route(t: float, physical: bool, weights: tuple[float, float, float]) -> LqrPoint | None:
@@ -68,25 +81,34 @@ def _route(t: float, physical: bool, weights: tuple[float, float, float]) -> Lqr
         return None
 
 
-def sweep_block(args: tuple[np.ndarray, DesignProblem, DesignOptions]) -> list[BlockResult]:
-    """The points of one continuation block of a sweep (top-level, so that executors can pickle it).
+def sweep_chunk(args: tuple[np.ndarray, DesignProblem, DesignOptions]) -> list[_Solved]:
+    """The searches of one chunk of a sweep's canonical points (top-level, so that executors can pickle it).
 
-    ``args = (thetas, problem, options)``; the problem's gyro 2 is moved to each theta. The
-    paper's route at each point (:func:`gyroblock.paper_method.lqr_point`) gives J_lqr, the band
-    flag and the controllability: the reduced system (7) is built once per point.
+    ``args = (thetas, problem, options)``. The paper's route at each point
+    (:func:`gyroblock.paper_method.lqr_point`) gives J_lqr, the band flag and the
+    controllability in the physical convention (the reduced system (7) built once per point).
     """
     thetas, problem, options = args
     physical = tuple(problem.theta1) == (0.0, 0.0, 0.0) and np.array_equal(problem.objective, np.eye(3))
-    routes = [_route(float(t), physical, problem.weights) for t in thetas]
-    if physical:
-        ctrl = [r is not None for r in routes]
-        J_lqrs = [r.J_lqr if r is not None else float("nan") for r in routes]
-    else:
-        J_lqrs = [lqr_bound(problem.at_theta21(float(t))) for t in thetas]
-        ctrl = [bool(np.isfinite(j)) for j in J_lqrs]
-    walker = Walker(problem, options)
-    points = walker.walk([float(t) for t in thetas], J_lqrs=J_lqrs, controllable=ctrl)
-    return [BlockResult(points, [bool(r is not None and r.realizable) for r in routes])]
+    out = []
+    for t in thetas:
+        t = float(t)
+        route = _route(t, physical, problem.weights)
+        if physical:
+            controllable, J_lqr = route is not None, (route.J_lqr if route is not None else float("nan"))
+        else:
+            J_lqr = lqr_bound(problem.at_theta21(t))
+            controllable = bool(np.isfinite(J_lqr)) or _controllable(problem, t)
+        if not controllable:
+            out.append(_Solved(PointResult(t, controllable=False), False))
+            continue
+        p = replace(search_point(problem, options, t), J_lqr=J_lqr)
+        out.append(_Solved(p, bool(route is not None and route.realizable)))
+    return out
+
+
+def _controllable(problem: DesignProblem, t: float) -> bool:
+    return controllability_rank(reduced_system(problem.at_theta21(t).base_orientation(), problem.weights)) == 3
 
 
 def _nan_row(t21: float, status: str, J_lqr: float, realizable: bool) -> dict[str, Any]:
@@ -97,7 +119,7 @@ def _nan_row(t21: float, status: str, J_lqr: float, realizable: bool) -> dict[st
                 n_equal_optima=0, n_starts=0, n_distinct=0, solve_time_s=0.0)
 
 
-def _row(t21: float, d: DesignResult, realizable: bool, branch: int) -> dict[str, Any]:
+def _row(t21: float, d: DesignResult, realizable: bool) -> dict[str, Any]:
     if not d.success:
         row = _nan_row(t21, d.status, d.J_lqr, realizable)
         row.update(n_starts=d.n_starts, solve_time_s=d.solve_time_s)
@@ -107,62 +129,67 @@ def _row(t21: float, d: DesignResult, realizable: bool, branch: int) -> dict[str
         J=d.J, J_lqr=d.J_lqr, realizable=realizable, closed_form_gap=d.closed_form_gap, success=True, status=d.status,
         eigenvalues=tuple(complex(v) for v in d.eigenvalues), max_real_eig=float(np.max(d.eigenvalues.real)),
         sigma_min_output=d.sigma_min_output, sigma_min_input=d.sigma_min_input,
-        ill_conditioned=bool(min(d.sigma_min_output, d.sigma_min_input) < ILL_CONDITIONED_SIGMA), branch=branch,
+        ill_conditioned=bool(min(d.sigma_min_output, d.sigma_min_input) < ILL_CONDITIONED_SIGMA), branch=-1,
         n_equal_optima=d.n_equal_optima, n_starts=d.n_starts, n_distinct=d.n_distinct, solve_time_s=d.solve_time_s,
     )
 
 
-def _mirror_source(t: np.ndarray, problem: DesignProblem) -> dict[int, int]:
-    """index of a grid point -> index of the point whose mirror image it is (see the module docstring)."""
-    if not mirror_applies(problem.theta1, problem.objective):
-        return {}
-    red = [math.fmod(float(x), 360.0) % 360.0 for x in t]  # exact remainders in [0, 360)
-    first: dict[float, int] = {}
-    for k, r in enumerate(red):
-        first.setdefault(r, k)
-    out = {}
-    for k, r in enumerate(red):
-        if 180.0 < r < 360.0 and first.get(r) == k:
-            m = 360.0 - r  # exact (Sterbenz)
-            if m in first and first[m] != k:
-                out[k] = first[m]
-    return out
+def _continued_member(problem: DesignProblem, options: DesignOptions, cands: Sequence[Candidate], a: Candidate,
+                      t: float) -> Candidate | None:
+    """``a`` (one of its point's ``cands``) continued to ``t``.
+
+    A solved optimum is continued by a warm solve; an orientation derived by symmetry (which
+    often has no stable neighbour of its own in the sliver near 180 deg) through its family's
+    solved optimum: that one continued, its equal-J orientations derived at ``t``, and the one
+    nearest ``a`` taken (the members of a family are 0.3 or more apart in N^3, a branch moves by
+    0.01-0.03 per degree).
+    """
+    walker = Walker(problem, options)
+    prob = problem.at_theta21(t)
+    if a.origin in ("ipopt", "sqpmethod"):
+        return walker.continue_branch(prob, a)
+    source = next((c for c in cands if c.family == a.family and c.origin in ("ipopt", "sqpmethod")), None)
+    if source is None:
+        return None
+    r = walker.continue_branch(prob, source)
+    if r is None:
+        return None
+    family = [r, *equal_optima(prob, r, swap_for(prob))]
+    return min(family, key=lambda c: float(np.abs(c.N3 - a.N3).max()))
 
 
-class _Union:
-    def __init__(self) -> None:
-        self.parent: dict[Any, Any] = {}
+def _branches(problem: DesignProblem, options: DesignOptions, points: Sequence[PointResult | None],
+              chosen: Sequence[Candidate | None], canon: Sequence[float]) -> list[int]:
+    """Branch ids in row order (-1 without design): a new id wherever a row is not linked to the previous one.
 
-    def find(self, a: Any) -> Any:
-        self.parent.setdefault(a, a)
-        while self.parent[a] != a:
-            self.parent[a] = self.parent[self.parent[a]]
-            a = self.parent[a]
-        return a
-
-    def join(self, a: Any, b: Any) -> None:
-        ra, rb = self.find(a), self.find(b)
-        if ra != rb:
-            self.parent[max(ra, rb)] = min(ra, rb)
-
-
-def _join_blocks(blocks: list[list[PointResult]], problem: DesignProblem, options: DesignOptions, uf: _Union) -> None:
-    """Branches continuing across block boundaries: a warm solve from each candidate of a block's
-    last point onto the next block's first point; landing on one of its candidates joins them."""
-    for b in range(1, len(blocks)):
-        last, first = blocks[b - 1][-1], blocks[b][0]
-        if not (last.success and first.success):
+    The link of two rows is computed from the row of the smaller canonical angle to the other, so
+    the rows at 360 - t, mirror images of those at t, get the links of their sources without
+    another solve.
+    """
+    ids: list[int] = []
+    n = -1
+    done: dict[tuple[float, float, int, int], bool] = {}
+    for k, c in enumerate(chosen):
+        if c is None:
+            ids.append(-1)
             continue
-        w = Walker(problem, options, homotopy=False, phase1=False)
-        prob = problem.at_theta21(first.theta21_deg)
-        for c in last.candidates:
-            r = w.continue_branch(prob, c)
-            if r is None:
-                continue
-            for d in first.candidates:
-                if d.same_orientation(r):
-                    uf.join((b - 1, c.lineage), (b, d.lineage))
-                    break
+        linked = False
+        if k and chosen[k - 1] is not None:
+            i, j = (k - 1, k) if canon[k - 1] <= canon[k] else (k, k - 1)
+            pi, pj = points[i], points[j]
+            key = (canon[i], canon[j], _index(pi, chosen[i]), _index(pj, chosen[j]))
+            if key not in done:
+                r = _continued_member(problem, options, pi.candidates, chosen[i], float(chosen[j].angles[3]))
+                done[key] = r is not None and r.same_orientation(chosen[j])
+            linked = done[key]
+        if not linked:
+            n += 1
+        ids.append(n)
+    return ids
+
+
+def _index(p: PointResult, c: Candidate) -> int:
+    return next(k for k, d in enumerate(p.candidates) if d is c)
 
 
 def sweep(
@@ -171,27 +198,24 @@ def sweep(
     weights: Any = (1.0, 1.0, 1.0),
     *,
     n_starts: int = 4,
-    warm_starts: int = 0,
     grid_step_deg: float = 15.0,
     min_singular_value: float | None = None,
     exhaustive: bool = False,
     executor: Any = None,
     progress: bool | None = None,
 ) -> pd.DataFrame:
-    """Optimal gyro-3 orientation at each theta^2_1 (continuation along the branches of optima).
+    """Optimal gyro-3 orientation at each theta^2_1: the design of :func:`gyroblock.design` at each point.
 
     Parameters
     ----------
     theta21_deg : array_like
-        The sweep points, degrees (default ``np.arange(0, 360, 1.0)``), processed in the order
-        given.
+        The sweep points, degrees (default ``np.arange(0, 360, 1.0)``); rows in the order given.
     free : {"theta3"}
         Only gyro 3 is optimized per point (use :func:`gyroblock.design` for the joint problems).
     weights : sequence of 3 float
         a_j of criterion (8).
-    n_starts, warm_starts : int
-        Grid starts where the start grid is screened (first point of a block, a lost branch)
-        (>= 1), and at every other point (>= 0).
+    n_starts : int
+        Grid starts solved at each point (>= 1).
     grid_step_deg : float
         Step of the deterministic start grid over gyro 3's angles, degrees.
     min_singular_value : float, optional
@@ -206,13 +230,19 @@ def sweep(
     Returns
     -------
     pandas.DataFrame
-        One row per point, columns :data:`SWEEP_COLUMNS`: the design of :func:`gyroblock.design`
-        at each point (canonical angles, tie-break among equal-J orientations), plus
-        ``ill_conditioned`` (min(sigma_min(M), sigma_min(N_in)) < :data:`ILL_CONDITIONED_SIGMA`),
-        ``branch`` (an id that changes only where the reported optimum leaves the branch of the
-        previous row; -1 without a design) and ``n_equal_optima``. Points where rank W < 3 or no
-        stable orientation was found have success False and a status saying why and what was
-        searched (numbers NaN).
+        One row per point, columns :data:`SWEEP_COLUMNS`: at each point the design that
+        ``gyroblock.design(t, ...)`` returns with the same options (success, J, angles, status),
+        plus ``ill_conditioned`` (min(sigma_min(M), sigma_min(N_in)) < :data:`ILL_CONDITIONED_SIGMA`),
+        ``branch`` (module docstring; -1 without a design) and ``n_equal_optima``. Points where
+        rank W < 3 or no stable orientation was found have success False and a status saying why
+        and what was searched (numbers NaN).
+
+    Raises
+    ------
+    InvalidParameterError
+        Bad points or options.
+    ResourceLimitError
+        More points than the memory limit allows (:data:`BYTES_PER_POINT` each).
 
     Examples
     --------
@@ -226,89 +256,43 @@ def sweep(
     t = np.atleast_1d(t)
     if t.ndim != 1 or t.size == 0:
         raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D array, got shape {t.shape}")
+    memory_budget(BYTES_PER_POINT * t.size, f"a sweep of {t.size} points (theta21_deg)")
     w = as_weights(weights).a
     exhaustive = flag(exhaustive, "exhaustive")
     if progress is not None:
         progress = flag(progress, "progress")
-    options = DesignOptions(n_starts=n_starts, grid_step_deg=grid_step_deg, warm_starts=warm_starts,
+    options = DesignOptions(n_starts=n_starts, grid_step_deg=grid_step_deg,
                             fine_step_deg=EXHAUSTIVE_STEP_DEG if exhaustive else None)
     b_out, b_in = conditioning_bounds("theta3", min_singular_value, None, None)
     check_executor(executor)
-    problem = DesignProblem(theta1=np.zeros(3), theta2=np.array([t[0], 0.0, 90.0]), free="theta3", weights=w,
+    problem = DesignProblem(theta1=np.zeros(3), theta2=np.array([0.0, 0.0, 90.0]), free="theta3", weights=w,
                             objective=np.eye(3), min_sv_output=b_out, min_sv_input=b_in)
-    mirrored = _mirror_source(t, problem)
-    solved = [k for k in range(t.size) if k not in mirrored]
-    cuts = [solved[k : k + SWEEP_BLOCK] for k in range(0, len(solved), SWEEP_BLOCK)]
+    reduced = [math.fmod(float(x), 360.0) % 360.0 for x in t]  # exact remainders in [0, 360)
+    canon = [canonical_point(problem, r) for r in reduced]
+    todo = sorted(set(canon))
+    cuts = [np.array(todo[k : k + SWEEP_CHUNK]) for k in range(0, len(todo), SWEEP_CHUNK)]
     show = (None if t.size > 50 else False) if progress is None else progress
-    results = run_chunks(sweep_block, [(t[c], problem, options) for c in cuts], executor=executor, progress=show,
+    results = run_chunks(sweep_chunk, [(c, problem, options) for c in cuts], executor=executor, progress=show,
                          desc="sweep theta21", sizes=[len(c) for c in cuts])
-    blocks = [r.points for r in results]
-    uf = _Union()
-    _join_blocks(blocks, problem, options, uf)
-    designs: dict[int, tuple[DesignResult, Any, bool]] = {}
-    prev_key = None
-    for b, (idx, res) in enumerate(zip(cuts, results)):
-        for k, p, real in zip(idx, res.points, res.realizable):
-            if not p.controllable:
-                designs[k] = (None, None, real)  # type: ignore[assignment]
-                prev_key = None
-                continue
-            prev_lineage = None
-            if prev_key is not None and prev_key[0] == b:
-                prev_lineage = prev_key[1]
-            elif prev_key is not None:
-                # across a block boundary: the lineage of this block joined to the previous choice
-                same = [c.lineage for c in p.candidates if uf.find((b, c.lineage)) == uf.find(prev_key)]
-                prev_lineage = same[0] if same else None
-            d, c = point_result(problem, p, prev_lineage)
-            designs[k] = (d, None if c is None else (b, c.lineage), real)
-            prev_key = None if c is None else (b, c.lineage)
-    rows: list[dict[str, Any]] = [{} for _ in range(t.size)]
-    keys: list[Any] = [None] * t.size
-    for k in range(t.size):
-        if k in mirrored:
+    solved = dict(zip(todo, results))
+    rows: list[dict[str, Any]] = []
+    points: list[PointResult | None] = []
+    chosen: list[Candidate | None] = []
+    for r, c in zip(reduced, canon):
+        s = solved[c]
+        if not s.point.controllable:
+            rows.append(_nan_row(r, s.point.status, float("nan"), s.realizable))
+            points.append(None)
+            chosen.append(None)
             continue
-        d, key, real = designs[k]
-        if d is None:
-            rows[k] = _nan_row(float(t[k]), "uncontrollable: rank W < 3 (theta21 multiple of 180 deg)", float("nan"),
-                               real)
-        else:
-            rows[k] = _row(float(t[k]), d, real, -1)
-            keys[k] = None if key is None else ("solved", uf.find(key))
-    for k, m in mirrored.items():
-        src = rows[m]
-        d, key, real = designs[m]
-        if d is None:
-            rows[k] = dict(src, theta21_deg=float(t[k]))
-            continue
-        rows[k] = _mirror_row(float(t[k]), d, problem, real)
-        keys[k] = None if key is None or not rows[k]["success"] else ("mirror", uf.find(key))
-    ids: dict[Any, int] = {}
-    for k in range(t.size):
-        if keys[k] is not None:
-            rows[k]["branch"] = ids.setdefault(keys[k], len(ids))
+        p = s.point if c == r else mirror_point(problem, s.point, r)
+        d, cand = point_result(problem, p)
+        rows.append(_row(r, d, s.realizable))
+        points.append(p)
+        chosen.append(cand)
+    for row, b in zip(rows, _branches(problem, options, points, chosen, canon)):
+        row["branch"] = b
     return pd.DataFrame(rows, columns=SWEEP_COLUMNS)
-
-
-def _mirror_row(t21: float, d: DesignResult, problem: DesignProblem, realizable: bool) -> dict[str, Any]:
-    """The row at ``t21`` as the mirror image of the design ``d`` at 360 - t21, verified at t21."""
-    if not d.success:
-        row = _nan_row(t21, d.status, d.J_lqr, realizable)
-        row.update(n_starts=0)
-        return row
-    th3 = mirror_gyro3(d.theta3_deg)
-    prob = problem.at_theta21(t21)
-    x = np.concatenate([prob.theta1, prob.theta2, th3])
-    ok, why, info = verify(prob, x)
-    if not ok:  # cannot happen for an exact symmetry; reported, never hidden
-        return _nan_row(t21, f"mirror image of the design at {d.theta21_deg:g} deg rejected: {why}", d.J_lqr,
-                        realizable)
-    md = d.replace(theta21_deg=t21, theta3_deg=th3, theta2_deg=prob.theta2.copy(), J=info["J"], P=info["P"],
-                   F=info["F"], eigenvalues=info["eigenvalues"], sigma_min_output=info["sigma_min_output"],
-                   sigma_min_input=info["sigma_min_input"],
-                   status=f"{d.status}; mirror image of theta21 = {d.theta21_deg:g} deg", n_starts=0,
-                   iterations=0, solve_time_s=0.0)
-    return _row(t21, md, realizable, -1)
 
 
 def conditioning_tradeoff(bounds: Sequence[float] = (0.5, 0.4, 0.3, 0.2, 0.1, 0.05), weights: Any = (1.0, 1.0, 1.0),

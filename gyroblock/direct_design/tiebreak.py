@@ -10,8 +10,10 @@ is within :data:`EQUAL_J_RTOL` of the lowest:
 2. then the lowest worst-case linearized overshoot over the 26 step directions
    (:func:`gyroblock.step_response.direction_overshoot_summary`, ``worst_pct``), ties within
    :data:`OVERSHOOT_TIE_PCT`;
-3. then continuity: the candidate on the branch chosen at the previous point of a sweep;
-4. then, so that the choice is always defined, the smallest canonical angles (lexicographic).
+3. then, so that the choice is always defined, the smallest canonical angles (lexicographic).
+
+The rule looks at the candidates alone (never at a neighbouring point of a sweep), so the
+orientation reported at a theta^2_1 is the same however it is asked for.
 """
 
 from __future__ import annotations
@@ -47,15 +49,13 @@ def equal_J(candidates: Sequence[Candidate]) -> list[Candidate]:
     return sorted((c for c in candidates if c in close or c.family in fams), key=lambda c: c.J)
 
 
-def choose(candidates: Sequence[Candidate], previous_lineage: int | None = None) -> tuple[Candidate, int]:
+def choose(candidates: Sequence[Candidate]) -> tuple[Candidate, int]:
     """The reported optimum among ``candidates`` (module docstring) and the number of equal-J ones.
 
     Parameters
     ----------
     candidates : sequence of Candidate
         Verified orientations at one point (non-empty).
-    previous_lineage : int, optional
-        The branch chosen at the previous point of a sweep.
 
     Returns
     -------
@@ -70,9 +70,6 @@ def choose(candidates: Sequence[Candidate], previous_lineage: int | None = None)
         worst = [direction_overshoot_summary(c.F)["worst_pct"] for c in pool]
         w_best = min(worst)
         pool = [c for c, w in zip(pool, worst) if w <= w_best + OVERSHOOT_TIE_PCT]
-    if len(pool) > 1 and previous_lineage is not None:
-        same = [c for c in pool if c.lineage == previous_lineage]
-        pool = same or pool
     if len(pool) > 1:
         pool = sorted(pool, key=lambda c: tuple(np.round(c.angles[6:], 9)))
     return pool[0], len(eq)
