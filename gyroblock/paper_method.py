@@ -37,7 +37,7 @@ from .model import (
 )
 from .orientation import BlockOrientation, dcm, dcm_rad, euler_from_dcm
 from .symmetry import canonical_dcm, unit_conic_intersections
-from .params import as_weights
+from .params import as_weights, criterion_weights
 from .validation import angle_array_deg, angle_deg, choice, finite_array, finite_scalar, flag
 
 __all__ = [
@@ -374,14 +374,20 @@ def _route_core(theta21_deg: Any, convention: str, weights: Any
     """(theta21, weights as given, base, system (7), A of (9), K, F_lqr): the paper's route up to the closed form."""
     t21 = angle_deg(theta21_deg, "theta21_deg")
     choice(convention, "convention", CONVENTIONS)
-    w_given = as_weights(weights)
+    w_given = criterion_weights(weights)
     _, w_eff = convention_setup(convention, w_given)
     if w_eff.a[2] <= 0:
         raise InvalidParameterError(f"weights[2] (a_3) must be > 0 for the LQR problem, got {w_eff.a[2]!r}")
     base = base_orientation(t21, convention)
     system = reduced_system(base, w_eff)
     require_controllable(system, "theta21_deg", t21)
-    A = riccati_are_solution(system)
+    try:
+        A = riccati_are_solution(system)
+    except ConvergenceError as exc:
+        raise ConvergenceError(
+            f"theta21_deg={t21!r}: the Riccati equation (9) has no finite stabilizing solution ({exc}); within a few "
+            "1e-6 deg of 180 deg the reduced system (7) is numerically uncontrollable (the bound exceeds 1e15 there)"
+        ) from exc
     K = lqr_gain(A, system)
     F_lqr = system.C - np.outer(system.b, K)
     return t21, w_given, base, system, A, K, F_lqr

@@ -15,7 +15,7 @@ import numpy as np
 from .validation import finite_array, finite_scalar, positive_scalar
 from .errors import InvalidParameterError, ShapeError
 
-__all__ = ["GyroParams", "Weights", "PAPER_GYRO", "as_weights", "as_gyro_triple"]
+__all__ = ["A3_MIN", "GyroParams", "PAPER_GYRO", "WEIGHT_MAX", "Weights", "as_gyro_triple", "as_weights", "criterion_weights"]
 
 
 def _coeffs(value: Any, name: str) -> tuple[float, ...]:
@@ -127,6 +127,36 @@ def as_weights(weights: Any) -> Weights:
     if isinstance(weights, Weights):
         return weights
     return Weights(tuple(np.asarray(finite_array(weights, "weights", shape=(3,))).tolist()))
+
+
+#: the largest weight a_j of criterion (8) a design accepts: J ~ a_j (...) + (...), so beyond it
+#: the unit weight of y in (8) falls below the precision of J (1e-10 .. 1e-8 relative) and the
+#: optimum is a high-gain block (n^3_13 ~ sqrt(a_3 / a_j) -> 0) whose NLP is out of reach
+#: (measured over the 10 deg grid: every design in the realizable band found up to 1e8)
+WEIGHT_MAX = 1e8
+#: the smallest a_3 a design accepts: a_3 -> 0 makes gyro 3's "control" free, and J decreases
+#: towards the singular limit n^3_13 = 0 (at a_3 = 0 there is no optimum with M invertible; at
+#: 1e-12 sigma_min(M) of the optimum is 5e-7; below about 1e-14 the Riccati equation (9) fails)
+A3_MIN = 1e-12
+
+
+def criterion_weights(weights: Any) -> Weights:
+    """The weights of a design or of the paper's route, within the range where criterion (8) is well posed.
+
+    Raises
+    ------
+    InvalidParameterError
+        Not three finite numbers >= 0, an a_j above :data:`WEIGHT_MAX`, or a_3 below :data:`A3_MIN`.
+    """
+    w = as_weights(weights)
+    a = w.a
+    if max(a) > WEIGHT_MAX or a[2] < A3_MIN:
+        raise InvalidParameterError(
+            f"weights must be a_1, a_2 in [0, {WEIGHT_MAX:g}] and a_3 in [{A3_MIN:g}, {WEIGHT_MAX:g}] (criterion (8)), "
+            f"got ({', '.join(f'{v:g}' for v in a)}): above {WEIGHT_MAX:g} the unit weight of y in (8) is lost below "
+            "the precision of J, and a_3 -> 0 (free control) drives the optimum to a singular output-axis matrix"
+        )
+    return w
 
 
 def as_gyro_triple(params: GyroParams | Sequence[GyroParams] | None) -> tuple[GyroParams, GyroParams, GyroParams]:

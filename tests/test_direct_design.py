@@ -179,7 +179,7 @@ def test_solver_failure_from_stable_starts_is_reported(monkeypatch, fresh_search
     from gyroblock.direct_design import continuation
 
     monkeypatch.setattr(continuation, "solve_warm", lambda *a, **k: (None, "no convergence (test)", 7))
-    d = gb.design(40.0)
+    d = gb.design(100.0)  # outside the realizable band: no closed form to fall back on
     assert not d.success and np.isnan(d.J)
     grid = d.search.attempt("start grid")
     assert grid.stable_starts == 4 and grid.solves == 4 and grid.found == 0
@@ -187,6 +187,28 @@ def test_solver_failure_from_stable_starts_is_reported(monkeypatch, fresh_search
     assert [a.strategy for a in d.search.attempts] == ["start grid"]
     assert d.status == "no verified optimum from 4 stable starts: no convergence (test)"
     assert d.iterations == 28
+    # in the band the closed-form realization of the LQR gain is the design (the global optimum)
+    b = gb.design(40.0)
+    assert b.success and b.search.found_by == ("LQR realization",)
+    assert b.J == pytest.approx(b.J_lqr, rel=1e-12) and np.all(b.eigenvalues.real < 0)
+
+
+@pytest.mark.parametrize("weights", [(1e8, 1.0, 1.0), (1.0, 1e8, 1.0), (1.0, 1.0, 1e8), (1.0, 1.0, 1e-12),
+                                     (1e-12, 1e-12, 1e-12)])
+def test_extreme_weights_in_range_find_the_paper_routes_optimum(weights):
+    r = pr.paper_route(40.0, weights=weights)
+    assert r.admissible_branches  # the paper's route has a stable realizing orientation here
+    d = gb.design(40.0, weights=weights)
+    # J of these badly scaled problems is computed to ~1e-8 (measured: 2e-8 at a_3 = 1e8)
+    assert d.success and d.J == pytest.approx(r.J_lqr, rel=1e-7) and np.all(d.eigenvalues.real < 0)
+
+
+@pytest.mark.parametrize("weights", [(1e300, 1.0, 1.0), (1.0, 1.0, 1e-300), (1.0, 1.0, 0.0), (1e8 * 1.01, 1.0, 1.0)])
+def test_weights_out_of_range_are_refused_by_name(weights):
+    for call in (lambda: gb.design(40.0, weights=weights), lambda: gb.sweep([40.0], weights=weights),
+                 lambda: pr.paper_route(40.0, weights=weights)):
+        with pytest.raises(gb.InvalidParameterError, match=r"weights must be a_1, a_2 in \[0, 1e\+08\]"):
+            call()
 
 
 def test_result_prints_a_summary():

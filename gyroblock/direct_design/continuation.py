@@ -22,7 +22,7 @@ import numpy as np
 
 from .problem import DesignOptions, DesignProblem
 from .result import Attempt, SearchRecord
-from .solve import Candidate, equal_optima, merge, quick_J, solve_warm, swap_for
+from .solve import SOLVED_ORIGINS, Candidate, equal_optima, merge, quick_J, solve_warm, swap_for
 from .starts import grid_starts
 from .tiebreak import EQUAL_J_RTOL, equal_J
 
@@ -43,7 +43,7 @@ MAX_CLASSES = 2
 #: branch the entries change by 0.01-0.03 per degree; distinct orientations of equal J differ by
 #: 0.3 or more)
 LINK_TOL_PER_DEG = 0.1
-_SOLVED = ("ipopt", "sqpmethod")
+_SOLVED = SOLVED_ORIGINS
 #: the status of a point where rank W < 3
 UNCONTROLLABLE_STATUS = "uncontrollable: rank W < 3 (theta21 a multiple of 180 deg)"
 #: branch numbers, unique in the process: a branch continued from a remembered point never shares
@@ -185,9 +185,10 @@ class Walker:
     def solve_cold(self, prob: DesignProblem, starts: Sequence[np.ndarray]) -> list[Candidate]:
         """A solve from each start at ``prob``: the verified optima (distinct orientations); statuses in ``statuses``.
 
-        :func:`~gyroblock.direct_design.solve.solve_warm`: sqpmethod (exact Hessian, a fraction of
-        IPOPT's cost), accepted only when verified and stationary by the Newton decrement, IPOPT
-        from the same start otherwise (and for constrained problems). Over the 1 deg sweep it
+        :func:`~gyroblock.direct_design.solve.solve_warm` (``cold``): sqpmethod (exact Hessian, a
+        fraction of IPOPT's cost), accepted only when verified and stationary by the Newton
+        decrement, IPOPT from the same start otherwise (and for constrained problems), the
+        objective scaled by J of the start. Over the 1 deg sweep it
         reaches the same optima as IPOPT alone (J within 1e-9; 1e-6 at the near-singular points
         near 180 deg, where J is known to about that).
         """
@@ -195,7 +196,7 @@ class Walker:
         self.statuses = []
         for s in starts:
             t0 = time.perf_counter()
-            r, status, it = solve_warm(prob, s, None, fallback=True)
+            r, status, it = solve_warm(prob, s, None, cold=True)
             self._count(t0, it)
             self.statuses.append(status)
             merge(found, r)
@@ -332,7 +333,7 @@ class Walker:
                 merge(found, r)
         cands = self.finish(prob, found, tracked)
         how = Attempt("continuation", self.n_solves - snap[0], len(found),
-                      f"continued from theta21 = {float(tracked[0].angles[3]):g} deg",
+                      f"continued from theta21 = {float(tracked[0].angles[3]):.10g} deg",
                       source_deg=float(tracked[0].angles[3]))
         return self.point(theta21, cands, snap, J_lqr, SearchRecord(theta21, (how,), solver_status=cands[0].status))
 

@@ -17,7 +17,7 @@ from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
 from ..noise_model import noise_rms_rad_s
-from ..params import as_weights
+from ..params import criterion_weights
 from ..symmetry import mirror_applies
 from ..validation import angle_array_deg, angle_deg, choice, flag, positive_scalar
 from .continuation import PointResult, Walker
@@ -184,7 +184,7 @@ def design(
         noise_weight = positive_scalar(noise_weight, "noise_weight", allow_zero=True)
     elif noise_weight != 0.0 or include_static:
         raise InvalidParameterError('noise_weight and include_static apply to criterion="transient+noise" only')
-    w = as_weights(weights).a
+    w = criterion_weights(weights).a
     t21 = angle_deg(theta21_deg, "theta21_deg")
     th1 = angle_array_deg(gyro1_deg, "gyro1_deg", shape=(3,))
     exhaustive = flag(exhaustive, "exhaustive")

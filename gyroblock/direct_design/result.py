@@ -27,8 +27,8 @@ class Attempt:
     Attributes
     ----------
     strategy : str
-        "start grid", "given start", "continuation", "phase 1" or "fine grid"
-        (:data:`gyroblock.direct_design.search.STRATEGIES`).
+        One of :data:`gyroblock.direct_design.search.STRATEGIES` ("start grid", "LQR
+        realization", "continuation", "phase 1", "fine grid", "given start").
     solves : int
         Solver calls made by the strategy at this point.
     found : int
@@ -83,7 +83,7 @@ class SearchRecord:
     def status(self) -> str:
         """The record in one sentence: the solver status and how the optimum was reached, or why
         there is no design and what was searched."""
-        tail = f"; mirror image of theta21 = {self.mirrored_from:g} deg" if self.mirrored_from is not None else ""
+        tail = f"; mirror image of theta21 = {self.mirrored_from:.10g} deg" if self.mirrored_from is not None else ""
         if self.solver_status:
             how = [a.outcome for a in self.attempts if a.found > 0 and a.strategy not in ("start grid", "given start")]
             return "; ".join([self.solver_status, *how]) + tail

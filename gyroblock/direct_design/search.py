@@ -5,10 +5,14 @@ any :func:`gyroblock.sweep` whose grid holds t (any grid, order, executor), with
 extra start, all run the same computation, :func:`search_point`. Its strategies, in order
 (:data:`STRATEGIES`), each recorded as an :class:`~gyroblock.direct_design.result.Attempt`:
 
-1. **start grid**: IPOPT from the ``n_starts`` best stable points of the deterministic start
-   grid over gyro 3's angles at t (:func:`~gyroblock.direct_design.starts.grid_starts`);
-2. **given start**: the caller's ``x0_deg``, solved after the others; an optimum they did not
-   find is added (it can add an optimum, never remove a strategy or change an optimum found);
+1. **start grid**: a solve from each of the ``n_starts`` best stable points of the deterministic
+   start grid over gyro 3's angles at t (:func:`~gyroblock.direct_design.starts.grid_starts`;
+   sqpmethod, IPOPT where it fails, an end point accepted when verified and stationary by the
+   Newton decrement);
+2. **LQR realization**: where the LQR gain of the reduced problem (7) is realizable by an
+   orthonormal N^3, its realizations (:func:`~gyroblock.direct_design.solve.lqr_realizations`):
+   J = J_lqr, the global optimum by the bound; added where the grid's best is above the bound
+   (large weight ratios make the NLP badly scaled around them);
 3. **continuation** (only where the start grid has no stable point: near 180 deg the stable
    orientations are a sliver near n^3_13 = 0 that a grid misses): the design at the
    neighbouring point of a fixed lattice (:data:`LATTICE_STEP_DEG`, the integers in degrees),
@@ -18,8 +22,10 @@ extra start, all run the same computation, :func:`search_point`. Its strategies,
    a sweep. The designs at lattice points are remembered (per process, per problem and
    options), so a sweep pays for each once;
 4. **phase 1** (still nothing, and no stable grid point): the spectral abscissa minimized from
-   the least unstable grid points, then IPOPT from the stable orientations it reaches;
-5. **fine grid** (``exhaustive`` only): a 6 deg start grid.
+   the least unstable grid points, then a solve from the stable orientations it reaches;
+5. **fine grid** (``exhaustive`` only): a 6 deg start grid;
+6. **given start**: the caller's ``x0_deg``, solved last; an orientation the others did not
+   find is added (it can add an optimum, never remove a strategy or change an optimum found).
 
 Where the start grid has stable points and the solver fails from all of them, continuation and
 phase 1 are not tried (the failure is the solver's, not the starts'); the record says so.
@@ -46,14 +52,15 @@ from ..symmetry import mirror_applies, mirror_gyro3
 from .continuation import PointResult, Walker
 from .problem import DesignOptions, DesignProblem
 from .result import Attempt, SearchRecord
-from .solve import Candidate, frame, merge, verify
+from .solve import Candidate, frame, lqr_realizations, merge, verify
 from .starts import grid_starts, phase1_starts
+from .tiebreak import EQUAL_J_RTOL
 
 __all__ = ["LATTICE_STEP_DEG", "MEMO_POINTS", "STRATEGIES", "canonical_point", "clear_memo", "lattice_previous",
            "mirror_point", "search_point"]
 
 #: the strategies of the search, in the order they are tried
-STRATEGIES = ("start grid", "given start", "continuation", "phase 1", "fine grid")
+STRATEGIES = ("start grid", "LQR realization", "continuation", "phase 1", "fine grid", "given start")
 #: step of the fixed lattice of theta^2_1 along which designs are continued, degrees
 LATTICE_STEP_DEG = 1.0
 #: designs at lattice points remembered per process (about 10 kB each)
@@ -187,6 +194,12 @@ class _Search:
         prob = self.problem.at_theta21(t)
         attempts = [g.attempt]
         found = list(g.found)
+        lqr, J_lqr = lqr_realizations(prob)
+        best = min((c.J for c in found), default=float("inf"))
+        if lqr and not best <= J_lqr * (1.0 + EQUAL_J_RTOL):  # the grid missed the global optimum
+            attempts.append(Attempt("LQR realization", 0, len(lqr), "the LQR gain of (7) realized in closed form by "
+                                    f"{len(lqr)} orientations (J = J_lqr), missed by the start grid"))
+            found += [c for c in lqr if not any(c.same_orientation(f) for f in found)]
         previous: Sequence[Candidate] = ()
         searched = bool(g.found)
         if not g.stable and source is not None and seed is not None:
@@ -194,11 +207,11 @@ class _Search:
             if seed.candidates:
                 cont, _ = w.continue_all(prob, seed.candidates)
                 previous = seed.candidates
-                outcome = (f"continued from theta21 = {source:g} deg: no stable point on the start grid here" if cont
-                           else f"continuation from theta21 = {source:g} deg: every branch lost at {t:.6g} deg")
+                outcome = (f"continued from theta21 = {source:.10g} deg: no stable point on the start grid here" if cont
+                           else f"continuation from theta21 = {source:.10g} deg: every branch lost at {t:.10g} deg")
             else:
                 cont = []
-                outcome = f"continuation: no design at theta21 = {source:g} deg to continue from"
+                outcome = f"continuation: no design at theta21 = {source:.10g} deg to continue from"
             attempts.append(Attempt("continuation", w.n_solves - n0, len(cont), outcome, source_deg=source))
             for c in cont:
                 merge(found, c)
@@ -294,6 +307,6 @@ def mirror_point(problem: DesignProblem, source: PointResult, t: float) -> Point
     rec = source.search or SearchRecord(float(source.theta21_deg))
     attempts = rec.attempts
     if rejected:
-        attempts = (*attempts, Attempt("mirror", 0, 0, f"{rejected} mirror images rejected at {t:g} deg"))
+        attempts = (*attempts, Attempt("mirror", 0, 0, f"{rejected} mirror images rejected at {t:.10g} deg"))
     return replace(source, theta21_deg=t, candidates=out,
                    search=replace(rec, theta21_deg=t, attempts=attempts, mirrored_from=float(source.theta21_deg)))

@@ -32,9 +32,9 @@ from .nlp import derivatives, solver, sqp_solver
 from .problem import DesignProblem
 
 __all__ = [
-    "ACCEPTABLE_DECREMENT_TOL", "DECREMENT_TOL", "SAME_ORIENTATION_TOL", "STALL_DECREMENT_MAX", "STALL_RTOL",
+    "ACCEPTABLE_DECREMENT_TOL", "DECREMENT_TOL", "SAME_ORIENTATION_TOL", "SOLVED_ORIGINS", "STALL_DECREMENT_MAX", "STALL_RTOL",
     "Candidate", "equal_optima", "lqr_bound",
-    "cost_P", "frame", "merge", "numpy_F", "quick_J", "solve_ipopt", "solve_starts", "solve_warm", "swap_for", "verify",
+    "cost_P", "frame", "lqr_realizations", "merge", "numpy_F", "quick_J", "solve_ipopt", "solve_starts", "solve_warm", "swap_for", "verify",
 ]
 
 #: relative Newton decrement ``grad^T hess^{-1} grad / 2`` (of J / J_scale) below which a warm
@@ -52,6 +52,9 @@ STALL_RTOL = 1e-9
 #: the largest relative Newton decrement accepted as a stall: J within 1e-5 of the local minimum
 #: by the Newton model (a looser bound accepted, near 176 deg, points 4.5e-4 above the minimum)
 STALL_DECREMENT_MAX = 1e-5
+#: origins of candidates that are optima in their own right (continued by warm solves, completed by
+#: their equal-J orientations): solver results, and the closed-form realizations of the LQR gain
+SOLVED_ORIGINS = ("ipopt", "sqpmethod", "lqr")
 #: max abs difference of the canonical N^3 entries below which two optima are one orientation:
 #: optima converge to ~1e-8 where J is well conditioned; near-singular optima (J ~ 1e5 .. 1e9,
 #: the Lyapunov operator's condition number up to 1e16) are located, and their other
@@ -74,8 +77,9 @@ class Candidate:
     status : str
         The solver's convergence status (or how the orientation was derived).
     origin : str
-        "ipopt", "sqpmethod", "realization" (same F as another optimum), "swap" (the swap's
-        twin of another optimum), "mirror" (mirror image of the optimum at 360 - theta21).
+        "ipopt", "sqpmethod", "lqr" (a realization of the LQR gain of (7): the global optimum by
+        the bound), "realization" (same F as another optimum), "swap" (the swap's twin of
+        another optimum).
     iterations : int
     lineage : int
         Which branch of the continuation the candidate belongs to (-1 until assigned).
@@ -295,14 +299,35 @@ def solve_ipopt(problem: DesignProblem, x0_deg: np.ndarray, J_scale: float = 1.0
                                         lbg=lbg, ubg=np.inf)
     except RuntimeError as exc:  # CasADi raises on evaluation errors it cannot recover from
         return None, f"casadi error: {str(exc).splitlines()[0][:120]}", 0
-    if not succeeded(status):
-        return None, status, iterations
     out = start.copy()
     out[idx] = np.degrees(sol["x"].ravel())
+    if not succeeded(status):
+        # IPOPT's tolerance on the gradient is out of reach where the optimum is badly scaled
+        # (large weight ratios: a high-gain optimum, n^3_13 -> 0): its end point counts when it
+        # is verified and stationary by the scale-invariant Newton decrement, as a warm solve's
+        word = _stationary(problem, sol["x"].ravel(), start, J_scale)
+        if word is None:
+            return None, status, iterations
+        ok, why, info = verify(problem, out)
+        if not ok:
+            return None, f"{status}; rejected: {why}", iterations
+        return _candidate(problem, out, word, "ipopt", iterations, info), word, iterations
     ok, why, info = verify(problem, out)
     if not ok:
         return None, f"{status}; rejected: {why}", iterations
     return _candidate(problem, out, status, "ipopt", iterations, info), status, iterations
+
+
+def _stationary(problem: DesignProblem, x: np.ndarray, start: np.ndarray, J_scale: float) -> str | None:
+    """The status word of an unconstrained end point ``x`` (radians) by its relative Newton decrement
+    ("Solve_Succeeded" below :data:`DECREMENT_TOL`, "Solved_To_Acceptable_Level" below
+    :data:`ACCEPTABLE_DECREMENT_TOL`), None otherwise or for a constrained problem."""
+    if problem.conditioning or not np.all(np.isfinite(x)):
+        return None
+    dec = _decrement(problem, x, problem.nlp_parameters(start, J_scale))
+    if dec <= DECREMENT_TOL:
+        return "Solve_Succeeded"
+    return "Solved_To_Acceptable_Level" if dec <= ACCEPTABLE_DECREMENT_TOL else None
 
 
 def _decrement(problem: DesignProblem, x: np.ndarray, p: np.ndarray) -> float:
@@ -315,22 +340,23 @@ def _decrement(problem: DesignProblem, x: np.ndarray, p: np.ndarray) -> float:
     return float(0.5 * np.sum((V.T @ g) ** 2 / w) / max(abs(float(f.ravel()[0])), 1e-300))
 
 
-def solve_warm(problem: DesignProblem, x0_deg: np.ndarray, J_scale: float | None = None, fallback: bool = True
-               ) -> tuple[Candidate | None, str, int]:
+def solve_warm(problem: DesignProblem, x0_deg: np.ndarray, J_scale: float | None = None, fallback: bool = True,
+               cold: bool = False) -> tuple[Candidate | None, str, int]:
     """A warm start of the unconstrained gyro-3 problem: sqpmethod, IPOPT where it fails.
 
     The objective is scaled by ``J_scale`` (default: J of the start; a neighbour's J serves as
     well). The sqpmethod result counts when verified and its relative Newton decrement is below
     :data:`ACCEPTABLE_DECREMENT_TOL` (status "Solve_Succeeded" below :data:`DECREMENT_TOL`,
     "Solved_To_Acceptable_Level" otherwise); else IPOPT solves from the start (unless
-    ``fallback`` is False).
+    ``fallback`` is False): with the short iteration limit of a warm start's fallback, or, for a
+    ``cold`` start (a grid point, far from any optimum), with the full one.
     """
     start = _start(problem, x0_deg)
     J0 = quick_J(problem, start) if J_scale is None else float(J_scale)
     if not np.isfinite(J0):
         return None, "start not stable", 0
     if problem.conditioning or problem.free != "theta3":
-        return solve_ipopt(problem, start, max(1.0, J0))
+        return solve_ipopt(problem, start, J0 if cold else max(1.0, J0))
     idx = list(problem.free_index)
     x0 = np.radians(start[idx])
     iterations = 0
@@ -362,7 +388,7 @@ def solve_warm(problem: DesignProblem, x0_deg: np.ndarray, J_scale: float | None
         return None, "sqpmethod found no verified minimum", iterations
     if not np.isfinite(quick_J(problem, start)):
         return None, "start not stable", iterations
-    cand, status, it2 = solve_ipopt(problem, start, J0, fallback=True)
+    cand, status, it2 = solve_ipopt(problem, start, J0, fallback=not cold)
     return cand, status, iterations + it2
 
 
@@ -372,7 +398,7 @@ def merge(cands: list[Candidate], new: Candidate | None) -> bool:
         return False
     for k, c in enumerate(cands):
         if c.same_orientation(new):
-            if new.J < c.J and new.origin in ("ipopt", "sqpmethod") and c.origin in ("ipopt", "sqpmethod"):
+            if new.J < c.J and new.origin in SOLVED_ORIGINS and c.origin in SOLVED_ORIGINS:
                 cands[k] = new.with_(lineage=c.lineage, previous=c.previous)
             return False
     cands.append(new)
@@ -450,3 +476,38 @@ def lqr_bound(problem: DesignProblem) -> float:
         return float("nan")
     return float(np.sum(problem.objective * A))
 
+
+
+def lqr_realizations(problem: DesignProblem) -> tuple[list[Candidate], float]:
+    """The orientations of gyro 3 that realize the LQR gain of the reduced problem (7), verified.
+
+    The stabilizing Riccati solution A gives the optimal loop ``F* = C - b K``,
+    ``K = (b^T A + N^T) / R``; every frame with ``n_1 F* + n_2 = 0`` (:func:`gyroblock.symmetry.realizations`,
+    the closed form (10)-(12) of any placement) that keeps M non-singular is a candidate. Each has
+    J = J_lqr, the lower bound of every orientation (:func:`lqr_bound`): where one exists it is
+    the global optimum, however badly scaled the NLP around it (large weight ratios).
+
+    Returns
+    -------
+    candidates : list of Candidate
+        Origin "lqr"; empty where the gain is not realizable by an orthonormal N^3 or the
+        Riccati equation has no stabilizing solution.
+    J_lqr : float
+        trace(W A) (NaN where undefined).
+    """
+    rs = reduced_system(problem.base_orientation(), problem.weights)
+    if controllability_rank(rs) < 3 or rs.R <= 0:
+        return [], float("nan")
+    try:
+        A = solve_care(rs.C, rs.b, rs.Q, rs.R, rs.N)
+    except ConvergenceError:
+        return [], float("nan")
+    F_lqr = rs.C - np.outer(rs.b, (rs.b @ A + rs.N) / rs.R)
+    M12 = problem.base_rows[0]
+    out: list[Candidate] = []
+    for N in realizations(F_lqr):
+        if abs(np.linalg.det(np.vstack([M12, N[0]]))) < SINGULAR_M_TOL:
+            continue
+        x = np.concatenate([problem.theta1, problem.theta2, euler_from_dcm(N, tol=1e-8)])
+        merge(out, _candidate(problem, x, "Solve_Succeeded", "lqr", 0))
+    return out, float(np.sum(problem.objective * A))

@@ -26,18 +26,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import InvalidParameterError, UncontrollableError
+from ..errors import ConvergenceError, InvalidParameterError, UncontrollableError
 from ..execution import check_executor, run_chunks
 from ..model import controllability_rank, reduced_system
 from ..paper_method import LqrPoint, lqr_point
-from ..params import as_weights
+from ..params import criterion_weights
 from ..validation import angle_array_deg, choice, flag, memory_budget
 from .continuation import PointResult, Walker
 from .designer import EXHAUSTIVE_STEP_DEG, design, point_result
 from .problem import DesignOptions, DesignProblem, conditioning_bounds
 from .result import DesignResult
 from .search import canonical_point, mirror_point, search_point
-from .solve import Candidate, equal_optima, lqr_bound, swap_for
+from .solve import SOLVED_ORIGINS, Candidate, equal_optima, lqr_bound, swap_for
 
 __all__ = ["BYTES_PER_POINT", "ILL_CONDITIONED_SIGMA", "SWEEP_CHUNK", "SWEEP_COLUMNS", "conditioning_tradeoff", "sweep",
            "sweep_chunk"]
@@ -72,13 +72,14 @@ class _Solved:
     realizable: bool
 
 
-def _route(t: float, physical: bool, weights: tuple[float, float, float]) -> LqrPoint | None:
-    if not physical:
-        return None
+def _route(t: float, weights: tuple[float, float, float]) -> tuple[bool, LqrPoint | None]:
+    """(controllable, the paper route's point or None where its Riccati equation has no stabilizing solution)."""
     try:
-        return lqr_point(t, "physical", weights)
+        return True, lqr_point(t, "physical", weights)
     except UncontrollableError:
-        return None
+        return False, None
+    except ConvergenceError:  # within ~1e-6 deg of 180: controllable, no finite LQR bound
+        return True, None
 
 
 def sweep_chunk(args: tuple[np.ndarray, DesignProblem, DesignOptions]) -> list[_Solved]:
@@ -93,9 +94,10 @@ def sweep_chunk(args: tuple[np.ndarray, DesignProblem, DesignOptions]) -> list[_
     out = []
     for t in thetas:
         t = float(t)
-        route = _route(t, physical, problem.weights)
+        route = None
         if physical:
-            controllable, J_lqr = route is not None, (route.J_lqr if route is not None else float("nan"))
+            controllable, route = _route(t, problem.weights)
+            J_lqr = route.J_lqr if route is not None else float("nan")
         else:
             J_lqr = lqr_bound(problem.at_theta21(t))
             controllable = bool(np.isfinite(J_lqr)) or _controllable(problem, t)
@@ -146,9 +148,9 @@ def _continued_member(problem: DesignProblem, options: DesignOptions, cands: Seq
     """
     walker = Walker(problem, options)
     prob = problem.at_theta21(t)
-    if a.origin in ("ipopt", "sqpmethod"):
+    if a.origin in SOLVED_ORIGINS:
         return walker.continue_branch(prob, a)
-    source = next((c for c in cands if c.family == a.family and c.origin in ("ipopt", "sqpmethod")), None)
+    source = next((c for c in cands if c.family == a.family and c.origin in SOLVED_ORIGINS), None)
     if source is None:
         return None
     r = walker.continue_branch(prob, source)
@@ -257,7 +259,7 @@ def sweep(
     if t.ndim != 1 or t.size == 0:
         raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D array, got shape {t.shape}")
     memory_budget(BYTES_PER_POINT * t.size, f"a sweep of {t.size} points (theta21_deg)")
-    w = as_weights(weights).a
+    w = criterion_weights(weights).a
     exhaustive = flag(exhaustive, "exhaustive")
     if progress is not None:
         progress = flag(progress, "progress")
