@@ -231,8 +231,8 @@ def inverse_problem_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Fun
     """Inverse problem (2): the ODE of the onboard estimate x of the angular velocity.
 
     ``A_i d^i_1 . x' + H_i d^i_2 . x + B_i (d^i_2 . x)(d^i_3 . x) = -A_i beta_i'' - c_i beta_i' - Q_i``,
-    solved for x' (the rows d^i_1 = n^i_1 do not depend on beta, so the matrix is the constant
-    output-axis matrix M).
+    solved for x' (the rows d^i_1 = n^i_1 do not depend on beta, so, with row i divided by A_i,
+    the matrix is the constant output-axis matrix M).
 
     Inputs: ``theta`` (9,), ``p``, ``x`` (3,), ``beta``, ``dbeta``, ``ddbeta``, ``Q`` (each (3,)).
     Output: ``dx`` (3,).
@@ -248,8 +248,11 @@ def inverse_problem_function(orders: tuple[int, int, int] = (0, 0, 0)) -> ca.Fun
         g = gp[i]
         d1, d2, d3 = _rows_D(Ns[i], beta[i])
         x2, x3 = ca.dot(d2, x), ca.dot(d3, x)
-        rows.append(g["A"] * d1.T)
-        rhs.append(-g["A"] * ddbeta[i] - g["c"] * dbeta[i] - Q[i] - g["H"] * x2 - g["B"] * x2 * x3)
+        # row i divided by A_i: the matrix is M itself (the orientation's, well conditioned), and
+        # A enters only through the rates H/A, B/A, c/A, 1/A: a 3x3 solve with rows A_i n^i_1
+        # forms products of three A's, which under- or overflow for A < 1e-103 or A > 1e102
+        rows.append(d1.T)
+        rhs.append(-ddbeta[i] - (g["c"] * dbeta[i] + Q[i] + g["H"] * x2 + g["B"] * x2 * x3) / g["A"])
     dx = ca.solve(ca.vertcat(*rows), ca.vertcat(*rhs))
     return ca.Function(
         "inverse_problem",

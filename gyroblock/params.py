@@ -6,6 +6,7 @@ H = 1, A = B = 1e-3 s, c = 0.144, kappa = 10 (so that h = H/A = 1000 1/s and tau
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, replace
 from typing import Any
 from collections.abc import Sequence
@@ -15,7 +16,15 @@ import numpy as np
 from .validation import finite_array, finite_scalar, positive_scalar
 from .errors import InvalidParameterError, ShapeError
 
-__all__ = ["GyroParams", "Weights", "PAPER_GYRO", "as_weights", "as_gyro_triple"]
+__all__ = ["GyroParams", "Weights", "PAPER_GYRO", "RATE_LIMIT", "as_weights", "as_gyro_triple"]
+
+#: Largest rate of a gyro's model, 1/s: each of H/A, |B|/A, c/A and kappa/A. Equation (1) divided
+#: by A has these rates as coefficients; the simulation multiplies them by each other (the
+#: Jacobian of the block, the gyro's characteristic polynomial s^2 + (c/A) s + kappa/A and its
+#: discriminant, the norms LAPACK forms when it finds eigenvalues) and by the states. Below
+#: sqrt(float max) = 1.3e154 such products stay finite; 1e150 keeps four orders of magnitude for
+#: the order-one factors. (The paper's gyro: H/A = 1000 1/s; real gyros lie between 1e2 and 1e5.)
+RATE_LIMIT = 1.0e150
 
 
 def _coeffs(value: Any, name: str) -> tuple[float, ...]:
@@ -50,6 +59,13 @@ class GyroParams:
         a_0, ..., a_l (a_l != 0). Paper: (1,).
     reg_num : tuple of float
         b_0, ..., b_m. Paper: (1,), so that Q = kappa beta.
+
+    Raises
+    ------
+    InvalidParameterError
+        A value out of its domain above, a subnormal H, A, B, c or kappa (|v| < 2.2e-308, zero
+        allowed for B and c), or a rate H/A, |B|/A, c/A or kappa/A of (1) above
+        :data:`RATE_LIMIT` (1e150 1/s); the message names the parameter and the bound.
     """
 
     H: float = 1.0
@@ -66,6 +82,7 @@ class GyroParams:
         object.__setattr__(self, "B", finite_scalar(self.B, "B"))
         object.__setattr__(self, "c", positive_scalar(self.c, "c", allow_zero=True))
         object.__setattr__(self, "kappa", positive_scalar(self.kappa, "kappa"))
+        self._check_scales()
         den = _coeffs(self.reg_den, "reg_den")
         num = _coeffs(self.reg_num, "reg_num")
         # trailing zeros do not raise the order
@@ -82,6 +99,30 @@ class GyroParams:
             )
         object.__setattr__(self, "reg_den", den)
         object.__setattr__(self, "reg_num", num)
+
+    def _check_scales(self) -> None:
+        """Refuse subnormal values, and rates H/A, |B|/A, c/A, kappa/A above :data:`RATE_LIMIT`.
+
+        A subnormal float (below 2.2e-308) has lost significant bits and is no physical value in
+        any unit of the paper's (H = 1); a rate above :data:`RATE_LIMIT` makes the model's
+        products overflow (A = 1e-320 gave H/A = inf and a ``LinAlgError``; H or B = 1e300 a
+        failed CVODES run). The message names the parameter and the bound it must meet.
+        """
+        tiny = sys.float_info.min
+        for name in ("H", "A", "B", "c", "kappa"):
+            v = getattr(self, name)
+            if v != 0.0 and abs(v) < tiny:
+                zero = "0 or " if name in ("B", "c") else ""
+                raise InvalidParameterError(
+                    f"{name} must be {zero}of magnitude >= {tiny:g} (a normal float), got {v!r}: a subnormal value "
+                    "has lost its precision and is no physical value (the paper's units: H = 1, A = 1e-3 s)")
+        name = max(("H", "B", "c", "kappa"), key=lambda n: abs(getattr(self, n)))
+        v = abs(getattr(self, name))
+        if v / self.A > RATE_LIMIT:  # inf when it overflows: refused too
+            raise InvalidParameterError(
+                f"{name}={getattr(self, name)!r} and A={self.A!r} make the rate |{name}|/A = {v / self.A:.3g} 1/s of (1) "
+                f"exceed {RATE_LIMIT:g} 1/s, beyond which the model's products overflow: expected A >= |{name}| / "
+                f"{RATE_LIMIT:g} = {v / RATE_LIMIT:.3g} or |{name}| <= {RATE_LIMIT:g} * A = {RATE_LIMIT * self.A:.3g}")
 
     @property
     def h(self) -> float:

@@ -82,6 +82,19 @@ def test_non_identical_gyros_general_form(rng):
     np.testing.assert_allclose(Ft, -np.linalg.solve(A @ o.output_axes, H @ o.input_axes), rtol=1e-12)
 
 
+@pytest.mark.parametrize("scale", [1e-140, 1e-110, 1e110, 1e200])
+def test_F_t_is_finite_at_every_scale_of_the_parameters(scale):
+    """(2) is solved with M, not with rows A_i n^i_1: F_t = (H/A) F whatever the unit of H and A.
+
+    Scaling H, A, B, c, kappa by one factor leaves (1) and (2) unchanged; the 3x3 solve with rows
+    A_i n^i_1 formed products of three A's and gave NaN below A = 1e-103 (the LinAlgError of
+    GyroParams(A=1e-320) once the bound on A was met) and above A = 1e102.
+    """
+    o = gb.BlockOrientation.paper(40.0, (30.0, 40.0, 50.0))
+    g = gb.GyroParams(H=scale, A=1e-3 * scale, B=1e-3 * scale, c=0.144 * scale, kappa=10.0 * scale)
+    np.testing.assert_allclose(gb.linearized_F_t(o, g), 1e3 * gb.linearized_F(orientation=o), rtol=1e-12)
+
+
 def test_inverse_problem_is_satisfied_by_the_true_rate(rng):
     """Identity: with exact signals from (1), x = w solves (2), i.e. dx = w'."""
     for orders, params in [((0, 0, 0), gb.GyroParams()), ((2, 2, 2), gb.GyroParams(reg_den=(1.0, 0.02, 1e-4), reg_num=(1.0, 0.01)))]:

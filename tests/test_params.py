@@ -41,6 +41,37 @@ def test_invalid_gyro_params_name_the_field(kwargs, field):
         gb.GyroParams(**kwargs)
 
 
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        # subnormal: no physical value in any unit of the paper's (H = 1)
+        (dict(A=1e-320), r"A must be of magnitude >= 2.22507e-308 \(a normal float\), got 1e-320"),
+        (dict(H=5e-324), r"H must be of magnitude >= 2.22507e-308"),
+        (dict(B=-1e-310), r"B must be 0 or of magnitude >= 2.22507e-308"),
+        # a rate of (1) above 1e150 1/s: the model's products overflow (raw CVODES/LinAlg errors)
+        (dict(H=1e300), (r"H=1e\+300 and A=0.001 make the rate \|H\|/A = 1e\+303 1/s .* expected A >= "
+                         r"\|H\| / 1e\+150 = 1e\+150 or \|H\| <= 1e\+150 \* A = 1e\+147")),
+        (dict(B=1e300), r"B=1e\+300 and A=0.001 .* \|B\| <= 1e\+150 \* A = 1e\+147"),
+        (dict(B=-1e300), r"B=-1e\+300 and A=0.001"),
+        (dict(c=1e300), r"c=1e\+300 and A=0.001"),
+        (dict(kappa=1e300), r"kappa=1e\+300 and A=0.001"),
+        (dict(A=1e-150), r"kappa=10.0 and A=1e-150 .* expected A >= \|kappa\| / 1e\+150 = 1e-149"),
+    ],
+)
+def test_parameters_that_break_the_model_are_refused_by_name(kwargs, words):
+    with pytest.raises(gb.InvalidParameterError, match=words):
+        gb.GyroParams(**kwargs)
+
+
+def test_the_rate_bound_is_a_bound_of_the_rates():
+    from gyroblock.params import RATE_LIMIT
+
+    assert RATE_LIMIT**2 < np.finfo(float).max / 1e8  # squares of the rates, with room for order-one factors
+    g = gb.GyroParams(H=1e150, A=1.0, B=-1e150, c=1e150, kappa=1e150)  # at the limit: accepted
+    assert g.h == RATE_LIMIT
+    gb.GyroParams(H=1e-300, A=1e-300, B=0.0, c=0.0, kappa=1e-299)  # tiny units, ordinary rates: accepted
+
+
 def test_weights():
     assert gb.Weights().a == (1.0, 1.0, 1.0)
     with pytest.raises(gb.InvalidParameterError, match="weights"):
