@@ -5,7 +5,8 @@ list of every element: for a 15 x 4001 trajectory that is about 4.5 ms, against 
 CasADi to write the same numbers into a buffer it is given. :func:`evaluate` uses CasADi's
 ``Function.buffer()`` for that: the inputs are read from, and the outputs written straight
 into, numpy arrays (CasADi's column-major layout is the C layout of the transposed array, so no
-copy is made). Failures raise what a call raises (``RuntimeError``), and a Function wrapped in
+copy is made). Failures raise what a call raises (``RuntimeError``; :func:`is_out_of_memory` tells
+CasADi's ``std::bad_alloc`` from the others), and a Function wrapped in
 :class:`~gyroblock.interrupts.InterruptSafe` (a solver plugin) runs under
 :func:`gyroblock.interrupts.deferred_interrupt`, as its call does.
 """
@@ -19,7 +20,18 @@ import numpy as np
 
 from .interrupts import InterruptSafe, deferred_interrupt
 
-__all__ = ["evaluate"]
+__all__ = ["evaluate", "is_out_of_memory"]
+
+
+def is_out_of_memory(exc: BaseException) -> bool:
+    """Whether ``exc`` is an allocation failure: a ``MemoryError``, or CasADi's ``std::bad_alloc``.
+
+    CasADi reports a C++ ``std::bad_alloc`` (from building a Function, e.g. a map over two
+    million points, or from evaluating one) as a ``RuntimeError`` whose message contains
+    "bad_alloc"; callers that take a ``RuntimeError`` for a failed integration use this to tell
+    the two apart.
+    """
+    return isinstance(exc, MemoryError) or (isinstance(exc, RuntimeError) and "bad_alloc" in str(exc))
 
 
 def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | None = None) -> tuple[np.ndarray, ...]:

@@ -500,7 +500,8 @@ def simulation_record(s: Any) -> dict[str, Any]:
         help="simulated span in s, or 'auto' (12 time constants of the slowest eigenvalue; default 0.1)"),
     arg("--n-points", type=int, default=4001, metavar="N", help="output points (default 4001)"),
     arg("--rtol", type=float, default=1e-10, help="CVODES relative tolerance (default 1e-10)"),
-    arg("--atol", type=float, default=1e-12, help="CVODES absolute tolerance (default 1e-12)"),
+    arg("--atol", type=float, default=1e-12,
+        help="CVODES absolute tolerance per rad/s of the step (abstol = atol x its size; default 1e-12)"),
     arg("--json", action="store_true", help="print the metrics as JSON"),
 )
 def cmd_simulate(args: argparse.Namespace) -> int:

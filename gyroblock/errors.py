@@ -50,7 +50,9 @@ class ConvergenceError(GyroblockError, RuntimeError):
 class ResourceLimitError(InvalidParameterError, MemoryError):
     """A request needs more memory than the limit (:func:`gyroblock.validation.memory_budget`).
 
-    Raised before any work is done, with the estimate and the limit in the message; also a
+    Raised before any work is done, with the estimate and the limit in the message; and, as a
+    backstop, when an allocation fails during the work all the same (CasADi's ``std::bad_alloc``,
+    numpy's ``MemoryError``), with the estimate and the argument to lower. Also a
     :class:`MemoryError` for callers that catch the builtin.
     """
 

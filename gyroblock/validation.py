@@ -12,6 +12,11 @@ import math
 import os
 from typing import Any
 
+try:
+    import resource
+except ImportError:  # pragma: no cover - Windows has no resource module (and no address-space limit to read)
+    resource = None  # type: ignore[assignment]
+
 import numpy as np
 
 from .errors import InvalidParameterError, ResourceLimitError, ShapeError
@@ -19,6 +24,7 @@ from .errors import InvalidParameterError, ResourceLimitError, ShapeError
 __all__ = [
     "ANGLE_LIMIT_DEG",
     "MEMORY_ENV",
+    "address_space_headroom",
     "angle_array_deg",
     "angle_deg",
     "choice",
@@ -30,6 +36,7 @@ __all__ = [
     "memory_budget",
     "memory_limit_bytes",
     "positive_scalar",
+    "tolerance",
     "vector3",
 ]
 
@@ -210,14 +217,46 @@ def format_bytes(n: float) -> str:
     return f"{n:.3g} PiB"  # pragma: no cover - the loop returns
 
 
+def address_space_headroom() -> float:
+    """Bytes this process may still map under its address-space limit (``ulimit -v``); inf if unlimited.
+
+    The soft ``RLIMIT_AS`` minus the address space already mapped (``/proc/self/statm``; where
+    that cannot be read, the whole limit). inf without a limit or without the ``resource``
+    module (Windows).
+    """
+    if resource is None:  # pragma: no cover - Windows
+        return math.inf
+    try:
+        soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - a platform without RLIMIT_AS
+        return math.inf
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return math.inf
+    try:
+        with open("/proc/self/statm") as fh:
+            mapped = float(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):  # no procfs (macOS): the whole limit
+        mapped = 0.0
+    return max(float(soft) - mapped, 0.0)
+
+
 def memory_limit_bytes() -> float:
     """The most memory one call may plan to use: :data:`MEMORY_ENV`, else half the machine's RAM.
+
+    Without :data:`MEMORY_ENV`, also at most :func:`address_space_headroom` (what an address-space
+    limit, ``ulimit -v``, still allows the process to map): beyond it, an allocation would fail
+    whatever the RAM. :data:`MEMORY_ENV` is the user's word and is taken as given.
 
     Raises
     ------
     InvalidParameterError
         :data:`MEMORY_ENV` set to something that is not a positive size.
     """
+    return _memory_limit()[0]
+
+
+def _memory_limit() -> tuple[float, str]:
+    """(the limit of :func:`memory_limit_bytes`, where it comes from, for a message)."""
     text = os.environ.get(MEMORY_ENV, "").strip()
     if text:
         scale = {"K": 1024.0, "M": 1024.0**2, "G": 1024.0**3, "T": 1024.0**4}.get(text[-1:].upper(), 1.0)
@@ -227,14 +266,18 @@ def memory_limit_bytes() -> float:
             v = float("nan")
         if not (math.isfinite(v) and v > 0):
             raise InvalidParameterError(f"{MEMORY_ENV} must be a positive size in bytes (e.g. 4e9 or 4G), got {text!r}")
-        return v
+        return v, MEMORY_ENV
     try:
-        return 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        ram = 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError, AttributeError):  # no sysconf (Windows): a conservative 4 GiB
-        return 4.0 * 1024.0**3
+        ram = 4.0 * 1024.0**3
+    room = address_space_headroom()
+    if room < ram:
+        return room, f"what the address-space limit (ulimit -v) leaves this process; set {MEMORY_ENV} to override it"
+    return ram, f"half the RAM; set {MEMORY_ENV} to change it"
 
 
-def memory_budget(n_bytes: float, what: str) -> None:
+def memory_budget(n_bytes: float, what: str, advice: str = "") -> None:
     """Refuse a request whose estimated memory ``n_bytes`` exceeds :func:`memory_limit_bytes`.
 
     Called before any work (or allocation) is done, with an estimate of the arrays and rows the
@@ -246,19 +289,39 @@ def memory_budget(n_bytes: float, what: str) -> None:
         The estimate, bytes.
     what : str
         What needs it, with the arguments that make it large ("runs=1e12 rows of 60 columns").
+    advice : str, optional
+        What to change, appended to the message ("expected fewer output points: lower n_points").
 
     Raises
     ------
     ResourceLimitError
         ``n_bytes`` > the limit; the message gives both and how to change the limit.
     """
-    limit = memory_limit_bytes()
+    limit, source = _memory_limit()
     if not n_bytes <= limit:  # also refuses an overflowing (inf) or NaN estimate
-        source = f"{MEMORY_ENV}" if os.environ.get(MEMORY_ENV, "").strip() else f"half the RAM; set {MEMORY_ENV} to change it"
         raise ResourceLimitError(
             f"{what} needs about {format_bytes(n_bytes)} of memory (estimate), more than the limit of "
-            f"{format_bytes(limit)} ({source})"
+            f"{format_bytes(limit)} ({source}){'; ' + advice if advice else ''}"
         )
+
+
+def tolerance(value: Any, name: str, bounds: tuple[float, float]) -> float:
+    """A relative or absolute tolerance: a real number in the closed interval ``bounds``.
+
+    Raises
+    ------
+    InvalidParameterError
+        Not a finite real scalar (a string, None, NaN...) or outside ``bounds``; the message
+        names the argument and the interval.
+    """
+    expected = f"a real number in [{bounds[0]:g}, {bounds[1]:g}]"
+    try:
+        v = finite_scalar(value, name)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"{name} must be {expected}, got {_short(value)}") from exc
+    if not (bounds[0] <= v <= bounds[1]):
+        raise InvalidParameterError(f"{name} must be {expected}, got {v!r}")
+    return v
 
 
 def vector3(value: Any, name: str) -> tuple[float, float, float]:

@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from gyroblock.casadi_io import evaluate
+from gyroblock.casadi_io import evaluate, is_out_of_memory
 from gyroblock.interrupts import interrupt_safe
 
 
@@ -58,3 +58,12 @@ def test_a_failing_solver_raises_what_a_call_raises():
     np.testing.assert_allclose(xf[0], 1.0 / (1.0 - 0.1 * np.linspace(0, 1, 5)), rtol=1e-8)  # x' = p x^2: CVODES at rtol 1e-10
     with pytest.raises(RuntimeError):  # blow-up at t = 1/p = 0.1: too much work
         evaluate(F, {"x0": 1.0, "p": 10.0})
+
+
+def test_bad_alloc_is_told_from_a_failed_call():
+    # what CasADi raises when a Function cannot allocate (seen building a 2e6-point map under ulimit -v)
+    assert is_out_of_memory(RuntimeError(".../function_internal.cpp:156: Error calling Map::init for 'map2000001': "
+                                         "std::bad_alloc"))
+    assert is_out_of_memory(MemoryError())
+    assert not is_out_of_memory(RuntimeError('CVode returned "CV_TOO_MUCH_WORK"'))
+    assert not is_out_of_memory(ValueError("bad_alloc"))  # only CasADi's RuntimeError carries it

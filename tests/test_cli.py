@@ -127,6 +127,15 @@ def test_bad_input_is_one_line_on_stderr(capsys, tmp_path, argv, fragment):
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["a_file"]
 
 
+def test_a_grid_too_large_for_the_memory_is_one_line_naming_n_points(capsys, monkeypatch):
+    monkeypatch.setenv("GYROBLOCK_MAX_MEMORY", "1G")  # the machine's own limit varies; refused before any work
+    rc, out, err = run_cli(capsys, "simulate", "40", "--theta3", "283.5", "23.9", "190.1", "--n-points", "2000001")
+    assert rc == 1 and out == ""
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gyroblock: error: simulate over n_points=2000001"), err
+    assert "needs about 6.06 GiB" in lines[0] and "lower n_points" in lines[0]
+
+
 def test_python_m_gyroblock_bad_input_has_no_traceback():
     p = subprocess.run([sys.executable, "-m", "gyroblock", "paper-route", "180"], check=False, capture_output=True, text=True)
     assert p.returncode == 1 and p.stdout == ""

@@ -326,3 +326,193 @@ def test_simulate_gyros_checks_its_arguments(orient):
 
 def test_metric_keys_are_the_metrics_of_a_simulation(step):
     assert tuple(step.metrics()) == sim.METRIC_KEYS
+
+
+# --------------------------------------------------------------------------------------------
+# small signals: the metrics of the linear regime do not depend on the amplitude
+#
+# For a step of amplitude a the states are a times those of the linearized block plus the
+# nonlinear terms: the gimbal angles in K(beta) (beta_ss ~ (H/kappa) a) and the B terms (relative
+# size B a / H). Both are first order in a relative to the linear terms, so a metric m of the
+# step response (overshoot, settling times, and the classic reading's error per unit amplitude,
+# itself first order in beta) is m(a) = m_0 + m_1 a + O(a^2). Measured at the paper's amplitude
+# W0, |m_1| <= |m(W0) - m(a_ref)| / (W0 - a_ref) (1 + O(W0)): so for a, a_ref <= 1e-3 (a / W0 <= 1 %,
+# where the O(a^2) rest is below 1 % of the first-order part) two amplitudes differ by at most
+#     2 (a + a_ref) / W0 |m(W0) - m(a_ref)|  (factor 2: the O(a^2) rest and the O(W0) in m_1)
+# plus the integration's own error, 1e-8 relative (rtol 1e-10: measured 1e-9), and, for the classic
+# error, its rounding: (x*_ss - n2.w) / n2.w carries a few ulps of x*_ss and n2.w, 16 eps in
+# all, i.e. 100 * 16 eps % absolute, 1600 eps / a per unit amplitude (0.36 at a = 1e-12, where the
+# error itself is 1e-11 %). Before the tolerances scaled with the signal (abstol 1e-12 rad/s for
+# a step of 1e-12 rad/s) the overshoot came out 57 % instead of 36 %.
+
+SMALL_AMPLITUDES = (1e-12, 1e-9, 1e-3)
+A_REF = 1e-6
+EPS = np.finfo(float).eps
+
+
+def _agree(name, values, amplitude, ref, at_paper, floor=0.0):
+    tol = 2 * (amplitude + A_REF) / W0 * np.abs(at_paper - ref) + 1e-8 * np.abs(ref) + floor
+    assert np.all(np.abs(values - ref) <= tol), (name, amplitude, values, ref, tol)
+
+
+def test_step_metrics_do_not_depend_on_the_amplitude(orient):
+    runs = {a: sim.simulate(orient, None, a, 0.1) for a in (*SMALL_AMPLITUDES, A_REF, W0)}
+    for a, s in runs.items():
+        assert s.outcome == "converged" and s.status == "ok", (a, s.status)
+        assert np.all(np.abs(s.static_error_pct) < 1e-6), (a, s.static_error_pct)  # was 1e-4 % at a = 1e-6
+    ref, paper = runs[A_REF], runs[W0]
+    for a in SMALL_AMPLITUDES:
+        s = runs[a]
+        for name in ("overshoot_pct", "settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s"):
+            _agree(name, getattr(s, name), a, getattr(ref, name), getattr(paper, name))
+        _agree("classic_error_pct / a", s.classic_error_pct / a, a, ref.classic_error_pct / A_REF,
+               paper.classic_error_pct / W0, floor=1600 * EPS / a + 1600 * EPS / A_REF)
+    # at the paper's amplitude the overshoot differs from the linear limit by less than the relative
+    # size of the nonlinear terms, max |beta_ss| + B |w| / H (1.8 %: the first-order term, no more)
+    nonlinear = np.max(np.abs(paper.beta[-1])) + 1e-3 * np.max(np.abs(paper.omega[-1])) / 1.0
+    assert np.all(np.abs(paper.overshoot_pct - ref.overshoot_pct) <= nonlinear * np.abs(ref.overshoot_pct))
+
+
+def test_gyro_metrics_do_not_depend_on_the_amplitude(orient):
+    runs = {a: sim.simulate_gyros(orient, None, a, 0.1) for a in (*SMALL_AMPLITUDES, A_REF, W0)}
+    assert all(g.status == "ok" for g in runs.values())
+    ref, paper = runs[A_REF], runs[W0]
+    for a in SMALL_AMPLITUDES:
+        g = runs[a]
+        for name in ("gyro_settling_time_s", "gyro_settling_time_2pct_s"):  # 74 ms instead of 29 ms at 1e-12
+            _agree(name, getattr(g, name), a, getattr(ref, name), getattr(paper, name))
+        _agree("classic_error_pct / a", g.classic_error_pct / a, a, ref.classic_error_pct / A_REF,
+               paper.classic_error_pct / W0, floor=1600 * EPS / a + 1600 * EPS / A_REF)
+        # the response is a times the reference's (the same grid): 1e-3 relative covers a = 1e-3's B terms
+        np.testing.assert_allclose(g.Q / a, ref.Q / A_REF, rtol=0, atol=2e-3 * np.max(np.abs(ref.Q / A_REF)))
+
+
+def test_the_state_scale_is_the_size_of_the_signal():
+    from gyroblock.simulation.integrators import state_scale
+
+    assert sim.step_profile([1e-12, -3e-12, 0.0]).rate_bound(0.1) == 3e-12
+    assert sim.ramp_profile([0.0, -2.0, 1.0]).rate_bound(0.5) == 1.0
+    # a sinusoid whose every output point is a zero crossing still has its amplitude
+    assert sim.sine_profile(0.2, frequency_hz=1000.0).rate_bound(0.1) == 0.2
+    samples = sim.sampled_profile([0.0, 0.05, 0.1], [[0, 0, 0], [0, 4e-9, 0], [0, 0, -1e-9]])
+    assert samples.rate_bound(0.1) == 4e-9
+    # to a power of two (exact scaling), 1 when nothing moves, x0 counts
+    assert state_scale(sim.step_profile(W0), 0.1) == 0.125
+    assert state_scale(sim.step_profile(0.0), 0.1) == 1.0
+    assert state_scale(sim.step_profile(0.0), 0.1, np.array([0.0, 2.0**-40, 0.0])) == 2.0**-40
+
+
+def test_tolerances_are_named_with_their_range(orient):
+    for name in ("rtol", "atol"):
+        for bad in ("x", None, [1e-8, 1e-9], np.nan):
+            with pytest.raises(gb.InvalidParameterError, match=rf"{name} must be a real number in \[1e-1[46], 0.01\]"):
+                sim.simulate(orient, **{name: bad})
+        with pytest.raises(gb.InvalidParameterError, match=rf"{name} must be a real number in"):
+            sim.simulate_gyros(orient, **{name: "x"})
+
+
+def test_a_failed_metrics_grid_is_a_status_with_metrics_on_the_output_grid(orient, monkeypatch):
+    real = sim.simulator.trajectory
+    n = 101  # 1 ms between output points: too coarse for the modes, so the metrics grid is integrated
+
+    def failing_on_the_metrics_grid(orders, structure, n_points, *args, **kwargs):
+        if n_points != n:
+            raise RuntimeError('CVode returned "CV_TOO_MUCH_WORK"')
+        return real(orders, structure, n_points, *args, **kwargs)
+
+    monkeypatch.setattr(sim.simulator, "trajectory", failing_on_the_metrics_grid)
+    s = sim.simulate(orient, n_points=n)  # raised the RuntimeError
+    assert s.outcome == "converged" and "the metrics grid could not be integrated" in s.status
+    assert s.metric_points == n and np.all(np.isfinite(s.overshoot_pct))
+    monkeypatch.undo()
+    exact = sim.simulate(orient, n_points=n)
+    np.testing.assert_allclose(s.overshoot_pct, exact.overshoot_pct, rtol=1e-2)  # the output grid's Hermite peaks
+
+
+# --------------------------------------------------------------------------------------------
+# memory: a grid too large for the machine is a named error, before the work or as a backstop
+
+BIG = 2_000_001  # the largest grid accepted: about 6 GiB of trajectories, signals and copies
+
+
+def test_a_grid_that_cannot_fit_is_refused_before_any_work(orient, monkeypatch):
+    from gyroblock import validation
+
+    est = sim.integrators.simulation_memory_bytes(BIG)
+    assert est == (BIG + sim.metrics.MAX_METRIC_POINTS) * sim.integrators.BYTES_PER_OUTPUT_POINT  # 6.5e9 bytes
+    monkeypatch.setenv(validation.MEMORY_ENV, "1G")
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the integration started")
+
+    monkeypatch.setattr(sim.simulator, "trajectory", no_work)
+    for f in (sim.simulate, sim.simulate_gyros):
+        with pytest.raises(gb.errors.ResourceLimitError,
+                           match=rf"{f.__name__} over n_points=2000001 output points .* needs about 6.06 GiB .* "
+                                 r"limit of 1 GiB .* lower n_points \(or raise dt\)") as info:
+            f(orient, n_points=BIG)
+        assert isinstance(info.value, MemoryError)
+    with pytest.raises(gb.errors.ResourceLimitError, match="n_points=2000001"):
+        sim.simulate(orient, dt=0.1 / (BIG - 1))  # dt gives the same grid
+
+
+def test_casadi_bad_alloc_is_a_named_memory_error_not_a_failed_integration(orient, monkeypatch):
+    """CasADi's std::bad_alloc is a RuntimeError, which simulate takes for a failed CVODES run
+    (and retries chunk by chunk, or reports as a status): it is translated where it is raised."""
+    def bad_alloc(*args, **kwargs):
+        raise RuntimeError("Error calling Map::init for 'map2000001_gyroblock_signals': std::bad_alloc")
+
+    monkeypatch.setattr(sim.integrators, "evaluate", bad_alloc)
+    for f in (sim.simulate, sim.simulate_gyros):
+        with pytest.raises(gb.errors.ResourceLimitError,
+                           match=rf"{f.__name__} ran out of memory \(std::bad_alloc\) over n_points=101 output points: "
+                                 r".* need about 100 MiB \(estimate.* lower n_points") as info:
+            f(orient, n_points=101)
+        assert isinstance(info.value, MemoryError) and "bad_alloc" in str(info.value.__cause__)
+
+
+_UNDER_A_LIMIT = """
+import os, resource, sys
+import gyroblock as gb
+from gyroblock import simulation as sim
+o = gb.BlockOrientation.paper(40.0, (283.5124756509727, 23.905055982026134, 190.12661292138444))
+sim.simulate(o, n_points=101)  # compiled and cached before the limit
+mapped = int(open("/proc/self/statm").read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+limit = mapped + 200 * 2**20  # 200 MiB more: a 2e6-point grid needs 6 GiB
+resource.setrlimit(resource.RLIMIT_AS, (limit if hard == resource.RLIM_INFINITY else min(limit, hard), hard))
+for override in (None, "1T"):  # the estimate first; then, with the limit overridden, the backstop
+    if override:
+        os.environ["GYROBLOCK_MAX_MEMORY"] = override
+    try:
+        sim.simulate(o, n_points=int(sys.argv[1]))
+    except gb.GyroblockError as exc:
+        print(type(exc).__name__, isinstance(exc, MemoryError), exc, "| cause:", repr(exc.__cause__)[:200])
+    else:
+        print("no error")
+"""
+
+
+@pytest.mark.skipif(not __import__("pathlib").Path("/proc/self/statm").exists(), reason="needs /proc (Linux)")
+def test_out_of_memory_under_an_address_space_limit_is_named(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    resource = pytest.importorskip("resource")  # no setrlimit (Windows): skip
+    if not hasattr(resource, "RLIMIT_AS"):
+        pytest.skip("no RLIMIT_AS")
+    env = {k: v for k, v in os.environ.items() if k != "GYROBLOCK_MAX_MEMORY"} | {"OPENBLAS_NUM_THREADS": "1"}
+    run = subprocess.run([sys.executable, "-c", _UNDER_A_LIMIT, str(BIG)], capture_output=True, text=True, env=env,
+                         cwd=tmp_path, timeout=300, check=False)
+    assert run.returncode == 0, run.stderr[-2000:]
+    estimate, backstop = run.stdout.splitlines()
+    # the estimate refuses at once: the memory limit counts what ulimit -v leaves the process
+    assert estimate.startswith("ResourceLimitError True simulate over n_points=2000001 output points"), estimate
+    assert "address-space limit (ulimit -v)" in estimate and "lower n_points" in estimate
+    # with the limit overridden (GYROBLOCK_MAX_MEMORY), the allocation fails in CasADi or numpy during
+    # the run: the same error class, the estimate and the argument to lower, not a raw bad_alloc
+    message, _cause = backstop.split(" | cause: ")
+    assert message.startswith("ResourceLimitError True simulate ran out of memory"), backstop
+    assert "n_points=2000001" in message and "need about 6.06 GiB" in message and "lower n_points" in message
+    assert "bad_alloc" in message or "MemoryError" in message, backstop

@@ -140,7 +140,32 @@ def test_default_memory_limit_is_half_the_ram(monkeypatch):
     import os
 
     ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if v.resource is not None:  # a machine with ulimit -v set must not fail this test
+        monkeypatch.setattr(v.resource, "getrlimit", lambda which: (v.resource.RLIM_INFINITY,) * 2)
+    assert v.address_space_headroom() == math.inf
     assert v.memory_limit_bytes() == 0.5 * ram
+
+
+@pytest.mark.skipif(v.resource is None, reason="no resource module (Windows)")
+def test_an_address_space_limit_lowers_the_memory_limit(monkeypatch):
+    """Under ulimit -v the RAM is no bound: what the limit leaves the process is (and the message says so)."""
+    monkeypatch.delenv(v.MEMORY_ENV, raising=False)
+    import os
+
+    room = 100 * 2**20
+    try:
+        with open("/proc/self/statm") as fh:
+            mapped = int(fh.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except OSError:  # no procfs: the whole limit counts
+        mapped = 0
+    monkeypatch.setattr(v.resource, "getrlimit", lambda which: (mapped + room, v.resource.RLIM_INFINITY))
+    # the mapped size may move by a few pages between the two reads
+    assert abs(v.address_space_headroom() - room) < 0.1 * room
+    assert v.memory_limit_bytes() == pytest.approx(room, rel=0.1)
+    with pytest.raises(ResourceLimitError, match=r"limit of .* \(what the address-space limit \(ulimit -v\) leaves"):
+        v.memory_budget(1e9, "a big thing")
+    monkeypatch.setenv(v.MEMORY_ENV, "2G")  # the user's word is taken as given
+    assert v.memory_limit_bytes() == 2 * 1024.0**3
 
 
 def test_requests_that_cannot_fit_are_refused_before_any_work(monkeypatch):
@@ -174,3 +199,10 @@ def test_format_bytes():
     assert v.format_bytes(512) == "512 B"
     assert v.format_bytes(1536) == "1.5 KiB"
     assert v.format_bytes(3 * 1024.0**4) == "3 TiB"
+
+
+@pytest.mark.parametrize("bad", ["x", None, np.nan, -np.inf, [1e-8, 1e-9], True, 1e-20, 0.5])
+def test_a_tolerance_names_itself_and_its_range(bad):
+    with pytest.raises(gb.InvalidParameterError, match=r"rtol must be a real number in \[1e-14, 0.01\], got"):
+        v.tolerance(bad, "rtol", (1e-14, 1e-2))
+    assert v.tolerance(np.float32(1e-3), "rtol", (1e-14, 1e-2)) == pytest.approx(1e-3)

@@ -5,6 +5,26 @@ The gyros (1) with their regulators and the onboard algorithm (2) are one ODE
 true and onboard orientations and gyro parameters, t0, T and the profile's coefficients. One
 integrator (:func:`cvodes_integrator`) is built per structure (regulator orders, profile
 structure, number of output points, tolerances) and reused for every orientation of a sweep.
+
+Scaling
+-------
+The states (gimbal angles and rates, regulator states, x) of a response are proportional to
+the size of its signal s (:func:`state_scale`: the amplitude of w, or of x0) up to the
+nonlinear terms of (1) and (2), whose relative size grows like s (the gimbal angles in
+K(beta), the B terms). Every absolute tolerance is therefore relative to s: CVODES's abstol is
+``atol * s`` (its error test weights ``1 / (rtol |X_k| + atol s)`` are then those of the scaled
+state X / s with abstol atol: the same steps for a step of 1e-12 rad/s as for one of 0.1 rad/s),
+and the Newton solvers of the steady states solve for the scaled states, with residual tests
+relative to s. s is rounded to a power of two, so that the scaling is exact in binary floating
+point and close amplitudes share one integrator.
+
+Memory
+------
+A run holds about :data:`BYTES_PER_OUTPUT_POINT` bytes per output point at once
+(:func:`simulation_memory_bytes`, checked before the work starts); CasADi's ``std::bad_alloc``
+(a ``RuntimeError``) or numpy's ``MemoryError`` during the work is raised as a
+:class:`~gyroblock.errors.ResourceLimitError` (:func:`trajectory`, :func:`signals`), never taken
+for a failure of the integration.
 """
 
 from __future__ import annotations
@@ -16,13 +36,17 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..casadi_io import evaluate
+from ..casadi_io import evaluate, is_out_of_memory
 from ..codegen import compile_function
+from ..errors import ResourceLimitError
 from ..model import gyro_dynamics_function, inverse_problem_function
 from ..interrupts import interrupt_safe
-from .profiles import profile_expression, profile_length
+from ..validation import format_bytes
+from .metrics import MAX_METRIC_POINTS
+from .profiles import Profile, profile_expression, profile_length
 
 __all__ = [
+    "BYTES_PER_OUTPUT_POINT",
     "FALLBACK_CHUNK",
     "FALLBACK_STEPS",
     "beta_index",
@@ -34,8 +58,11 @@ __all__ = [
     "integrate_until_failure",
     "onboard_equilibrium",
     "rates_jacobian",
+    "signals",
     "signals_map",
     "signals_point",
+    "simulation_memory_bytes",
+    "state_scale",
     "steady_state_solver",
     "t0_index",
     "trajectory",
@@ -45,6 +72,42 @@ __all__ = [
 FALLBACK_CHUNK = 64
 #: CVODES steps per output interval in the fallback integration.
 FALLBACK_STEPS = 2000
+#: Memory a simulation holds per output point, bytes: measured 3.1 kB (peak resident set of
+#: simulate and of simulate_gyros at 1e5 and 4e5 points, the paper's zero-order gyros): the
+#: CVODES output (15 states), the map of the signals (0.8 kB: CasADi's per-point sparsities and
+#: work), their numpy copies and the result's read-only arrays.
+BYTES_PER_OUTPUT_POINT = 3200.0
+
+
+def simulation_memory_bytes(n_points: int, n_states: int = 15) -> float:
+    """Estimate of the memory one simulation over ``n_points`` output points holds at once, bytes.
+
+    ``(n_points + MAX_METRIC_POINTS) * BYTES_PER_OUTPUT_POINT * max(1, n_states / 15)``: the
+    output grid and, at most, the metrics grid (:data:`~gyroblock.simulation.metrics.MAX_METRIC_POINTS`
+    points), at the measured :data:`BYTES_PER_OUTPUT_POINT`, scaled with the number of states
+    (15 for zero-order regulators; each regulator state adds one).
+    """
+    return (float(n_points) + MAX_METRIC_POINTS) * BYTES_PER_OUTPUT_POINT * max(1.0, n_states / 15.0)
+
+
+def _out_of_memory(exc: BaseException, what: str, n_points: int, n_states: int) -> ResourceLimitError:
+    return ResourceLimitError(
+        f"out of memory {what} on {n_points} output points ({type(exc).__name__}: "
+        f"{'std::bad_alloc' if 'bad_alloc' in str(exc) else str(exc) or 'allocation failed'}): a simulation over "
+        f"{n_points} points needs about {format_bytes(simulation_memory_bytes(n_points, n_states))} (estimate); "
+        "expected fewer output points (n_points, or a larger dt)")
+
+
+def state_scale(profile: Profile, t_end: float, x0: np.ndarray | None = None) -> float:
+    """The size s of a response's states, rad/s: the scale of the absolute tolerances (module docstring).
+
+    ``s = max(profile.rate_bound(t_end), max |x0|)``, rounded to the nearest power of two; 1
+    when both are 0 (nothing moves: the states stay 0 exactly).
+    """
+    s = max(profile.rate_bound(t_end), float(np.max(np.abs(x0))) if x0 is not None else 0.0)
+    if not s > 0:
+        return 1.0
+    return float(2.0 ** round(np.log2(s)))
 
 
 @cache
@@ -163,31 +226,70 @@ def signals_map(orders: tuple[int, int, int], structure: Any, n_points: int) -> 
     return signals_point(orders, structure).map(f"signals_map{n_points}", "serial", n_points, [2], [])
 
 
+def signals(orders: tuple[int, int, int], structure: Any, n_points: int, X: np.ndarray, s_grid: np.ndarray,
+            P: np.ndarray) -> tuple[np.ndarray, ...]:
+    """w, w', Q, beta'', dx/dt, dQ/dt (each (3, n_points)) of the states X (columns) at the points ``s_grid``.
+
+    :func:`signals_map` evaluated; running out of memory (building the map or evaluating it)
+    raises :class:`~gyroblock.errors.ResourceLimitError`.
+    """
+    try:
+        return evaluate(signals_map(orders, structure, n_points), [X, s_grid, P])
+    except (RuntimeError, MemoryError) as exc:
+        if isinstance(exc, ResourceLimitError) or not is_out_of_memory(exc):
+            raise
+        raise _out_of_memory(exc, "evaluating the signals", n_points, X.shape[0]) from exc
+
+
 def trajectory(orders: tuple[int, int, int], structure: Any, n_points: int, rtol: float, atol: float,
                max_num_steps: int, x0: np.ndarray, P: np.ndarray, which: str = "dae") -> np.ndarray:
     """The states (rows) at the n_points outputs (columns) of :func:`cvodes_integrator` from ``x0``.
 
-    Raises ``RuntimeError`` when CVODES fails (as the integrator's call does).
+    ``atol`` is CVODES's abstol itself (the caller scales it: module docstring).
+
+    Raises
+    ------
+    RuntimeError
+        CVODES failed (as the integrator's call does).
+    ResourceLimitError
+        Out of memory building or running the integrator (CasADi's ``std::bad_alloc``): not a
+        failure of the integration.
     """
-    return evaluate(cvodes_integrator(orders, structure, n_points, rtol, atol, max_num_steps, which),
-                    {"x0": x0, "p": P}, n_out=1)[0]
+    try:
+        return evaluate(cvodes_integrator(orders, structure, n_points, rtol, atol, max_num_steps, which),
+                        {"x0": x0, "p": P}, n_out=1)[0]
+    except (RuntimeError, MemoryError) as exc:
+        if isinstance(exc, ResourceLimitError) or not is_out_of_memory(exc):
+            raise
+        raise _out_of_memory(exc, "in the CVODES integration", n_points, np.size(x0)) from exc
+
 
 @cache
 def steady_state_solver(orders: tuple[int, int, int]) -> ca.Function:
-    """Newton solver of dz = 0 in (1) for a constant w: the gyros' steady state."""
+    """Newton solver of dz = 0 in (1) for a constant w: the gyros' steady state.
+
+    ``(z0, [theta, p, w]) -> (z_ss, Q_ss)``. Newton works on the scaled state ``z / s``,
+    ``s = max_j |w_j|`` (1 for w = 0), with the residual ``dz / s``: its stopping tests (residual
+    below 1e-14, step below 1e-12) are then relative to the size of the signal, and a step of
+    1e-12 rad/s gets the steady state to the same relative accuracy as one of 0.1 rad/s.
+    """
     gyro = gyro_dynamics_function(orders)
     nz = sum(2 + ell for ell in orders)
-    z = ca.SX.sym("z", nz)
+    npar = gyro.size1_in(1)
+    zsc = ca.SX.sym("z_scaled", nz)
     theta = ca.SX.sym("theta", 9)
-    p = ca.SX.sym("p", gyro.size1_in(1))
+    p = ca.SX.sym("p", npar)
     w = ca.SX.sym("w", 3)
-    dz = gyro(theta, p, z, w, ca.SX.zeros(3))[0]
-    g = ca.Function("g", [z, ca.vertcat(theta, p, w)], [dz])
+    sc = ca.SX.sym("scale")
+    dz = gyro(theta, p, sc * zsc, w, ca.SX.zeros(3))[0] / sc
+    g = ca.Function("g", [zsc, ca.vertcat(theta, p, w, sc)], [dz])
     rf = ca.rootfinder("gyro_steady_state", "newton", g, {"abstol": 1e-14, "max_iter": 50, "error_on_fail": False})
     zq = ca.SX.sym("z0", nz)
-    par = ca.SX.sym("par", 9 + gyro.size1_in(1) + 3)
-    zs = rf(zq, par)
-    Qs = gyro(par[0:9], par[9 : 9 + gyro.size1_in(1)], zs, par[-3:], ca.SX.zeros(3))[1]
+    par = ca.SX.sym("par", 9 + npar + 3)
+    wmax = ca.mmax(ca.fabs(par[-3:]))
+    scale = ca.if_else(wmax > 0, wmax, 1.0)
+    zs = scale * rf(zq / scale, ca.vertcat(par, scale))
+    Qs = gyro(par[0:9], par[9 : 9 + npar], zs, par[-3:], ca.SX.zeros(3))[1]
     return interrupt_safe(ca.Function("gyro_ss", [zq, par], [zs, Qs]))  # Newton inside: Ctrl-C deferred
 
 
@@ -245,10 +347,13 @@ def integrate_until_failure(orders, structure, n, rtol, atol, max_num_steps, X0,
 
 
 def gyro_steady_state(orders: tuple[int, int, int], P: np.ndarray, z_guess: np.ndarray, w_final: np.ndarray,
-                      A_scale: float) -> tuple[np.ndarray, np.ndarray] | None:
+                      rate_scale: float) -> tuple[np.ndarray, np.ndarray] | None:
     """The gyros' steady state (z_ss, Q_ss) of (1) for the constant w = ``w_final`` (Newton from ``z_guess``).
 
-    None when Newton does not converge (residual of dz/dt above ``1e-8 max(1, |w| / A_scale)``).
+    None when Newton does not converge: the residual of dz/dt above ``1e-8 s max(1, rate_scale)``,
+    ``s = max_j |w_j|`` (the size of the states, 1 for w = 0) and ``rate_scale`` the gyros'
+    largest rate H/A (1/s): the residual's components are beta' (of size s) and beta'' (of size
+    (H/A) s), so the test is relative, the same for any amplitude of w.
     """
     npar = gyro_dynamics_function(orders).size1_in(1)
     par = np.concatenate([P[:9], P[9 : 9 + npar], w_final])
@@ -256,7 +361,8 @@ def gyro_steady_state(orders: tuple[int, int, int], P: np.ndarray, z_guess: np.n
     zs = zs.full().ravel()
     Qs = Qs.full().ravel()
     dz = gyro_dynamics_function(orders)(P[:9], P[9 : 9 + npar], zs, w_final, np.zeros(3))[0].full().ravel()
-    if not np.all(np.isfinite(zs)) or np.max(np.abs(dz)) > 1e-8 * max(1.0, np.max(np.abs(w_final)) / A_scale):
+    s = float(np.max(np.abs(w_final))) or 1.0
+    if not np.all(np.isfinite(zs)) or not np.max(np.abs(dz)) <= 1e-8 * s * max(1.0, rate_scale):
         return None
     return zs, Qs
 
@@ -264,7 +370,7 @@ def gyro_steady_state(orders: tuple[int, int, int], P: np.ndarray, z_guess: np.n
 def gyro_steady_reading(orders, P, X, w_final, gyros_ob) -> np.ndarray:
     """Classic readings -Q_i/H_i at the steady state of (1) for the constant final w (NaN if not found)."""
     nz = sum(2 + ell for ell in orders)
-    ss = gyro_steady_state(orders, P, X[:nz, -1], w_final, gyros_ob[0].A)
+    ss = gyro_steady_state(orders, P, X[:nz, -1], w_final, max(g.H / g.A for g in gyros_ob))
     if ss is None:
         return np.full(3, np.nan)
     H = np.array([g.H for g in gyros_ob])
@@ -273,36 +379,47 @@ def gyro_steady_reading(orders, P, X, w_final, gyros_ob) -> np.ndarray:
 
 @cache
 def _equilibrium_solver() -> Any:
-    """Newton solver of x' = 0 in (2) (zero-order onboard model) for given steady gyro signals."""
+    """Newton solver of x' = 0 in (2) (zero-order onboard model) for given steady gyro signals.
+
+    ``(x0, [theta_ob, p_ob, beta, Q, s]) -> x``; Newton works on ``x / s`` with the residual
+    ``x' / s`` (s: the size of the signal), so that its absolute stopping tests are relative to s.
+    """
     inv = inverse_problem_function((0, 0, 0))
-    x = ca.SX.sym("x", 3)
+    xsc = ca.SX.sym("x_scaled", 3)
     theta_ob = ca.SX.sym("theta_ob", 9)
     p_ob = ca.SX.sym("p_ob", inv.size1_in(1))
     beta = ca.SX.sym("beta", 3)
     Q = ca.SX.sym("Q", 3)
-    par = ca.vertcat(theta_ob, p_ob, beta, Q)
-    g = ca.Function("g", [x, par], [inv(theta_ob, p_ob, x, beta, ca.SX.zeros(3), ca.SX.zeros(3), Q)])
+    sc = ca.SX.sym("scale")
+    par = ca.vertcat(theta_ob, p_ob, beta, Q, sc)
+    g = ca.Function("g", [xsc, par], [inv(theta_ob, p_ob, sc * xsc, beta, ca.SX.zeros(3), ca.SX.zeros(3), Q) / sc])
     rf = ca.rootfinder("onboard_equilibrium", "newton", g, {"abstol": 1e-13, "max_iter": 60, "error_on_fail": False})
-    return interrupt_safe(rf)  # Newton inside: Ctrl-C deferred
+    xq = ca.SX.sym("x0", 3)
+    pq = ca.SX.sym("par", par.numel())
+    xe = pq[-1] * rf(xq / pq[-1], pq)
+    return interrupt_safe(ca.Function("onboard_eq", [xq, pq], [xe]))  # Newton inside: Ctrl-C deferred
 
 
 def onboard_equilibrium(P: np.ndarray, n_gyro_params: int, beta_ss: np.ndarray, Q_ss: np.ndarray,
-                        x_guess: np.ndarray, rate_scale: float) -> np.ndarray | None:
+                        x_guess: np.ndarray, rate_scale: float, signal_scale: float = 1.0) -> np.ndarray | None:
     """The equilibrium of the onboard algorithm (2) nearest ``x_guess`` (Newton), rad/s; None if not found.
 
     At the gyros' steady state (beta' = beta'' = 0) an equilibrium solves
     ``H_i d^i_2 . x + B_i (d^i_2 . x)(d^i_3 . x) = -Q_i`` (i = 1, 2, 3), D^i = K(beta_i) N^i of the
     onboard model: three quadratic equations, so besides the intended x = w (for an exact onboard
-    model) there can be others, at |x| of order H/B.
+    model) there can be others, at |x| of order H/B. Newton works on ``x / signal_scale``; the
+    equilibrium is accepted when its residual (x', 1/s times rad/s) is below
+    ``1e-8 rate_scale max(|x_e|, signal_scale)``: relative, for any amplitude.
     """
     nob = inverse_problem_function((0, 0, 0)).size1_in(1)
     k = 9 + n_gyro_params
-    par = np.concatenate([P[k : k + 9], P[k + 9 : k + 9 + nob], beta_ss, Q_ss])
+    s = float(signal_scale) if signal_scale > 0 else 1.0
+    par = np.concatenate([P[k : k + 9], P[k + 9 : k + 9 + nob], beta_ss, Q_ss, [s]])
     xe = np.asarray(_equilibrium_solver()(x_guess, par).full()).ravel()
     if not np.all(np.isfinite(xe)):
         return None
     res = np.asarray(inverse_problem_function((0, 0, 0))(P[k : k + 9], P[k + 9 : k + 9 + nob], xe, beta_ss, np.zeros(3),
                                                          np.zeros(3), Q_ss).full()).ravel()
-    if np.max(np.abs(res)) > 1e-8 * rate_scale * max(float(np.max(np.abs(xe))), 1e-12):
+    if not np.max(np.abs(res)) <= 1e-8 * rate_scale * max(float(np.max(np.abs(xe))), s):
         return None
     return xe

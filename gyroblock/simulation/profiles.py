@@ -153,6 +153,21 @@ class Profile:
             dw = dw + (ws[k + 1] - ws[k]) / (ts[k + 1] - ts[k])[:, None]
         return w, dw
 
+    def rate_bound(self, t_end: float) -> float:
+        """An upper bound of ``max_{0 <= t <= t_end} |w_j(t)|`` over the three axes, rad/s.
+
+        ``max_j (|step_j| + |ramp_j| t_end + sum_k |A_kj| + max_i |w_s,ij|)`` (triangle
+        inequality: exact for a step, within a factor of the number of terms otherwise, never
+        fooled by a grid that misses a sinusoid's peaks). The size of the signal, by which the
+        simulation scales its absolute tolerances.
+        """
+        b = np.abs(self.step_rad_s) + np.abs(self.ramp_rad_s2) * float(t_end)
+        for s in self.sines:
+            b = b + np.abs(s.amplitude)
+        if self.samples_w_rad_s is not None:
+            b = b + np.max(np.abs(np.asarray(self.samples_w_rad_s, dtype=float)), axis=0)
+        return float(np.max(b))
+
     @property
     def jump(self) -> np.ndarray:
         """w(0+) - w(0-) = w(0+), rad/s (3,)."""

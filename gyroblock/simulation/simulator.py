@@ -43,30 +43,34 @@ they are events of the trajectory, independent of the output grid.
 
 from __future__ import annotations
 
+import contextlib
 import html
 import math
 import re
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..casadi_io import evaluate
-from ..errors import InvalidParameterError
+from ..casadi_io import is_out_of_memory
+from ..errors import InvalidParameterError, ResourceLimitError
 from ..model import check_output_axes, linearized_F_t, param_vector, theta_rad, zero_order_vector
 from ..orientation import PAPER_GYRO1_DEG, PAPER_PRINTED_GYRO1_DEG, BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
-from ..validation import choice, finite_array, finite_scalar, integer, positive_scalar
+from ..validation import choice, finite_array, format_bytes, integer, memory_budget, positive_scalar, tolerance
 from .integrators import (
+    BYTES_PER_OUTPUT_POINT,
     beta_index,
     gyro_steady_state,
     integrate_until_failure,
     onboard_equilibrium,
     rates_jacobian,
-    signals_map,
+    signals,
+    simulation_memory_bytes,
+    state_scale,
     t0_index,
     trajectory,
 )
@@ -323,12 +327,6 @@ def readonly(a: Any) -> np.ndarray:
 # validation
 
 
-def _check_tolerance(value: Any, name: str, rng: tuple[float, float]) -> float:
-    v = finite_scalar(value, name)
-    if not (rng[0] <= v <= rng[1]):
-        raise InvalidParameterError(f"{name} must be in [{rng[0]:g}, {rng[1]:g}], got {v!r}")
-    return v
-
 
 def check_orientation(o: Any, name: str) -> BlockOrientation:
     """``o``, checked to be a :class:`~gyroblock.orientation.BlockOrientation`."""
@@ -358,8 +356,8 @@ def _run_arguments(omega: Any, t_end: Any, dt: Any, n_points: Any, rtol: Any, at
     """The checked ``(profile, t_end, rtol, atol, max_num_steps, n_points)`` of a simulation."""
     prof = as_profile(omega)
     T = positive_scalar(t_end, "t_end")
-    rtol = _check_tolerance(rtol, "rtol", RTOL_RANGE)
-    atol = _check_tolerance(atol, "atol", ATOL_RANGE)
+    rtol = tolerance(rtol, "rtol", RTOL_RANGE)
+    atol = tolerance(atol, "atol", ATOL_RANGE)
     steps = integer(max_num_steps, "max_num_steps", minimum=10)
     n = _time_points(T, dt, n_points)
     if prof.samples_t_s is not None and prof.samples_t_s[-1] < T * (1 - 1e-12):
@@ -367,6 +365,35 @@ def _run_arguments(omega: Any, t_end: Any, dt: Any, n_points: Any, rtol: Any, at
             f"the samples of omega must cover [0, t_end]: last sample at {prof.samples_t_s[-1]!r} s < t_end={T!r} s"
         )
     return prof, T, rtol, atol, steps, n
+
+
+def _check_memory(n: int, n_states: int, func: str) -> None:
+    """Refuse, before any work, a run whose output grid needs more memory than the limit (:func:`memory_budget`)."""
+    memory_budget(simulation_memory_bytes(n, n_states),
+                  f"{func} over n_points={n} output points ({BYTES_PER_OUTPUT_POINT:g} B a point)",
+                  "expected fewer output points: lower n_points (or raise dt)")
+
+
+@contextlib.contextmanager
+def _memory_backstop(n: int, n_states: int, func: str) -> Iterator[None]:
+    """Raise an allocation that fails during a run all the same (the estimate is an estimate) as a named error.
+
+    CasADi's ``std::bad_alloc`` (a ``RuntimeError``) and numpy's ``MemoryError``, whether raw or
+    already translated by :func:`~gyroblock.simulation.integrators.trajectory`, become one
+    :class:`~gyroblock.errors.ResourceLimitError` saying how much the output grid needs and
+    which argument to lower.
+    """
+    try:
+        yield
+    except (MemoryError, RuntimeError) as exc:
+        if not is_out_of_memory(exc):
+            raise
+        cause = "std::bad_alloc" if "bad_alloc" in str(exc) else type(exc).__name__
+        raise ResourceLimitError(
+            f"{func} ran out of memory ({cause}) over n_points={n} output points: their trajectories, signals "
+            f"and metrics need about {format_bytes(simulation_memory_bytes(n, n_states))} (estimate, "
+            f"{BYTES_PER_OUTPUT_POINT:g} B a point), more than this process could allocate; expected fewer "
+            "output points: lower n_points (or raise dt)") from exc
 
 
 def _gyro_start(o: BlockOrientation, prof: Profile, orders: tuple[int, int, int]) -> np.ndarray:
@@ -437,7 +464,12 @@ def simulate(
     x0 : (3,) array_like, optional
         x(0) of the onboard algorithm, rad/s (default 0).
     rtol, atol : float
-        CVODES relative and absolute tolerances, rtol in [1e-14, 1e-2], atol in [1e-16, 1e-2].
+        CVODES relative tolerance, rtol in [1e-14, 1e-2], and absolute tolerance per rad/s of
+        the signal, atol in [1e-16, 1e-2]: CVODES's abstol is ``atol * s``, s the size of the
+        states (:func:`~gyroblock.simulation.integrators.state_scale`: the amplitude of w over
+        the span, or of x0 if larger, to a power of two), so that the accuracy, and every
+        metric of the linear regime, does not depend on the amplitude of w (a step of 1e-12
+        rad/s has the paper's overshoot).
     onboard_orientation, onboard_params : optional
         What the onboard computer believes the block to be (default: the true ones). Equation (2)
         is written with these; the signals come from the true gyros.
@@ -455,6 +487,9 @@ def simulate(
         strictly increasing or not covering [0, t_end].
     SingularOrientationError
         The onboard output-axis matrix is singular: (2) cannot be solved for x'.
+    ResourceLimitError
+        The output grid needs more memory than the limit (estimate, before any work), or an
+        allocation failed during the run all the same; both say how much and to lower n_points.
     """
     o = check_orientation(orientation, "orientation")
     gyros = as_gyro_triple(params)
@@ -465,19 +500,34 @@ def simulate(
     xx0 = np.zeros(3) if x0 is None else finite_array(x0, "x0", shape=(3,))
 
     p, orders = param_vector(gyros)
+    nx = sum(2 + ell for ell in orders) + 3
+    _check_memory(n, nx, "simulate")
+    with _memory_backstop(n, nx, "simulate"):
+        return _simulate(o, gyros, o_ob, gyros_ob, prof, T, n, rtol, atol, steps, xx0, p, orders)
+
+
+def _simulate(o: BlockOrientation, gyros: tuple[GyroParams, GyroParams, GyroParams], o_ob: BlockOrientation,
+              gyros_ob: tuple[GyroParams, GyroParams, GyroParams], prof: Profile, T: float, n: int, rtol: float,
+              atol: float, steps: int, xx0: np.ndarray, p: np.ndarray, orders: tuple[int, int, int]) -> Simulation:
+    """:func:`simulate` on checked arguments (``p, orders``: :func:`~gyroblock.model.param_vector` of the true gyros)."""
     P = np.concatenate([theta_rad(o), p, theta_rad(o_ob), zero_order_vector(gyros_ob), [0.0, T], prof.coefficients()])
     ev = np.linalg.eigvals(linearized_F_t(o_ob, gyros_ob))
     stable = bool(np.all(ev.real < 0))
-    run, X = _integrate(o, gyros_ob, prof, orders, P, T, n, rtol, atol, steps, xx0, chunked=not stable)
+    scale = state_scale(prof, T, xx0)
+    abstol = atol * scale  # CVODES's: relative to the size of the signal (integrators' module docstring)
+    run, X = _integrate(o, gyros_ob, prof, orders, P, T, n, rtol, abstol, steps, xx0, scale, chunked=not stable)
     wall = run.integration_s
-    steady = _steady(run, X, prof, orders, P, gyros_ob, p.size)
-    outcome, status, x_eq = _verdict(run, stable, xx0, prof, steady, ev, T)
-    solver = _Solver(orders, prof.structure, P, rtol, atol, steps, np.array([g.H for g in gyros_ob]))
+    rate = max(g.H / g.A for g in gyros)
+    steady = _steady(run, X, prof, orders, P, gyros_ob, p.size, rate, scale)
+    outcome, status, x_eq = _verdict(run, stable, xx0, prof, steady, ev, T, scale)
+    solver = _Solver(orders, prof.structure, P, rtol, abstol, steps, np.array([g.H for g in gyros_ob]))
     xm, n_metric, limited = _x_metrics(run, X, prof, outcome, steady, solver)
     if limited:
         status += f" (metrics grid limited to {n_metric} points: the modes are not fully resolved)"
     if outcome == "converged" and not np.all(np.isfinite(xm["ts2"])):
         status = "ok (some x_j not settled within the 2 % band at t_end)"
+    if xm.get("grid_failed"):
+        status += " (the metrics grid could not be integrated: metrics on the output grid)"
     xc_ss = -steady.Q / np.array([g.H for g in gyros_ob]) if steady is not None else np.full(3, np.nan)
     gm = _gyro_metrics(run, prof, xc_ss, xm.get("grid"), gyros_ob)
     return Simulation(
@@ -590,6 +640,8 @@ def simulate_gyros(
     InvalidParameterError, ShapeError
         As :func:`simulate`. A failed integration is no error: its signals are NaN and
         :attr:`GyroResponse.status` says what failed.
+    ResourceLimitError
+        As :func:`simulate`: the output grid needs more memory than there is.
     """
     tic = time.perf_counter()
     o = check_orientation(orientation, "orientation")
@@ -597,6 +649,18 @@ def simulate_gyros(
     gyros_ob = gyros if onboard_params is None else as_gyro_triple(onboard_params)
     prof, T, rtol, atol, steps, n = _run_arguments(omega, t_end, dt, n_points, rtol, atol, max_num_steps)
     p, orders = param_vector(gyros)
+    nx = sum(2 + ell for ell in orders) + 3
+    _check_memory(n, nx, "simulate_gyros")
+    with _memory_backstop(n, nx, "simulate_gyros"):
+        return _simulate_gyros(o, gyros, gyros_ob, prof, T, n, rtol, atol, steps, p, orders, tic)
+
+
+def _simulate_gyros(o: BlockOrientation, gyros: tuple[GyroParams, GyroParams, GyroParams],
+                    gyros_ob: tuple[GyroParams, GyroParams, GyroParams], prof: Profile, T: float, n: int, rtol: float,
+                    atol: float, steps: int, p: np.ndarray, orders: tuple[int, int, int], tic: float) -> GyroResponse:
+    """:func:`simulate_gyros` on checked arguments (``tic``: when the call started)."""
+    scale = state_scale(prof, T)
+    abstol = atol * scale  # CVODES's: relative to the size of the signal (integrators' module docstring)
     # the parameter vector of the block's integrator; its onboard part is not read by the gyros' DAE
     P = np.concatenate([theta_rad(o), p, theta_rad(o), zero_order_vector(gyros_ob), [0.0, T], prof.coefficients()])
     z0 = _gyro_start(o, prof, orders)
@@ -604,15 +668,15 @@ def simulate_gyros(
     ib = beta_index(orders)
     failed = None
     try:
-        Z = trajectory(orders, prof.structure, n, rtol, atol, steps, z0, P, "gyro_dae")
+        Z = trajectory(orders, prof.structure, n, rtol, abstol, steps, z0, P, "gyro_dae")
     except RuntimeError as exc:  # CVODES gave up (e.g. too much work for max_num_steps): NaN signals
         Z = np.full((nz, n), np.nan)
         code = re.search(r'returned "(\w+)"', str(exc))
         failed = (f"the gyros' integration failed: CVODES returned {code.group(1) if code else 'an error'} "
                   f"(max_num_steps={steps} per output interval)")
     s_grid = np.linspace(0.0, 1.0, n)
-    w, _dw, Q, _ddb, _dx, dQ = (v.T for v in evaluate(signals_map(orders, prof.structure, n),
-                                                       [np.vstack([Z, np.zeros((3, n))]), s_grid, P]))
+    w, _dw, Q, _ddb, _dx, dQ = (v.T for v in signals(orders, prof.structure, n, np.vstack([Z, np.zeros((3, n))]),
+                                                     s_grid, P))
     H = np.array([g.H for g in gyros_ob])
     t = T * s_grid
     xc, dxc = -Q / H[None, :], -dQ / H[None, :]
@@ -621,7 +685,7 @@ def simulate_gyros(
     xc_ss, modes, status = nan3, np.zeros(0, complex), failed or "ok"
     grid = {"t": t, "xc": xc, "dxc": dxc}
     if prof.is_step and failed is None:
-        ss = gyro_steady_state(orders, P, Z[:, -1], w[-1], gyros_ob[0].A)
+        ss = gyro_steady_state(orders, P, Z[:, -1], w[-1], max(g.H / g.A for g in gyros))
         if ss is None:
             status = "the gyros' steady state was not found (Newton): no classic-reading metrics"
         else:
@@ -635,7 +699,7 @@ def simulate_gyros(
                 status += " (metrics grid limited: the gyros' modes are not fully resolved)"
             if not resolves(t, segs):
                 try:
-                    grid = _on_metric_grid(grid, _Solver(orders, prof.structure, P, rtol, atol, steps, H), z0, segs,
+                    grid = _on_metric_grid(grid, _Solver(orders, prof.structure, P, rtol, abstol, steps, H), z0, segs,
                                            "gyro_dae")
                 except RuntimeError:
                     status += " (the metrics grid could not be integrated: metrics on the output grid)"
@@ -652,11 +716,15 @@ def simulate_gyros(
 
 def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profile, orders: tuple[int, int, int],
                P: np.ndarray, T: float, n: int, rtol: float, atol: float, steps: int, x0: np.ndarray,
-               chunked: bool = False) -> tuple[_Run, np.ndarray]:
+               scale: float, chunked: bool = False) -> tuple[_Run, np.ndarray]:
     """Integrate from t = 0+ and evaluate the signals on the output grid (NaN after a failure).
 
-    ``chunked``: integrate chunk by chunk from the start, stopping at a blow-up (an unstable
-    onboard model: one CVODES call over the span would spend its step budget near the blow-up).
+    ``atol`` is CVODES's abstol (already scaled), ``scale`` the size of the states
+    (:func:`~gyroblock.simulation.integrators.state_scale`); x has blown up beyond
+    ``BLOWUP_FACTOR`` times max(|w|, |x0|) (times ``scale`` when both vanish: no absolute
+    floor). ``chunked``: integrate chunk by chunk from the start, stopping at
+    a blow-up (an unstable onboard model: one CVODES call over the span would spend its step
+    budget near the blow-up).
     """
     z0 = _gyro_start(o, prof, orders)  # and x(0+) = x0
     nz = z0.size
@@ -671,7 +739,7 @@ def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profil
         X = trajectory(orders, structure, n, rtol, atol, steps, X0, P)
     except RuntimeError:
         wscale = float(np.max(np.abs(prof.evaluate(np.linspace(0.0, T, 201))[0])))
-        bound = BLOWUP_FACTOR * max(wscale, float(np.max(np.abs(x0))), 1e-12)
+        bound = BLOWUP_FACTOR * (max(wscale, float(np.max(np.abs(x0)))) or scale)  # relative, no absolute floor
         X, failed_at = integrate_until_failure(orders, structure, n, rtol, atol, steps, X0, P, T, bound)
         if not np.all(np.isfinite(X[:nz])):
             try:  # the gyros' own motion over the whole span, so that their signals stay available
@@ -682,7 +750,7 @@ def _integrate(o: BlockOrientation, gyros_ob: Sequence[GyroParams], prof: Profil
     s_grid = np.linspace(0.0, 1.0, n)
     good = np.all(np.isfinite(X[:nz]), axis=0)
     Xs = np.where(np.isfinite(X), X, 0.0)
-    w, dw, Q, ddb, dx, dQ = (v.T for v in evaluate(signals_map(orders, structure, n), [Xs, s_grid, P]))
+    w, dw, Q, ddb, dx, dQ = (v.T for v in signals(orders, structure, n, Xs, s_grid, P))
     # w, dw are known everywhere; the gyro signals only where the state is
     Q[~good] = np.nan
     ddb[~good] = np.nan
@@ -703,7 +771,7 @@ class _Solver:
     structure: Any
     P: np.ndarray
     rtol: float
-    atol: float
+    atol: float  # CVODES's abstol (scaled with the signal)
     steps: int
     H: np.ndarray  # H_i of the onboard model (x* = -Q / H)
 
@@ -721,22 +789,26 @@ class _SteadyState:
 
 
 def _steady(run: _Run, X: np.ndarray, prof: Profile, orders: tuple[int, int, int], P: np.ndarray,
-            gyros_ob: Sequence[GyroParams], n_gyro_params: int) -> _SteadyState | None:
-    """For a step: the gyros' steady state (Newton on (1)) and the equilibria of (2) near w and near x(t_end)."""
+            gyros_ob: Sequence[GyroParams], n_gyro_params: int, rate: float, scale: float) -> _SteadyState | None:
+    """For a step: the gyros' steady state (Newton on (1)) and the equilibria of (2) near w and near x(t_end).
+
+    ``rate``: the true gyros' largest H/A (1/s), ``scale``: the size of the states; the Newton
+    tests are relative to both (:func:`~gyroblock.simulation.integrators.gyro_steady_state`).
+    """
     nz = X.shape[0] - 3
     if not prof.is_step or not np.all(np.isfinite(X[:nz, -1])):
         return None
     wf = run.w[-1]
-    ss = gyro_steady_state(orders, P, X[:nz, -1], wf, gyros_ob[0].A)
+    ss = gyro_steady_state(orders, P, X[:nz, -1], wf, rate)
     if ss is None:
         return None
     zs, Qs = ss
     beta = zs[beta_index(orders)]
-    scale = gyros_ob[0].H / gyros_ob[0].A
+    rate_ob = gyros_ob[0].H / gyros_ob[0].A
     # the gyros do not depend on x: their steady state exists even when (2) failed; its equilibria need x
     x_ok = run.finite and run.failed_at is None
-    x_target = onboard_equilibrium(P, n_gyro_params, beta, Qs, wf, scale) if x_ok else None
-    x_end = onboard_equilibrium(P, n_gyro_params, beta, Qs, run.x[-1], scale) if x_ok else None
+    x_target = onboard_equilibrium(P, n_gyro_params, beta, Qs, wf, rate_ob, scale) if x_ok else None
+    x_end = onboard_equilibrium(P, n_gyro_params, beta, Qs, run.x[-1], rate_ob, scale) if x_ok else None
     Xe = np.concatenate([zs, x_target if x_target is not None else wf])
     modes = np.linalg.eigvals(rates_jacobian(orders, prof.structure, Xe, P)) if x_ok else np.zeros(0, complex)
     return _SteadyState(z=zs, Q=Qs, beta=beta, x_target=x_target, x_end=x_end, modes=modes)
@@ -770,7 +842,7 @@ def steady_state_modes(orientation: BlockOrientation, params: GyroParams | Seque
     P = np.concatenate([theta_rad(o), p, theta_rad(o), zero_order_vector(gyros), [0.0, 1.0], prof.coefficients()])
     wf = np.asarray(prof.step_rad_s, float)
     nz = sum(2 + ell for ell in orders)
-    ss = gyro_steady_state(orders, P, np.zeros(nz), wf, gyros[0].A)
+    ss = gyro_steady_state(orders, P, np.zeros(nz), wf, max(g.H / g.A for g in gyros))
     if ss is None:
         return np.zeros(0, complex)
     J = rates_jacobian(orders, prof.structure, np.concatenate([ss[0], wf]), P)
@@ -790,8 +862,11 @@ def _fmt3(v: np.ndarray) -> str:
 
 
 def _verdict(run: _Run, stable: bool, x0: np.ndarray, prof: Profile, steady: _SteadyState | None, ev: np.ndarray,
-             T: float) -> tuple[str, str, np.ndarray]:
-    """(outcome, status, equilibrium) of a run (see :data:`OUTCOMES`)."""
+             T: float, scale: float) -> tuple[str, str, np.ndarray]:
+    """(outcome, status, equilibrium) of a run (see :data:`OUTCOMES`).
+
+    Every threshold is relative: to max |w| (``scale``, the size of the states, when w = 0).
+    """
     nan3 = np.full(3, np.nan)
     if run.failed_at is not None:
         return "diverged", f"diverged: {run.failed_at}", nan3
@@ -801,7 +876,7 @@ def _verdict(run: _Run, stable: bool, x0: np.ndarray, prof: Profile, steady: _St
         return "diverged", ("diverged: the onboard inverse problem is unstable (eigenvalue of its linearization with "
                             f"Re >= 0: max Re = {float(np.max(ev.real)):.4g} 1/s)"), nan3
     w_end = run.w[-1]
-    wscale = max(float(np.max(np.abs(run.w))), 1e-300)
+    wscale = float(np.max(np.abs(run.w))) or scale
     if steady is not None and steady.x_end is not None and steady.x_target is not None:
         gap = float(np.max(np.abs(steady.x_end - steady.x_target)))
         near_end = float(np.max(np.abs(run.x[-1] - steady.x_end)))
@@ -849,13 +924,15 @@ def _verdict(run: _Run, stable: bool, x0: np.ndarray, prof: Profile, steady: _St
 
 
 def _metric_trajectory(run: _Run, X: np.ndarray, steady: _SteadyState | None, solver: _Solver
-                       ) -> tuple[dict[str, np.ndarray], bool]:
+                       ) -> tuple[dict[str, np.ndarray], bool, bool]:
     """t, x, x', x*, x*' on a grid that resolves the block's modes (see :mod:`gyroblock.simulation.metrics`).
 
     The modes are the eigenvalues of the linearization of (1) + (2) at the final equilibrium.
     Where the output grid already resolves them it is used as it is; elsewhere the response is
     integrated again, segment by segment, on finer uniform grids; after the last mode has died
-    the output grid is used.
+    the output grid is used. Returns the grid's signals, whether its spacing was widened
+    (:func:`metric_segments`) and whether CVODES failed on it (then: the output grid, as
+    :func:`simulate_gyros` does).
     """
     T = float(run.t[-1])
     if steady is not None:
@@ -865,8 +942,11 @@ def _metric_trajectory(run: _Run, X: np.ndarray, steady: _SteadyState | None, so
     segs, limited = metric_segments(modes, T)
     out = {"t": run.t, "x": run.x, "dx": run.dx, "xc": run.x_classic, "dxc": run.dx_classic}
     if resolves(run.t, segs):
-        return out, limited
-    return _on_metric_grid(out, solver, run.X0, segs, "dae"), limited
+        return out, limited, False
+    try:
+        return _on_metric_grid(out, solver, run.X0, segs, "dae"), limited, False
+    except RuntimeError:  # CVODES failed (running out of memory is a ResourceLimitError, not caught here)
+        return out, limited, True
 
 
 def _on_metric_grid(out: dict[str, np.ndarray], solver: _Solver, X0: np.ndarray,
@@ -901,8 +981,7 @@ def _segment_trajectories(solver: _Solver, X0: np.ndarray, segs: Sequence[tuple[
                         which)
         sgrid = np.linspace(0.0, 1.0, n_int + 1)
         Xfull = Xs if which == "dae" else np.vstack([Xs, np.zeros((3, n_int + 1))])  # signals need an x: unused
-        _w, _dw, Q, _ddb, dx, dQ = (v.T for v in evaluate(signals_map(solver.orders, solver.structure, n_int + 1),
-                                                          [Xfull, sgrid, Pk]))
+        _w, _dw, Q, _ddb, dx, dQ = (v.T for v in signals(solver.orders, solver.structure, n_int + 1, Xfull, sgrid, Pk))
         piece = {"t": a + (b - a) * sgrid, "xc": -Q * Hinv[None, :], "dxc": -dQ * Hinv[None, :]}
         if which == "dae":
             piece["x"], piece["dx"] = Xs[-3:, :].T, dx
@@ -929,7 +1008,7 @@ def _x_metrics(run: _Run, X: np.ndarray, prof: Profile, outcome: str, steady: _S
         return ({"peak": nan3, "t_peak": nan3, "ts5": settling_times(run.t, err, scale, BAND_5PCT),
                  "ts2": settling_times(run.t, err, scale, BAND_2PCT),
                  "static": safe_div(run.x[-1] - w[-1], scale) * 100.0, "grid": None}, run.t.size, False)
-    g, limited = _metric_trajectory(run, X, steady, solver)
+    g, limited, grid_failed = _metric_trajectory(run, X, steady, solver)
     wf = w[-1]
     peak, t_peak = nan3.copy(), nan3.copy()
     ts5, ts2 = nan3.copy(), nan3.copy()
@@ -943,7 +1022,8 @@ def _x_metrics(run: _Run, X: np.ndarray, prof: Profile, outcome: str, steady: _S
         ts5[j] = hermite_last_exit(g["t"], e, de, BAND_5PCT * abs(wf[j]))
         ts2[j] = hermite_last_exit(g["t"], e, de, BAND_2PCT * abs(wf[j]))
     return ({"peak": peak, "t_peak": t_peak, "ts5": ts5, "ts2": ts2,
-             "static": safe_div(run.x[-1] - wf, wf) * 100.0, "grid": g}, int(g["t"].size), limited)
+             "static": safe_div(run.x[-1] - wf, wf) * 100.0, "grid": g, "grid_failed": grid_failed},
+            int(g["t"].size), limited)
 
 
 def _gyro_metrics(run: _Run, prof: Profile, xc_ss: np.ndarray, grid: dict[str, np.ndarray] | None,
