@@ -19,6 +19,14 @@ from .errors import InvalidParameterError, ShapeError
 __all__ = ["A3_MIN", "GyroParams", "PAPER_GYRO", "RATE_LIMIT", "WEIGHT_MAX", "Weights", "as_gyro_triple", "as_weights",
            "criterion_weights"]
 
+#: Largest rate of a gyro's model, 1/s: each of H/A, |B|/A, c/A and kappa/A. Equation (1) divided
+#: by A has these rates as coefficients; the simulation multiplies them by each other (the
+#: Jacobian of the block, the gyro's characteristic polynomial s^2 + (c/A) s + kappa/A and its
+#: discriminant, the norms LAPACK forms when it finds eigenvalues) and by the states. Below
+#: sqrt(float max) = 1.3e154 such products stay finite; 1e150 keeps four orders of magnitude for
+#: the order-one factors. (The paper's gyro: H/A = 1000 1/s; real gyros lie between 1e2 and 1e5.)
+RATE_LIMIT = 1.0e150
+
 
 def _coeffs(value: Any, name: str) -> tuple[float, ...]:
     arr = finite_array(value, name)
