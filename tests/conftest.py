@@ -20,6 +20,7 @@ nbs.import_papermill()
 
 import nbformat  # noqa: E402
 import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
@@ -182,6 +183,33 @@ def full_sweep():
     import gyroblock as gb
 
     return gb.sweep(np.arange(0.0, 360.0, 1.0), progress=False)
+
+
+def assert_figure_file(path):
+    """A saved PNG is a drawn figure: it decodes to an image of at least 200 x 200 pixels of which
+    at least 1 % are not the background (a property of the file, never its size in bytes)."""
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(str(path))
+    assert img.ndim == 3 and img.shape[0] >= 200 and img.shape[1] >= 200, (path, img.shape)
+    rgb = img[..., :3]
+    background = np.median(rgb.reshape(-1, 3), axis=0)
+    drawn = np.abs(rgb - background).max(axis=-1) > 0.05
+    assert drawn.mean() > 0.01, (path, drawn.mean())
+
+
+def assert_table_file(path):
+    """A written table file holds a table: the CSV and JSON read back with rows, the LaTeX has a
+    tabular, the Markdown a header rule."""
+    path = Path(path)
+    if path.suffix == ".csv":
+        assert len(pd.read_csv(path)) > 0, path
+    elif path.suffix == ".json":
+        assert len(tio.read_json_table(path)) > 0, path
+    elif path.suffix == ".tex":
+        assert "\\begin{tabular" in path.read_text() or "\\begin{longtable" in path.read_text(), path
+    else:
+        assert "| ---" in path.read_text() or "|---" in path.read_text(), path
 
 
 @pytest.fixture

@@ -32,7 +32,7 @@ def test_result_fields():
     d = gb.design(theta21_deg=40.0)
     assert d.theta3_deg.shape == (3,) and d.P.shape == (3, 3) and d.F.shape == (3, 3)
     assert d.eigenvalues.shape == (3,) and np.all(d.eigenvalues.real < 0)
-    assert d.status == "Solve_Succeeded" and d.theta21_deg == 40.0
+    assert d.success and d.search.found_by == ("start grid",) and d.theta21_deg == 40.0
     np.testing.assert_allclose(d.F, gb.linearized_F(40.0, d.theta3_deg), atol=1e-12)
     np.testing.assert_allclose(d.P, gb.cost_matrix(d.F), rtol=1e-10)
     assert d.J == pytest.approx(np.trace(d.P), rel=1e-12)

@@ -7,6 +7,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
+from tests.conftest import assert_figure_file
 import gyroblock as gb
 from gyroblock import direct_design as dm
 from gyroblock.direct_design.continuation import LINK_TOL_PER_DEG
@@ -148,7 +149,11 @@ def test_design_plots(tmp_path, full_sweep):
     tab = full_sweep[(full_sweep.theta21_deg >= 20) & (full_sweep.theta21_deg < 80)].reset_index(drop=True)
     fig = plots.plot_J_landscape(tab, gb.design(40.0))
     paths = plots.save_figure(fig, tmp_path / "land")
-    assert all(p.stat().st_size > 1000 for p in paths)
+    for p in paths:
+        if p.suffix == ".png":
+            assert_figure_file(p)
+        else:
+            assert p.read_bytes().startswith(b"%PDF")
     assert fig.axes[0].get_yscale() == "log"
     plots.plot_design_angles(tab)
     with pytest.raises(gb.InvalidParameterError, match="sweep"):

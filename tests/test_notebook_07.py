@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from tests.conftest import assert_figure_file
 import gyroblock as gb
 from gyroblock import notebooks as nbs
 
@@ -54,5 +55,5 @@ def test_notebook_07_records_the_comparison(executed):
     assert s["goals_J_optimal"]["classic_total_error_p95_pct"] == pytest.approx(float(ref["total_error_p95_pct"].iloc[0]),
                                                                                rel=1e-12)
     for f in ("07_tradeoff_J_optimal", "07_responses", "07_noise_pareto", "07_kalman_orientation"):
-        assert (out / "figures" / f"{f}.png").stat().st_size > 10_000
+        assert_figure_file(out / "figures" / f"{f}.png")
     assert "Kalman filter's rate error varies by a factor" in s["kalman_finding"]

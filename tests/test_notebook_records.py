@@ -20,6 +20,7 @@ from gyroblock.reports import schema as sc
 from gyroblock.reports import table_io as tio
 from gyroblock.reports import tables as tb
 from tests.conftest import assert_executed_without_errors
+from tests.conftest import assert_figure_file, assert_table_file
 from tests.conftest import FOREIGN_POINTERS
 
 NB_DIR = Path(__file__).resolve().parent.parent / "notebooks"
@@ -71,7 +72,7 @@ def test_notebook_01_records_what_gyroblock_computes(executed):
     for c in CONVENTIONS:
         want = pm.realizable_intervals(pm.band_scan(grid, c, small["weights"]))
         assert [tuple(b) for b in s["realizable_bands_deg"][c]] == want
-    assert (out / "figures" / "01_band_scan.png").stat().st_size > 10_000
+    assert_figure_file(out / "figures" / "01_band_scan.png")
     scan = pd.read_csv(out / "tables" / "01_band_scan.csv")
     for c in CONVENTIONS:
         want = pm.band_scan(grid, c, small["weights"])
@@ -141,7 +142,7 @@ def test_notebook_03_records_the_simulation(executed):
     small = nbs.NOTEBOOKS[NB03].parameters("small")
     rec = json.loads((out / "tables" / "03_simulation_summary.json").read_text())
     for f in ("fig2_overshoot", "fig3_step_response"):
-        assert (out / "figures" / f"{f}.png").stat().st_size > 1000
+        assert_figure_file(out / "figures" / f"{f}.png")
     d = closed_form_design(40.0)
     s = simulate_step(40.0, d.theta3_deg, t_end=small["t_end"], n_points=small["n_points"], rtol=small["rtol"],
                       atol=small["atol"])
@@ -168,8 +169,8 @@ def test_notebook_04_writes_the_export_tables(executed):
     small = nbs.NOTEBOOKS[NB04].parameters("small")
     for stem in sc.TABLE_STEMS.values():
         for fmt in tio.FORMATS:
-            assert (out / "tables" / f"{stem}.{fmt}").stat().st_size > 100
-    assert (out / "figures" / "04_orientation_overshoot.png").stat().st_size > 5_000
+            assert_table_file(out / "tables" / f"{stem}.{fmt}")
+    assert_figure_file(out / "figures" / "04_orientation_overshoot.png")
     s = json.loads((out / "tables" / "04_tables_summary.json").read_text())
     assert s["roundtrip"] == {f"{t}.{f}": True for t in ("orientation", "designs") for f in ("json", "csv")}
     orient = tio.read_json_table(out / "tables" / "orientation_table.json")
@@ -211,6 +212,6 @@ def test_notebook_05_records_the_audit(executed):
     cand = pd.read_csv(out / "tables" / "05_classic_error_candidates.csv")
     assert s["classic_candidates"] == len(cand) and len(s["classic_matches"]) == int(cand.matches_printed.sum())
     for f in ("05_fig3_physical", "05_fig3_paper_printed"):
-        assert (out / "figures" / f"{f}.png").stat().st_size > 5_000
+        assert_figure_file(out / "figures" / f"{f}.png")
     for fmt in tio.FORMATS:
         assert (out / "tables" / f"05_audit.{fmt}").is_file()

@@ -17,6 +17,7 @@ import gyroblock as gb
 from gyroblock import notebooks as nbs
 from gyroblock import paper_method as pm
 from tests.conftest import assert_executed_without_errors
+from tests.conftest import assert_figure_file
 
 REPO = Path(__file__).resolve().parent.parent
 NB_DIR = REPO / "notebooks"
@@ -224,7 +225,7 @@ def test_notebook_02_records_the_design(executed):
     assert s["joint"]["success"] and s["joint"]["J"] <= s["best_sweep_J"] + 1e-9
     assert s["free6"]["success"] and min(s["free6"]["sigma_min_output"], s["free6"]["sigma_min_input"]) >= 0.3 - 1e-6
     for f in ("02_J_landscape", "02_theta3", "02_conditioning"):
-        assert (out / "figures" / f"{f}.png").stat().st_size > 1000
+        assert_figure_file(out / "figures" / f"{f}.png")
     assert (out / "tables" / "02_sweep.csv").exists()
 
 
