@@ -596,3 +596,115 @@ def test_one_commit_is_one_folder(tmp_path):
     with pytest.raises(gb.InvalidParameterError, match="one folder"):
         tio.atomic_write_texts({tmp_path / "a.csv": "a", tmp_path / "sub" / "b.csv": "b"})
     assert _listing(tmp_path) == ["sub"]
+
+
+# --------------------------------------------------------------------------------------------
+# hostile files: the readers refuse what gyroblock does not write, naming file, field and expectation
+
+
+def test_infinities_round_trip_exactly(tmp_path, table):
+    table.loc[0, "J"] = math.inf
+    table.loc[1, "J"] = -math.inf
+    table.at[2, "eigenvalues"] = (complex(math.inf, -math.inf), complex(-1.0, math.nan), complex(0.5, 0))
+    files = tio.write_table(table, tmp_path, "t", ("csv", "json"), date=DATE)
+    rows = json.loads(files["json"].read_text())["rows"]
+    assert [r["J"] for r in rows] == ["inf", "-inf", 1.0 / 3.0]  # the documented encoding; NaN stays null
+    assert rows[2]["eigenvalues"][:2] == [["inf", "-inf"], [-1.0, None]]
+    for fmt in ("json", "csv"):
+        back = tio.read_table(files[fmt])
+        pd.testing.assert_frame_equal(back, table)
+        assert back["J"].tolist()[:2] == [math.inf, -math.inf]
+
+
+def test_a_csv_with_a_utf8_bom_is_read(tmp_path, table):
+    """Spreadsheets write "CSV UTF-8" with a byte-order mark: it is an encoding mark, not content."""
+    files = tio.write_table(table, tmp_path, "t", ("csv", "json"), date=DATE)
+    for p in (files["csv"], files["json"]):
+        p.write_bytes(b"\xef\xbb\xbf" + p.read_bytes())
+    for fmt in ("csv", "json"):
+        pd.testing.assert_frame_equal(tio.read_table(files[fmt]), table)
+    files["json"].unlink()
+    pd.testing.assert_frame_equal(tio.read_csv_table(files["csv"]), table)
+    odd = tmp_path / "odd.csv"  # an undocumented first column (read as pandas infers it)
+    odd.write_bytes(b"\xef\xbb\xbfzz,J\n1,2.5\n")
+    assert tio.read_csv_table(odd).to_dict("list") == {"zz": [1], "J": [2.5]}
+
+
+@pytest.mark.parametrize("n_rows", ["3", 3.0, True, -1, None])
+def test_a_row_count_of_the_wrong_type_is_refused(tmp_path, table, n_rows):
+    files = tio.write_table(table, tmp_path, "t", ("csv", "json"), date=DATE)
+    data = json.loads(files["json"].read_text())
+    data["metadata"]["n_rows"] = n_rows
+    files["json"].write_text(json.dumps(data))
+    for fmt in ("json", "csv"):  # the CSV is checked against the JSON beside it
+        with pytest.raises(tio.TableFormatError, match="'n_rows' must be a non-negative integer") as info:
+            tio.read_table(files[fmt])
+        assert str(files["json"]) in str(info.value) and repr(n_rows) in str(info.value)
+
+
+@pytest.mark.parametrize("where, row, column", [("row", 1, "J"), ("metadata", None, None)])
+def test_duplicate_json_keys_are_refused(tmp_path, table, where, row, column):
+    p = _written(tmp_path, table, "json")
+    text = p.read_text()
+    if where == "row":
+        head, _, tail = text.partition('"rows": [')
+        first = tail.index("}") + 1
+        second = tail.index("{", first)
+        tail = tail[:second + 1] + '"J": 99.0, ' + tail[second + 1:]  # row 1 gets J twice
+        text = head + '"rows": [' + tail
+    else:
+        text = text.replace('"metadata": {', '"metadata": {"n_rows": 3, ', 1)
+    p.write_text(text)
+    with pytest.raises(tio.TableFormatError, match="duplicate key") as info:
+        tio.read_json_table(p)
+    assert (info.value.row, info.value.column) == (row, column) and str(p) in str(info.value)
+    assert "n_rows" in str(info.value) or where == "row"
+
+
+@pytest.mark.parametrize("token", ["NaN", "Infinity", "-Infinity", "1e400", "-1e999"])
+@pytest.mark.parametrize("where", ["cell", "metadata"])
+def test_non_standard_json_numbers_are_refused(tmp_path, table, token, where):
+    p = _written(tmp_path, table, "json")
+    data = json.loads(p.read_text())
+    if where == "cell":
+        data["rows"][1]["J"] = "@@"
+    else:
+        data["metadata"]["parameters"]["step"] = "@@"
+    p.write_text(json.dumps(data).replace('"@@"', token))
+    with pytest.raises(tio.TableFormatError, match=token.lstrip("-")) as info:
+        tio.read_json_table(p)
+    if where == "cell":
+        assert (info.value.row, info.value.column) == (1, "J")
+    else:
+        assert "metadata.parameters.step" in str(info.value)
+
+
+@pytest.mark.parametrize("column, value", [("J", 10**400), ("branch", 10**400), ("branch", 2**63),
+                                           ("eigenvalues", [[10**400, 0]])], ids=["J", "branch", "branch-2**63", "eig"])
+def test_json_numbers_beyond_the_column_type_are_refused(tmp_path, table, column, value):
+    p = _written(tmp_path, table, "json")
+    data = json.loads(p.read_text())
+    data["rows"][1][column] = value
+    p.write_text(json.dumps(data))
+    with pytest.raises(tio.TableFormatError, match="range") as info:
+        tio.read_json_table(p)
+    assert (info.value.row, info.value.column) == (1, column)
+    assert "1" * 30 not in str(info.value).replace("0", "1")  # the huge number is shown abridged
+
+
+@pytest.mark.parametrize("column, bad", [
+    ("J", "1_000"), ("J", " 1.5"), ("J", "nan"), ("J", "Infinity"), ("J", "1e400"), ("J", "1" + "0" * 400),
+    ("J", "0x10"), ("branch", "1_0"), ("branch", "+1"), ("branch", " 1"), ("branch", "1" + "0" * 400),
+    ("eigenvalues", "1_0+2j;-1-1j;0+0j"), ("eigenvalues", "infj;1+2j;0j"),
+], ids=lambda v: v if len(v) < 20 else f"{v[:3]}...({len(v)})")
+def test_non_standard_csv_numbers_are_refused(tmp_path, table, column, bad):
+    p = _written(tmp_path, table, "csv")
+    lines = p.read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[2].split(",")
+    cells[header.index(column)] = bad
+    p.write_text("\n".join([lines[0], lines[1], ",".join(cells), *lines[3:]]) + "\n")
+    with pytest.raises(tio.TableFormatError) as info:
+        tio.read_csv_table(p)
+    assert (info.value.row, info.value.column) == (1, column) and "expected" in str(info.value)
+    assert "0" * 60 not in str(info.value)
