@@ -45,7 +45,7 @@ from .execution import run_chunks
 from .interrupts import deferred_interrupt
 from .orientation import BlockOrientation
 from .paper_method import paper_route
-from .reports.table_io import check_writable, table_metadata, to_json_text, write_table
+from .reports.table_io import check_folder_path, check_writable, table_metadata, to_json_text, write_table
 from .reports.tables import theta21_grid, write_tables
 from .simulation import auto_t_end, simulate_step
 from .validation import integer
@@ -449,7 +449,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         out = Path(args.out).expanduser()
         if out.suffix not in (".csv", ".json"):
             raise InvalidParameterError(f"--out must end in .csv or .json, got {args.out!r}")
-        check_writable(out.parent)
+        check_writable(out.parent, argument="--out")
     weights = tuple(args.weights)
     df = sweep(grid, weights=weights, n_starts=args.n_starts, progress=False if args.no_progress else None)
     params = {"theta21_deg": {"start": args.start, "stop": args.stop, "step": args.step, "n": int(grid.size)},
@@ -553,6 +553,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 )
 def cmd_tables(args: argparse.Namespace) -> int:
     """``gyroblock tables [--out DIR] [--step H] [--formats csv json tex md] [--designs NAME ...]``."""
+    check_folder_path(args.out, argument="--out")  # a file or a symlink loop in the way, named (creates nothing)
     res = write_tables(
         args.out, step=args.step, formats=args.formats, designs=args.designs, simulate=not args.no_simulation,
         progress=False if args.no_progress else None, tables=(args.only,) if args.only else ("orientation", "designs"),
@@ -609,9 +610,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         unknown = [n for n in args.only if n not in nbs.NOTEBOOKS]
         if unknown:
             raise InvalidParameterError(f"--only: unknown notebooks {unknown}; expected names from {tuple(nbs.NOTEBOOKS)}")
-    out = Path(args.out).expanduser().resolve()
+    out = check_writable(args.out, argument="--out").resolve()  # fails early if it cannot be created or written
     folders = {k: out / k for k in ("notebooks", "tables", "figures")}
-    check_writable(out)  # fails early (OSError) if the folder cannot be created or written
     for folder in folders.values():
         folder.mkdir(parents=True, exist_ok=True)
 

@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -109,6 +110,9 @@ BAD = [
     (["tables", "--out", "{tmp}", "--step", "0"], "step must be > 0"),
     (["tables", "--out", "{tmp}", "--formats", "xls"], "--formats"),
     (["tables", "--out", "{tmp}", "--designs", "nope"], "designs must be names"),
+    (["tables", "--out", "{tmp}", "--step", "1e-300"], "expected at most 100000"),
+    (["sweep", "--step", "5e-324"], "expected at most 100000"),  # 360 / 5e-324 overflows to inf
+    (["sweep", "--stop", "1e308", "--step", "1e-300"], "expected at most 100000"),
 ]
 
 
@@ -125,6 +129,34 @@ def test_bad_input_is_one_line_on_stderr(capsys, tmp_path, argv, fragment):
     assert lines[0].startswith("gyroblock: error: ") and fragment in lines[0]
     # nothing written anywhere: no results folder, no partial or temporary file
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["a_file"]
+
+
+@pytest.mark.parametrize("argv", [["tables", "--step", "1e-300"], ["sweep", "--step", "5e-324"],
+                                  ["sweep", "--stop", "1e308", "--step", "1e-300"]])
+def test_a_step_too_small_is_refused_with_compact_numbers(capsys, tmp_path, argv):
+    rc, _, err = run_cli(capsys, *argv, "--out", str(tmp_path / ("rows.csv" if argv[0] == "sweep" else "t")))
+    assert rc == 1 and "step=" in err and "points" in err
+    assert not re.search(r"\d{17}", err), err  # was: a 300-digit point count
+
+
+@pytest.mark.parametrize("command", [["tables", "--no-progress"], ["sweep", "--no-progress"], ["run", "--small"]],
+                         ids=lambda c: c[0])
+@pytest.mark.parametrize("kind, fragment", [("loop", "is a symbolic link loop"), ("dangling", "which does not exist")])
+def test_an_out_that_cannot_be_a_folder_is_named(capsys, tmp_path, command, kind, fragment):
+    a, b = tmp_path / "a", tmp_path / "b"
+    if kind == "loop":
+        a.symlink_to(b)
+        b.symlink_to(a)
+    else:
+        a.symlink_to(tmp_path / "missing")
+    for folder in (a, a / "sub"):
+        out = folder / "rows.csv" if command[0] == "sweep" else folder
+        rc, stdout, err = run_cli(capsys, *command, "--out", str(out))
+        lines = err.splitlines()
+        assert rc == 1 and stdout == "" and len(lines) == 1, err
+        assert lines[0].startswith("gyroblock: error: --out: ") and fragment in lines[0], lines[0]
+        assert f"{str(a)!r}" in lines[0] and "not a usable folder" in lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["a", "b"] if kind == "loop" else ["a"])
 
 
 def test_python_m_gyroblock_bad_input_has_no_traceback():

@@ -73,6 +73,7 @@ import os
 import platform
 import re
 import secrets
+import stat
 import tempfile
 import threading
 import time
@@ -99,8 +100,8 @@ from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Exc
 __all__ = [
     "FORMATS", "JOURNAL_NAME", "JOURNAL_VERSION", "JSON_INFINITIES", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES",
     "LOCK_NAME", "LONGTABLE_ROWS", "NOTES_IN_FLOAT_CHARS", "STALE_TEMPORARY_S",
-    "CommitError", "TableFormatError", "atomic_write", "atomic_write_text", "atomic_write_texts",
-    "check_formats", "check_writable", "excerpt_frames", "folder_lock",
+    "CommitError", "TableFormatError", "UnusableFolderError", "atomic_write", "atomic_write_text", "atomic_write_texts",
+    "check_folder_path", "check_formats", "check_writable", "excerpt_frames", "folder_lock",
     "format_cell", "format_complex_list", "iso_date", "parse_complex_list", "read_csv_table", "read_json_table",
     "read_table", "recover_commit", "remove_stale_temporaries", "render_table", "table_files", "table_metadata",
     "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions", "write_table",
@@ -263,6 +264,10 @@ class CommitError(GyroblockError, OSError):
     def __init__(self, folder: Any, message: str) -> None:
         self.folder = str(folder)
         super().__init__(f"{self.folder}: {message}")
+
+
+class UnusableFolderError(GyroblockError, NotADirectoryError):
+    """An output folder path cannot be a folder: a file, a symbolic link loop, a dangling link."""
 
 
 def remove_stale_temporaries(target: str | Path, older_than_s: float = STALE_TEMPORARY_S) -> list[Path]:
@@ -610,12 +615,17 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write(path, lambda fh: fh.write(text))
 
 
-def check_writable(folder: str | Path) -> Path:
-    """Create ``folder`` (and parents) if needed, check that a file can be written in it, recover it.
+def check_folder_path(folder: str | Path, argument: str | None = None) -> Path:
+    """Check, without creating anything, that ``folder`` is a folder or can be created as one.
 
-    Writes and removes a probe file, and completes or undoes a commit into the folder that was
-    interrupted (:func:`recover_commit`), so that commands fail fast and leave nothing behind,
-    and start from a consistent folder.
+    The first existing ancestor must be a folder, reached without a symbolic link loop, and the
+    path must not pass through a dangling symbolic link (``mkdir`` would fail on it).
+
+    Parameters
+    ----------
+    folder : str or Path
+    argument : str, optional
+        How the caller names the folder (e.g. ``"--out"``): the messages start with it.
 
     Returns
     -------
@@ -624,17 +634,63 @@ def check_writable(folder: str | Path) -> Path:
 
     Raises
     ------
+    UnusableFolderError
+        A file, a symbolic link loop or a dangling link in the way (also a NotADirectoryError).
+    """
+    out = Path(folder).expanduser()
+    head = f"{argument}: " if argument else ""
+    failed: list[tuple[Path, OSError]] = []
+    anc = out
+    while True:
+        try:
+            st = os.stat(anc)
+            break
+        except OSError as exc:
+            failed.append((anc, exc))
+            if anc == anc.parent:
+                raise
+            anc = anc.parent
+    if not stat.S_ISDIR(st.st_mode):
+        raise UnusableFolderError(f"{head}cannot use output folder {str(out)!r}: {str(anc)!r} is a file, not a folder")
+    if failed:
+        below, exc = failed[-1]  # the child of the first existing folder
+        if exc.errno == errno.ELOOP:
+            raise UnusableFolderError(f"{head}cannot use output folder {str(out)!r}: {str(below)!r} is a symbolic "
+                                      "link loop, not a usable folder")
+        if os.path.islink(below):
+            raise UnusableFolderError(f"{head}cannot use output folder {str(out)!r}: {str(below)!r} is a symbolic "
+                                      f"link to {os.readlink(below)!r}, which does not exist: not a usable folder")
+    return out
+
+
+def check_writable(folder: str | Path, argument: str | None = None) -> Path:
+    """Create ``folder`` (and parents) if needed, check that a file can be written in it, recover it.
+
+    Checks the path (:func:`check_folder_path`), writes and removes a probe file, and completes
+    or undoes a commit into the folder that was interrupted (:func:`recover_commit`), so that
+    commands fail fast and leave nothing behind, and start from a consistent folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+    argument : str, optional
+        How the caller names the folder (e.g. ``"--out"``), for the messages.
+
+    Returns
+    -------
+    Path
+        ``folder`` with ``~`` expanded.
+
+    Raises
+    ------
+    UnusableFolderError
+        Not a folder (a file, a symbolic link loop, a dangling link in the way).
     OSError
-        Not a folder (a file in the way), not writable.
+        Not writable.
     CommitError
         An interrupted commit into it that cannot be recovered.
     """
-    out = Path(folder).expanduser()
-    anc = out
-    while not anc.exists() and anc != anc.parent:
-        anc = anc.parent
-    if not anc.is_dir():
-        raise NotADirectoryError(f"cannot use output folder {str(out)!r}: {str(anc)!r} is a file, not a folder")
+    out = check_folder_path(folder, argument)
     out.mkdir(parents=True, exist_ok=True)
     with deferred_interrupt():  # the probe is removed even if Ctrl-C comes while it exists
         fd, probe = tempfile.mkstemp(prefix=".gyroblock-write-test.", dir=out)

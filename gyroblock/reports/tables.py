@@ -60,9 +60,13 @@ from .table_io import (
 )
 
 __all__ = [
-    "NAMED_DESIGNS", "ExportResult", "NamedDesign", "SimulationSettings", "designs_table", "export_tables",
-    "orientation_table", "overshoot_frame", "simulate_row", "table_caption", "theta21_grid", "write_tables",
+    "MAX_GRID_POINTS", "NAMED_DESIGNS", "ExportResult", "NamedDesign", "SimulationSettings", "designs_table",
+    "export_tables", "orientation_table", "overshoot_frame", "simulate_row", "table_caption", "theta21_grid", "write_tables",
 ]
+
+#: the most points of a theta^2_1 grid (:func:`theta21_grid`; the CLI's sweeps and tables)
+MAX_GRID_POINTS = 100_000
+
 
 @dataclass(frozen=True)
 class SimulationSettings:
@@ -171,15 +175,21 @@ def _eig_columns(ev: Any, ok: bool) -> dict[str, Any]:
 
 
 def theta21_grid(start: float = 0.0, stop: float = 360.0, step: float = 1.0) -> np.ndarray:
-    """``np.arange(start, stop, step)`` (stop excluded), validated: step > 0, start < stop, <= 100000 points."""
+    """``np.arange(start, stop, step)`` (stop excluded), validated: step > 0, start < stop, at most
+    :data:`MAX_GRID_POINTS` points (the message prints the count compactly, also when it overflows)."""
     a = finite_scalar(start, "start")
     b = finite_scalar(stop, "stop")
     h = positive_scalar(step, "step")
     if not a < b:
         raise InvalidParameterError(f"stop must be > start={a!r}, got {b!r}")
-    n = math.ceil((b - a) / h - 1e-9)
-    if n > 100_000:
-        raise InvalidParameterError(f"step={h!r} gives {n} points on [{a!r}, {b!r}); expected at most 100000")
+    x = (b - a) / h  # inf when it overflows (a subnormal step, a huge span)
+    if not x - 1e-9 <= MAX_GRID_POINTS:
+        count = f"about {x:.3g}" if math.isfinite(x) else "more than 1e308"
+        least = (b - a) / MAX_GRID_POINTS
+        hint = f" (a step of at least {least:.3g})" if math.isfinite(least) else ""
+        raise InvalidParameterError(f"step={h!r} gives {count} points on [{a!r}, {b!r}); expected at most "
+                                    f"{MAX_GRID_POINTS}{hint}")
+    n = math.ceil(x - 1e-9)
     return a + h * np.arange(n)
 
 
