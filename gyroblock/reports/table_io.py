@@ -13,32 +13,71 @@ Writers
   ``tabulate`` package, which gyroblock does not depend on).
 
 LaTeX and Markdown carry an excerpt that fits a page (:class:`~gyroblock.reports.schema.Excerpt`);
-CSV and JSON carry every column and row. Every file is written atomically
-(:func:`atomic_write`): a temporary ``.<name>.<random>.tmp`` file in the target folder, then
-:func:`os.replace`, so an error or an interrupt never leaves a half-written file; temporaries of
-the same target left by a killed process are removed by the next write.
+CSV and JSON carry every column and row. JSON is strict: NaN is ``null`` and +-inf are the
+strings ``"inf"`` and ``"-inf"`` (:data:`JSON_INFINITIES`), so that every value round-trips.
+
+Commits
+-------
+A command's files are written as one *commit* into their folder (:func:`atomic_write_texts`;
+:func:`atomic_write` is a commit of one file), so that after an error, Ctrl-C, or another
+process writing into the same folder at the same time the folder holds one command's complete
+set of files, never a mix; after a kill or a crash between two renames it holds a journal, from
+which the next write into the folder (or :func:`check_writable`) restores such a set:
+
+1. *Lock.* The folder is locked for the whole commit (:func:`folder_lock`: ``fcntl.flock`` of
+   :data:`LOCK_NAME` in it; across processes and threads; the lock file is removed when
+   released). Two commits into one folder run one after the other; the later one wins whole.
+2. *Recover.* A journal left by an interrupted commit is completed or undone first
+   (:func:`recover_commit`).
+3. *Stage.* The journal :data:`JOURNAL_NAME` is written with state ``"staging"`` and the names of
+   the temporaries, then each temporary ``.<name>.<random>.tmp`` beside its target, flushed to disk.
+4. *Commit point.* The journal is replaced by one with state ``"commit"`` (an interrupt recorded
+   before this point stops the commit here, nothing changed).
+5. *Rename* each temporary over its target (:func:`os.replace`), then remove the journal.
+
+A journal is written to a temporary and renamed, so it is always whole; the ``"commit"`` one is
+flushed to disk with its folder before the first rename. Recovery reads it: ``"staging"`` is rolled back (the temporaries
+removed, the targets as they were), ``"commit"`` is rolled forward (the renames not done yet are
+done). A rename that fails past the commit point is retried at once from the journal; if it fails
+again a :class:`CommitError` says so and the journal stays, for the next write into the folder.
+Every commit into a folder recovers it first, and so does :func:`check_writable`, which the
+commands call before they compute. Temporaries of older, unjournaled writes are removed once
+older than :data:`STALE_TEMPORARY_S`. Where ``fcntl`` does not exist (Windows) commits are
+journaled but not locked.
 
 Readers
 -------
 :func:`read_json_table` and :func:`read_csv_table` give the same numbers back (complex
-eigenvalues included; NaN where NaN was) and check the file against the table's own metadata:
-the JSON against its metadata block (columns, their types, row count); the CSV against its
-header, the field count of every record, the schema's column types, and, when a JSON table of
-the same stem lies beside it listing the same columns, its row count. A damaged or edited file
-raises :class:`TableFormatError` naming the file and the offending row and column.
+eigenvalues included; NaN where NaN was, +-inf where +-inf was) and check the file against the
+table's own metadata: the JSON against its metadata block (columns, their types, row count); the
+CSV against its header, the field count of every record, the schema's column types, and, when a
+JSON table of the same stem lies beside it listing the same columns, its row count. What
+gyroblock does not write is refused rather than guessed: JSON with duplicate keys, ``NaN`` /
+``Infinity`` tokens or numbers beyond the float range (Python's :mod:`json` accepts them all), an
+``n_rows`` that is not a count, CSV numbers such as ``1_000``, `` 1.5``, ``nan`` or ``Infinity``
+(Python's :func:`float` accepts them), integers beyond int64. A leading UTF-8 byte-order mark (as
+spreadsheets write "CSV UTF-8") is dropped. A damaged or edited file raises
+:class:`TableFormatError` naming the file, the offending row and column (or field) and what was
+expected.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import errno
 import io
 import json
 import math
 import os
 import platform
+import re
+import secrets
+import stat
 import tempfile
+import threading
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -48,25 +87,35 @@ import numpy as np
 import pandas as pd
 import scipy
 
-from ..errors import InvalidParameterError
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - Windows: commits are not locked (journaled all the same)
+    fcntl = None
+
+from ..errors import GyroblockError, InvalidParameterError
 from ..interrupts import checkpoint, deferred_interrupt
 from ..version import __version__
 from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Excerpt, column_type
 
 __all__ = [
-    "FORMATS", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS", "NOTES_IN_FLOAT_CHARS",
-    "STALE_TEMPORARY_S",
-    "TableFormatError", "atomic_write", "atomic_write_text", "atomic_write_texts", "check_formats", "check_writable", "excerpt_frames",
+    "FORMATS", "JOURNAL_NAME", "JOURNAL_VERSION", "JSON_INFINITIES", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES",
+    "LOCK_NAME", "LONGTABLE_ROWS", "NOTES_IN_FLOAT_CHARS", "STALE_TEMPORARY_S",
+    "CommitError", "TableFormatError", "UnusableFolderError", "atomic_write", "atomic_write_text", "atomic_write_texts",
+    "check_folder_path", "check_formats", "check_writable", "excerpt_frames", "folder_lock",
     "format_cell", "format_complex_list", "iso_date", "parse_complex_list", "read_csv_table", "read_json_table",
-    "read_table", "remove_stale_temporaries", "render_table", "table_files", "table_metadata", "to_csv_text", "to_json_text", "to_latex_text",
-    "to_markdown_text", "versions", "write_table",
+    "read_table", "recover_commit", "remove_stale_temporaries", "render_table", "table_files", "table_metadata",
+    "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions", "write_table",
 ]
 
 #: the file formats written by :func:`write_table`
 FORMATS = ("csv", "json", "tex", "md")
 
-#: version of the JSON layout written by :func:`to_json_text` (2: ``n_rows`` in the metadata)
-JSON_SCHEMA_VERSION = 2
+#: version of the JSON layout written by :func:`to_json_text` (2: ``n_rows`` in the metadata;
+#: 3: +-inf as the strings "inf" and "-inf", where version 2 wrote null)
+JSON_SCHEMA_VERSION = 3
+
+#: how JSON tables write the floats JSON has no number for (NaN is null)
+JSON_INFINITIES = {"inf": math.inf, "-inf": -math.inf}
 
 #: the column types of the JSON metadata
 KINDS = ("bool", "int", "float", "str", "complex_list")
@@ -77,8 +126,18 @@ LATEX_PACKAGES = ("booktabs", "longtable", "amsmath")
 #: a LaTeX excerpt longer than this many rows is a longtable (breaks across pages)
 LONGTABLE_ROWS = 40
 
-#: a temporary of the same target older than this (s) is left over by a killed write: removed
+#: a temporary of the same target older than this (s), in no journal, is left over by a killed
+#: unjournaled write (an older gyroblock): removed
 STALE_TEMPORARY_S = 60.0
+
+#: the lock file of a folder during a commit into it (``fcntl.flock``; removed after each commit)
+LOCK_NAME = ".gyroblock-commit.lock"
+
+#: the journal of the commit in progress in a folder (removed when the commit is complete)
+JOURNAL_NAME = ".gyroblock-commit.journal"
+
+#: version of the journal's layout
+JOURNAL_VERSION = 1
 
 
 class TableFormatError(InvalidParameterError):
@@ -160,25 +219,63 @@ def format_complex_list(values: Any) -> str:
     return ";".join(parts)
 
 
+#: one number of a complex list: what ``repr`` / ``format(x, "+")`` write for a float
+_COMPLEX_NUMBER = r"(?:\d+(?:\.\d+)?(?:[eE][+-]?\d+)?|inf|nan)"
+_COMPLEX = re.compile(rf"(-?{_COMPLEX_NUMBER})([+-]{_COMPLEX_NUMBER})j")
+
+
 def parse_complex_list(text: Any) -> tuple[complex, ...] | None:
-    """Inverse of :func:`format_complex_list`: '' or NaN -> None."""
-    if text is None or (isinstance(text, float) and math.isnan(text)) or str(text).strip() == "":
+    """Inverse of :func:`format_complex_list`: '' or NaN -> None.
+
+    Each entry must be ``<re><+-im>j`` with both parts as :func:`format_complex_list` writes
+    them (decimal, ``inf``, ``nan``; not ``1_0``, spaces, or parts beyond the float range).
+    """
+    if text is None or (isinstance(text, float) and math.isnan(text)) or str(text) == "":
         return None
-    try:
-        return tuple(complex(p.strip()) for p in str(text).split(";"))
-    except ValueError as exc:
-        raise InvalidParameterError(f"eigenvalues must be 're+imj;...' text, got {text!r}") from exc
+    out = []
+    for part in str(text).split(";"):
+        m = _COMPLEX.fullmatch(part)
+        z = complex(float(m[1]), float(m[2])) if m else None
+        finite = m is not None and all(math.isfinite(float(g)) or g.lstrip("+-") in ("inf", "nan") for g in m.groups())
+        if z is None or not finite:
+            raise InvalidParameterError(f"eigenvalues must be 're+imj;...' text (decimal parts, inf or nan, within "
+                                        f"the float range), got {_shown(part)} in {_shown(text)}")
+        out.append(z)
+    return tuple(out)
 
 
 # --------------------------------------------------------------------------------------------
-# atomic writes
+# atomic writes: commits of a folder's files
+
+
+class CommitError(GyroblockError, OSError):
+    """A commit into a folder could not be completed, or an interrupted one cannot be recovered.
+
+    Raised when a rename fails after the commit point (the folder's journal keeps the commit:
+    the next write into the folder, or :func:`recover_commit`, completes it) and when the
+    journal of a folder is damaged or names files that a gyroblock commit never writes.
+
+    Attributes
+    ----------
+    folder : str
+        The folder.
+    """
+
+    def __init__(self, folder: Any, message: str) -> None:
+        self.folder = str(folder)
+        super().__init__(f"{self.folder}: {message}")
+
+
+class UnusableFolderError(GyroblockError, NotADirectoryError):
+    """An output folder path cannot be a folder: a file, a symbolic link loop, a dangling link."""
 
 
 def remove_stale_temporaries(target: str | Path, older_than_s: float = STALE_TEMPORARY_S) -> list[Path]:
-    """Remove the temporaries ``.<name>.*.tmp`` of ``target`` left by a killed write.
+    """Remove the temporaries ``.<name>.*.tmp`` of ``target`` left by an unjournaled write.
 
-    Only those not modified for ``older_than_s`` seconds: a write in progress in another process
-    keeps its temporary fresh. Returns the removed paths.
+    Only those not modified for ``older_than_s`` seconds (a temporary of a commit is removed by
+    the recovery of its journal; this catches those of writers that keep none, e.g. an older
+    gyroblock). Returns the removed paths.
     """
     t = Path(target)
     now = time.time()
@@ -193,14 +290,250 @@ def remove_stale_temporaries(target: str | Path, older_than_s: float = STALE_TEM
     return removed
 
 
+_HELD = threading.local()  # .folders: the folders whose lock this thread holds
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | Path) -> Iterator[Path]:
+    """Hold the commit lock of ``folder``: exclusive across processes and threads.
+
+    ``fcntl.flock`` of ``folder/``:data:`LOCK_NAME`, created if absent and removed when released
+    (a waiter that wakes on a removed or replaced lock file opens the new one and waits again), so
+    the folder holds no lock file between commits. Where ``fcntl`` does not exist (Windows) the
+    block runs unlocked. Raises :class:`CommitError` when this thread already holds the lock (a
+    ``write`` of :func:`atomic_write` that commits into its own folder would wait for itself).
+
+    Yields
+    ------
+    Path
+        ``folder``.
+    """
+    d = Path(folder)
+    key = os.path.realpath(d)
+    held: set[str] = _HELD.__dict__.setdefault("folders", set())
+    if key in held:
+        raise CommitError(d, "a commit into this folder is already in progress in this thread (a commit from "
+                             "inside a commit's write callable?)")
+    if fcntl is None:  # pragma: no cover - Windows
+        held.add(key)
+        try:
+            yield d
+        finally:
+            held.discard(key)
+        return
+    lock = d / LOCK_NAME
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_NOFOLLOW", 0)
+    while True:
+        fd = os.open(lock, flags, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)  # a plain Ctrl-C (not deferred) stops the wait
+            mine = os.fstat(fd)
+            try:
+                now = os.lstat(lock)
+            except FileNotFoundError:
+                now = None
+        except BaseException:
+            os.close(fd)
+            raise
+        if now is not None and (now.st_dev, now.st_ino) == (mine.st_dev, mine.st_ino):
+            break
+        os.close(fd)  # released and removed by the holder while we waited: take the new one
+    held.add(key)
+    try:
+        yield d
+    finally:
+        held.discard(key)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(lock)  # before the unlock: a waiter then sees it was removed and retries
+        os.close(fd)
+
+
+def _fsync_folder(folder: Path) -> None:
+    """Make the folder's renames durable (best effort: some file systems cannot fsync a folder)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _write_journal(folder: Path, state: str, plan: Sequence[tuple[str, str]]) -> None:
+    """The folder's journal, replaced atomically: ``state`` and the (temporary, target) names.
+
+    The ``"commit"`` journal is flushed to disk with its folder before any rename (a power loss
+    must not lose it once a target may be replaced); the ``"staging"`` one is not: lost, it
+    leaves temporaries only, which :func:`remove_stale_temporaries` removes later.
+    """
+    new = folder / (JOURNAL_NAME + "-new")
+    text = json.dumps({"gyroblock_commit": JOURNAL_VERSION, "state": state, "files": [list(p) for p in plan]})
+    durable = state == "commit"
+    with open(new, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        if durable:
+            fh.flush()
+            os.fsync(fh.fileno())
+    os.replace(new, folder / JOURNAL_NAME)
+    if durable:
+        _fsync_folder(folder)
+
+
+def _read_journal(folder: Path) -> tuple[str, list[tuple[str, str]]] | None:
+    """(state, plan) of the folder's journal, or None without one; a damaged or hostile one is refused."""
+    path = folder / JOURNAL_NAME
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CommitError(folder, f"the journal {JOURNAL_NAME} of an interrupted commit cannot be read ({exc})") from exc
+
+    def refuse(what: str) -> CommitError:
+        return CommitError(folder, f"the journal {JOURNAL_NAME} of an interrupted commit {what}; expected "
+                                   f"{{'state': 'staging' or 'commit', 'files': [[temporary, target], ...]}} with "
+                                   f"bare file names, temporaries '.<target>.<random>.tmp'. Remove it to go on")
+    try:
+        data = json.loads(text)
+    except ValueError:
+        raise refuse("is not JSON") from None
+    if not isinstance(data, dict) or data.get("state") not in ("staging", "commit") or \
+            not isinstance(data.get("files"), list):
+        raise refuse("is not a gyroblock journal")
+    plan = []
+    for entry in data["files"]:
+        ok = isinstance(entry, list) and len(entry) == 2 and all(
+            isinstance(n, str) and n and n == Path(n).name and n not in (".", "..") for n in entry)
+        if not ok or not (entry[0].startswith(f".{entry[1]}.") and entry[0].endswith(".tmp")):
+            raise refuse(f"names {_shown(entry)}")
+        plan.append((entry[0], entry[1]))
+    return data["state"], plan
+
+
+def _roll_back(folder: Path, plan: Sequence[tuple[str, str]]) -> None:
+    _discard([folder / tmp for tmp, _ in plan])
+    _discard([folder / JOURNAL_NAME, folder / (JOURNAL_NAME + "-new")])
+
+
+def _roll_forward(folder: Path, plan: Sequence[tuple[str, str]]) -> None:
+    """The renames of a commit past its commit point that are not done yet, then the journal removed."""
+    for tmp, target in plan:
+        if os.path.lexists(folder / tmp):
+            os.replace(folder / tmp, folder / target)
+    _fsync_folder(folder)
+    _discard([folder / JOURNAL_NAME])
+
+
+def _recover(folder: Path) -> str | None:
+    """:func:`recover_commit` with the folder's lock held."""
+    _discard([folder / (JOURNAL_NAME + "-new")])  # a journal being written when killed: never in force
+    found = _read_journal(folder)
+    if found is None:
+        return None
+    state, plan = found
+    if state == "staging":
+        _roll_back(folder, plan)
+        return "rolled back"
+    try:
+        _roll_forward(folder, plan)
+    except OSError as exc:
+        raise CommitError(folder, f"an interrupted commit cannot be completed: {_one_line_os(exc)}; its journal "
+                                  f"{JOURNAL_NAME} is kept (fix the cause and write again)") from exc
+    return "rolled forward"
+
+
+def recover_commit(folder: str | Path) -> str | None:
+    """Complete or undo a commit into ``folder`` that was interrupted (killed, crashed), under its lock.
+
+    The folder's journal says how far the commit came: ``"staging"`` (temporaries being written,
+    no target touched) is rolled back, its temporaries removed; ``"commit"`` (every temporary
+    written, renames begun) is rolled forward, its remaining renames done. Every commit into a
+    folder does this first, and so does :func:`check_writable` (commands check their output
+    folder before they compute).
+
+    Returns
+    -------
+    str or None
+        ``"rolled back"``, ``"rolled forward"``, or None when no commit was interrupted.
+
+    Raises
+    ------
+    CommitError
+        The journal is damaged or names files other than a commit's (nothing is renamed), or a
+        rename of the roll-forward fails (the journal is kept).
+    """
+    d = Path(folder)
+    with folder_lock(d):
+        return _recover(d)
+
+
+def _stage(tmp: Path, write: Callable[[io.TextIOBase], Any], encoding: str) -> None:
+    """Write the temporary ``tmp`` (a new file, the usual permissions) with ``write``, flushed to disk."""
+    with deferred_interrupt():  # no interrupt between opening the file and owning its descriptor
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+                     | getattr(os, "O_NOFOLLOW", 0), 0o666)  # the umask applies, as for any new file
+        try:
+            fh = os.fdopen(fd, "w", encoding=encoding, newline="")
+        except BaseException:  # an unknown encoding
+            os.close(fd)
+            raise
+    with fh:
+        write(fh)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _commit(folder: Path, writes: Sequence[tuple[Path, Callable[[io.TextIOBase], Any]]], encoding: str) -> None:
+    """One commit of ``writes`` (target, write) into ``folder``: the protocol of the module docstring."""
+    plan = [(f".{t.name}.{secrets.token_hex(4)}.tmp", t.name) for t, _ in writes]
+    with folder_lock(folder):
+        _recover(folder)
+        state = "staging"  # then "commit" (past the commit point), then "done"
+        try:
+            _write_journal(folder, "staging", plan)
+            for (tmp, _), (target, write) in zip(plan, writes):
+                remove_stale_temporaries(target)
+                _stage(folder / tmp, write, encoding)
+            for _, target in plan:  # the one rename failure that can be foreseen: refused before the commit point
+                if os.path.isdir(folder / target) and not os.path.islink(folder / target):
+                    raise IsADirectoryError(errno.EISDIR, "is a folder: a file cannot replace it", str(folder / target))
+            with deferred_interrupt():
+                checkpoint()  # an interrupt recorded before the commit point stops it: nothing changes
+                _write_journal(folder, "commit", plan)  # the commit point
+                state = "commit"
+                _roll_forward(folder, plan)
+                state = "done"
+            # (an interrupt recorded during the renames is delivered here, the commit complete)
+        except BaseException as exc:
+            if state == "staging":  # no target was touched: undo
+                _roll_back(folder, plan)
+            elif state == "commit":  # past the commit point: complete it now (a second Ctrl-C, a failed rename)
+                try:
+                    _roll_forward(folder, plan)
+                except OSError as again:
+                    raise CommitError(folder, f"a commit stopped after its commit point ({_one_line_os(again)}): "
+                                              "the folder holds a mix of old and new files; its journal "
+                                              f"{JOURNAL_NAME} completes the commit at the next write into the "
+                                              "folder") from exc
+                if isinstance(exc, OSError):  # a rename that failed once: completed, the commit succeeded
+                    return
+            raise
+
+
+def _one_line_os(exc: OSError) -> str:
+    text = exc.strerror or str(exc)
+    return f"{text}: {exc.filename}" if exc.filename else text
+
+
 def atomic_write(path: str | Path, write: Callable[[io.TextIOBase], Any], encoding: str = "utf-8") -> Path:
     """Write a text file atomically: ``write(fh)`` into a temporary file beside it, then rename.
 
-    The temporary file (``.<name>.<random>.tmp`` in the same folder, so the rename stays on one
-    file system) is removed if ``write`` raises or the process is interrupted
-    (``KeyboardInterrupt``): ``path`` then either keeps its previous content or does not exist.
-    Temporaries of the same target older than :data:`STALE_TEMPORARY_S` (left by a process that
-    was killed while writing) are removed first.
+    A commit of one file (:func:`atomic_write_texts`): ``path`` keeps its previous content (or
+    does not exist) until the rename, whatever happens to the process. ``write`` runs with the
+    folder's lock held: it must not commit into the same folder (:class:`CommitError`).
 
     Parameters
     ----------
@@ -208,6 +541,7 @@ def atomic_write(path: str | Path, write: Callable[[io.TextIOBase], Any], encodi
         The target file; its folder must exist.
     write : callable
         Called with the open text file.
+    encoding : str
 
     Returns
     -------
@@ -215,68 +549,57 @@ def atomic_write(path: str | Path, write: Callable[[io.TextIOBase], Any], encodi
         ``path``.
     """
     target = Path(path)
-    tmp = _stage(target, write, encoding)
-    _commit([(tmp, target)])
+    _check_targets([target])
+    _commit(target.parent, [(target, write)], encoding)
     return target
 
 
 def atomic_write_texts(texts: Mapping[str | Path, str], encoding: str = "utf-8") -> list[Path]:
-    """Write several text files as one commit: every temporary first, then every rename.
+    """Write several text files of one folder as one commit (the protocol of the module docstring).
 
-    Each file is staged like :func:`atomic_write`; only when all are written are they renamed
-    over their targets, with SIGINT held back during the renames
-    (:func:`~gyroblock.interrupts.deferred_interrupt`), so an error or an interrupt leaves
-    either every target as it was or every target new, and no temporary. Returns the targets.
+    Every temporary is written first, then every rename, with the folder locked for the whole
+    commit and its journal kept, so that a failure, an interrupt, a kill or another process's
+    commit into the same folder leaves either every target as it was or every target new.
+
+    Parameters
+    ----------
+    texts : mapping
+        target path -> its text; every target in one folder, which must exist.
+    encoding : str
+
+    Returns
+    -------
+    list of Path
+        The targets.
+
+    Raises
+    ------
+    InvalidParameterError
+        Targets in several folders, or one file given twice.
+    CommitError
+        A rename failed past the commit point (the next write into the folder completes it).
     """
-    staged: list[tuple[Path, Path]] = []
-    try:
-        for path, text in texts.items():
-            target = Path(path)
-            staged.append((_stage(target, lambda fh, t=text: fh.write(t), encoding), target))
-    except BaseException:
-        _discard([tmp for tmp, _ in staged])
-        raise
-    _commit(staged)
-    return [target for _, target in staged]
+    targets = [Path(p) for p in texts]
+    if not targets:
+        return []
+    _check_targets(targets)
+    _commit(targets[0].parent, [(t, lambda fh, s=s: fh.write(s)) for t, s in zip(targets, texts.values())],
+            encoding)
+    return targets
 
 
-def _stage(target: Path, write: Callable[[io.TextIOBase], Any], encoding: str) -> Path:
-    """The temporary beside ``target`` holding ``write``'s text (removed again if anything fails)."""
-    remove_stale_temporaries(target)
-    fd = tmp = None
-    try:
-        with deferred_interrupt():  # an interrupt cannot fall between creating and recording it
-            fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-        with os.fdopen(fd, "w", encoding=encoding, newline="") as fh:
-            fd = None  # closed by the file object from here on
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, _file_mode())  # mkstemp creates 0600; give the file the usual permissions
-    except BaseException:
-        if fd is not None:
-            os.close(fd)
-        _discard([tmp] if tmp is not None else [])
-        raise
-    return Path(tmp)
-
-
-def _commit(staged: Sequence[tuple[Path, Path]]) -> None:
-    """Rename the staged temporaries over their targets; an interrupt is delivered after the last.
-
-    A failing rename (the target became a folder, the disk went read-only) removes the
-    temporaries not yet renamed and raises.
-    """
-    done = 0
-    try:
-        with deferred_interrupt():
-            checkpoint()  # an interrupt recorded before the commit stops it: the targets stay as they were
-            for tmp, target in staged:
-                os.replace(tmp, target)
-                done += 1
-    except BaseException:
-        _discard([tmp for tmp, _ in staged[done:]])
-        raise
+def _check_targets(targets: Sequence[Path]) -> None:
+    folders = sorted({os.path.realpath(t.parent) for t in targets})
+    if len(folders) > 1:
+        raise InvalidParameterError(f"texts: the files of one commit must be in one folder (it is locked and "
+                                    f"journaled as a whole), got files in {folders}")
+    names = [t.name for t in targets]
+    dup = next((n for n in names if names.count(n) > 1), None)
+    if dup is not None:
+        raise InvalidParameterError(f"texts: each file once per commit, got {dup!r} twice")
+    reserved = [n for n in names if n in (LOCK_NAME, JOURNAL_NAME, JOURNAL_NAME + "-new") or not n]
+    if reserved:
+        raise InvalidParameterError(f"texts: {reserved[0]!r} is the commit's own file, not a target")
 
 
 def _discard(paths: Iterable[str | Path]) -> None:
@@ -287,34 +610,93 @@ def _discard(paths: Iterable[str | Path]) -> None:
             pass
 
 
-def _file_mode() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """:func:`atomic_write` of a string."""
     return atomic_write(path, lambda fh: fh.write(text))
 
 
-def check_writable(folder: str | Path) -> Path:
-    """Create ``folder`` (and parents) if needed and check that a file can be written in it.
+def check_folder_path(folder: str | Path, argument: str | None = None) -> Path:
+    """Check, without creating anything, that ``folder`` is a folder or can be created as one.
 
-    Writes and removes a probe file; raises :class:`OSError` (not writable, a file in the way)
-    before any work is done, so that commands fail fast and leave nothing behind.
+    The first existing ancestor must be a folder, reached without a symbolic link loop, and the
+    path must not pass through a dangling symbolic link (``mkdir`` would fail on it).
+
+    Parameters
+    ----------
+    folder : str or Path
+    argument : str, optional
+        How the caller names the folder (e.g. ``"--out"``): the messages start with it.
+
+    Returns
+    -------
+    Path
+        ``folder`` with ``~`` expanded.
+
+    Raises
+    ------
+    UnusableFolderError
+        A file, a symbolic link loop or a dangling link in the way (also a NotADirectoryError).
     """
     out = Path(folder).expanduser()
+    head = f"{argument}: " if argument else ""
+    failed: list[tuple[Path, OSError]] = []
     anc = out
-    while not anc.exists() and anc != anc.parent:
-        anc = anc.parent
-    if not anc.is_dir():
-        raise NotADirectoryError(f"cannot use output folder {str(out)!r}: {str(anc)!r} is a file, not a folder")
+    while True:
+        try:
+            st = os.stat(anc)
+            break
+        except OSError as exc:
+            failed.append((anc, exc))
+            if anc == anc.parent:
+                raise
+            anc = anc.parent
+    if not stat.S_ISDIR(st.st_mode):
+        raise UnusableFolderError(f"{head}cannot use output folder {str(out)!r}: {str(anc)!r} is a file, not a folder")
+    if failed:
+        below, exc = failed[-1]  # the child of the first existing folder
+        if exc.errno == errno.ELOOP:
+            raise UnusableFolderError(f"{head}cannot use output folder {str(out)!r}: {str(below)!r} is a symbolic "
+                                      "link loop, not a usable folder")
+        if os.path.islink(below):
+            raise UnusableFolderError(f"{head}cannot use output folder {str(out)!r}: {str(below)!r} is a symbolic "
+                                      f"link to {os.readlink(below)!r}, which does not exist: not a usable folder")
+    return out
+
+
+def check_writable(folder: str | Path, argument: str | None = None) -> Path:
+    """Create ``folder`` (and parents) if needed, check that a file can be written in it, recover it.
+
+    Checks the path (:func:`check_folder_path`), writes and removes a probe file, and completes
+    or undoes a commit into the folder that was interrupted (:func:`recover_commit`), so that
+    commands fail fast and leave nothing behind, and start from a consistent folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+    argument : str, optional
+        How the caller names the folder (e.g. ``"--out"``), for the messages.
+
+    Returns
+    -------
+    Path
+        ``folder`` with ``~`` expanded.
+
+    Raises
+    ------
+    UnusableFolderError
+        Not a folder (a file, a symbolic link loop, a dangling link in the way).
+    OSError
+        Not writable.
+    CommitError
+        An interrupted commit into it that cannot be recovered.
+    """
+    out = check_folder_path(folder, argument)
     out.mkdir(parents=True, exist_ok=True)
     with deferred_interrupt():  # the probe is removed even if Ctrl-C comes while it exists
         fd, probe = tempfile.mkstemp(prefix=".gyroblock-write-test.", dir=out)
         os.close(fd)
         os.unlink(probe)
+    recover_commit(out)
     return out
 
 
@@ -331,7 +713,9 @@ def _json_scalar(v: Any) -> Any:
         return int(v)
     if isinstance(v, (float, np.floating)):
         x = float(v)
-        return x if math.isfinite(x) else None
+        if math.isnan(x):
+            return None
+        return x if math.isfinite(x) else ("inf" if x > 0 else "-inf")  # JSON_INFINITIES
     if isinstance(v, (complex, np.complexfloating)):
         return [_json_scalar(v.real), _json_scalar(v.imag)]
     if isinstance(v, np.ndarray):
@@ -429,8 +813,9 @@ def table_metadata(
 def to_json_text(df: pd.DataFrame, metadata: Mapping[str, Any] | None = None) -> str:
     """The table as JSON: ``{"metadata": {...}, "rows": [{column: value}, ...]}``.
 
-    NaN and inf become null, complex numbers [re, im] pairs, a complex list a list of pairs; the
-    metadata's ``columns`` and ``n_rows`` always describe ``df``.
+    Strict JSON (no NaN or Infinity tokens): NaN becomes null, +-inf the strings ``"inf"`` and
+    ``"-inf"`` (:data:`JSON_INFINITIES`, in the metadata too), complex numbers [re, im] pairs, a
+    complex list a list of pairs; the metadata's ``columns`` and ``n_rows`` always describe ``df``.
     """
     meta = dict(metadata) if metadata is not None else table_metadata(df)
     meta["columns"] = _columns_meta(df)
@@ -719,25 +1104,151 @@ def render_table(
 
 
 def _read_text(path: Path) -> str:
+    """The file's text (UTF-8; a leading byte-order mark, as spreadsheets write it, is dropped)."""
     try:
         raw = path.read_bytes()
     except OSError as exc:
         raise TableFormatError(path, f"cannot be read: {exc.strerror or exc}") from exc
     try:
-        return raw.decode("utf-8")
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise TableFormatError(path, f"is not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r}); "
+        at = exc.start + (3 if raw.startswith(b"\xef\xbb\xbf") else 0)
+        raise TableFormatError(path, f"is not UTF-8 text (byte {at}: {raw[at:at + 1]!r}); "
                                      "gyroblock writes UTF-8") from exc
+
+
+def _shown(v: Any, limit: int = 40) -> str:
+    """``repr(v)``, abridged when long (a hostile cell may hold thousands of characters)."""
+    try:
+        text = repr(v)
+    except ValueError:  # an int too long for str (sys.get_int_max_str_digits)
+        return "<an integer too long to show>"
+    return text if len(text) <= limit else f"{text[:limit // 2]}...{text[-8:]} ({len(text)} characters)"
 
 
 def _is_nan(v: Any) -> bool:
     return v is None or (isinstance(v, float) and math.isnan(v))
 
 
+class _Token:
+    """A number token standard JSON has no value for (NaN, Infinity, 1e400): kept to be refused with its place."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def __repr__(self) -> str:
+        return self.text if len(self.text) <= 40 else f"{self.text[:20]}... ({len(self.text)} characters)"
+
+
+class _Object(dict):
+    """A parsed JSON object that remembers the keys it was given more than once."""
+
+    duplicates: tuple[str, ...] = ()
+
+
+def _pairs(items: list[tuple[str, Any]]) -> _Object:
+    obj = _Object(items)
+    if len(obj) != len(items):
+        keys = [k for k, _ in items]
+        obj.duplicates = tuple(dict.fromkeys(k for k in keys if keys.count(k) > 1))
+    return obj
+
+
+def _float_token(text: str) -> float | _Token:
+    x = float(text)
+    return x if math.isfinite(x) else _Token(text)
+
+
+def _int_token(text: str) -> int | _Token:
+    try:
+        return int(text)
+    except ValueError:  # more digits than int() converts
+        return _Token(text)
+
+
+def _label(where: Sequence[Any]) -> str:
+    parts = [f"[{w}]" if isinstance(w, int) else (f".{w}" if k else str(w)) for k, w in enumerate(where)]
+    return "".join(parts) or "the top level"
+
+
+def _nonstandard(value: Any, where: list[Any]) -> tuple[list[Any], str] | None:
+    """The first duplicate key or non-standard number in ``value`` (document order): (place, message)."""
+    if isinstance(value, _Token):
+        return where, (f"the non-standard JSON number {value!r} in {_label(where)}; expected a finite number "
+                       "(gyroblock writes NaN as null and +-inf as the strings \"inf\" and \"-inf\")")
+    if isinstance(value, dict):
+        dups = getattr(value, "duplicates", ())
+        if dups:
+            return where + [dups[0]], (f"duplicate key {dups[0]!r} in {_label(where)} (a reader would silently take "
+                                       "one of the values); expected each key once")
+        for k, v in value.items():
+            found = _nonstandard(v, where + [k])
+            if found:
+                return found
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            found = _nonstandard(v, where + [i])
+            if found:
+                return found
+    return None
+
+
+def _load_json(path: Path, text: str) -> Any:
+    """Strict JSON: refuses duplicate keys and the tokens NaN, Infinity, -Infinity and numbers beyond float.
+
+    Raises :class:`TableFormatError` naming the place: the row and column for a cell, the dotted
+    field (``metadata.parameters.step``) elsewhere.
+    """
+    try:
+        data = json.loads(text, object_pairs_hook=_pairs, parse_float=_float_token, parse_int=_int_token,
+                          parse_constant=_Token)
+        found = _nonstandard(data, [])
+    except json.JSONDecodeError as exc:
+        raise TableFormatError(path, f"is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
+                                     "truncated or edited?") from exc
+    except RecursionError:
+        raise TableFormatError(path, "nests arrays or objects too deeply to be a gyroblock table") from None
+    if found:
+        where, message = found
+        in_rows = len(where) >= 2 and where[0] == "rows" and isinstance(where[1], int)
+        raise TableFormatError(path, message, where[1] if in_rows else None,
+                               str(where[2]) if in_rows and len(where) >= 3 else None)
+    return data
+
+
+def _n_rows(path: Path, meta: Mapping[str, Any]) -> int | None:
+    """The metadata's row count (None when the field is absent, as in files of schema version 1)."""
+    if "n_rows" not in meta:
+        return None
+    n = meta["n_rows"]
+    if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+        raise TableFormatError(path, f"metadata field 'n_rows' must be a non-negative integer (the number of rows), "
+                                     f"got {_shown(n)} of type {type(n).__name__}")
+    return n
+
+
+#: the int64 range of an int column
+_INT64 = (-(2**63), 2**63 - 1)
+
+
+def _json_number(v: Any) -> float | None:
+    """A float cell or part of a JSON table as a float: null -> NaN, "inf"/"-inf" -> +-inf; None if not a number."""
+    if v is None:
+        return math.nan
+    if isinstance(v, str):
+        return JSON_INFINITIES.get(v)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        return float(v)
+    except OverflowError:  # an integer token beyond the float range
+        return None
+
+
 def _json_cell(path: Path, k: int, c: str, kind: str, v: Any) -> Any:
     """One JSON cell checked against its column type and converted."""
     def bad(expected: str) -> TableFormatError:
-        return TableFormatError(path, f"expected {expected} for a {kind} column, got {v!r}", k, c)
+        return TableFormatError(path, f"expected {expected} for a {kind} column, got {_shown(v)}", k, c)
 
     if kind == "bool":
         if not isinstance(v, bool):
@@ -746,13 +1257,16 @@ def _json_cell(path: Path, k: int, c: str, kind: str, v: Any) -> Any:
     if kind == "int":
         if isinstance(v, bool) or not isinstance(v, int):
             raise bad("an integer")
+        if not _INT64[0] <= v <= _INT64[1]:
+            raise bad("an integer within the int64 range")
         return v
     if kind == "float":
-        if v is None:
-            return math.nan
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise bad("a number or null")
-        return float(v)
+        x = _json_number(v)
+        if x is None:
+            big = isinstance(v, int) and not isinstance(v, bool)
+            raise bad("a number within the float range (|x| < 1.8e308)" if big else
+                      'a number or null (or "inf", "-inf")')
+        return x
     if kind == "str":
         if v is None:
             return ""
@@ -762,11 +1276,12 @@ def _json_cell(path: Path, k: int, c: str, kind: str, v: Any) -> Any:
     # complex_list
     if v is None:
         return None
-    if not isinstance(v, list) or not all(isinstance(z, list) and len(z) == 2 and
-                                          all(p is None or (isinstance(p, (int, float)) and not isinstance(p, bool))
-                                              for p in z) for z in v):
+    if not isinstance(v, list) or not all(isinstance(z, list) and len(z) == 2 for z in v):
         raise bad("null or a list of [re, im] pairs")
-    return tuple(complex(*(math.nan if p is None else float(p) for p in z)) for z in v)
+    parts = [[_json_number(p) for p in z] for z in v]
+    if any(p is None for z in parts for p in z):
+        raise bad('null or a list of [re, im] pairs of numbers within the float range, null or "inf", "-inf"')
+    return tuple(complex(re_, im) for re_, im in parts)
 
 
 def _check_documented_type(path: Path, c: str, kind: str) -> None:
@@ -789,24 +1304,22 @@ def _frame(columns: Sequence[str], kinds: Mapping[str, str], data: dict[str, lis
 def read_json_table(path: str | Path) -> pd.DataFrame:
     """Read a table written by :func:`write_table` (JSON) back into a DataFrame.
 
-    Column order and types come from the metadata block (null -> NaN in float columns, [re, im]
-    pairs -> complex tuples); the metadata is in ``df.attrs["metadata"]``.
+    Column order and types come from the metadata block (null -> NaN and ``"inf"``/``"-inf"`` ->
+    +-inf in float columns, [re, im] pairs -> complex tuples); the metadata is in
+    ``df.attrs["metadata"]``. The JSON must be standard: no duplicate keys, no ``NaN``,
+    ``Infinity`` or numbers beyond the float range (Python's :mod:`json` accepts all of them).
 
     Raises
     ------
     TableFormatError
-        Not UTF-8, not JSON (e.g. truncated), not a gyroblock table, a row count other than the
-        metadata's ``n_rows``, a row with a missing or an extra column, a cell of the wrong type
-        (a non-bool in a bool column, a bool in a number column, ...), or a documented column
-        whose metadata type contradicts the schema.
+        Not UTF-8, not JSON (e.g. truncated), not standard JSON, not a gyroblock table, an
+        ``n_rows`` that is not a count or differs from the number of rows, a row with a missing
+        or an extra column, a cell of the wrong type (a non-bool in a bool column, a bool in a
+        number column, an integer beyond int64, ...), or a documented column whose metadata type
+        contradicts the schema.
     """
     p = Path(path)
-    text = _read_text(p)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise TableFormatError(p, f"is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
-                                  "truncated or edited?") from exc
+    data = _load_json(p, _read_text(p))
     if not isinstance(data, dict) or not isinstance(data.get("rows"), list) or not isinstance(data.get("metadata"), dict):
         raise TableFormatError(p, "is not a gyroblock JSON table (expected 'metadata' and 'rows')")
     meta = data["metadata"]
@@ -816,11 +1329,11 @@ def read_json_table(path: str | Path) -> pd.DataFrame:
     cols = list(colmeta)
     kinds = {c: colmeta[c].get("type", "str") for c in cols}
     for c, k in kinds.items():
-        if k not in KINDS:
-            raise TableFormatError(p, f"metadata gives the unknown type {k!r} (expected one of {KINDS})", None, c)
+        if not isinstance(k, str) or k not in KINDS:
+            raise TableFormatError(p, f"metadata gives the unknown type {_shown(k)} (expected one of {KINDS})", None, c)
         _check_documented_type(p, c, k)
     rows = data["rows"]
-    n = meta.get("n_rows")
+    n = _n_rows(p, meta)
     if n is not None and n != len(rows):
         raise TableFormatError(p, f"has {len(rows)} rows, its metadata says {n} (truncated or edited?)")
     out: dict[str, list[Any]] = {c: [] for c in cols}
@@ -836,32 +1349,39 @@ def read_json_table(path: str | Path) -> pd.DataFrame:
         for c in cols:
             out[c].append(_json_cell(p, k, c, kinds[c], r[c]))
     df = _frame(cols, kinds, out)
-    df.attrs["metadata"] = meta
+    df.attrs["metadata"] = dict(meta)
     return df
+
+
+#: a number as a CSV table writes it (Python's repr of a float, an int); also inf, -inf
+_CSV_FLOAT = re.compile(r"-?\d+(?:\.\d+)?(?:[eE][+-]?\d+)?")
+_CSV_INT = re.compile(r"-?\d{1,19}")
 
 
 def _csv_cell(path: Path, k: int, c: str, kind: str, v: str) -> Any:
     def bad(expected: str) -> TableFormatError:
-        return TableFormatError(path, f"expected {expected} for a {kind} column, got {v!r}", k, c)
+        return TableFormatError(path, f"expected {expected} for a {kind} column, got {_shown(v)}", k, c)
 
     if kind == "bool":
         if v not in ("True", "False"):
             raise bad("True or False")
         return v == "True"
     if kind == "int":
-        try:
-            return int(v)
-        except ValueError:
-            raise bad("an integer") from None
+        if not _CSV_INT.fullmatch(v) or not _INT64[0] <= int(v) <= _INT64[1]:
+            long = bool(re.fullmatch(r"-?\d+", v))
+            raise bad("an integer within the int64 range" if long else "an integer (digits, an optional '-')")
+        return int(v)
     if kind == "float":
         if v == "":
             return math.nan
-        if v in ("True", "False"):
-            raise bad("a number or an empty cell")
-        try:
+        if v in ("inf", "-inf"):
             return float(v)
-        except ValueError:
-            raise bad("a number or an empty cell") from None
+        if not _CSV_FLOAT.fullmatch(v):
+            raise bad("a decimal number, inf, -inf or an empty cell (NaN)")
+        x = float(v)
+        if not math.isfinite(x):
+            raise bad("a number within the float range (|x| < 1.8e308)")
+        return x
     if kind == "complex_list":
         try:
             return parse_complex_list(v)
@@ -876,11 +1396,12 @@ def _companion_metadata(p: Path, header: list[str]) -> dict[str, Any] | None:
     if not j.is_file():
         return None
     try:
-        meta = json.loads(j.read_text(encoding="utf-8")).get("metadata", {})
+        meta = _load_json(j, _read_text(j)).get("metadata", {})
         cols = list(meta.get("columns", {}))
-    except (OSError, ValueError, AttributeError):
+    except (TableFormatError, AttributeError, TypeError):  # not a table: the CSV is read on its own
         return None
     if cols == header:
+        _n_rows(j, meta)
         return meta
     if set(header) < set(cols):  # the CSV lost columns that its table has
         missing = [c for c in cols if c not in header]
@@ -895,15 +1416,17 @@ def read_csv_table(path: str | Path) -> pd.DataFrame:
     Empty cells are NaN in numeric columns and '' in text columns. Column types come from the
     metadata of a JSON table of the same stem beside the file when it lists the same columns,
     else from the schema (:func:`~gyroblock.reports.schema.column_type`); undocumented columns
-    are read as pandas infers them.
+    are read as pandas infers them. Numbers must be as gyroblock writes them: decimal (Python's
+    ``repr``), ``inf``, ``-inf``; not ``1_000``, `` 1.5``, ``nan``, ``Infinity`` nor beyond the
+    float (int64 for int columns) range. A leading UTF-8 byte-order mark is dropped.
 
     Raises
     ------
     TableFormatError
         Not UTF-8, no trailing newline (truncated), a record with another number of fields than
         the header, duplicate column names, a cell of the wrong type (e.g. ``1`` in a bool
-        column, ``True`` in a number column), fewer columns or rows than the companion JSON's
-        metadata says.
+        column, ``True`` in a number column), a number written otherwise, fewer columns or rows
+        than the companion JSON's metadata says, or a companion whose ``n_rows`` is not a count.
     """
     p = Path(path)
     text = _read_text(p)
@@ -921,23 +1444,26 @@ def read_csv_table(path: str | Path) -> pd.DataFrame:
             raise TableFormatError(p, f"has {len(rec)} fields, the header {len(header)} (truncated or edited?)", k)
     meta = _companion_metadata(p, header)
     body = records[1:]
-    if meta is not None and meta.get("n_rows") is not None and meta["n_rows"] != len(body):
+    n = _n_rows(p.with_suffix(".json"), meta) if meta is not None else None
+    if n is not None and n != len(body):
         raise TableFormatError(p, f"has {len(body)} rows, the metadata of {p.with_suffix('.json').name} says "
-                                  f"{meta['n_rows']} (truncated or edited?)")
+                                  f"{n} (truncated or edited?)")
     kinds: dict[str, str] = {}
     for c in header:
         k = (meta["columns"][c].get("type") if meta is not None else None) or column_type(c)
-        kinds[c] = k if k in KINDS else "infer"
+        kinds[c] = k if isinstance(k, str) and k in KINDS else "infer"
     data: dict[str, list[Any]] = {c: [] for c in header}
     for k, rec in enumerate(body):
         for c, v in zip(header, rec):
             data[c].append(v if kinds[c] == "infer" else _csv_cell(p, k, c, kinds[c], v))
-    infer = [c for c in header if kinds[c] == "infer"]
-    inferred = pd.read_csv(io.StringIO(text), usecols=infer, keep_default_na=False, na_values=[""]) if infer else None
+    infer = [i for i, c in enumerate(header) if kinds[c] == "infer"]
+    # by position, not by name: pandas renames some headers (empty ones to "Unnamed: 0")
+    inferred = pd.read_csv(io.StringIO(text), header=None, skiprows=1, names=range(len(header)), usecols=infer,
+                           keep_default_na=False, na_values=[""]) if infer else None
     series = {}
-    for c in header:
+    for i, c in enumerate(header):
         if kinds[c] == "infer":
-            series[c] = inferred[c] if inferred is not None else pd.Series([], dtype=object)
+            series[c] = inferred[i] if inferred is not None else pd.Series([], dtype=object)
         else:
             dtype = {"bool": bool, "int": "int64", "float": float}.get(kinds[c], object)
             series[c] = pd.Series(data[c], dtype=dtype)
