@@ -128,7 +128,7 @@ LAYERS = [
     {"errors", "validation", "version", "interrupts", "solver_options", "casadi_io", "codegen", "execution",
      "paper_data"},
     {"orientation", "params", "matrix_equations", "error_budget"},
-    {"model", "conventions", "step_response", "estimator_models", "noise_model", "symmetry"},
+    {"model", "conventions", "step_response", "estimator_models", "noise_model", "symmetry", "mounting"},
     {"paper_method", "direct_design"},
     {"simulation"},
     {"estimation"},
