@@ -41,6 +41,7 @@ import numpy as np
 from . import notebooks as nbs
 from .direct_design import design, sweep
 from .errors import GyroblockError, InvalidParameterError
+from .mounting import verdict_text
 from .execution import run_chunks
 from .interrupts import deferred_interrupt
 from .orientation import BlockOrientation
@@ -327,7 +328,8 @@ def _t_end(text: str) -> float | str:
 DESIGN_FIELDS = (
     "theta21_deg", "theta1_deg", "theta2_deg", "theta3_deg", "N3", "free", "weights", "J", "J_lqr",
     "closed_form_gap", "P", "F", "eigenvalues", "success", "status", "sigma_min_output", "sigma_min_input",
-    "min_singular_value", "n_starts", "n_distinct", "iterations", "solve_time_s",
+    "min_singular_value", "mounting_margin_deg", "mountable", "verdict", "mounting_text", "n_starts", "n_distinct",
+    "iterations", "solve_time_s",
 )
 
 
@@ -347,6 +349,10 @@ def _field(d: Any, name: str) -> Any:
     return v
 
 
+def _mounting_text(d: Any) -> str | None:
+    return None if getattr(d, "mounting", None) is None else verdict_text(d.mounting)
+
+
 def design_record(d: Any) -> dict[str, Any]:
     """A :class:`~gyroblock.DesignResult` as a JSON-ready dict (``--json``).
 
@@ -354,7 +360,9 @@ def design_record(d: Any) -> dict[str, Any]:
     values that do not exist are null (JSON has no NaN), whether the result reports them as NaN
     or raises for them.
     """
-    return _json_value({name: _field(d, name) for name in DESIGN_FIELDS})
+    rec = {name: _field(d, name) for name in DESIGN_FIELDS if name != "mounting_text"}
+    rec["mounting_text"] = _mounting_text(d)
+    return _json_value({name: rec[name] for name in DESIGN_FIELDS})
 
 
 def _missing(v: Any) -> bool:
@@ -393,6 +401,8 @@ def _design_text(r: dict[str, Any]) -> str:
         lines.append("eigenvalues of F (tau units): " + "  ".join(f"{complex(a, b):.5f}" for a, b in r["eigenvalues"]))
     lines.append(f"sigma_min(M) = {_num(r['sigma_min_output'], '.4f')}   sigma_min(N_in) = "
                  f"{_num(r['sigma_min_input'], '.4f')}   (bound {_num(r['min_singular_value'], 'g')})")
+    if r["mounting_text"] is not None:
+        lines.append(f"mounting: {r['mounting_text']}")
     lines.append(f"status: {r['status']}; {r['n_starts']} starts, {r['n_distinct']} distinct optima, "
                  f"{_num(r['solve_time_s'], '.2f')} s")
     return "\n".join(lines)

@@ -84,10 +84,14 @@ still from steps 1-3). :func:`mounting_margins` computes many blocks at once (a 
 vectorized over the blocks, with the results of :func:`mounting_margin` block by block (to
 rounding).
 
-The verdict is :data:`MOUNTABLE` when the margin reaches the tolerance (default the reference
-budget's misalignment, :func:`default_tolerance_deg`: 1 arcmin, compared with the norm of the 9
-angles); :func:`verdict_text` adds "ILL-CONDITIONED" when ``min(sigma_min(M), sigma_min(N_in)) <
-ILL_CONDITIONED_SIGMA``.
+The verdict is :data:`MOUNTABLE` when the margin reaches the tolerance, by default
+:func:`default_tolerance_deg`: :data:`TOLERANCE_SIGMAS` = 3 times the reference budget's
+misalignment (1 arcmin, the standard deviation of each of the 9 angles). A random mounting error
+of the budget, ``delta ~ N(0, sigma^2 I_9)``, leaves the block unstable (to first order) only when
+its component along the worst direction exceeds the margin: its norm is about 3 sigma, but that
+component is ``N(0, sigma^2)``, so a margin of 3 sigma keeps 99.87 % of such blocks stable (and the
+sampling check says what the nonlinear boundary does). :func:`verdict_text` adds
+"ILL-CONDITIONED" when ``min(sigma_min(M), sigma_min(N_in)) < ILL_CONDITIONED_SIGMA``.
 """
 
 from __future__ import annotations
@@ -120,7 +124,9 @@ __all__ = [
     "SCAN_MIN_RAD",
     "MountingMargin",
     "abscissa_gradient",
+    "TOLERANCE_SIGMAS",
     "default_tolerance_deg",
+    "verdict_words",
     "mounting_margin",
     "mounting_margins",
     "rotated_axes",
@@ -179,9 +185,13 @@ _SCAN = np.append(SCAN_MIN_RAD * SCAN_FACTOR ** np.arange(
 _LOCAL = np.concatenate([2.0 ** np.arange(-12, -1), 1.25 ** np.arange(-4, 5), 2.0 ** np.arange(2, 6)])
 
 
+#: the default tolerance in standard deviations of the reference budget's misalignment (module docstring)
+TOLERANCE_SIGMAS = 3.0
+
+
 def default_tolerance_deg() -> float:
-    """The reference budget's misalignment in degrees (``ErrorBudget.reference()``: 1 arcmin)."""
-    return ErrorBudget.reference().misalignment_arcmin / 60.0
+    """:data:`TOLERANCE_SIGMAS` x the reference budget's misalignment, degrees (3 x 1 arcmin = 0.05 deg)."""
+    return TOLERANCE_SIGMAS * ErrorBudget.reference().misalignment_arcmin / 60.0
 
 
 @dataclass(frozen=True)
@@ -534,7 +544,7 @@ def mounting_margin(orientation: Any, *, tolerance_deg: Any = None, samples: Any
         :attr:`~gyroblock.orientation.BlockOrientation.angles_deg`).
     tolerance_deg : float, optional
         Mounting tolerance the verdict compares with, degrees (>= 0); default
-        :func:`default_tolerance_deg`, the reference budget's misalignment (1 arcmin).
+        :func:`default_tolerance_deg`, 3 x the reference budget's misalignment (3 arcmin).
     samples : int
         Directions of the sampling check (0 to 1e7; 0 skips it; about 4 kB each).
     seed : int
@@ -829,6 +839,14 @@ def abscissa_gradient(orientation: Any, delta_rad: Any = None) -> tuple[float, n
         return math.nan, np.full(9, np.nan)
     k = int(np.nanargmax(lam[0].real))
     return float(lam[0, k].real), _left_jacobian_t(d, g[0, k].reshape(3, 3)).reshape(9)
+
+
+def verdict_words(margin: MountingMargin | None) -> str:
+    """The verdict in a few words for a table column: "mountable", "NOT MOUNTABLE", each with
+    ", ILL-CONDITIONED" where that applies; "no design" for None."""
+    if margin is None:
+        return "no design"
+    return margin.verdict + (", ILL-CONDITIONED" if margin.ill_conditioned else "")
 
 
 def verdict_text(margin: MountingMargin) -> str:

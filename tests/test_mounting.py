@@ -173,7 +173,7 @@ def test_relabelling_gyros_1_and_2_keeps_the_margin(singular_block):
 
 
 def test_verdict_compares_with_the_reference_tolerance():
-    assert mt.default_tolerance_deg() == gb.ErrorBudget.reference().misalignment_arcmin / 60.0
+    assert mt.default_tolerance_deg() == 3.0 * gb.ErrorBudget.reference().misalignment_arcmin / 60.0
     m = mt.mounting_margin(HAND, samples=0)
     assert m.tolerance_deg == mt.default_tolerance_deg()
     assert mt.mounting_margin(HAND, tolerance_deg=1.01 * m.margin_deg, samples=0).verdict == mt.NOT_MOUNTABLE

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import GyroblockError
+from ..mounting import MountingMargin, verdict_text, verdict_words
 from ..orientation import BlockOrientation, dcm
 from ..symmetry import canonical_gyro  # re-exported: the sibling modules' one canonical form
 
@@ -141,6 +142,10 @@ class DesignResult:
         otherwise).
     search : SearchRecord or None
         What the search tried, strategy by strategy (free="theta3"; None for the other free sets).
+    mounting : MountingMargin or None
+        The design's mounting margin and verdict (:func:`gyroblock.mounting.mounting_margin`;
+        None without a design): :attr:`mounting_margin_deg`, :attr:`mountable`,
+        :attr:`verdict`.
 
     Notes
     -----
@@ -172,6 +177,23 @@ class DesignResult:
     n_equal_optima: int = 0
     noise_rms_rad_s: float = float("nan")
     search: SearchRecord | None = None
+    mounting: MountingMargin | None = None
+
+    @property
+    def mounting_margin_deg(self) -> float:
+        """The largest mounting error (deg, norm of the 9 small rotations of the gyros) that keeps
+        the block stable; NaN without a design."""
+        return float("nan") if self.mounting is None else self.mounting.margin_deg
+
+    @property
+    def mountable(self) -> bool:
+        """The margin reaches the mounting tolerance (:func:`gyroblock.mounting.default_tolerance_deg`)."""
+        return self.mounting is not None and self.mounting.mountable
+
+    @property
+    def verdict(self) -> str:
+        """"mountable" or "NOT MOUNTABLE" (with ", ILL-CONDITIONED" where it applies), "no design"."""
+        return verdict_words(self.mounting)
 
     @property
     def closed_form_gap(self) -> float:
@@ -217,9 +239,11 @@ class DesignResult:
             ("J", f"{self.J:.6g}" + (f" (J_lqr {self.J_lqr:.6g}, gap {gap:.3g})" if np.isfinite(self.J_lqr) else "")),
             ("sigma_min(M), sigma_min(N_in)", f"{self.sigma_min_output:.4g}, {self.sigma_min_input:.4g}"),
             ("max Re eig(F)", f"{float(np.max(np.real(self.eigenvalues))):.4g} (tau units)"),
-            ("equal-J orientations", str(self.n_equal_optima)),
+            ("orientations of equal J", str(self.n_equal_optima)),
             ("status", self.status),
         ]
+        if self.mounting is not None:
+            rows.insert(5, ("mounting", verdict_text(self.mounting)))
         if np.isfinite(self.noise_rms_rad_s):
             rows.append(("noise RMS", f"{self.noise_rms_rad_s:.4g} rad/s"))
         return rows

@@ -29,6 +29,7 @@ import pandas as pd
 from ..errors import ConvergenceError, InvalidParameterError, UncontrollableError
 from ..execution import check_executor, run_chunks
 from ..model import controllability_rank, reduced_system
+from ..mounting import ILL_CONDITIONED_SIGMA, mounting_margins, verdict_words
 from ..paper_method import LqrPoint, lqr_point
 from ..params import criterion_weights
 from ..validation import angle_array_deg, choice, flag, memory_budget
@@ -42,16 +43,11 @@ from .solve import SOLVED_ORIGINS, Candidate, equal_optima, lqr_bound, swap_for
 __all__ = ["BYTES_PER_POINT", "ILL_CONDITIONED_SIGMA", "SWEEP_CHUNK", "SWEEP_COLUMNS", "conditioning_tradeoff", "sweep",
            "sweep_chunk"]
 
-#: a design with min(sigma_min(M), sigma_min(N_in)) below this is flagged ``ill_conditioned``:
-#: the onboard algorithm inverts M (errors amplified by 1/sigma_min(M)), and a nearly singular
-#: N_in leaves a direction of rotation almost unsensed (a slow eigenvalue of F); 0.01 is an
-#: amplification of 100, about ten times the worst of the well-conditioned optima's range
-ILL_CONDITIONED_SIGMA = 0.01
 
 SWEEP_COLUMNS = [
     "theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "J", "J_lqr", "realizable", "closed_form_gap",
     "success", "status", "eigenvalues", "max_real_eig", "sigma_min_output", "sigma_min_input", "ill_conditioned",
-    "branch", "n_equal_optima", "n_starts", "n_distinct", "solve_time_s",
+    "mounting_margin_deg", "mountable", "mounting", "branch", "n_equal_optima", "n_starts", "n_distinct", "solve_time_s",
 ]
 
 
@@ -117,7 +113,8 @@ def _nan_row(t21: float, status: str, J_lqr: float, realizable: bool) -> dict[st
     nan = float("nan")
     return dict(theta21_deg=t21, theta3_1_deg=nan, theta3_2_deg=nan, theta3_3_deg=nan, J=nan, J_lqr=J_lqr,
                 realizable=realizable, closed_form_gap=nan, success=False, status=status, eigenvalues=None,
-                max_real_eig=nan, sigma_min_output=nan, sigma_min_input=nan, ill_conditioned=False, branch=-1,
+                max_real_eig=nan, sigma_min_output=nan, sigma_min_input=nan, ill_conditioned=False,
+                mounting_margin_deg=nan, mountable=False, mounting="no design", branch=-1,
                 n_equal_optima=0, n_starts=0, n_distinct=0, solve_time_s=0.0)
 
 
@@ -131,9 +128,19 @@ def _row(t21: float, d: DesignResult, realizable: bool) -> dict[str, Any]:
         J=d.J, J_lqr=d.J_lqr, realizable=realizable, closed_form_gap=d.closed_form_gap, success=True, status=d.status,
         eigenvalues=tuple(complex(v) for v in d.eigenvalues), max_real_eig=float(np.max(d.eigenvalues.real)),
         sigma_min_output=d.sigma_min_output, sigma_min_input=d.sigma_min_input,
-        ill_conditioned=bool(min(d.sigma_min_output, d.sigma_min_input) < ILL_CONDITIONED_SIGMA), branch=-1,
+        ill_conditioned=bool(min(d.sigma_min_output, d.sigma_min_input) < ILL_CONDITIONED_SIGMA),
+        mounting_margin_deg=d.mounting_margin_deg, mountable=d.mountable, mounting=d.verdict, branch=-1,
         n_equal_optima=d.n_equal_optima, n_starts=d.n_starts, n_distinct=d.n_distinct, solve_time_s=d.solve_time_s,
     )
+
+
+def _add_mounting(rows: list[dict[str, Any]]) -> None:
+    """The mounting margin and verdict of every row with a design, computed for all of them at once."""
+    ok = [k for k, r in enumerate(rows) if r["success"]]
+    blocks = [np.array([0.0, 0.0, 0.0, rows[k]["theta21_deg"], 0.0, 90.0, rows[k]["theta3_1_deg"],
+                        rows[k]["theta3_2_deg"], rows[k]["theta3_3_deg"]]) for k in ok]
+    for k, m in zip(ok, mounting_margins(blocks)):
+        rows[k].update(mounting_margin_deg=m.margin_deg, mountable=m.mountable, mounting=verdict_words(m))
 
 
 def _continued_member(problem: DesignProblem, options: DesignOptions, cands: Sequence[Candidate], a: Candidate,
@@ -235,6 +242,8 @@ def sweep(
         One row per point, columns :data:`SWEEP_COLUMNS`: at each point the design that
         ``gyroblock.design(t, ...)`` returns with the same options (success, J, angles, status),
         plus ``ill_conditioned`` (min(sigma_min(M), sigma_min(N_in)) < :data:`ILL_CONDITIONED_SIGMA`),
+        ``mounting_margin_deg``, ``mountable`` and ``mounting`` (the margin and the verdict in
+        words, :mod:`gyroblock.mounting`),
         ``branch`` (module docstring; -1 without a design) and ``n_equal_optima``. Points where
         rank W < 3 or no stable orientation was found have success False and a status saying why
         and what was searched (numbers NaN).
@@ -292,6 +301,7 @@ def sweep(
         rows.append(_row(r, d, s.realizable))
         points.append(p)
         chosen.append(cand)
+    _add_mounting(rows)
     for row, b in zip(rows, _branches(problem, options, points, chosen, canon)):
         row["branch"] = b
     return pd.DataFrame(rows, columns=SWEEP_COLUMNS)

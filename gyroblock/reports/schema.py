@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from ..direct_design.sweeps import ILL_CONDITIONED_SIGMA
+from ..mounting import ILL_CONDITIONED_SIGMA, default_tolerance_deg
 
 __all__ = [
     "BOOL_COLUMNS",
@@ -32,6 +32,7 @@ __all__ = [
     "INT_COLUMNS",
     "LATEX_LABELS",
     "MARKDOWN_LABELS",
+    "MOUNTING_COLUMNS",
     "N3_COLUMNS",
     "ORIENTATION_COLUMNS",
     "SIM_COLUMNS",
@@ -70,6 +71,12 @@ COLUMNS: dict[str, str] = {
                       "tolerance) [-]",
     "ill_conditioned": f"min(sigma_min_output, sigma_min_input) < {ILL_CONDITIONED_SIGMA:g}: a nearly singular "
                        "block, stable but amplifying noise and errors by more than 1/threshold",
+    "mounting_margin_deg": "mounting margin: the largest mounting error (Euclidean norm of the 9 small rotations of "
+                           "the three gyros about their case axes) that keeps F Hurwitz [deg]; NaN without a design",
+    "mountable": f"the mounting margin reaches the mounting tolerance ({default_tolerance_deg():g} deg: 3 times the "
+                 "reference budget's misalignment of 1 arcmin per angle)",
+    "mounting": "the verdict in words: 'mountable' or 'NOT MOUNTABLE', with ', ILL-CONDITIONED' where "
+                "ill_conditioned; 'no design'",
     "J": "transient cost J = trace(P), F^T P + P F + I + F^T diag(a) F = 0 [tau units]; NaN if F is not Hurwitz",
     "J_lqr": "LQR lower bound trace(A) of the reduced problem (7) at theta^2_1 [tau units]; NaN where undefined "
              "(rank W < 3, free gyro 2)",
@@ -109,7 +116,7 @@ COLUMNS: dict[str, str] = {
 }
 
 #: the sweep's columns that the orientation table takes when the sweep provides them
-SWEEP_COLUMNS = ("branch", "n_equal_optima", "ill_conditioned")
+SWEEP_COLUMNS = ("branch", "n_equal_optima", "ill_conditioned", "mounting_margin_deg", "mountable", "mounting")
 
 #: columns of :func:`~gyroblock.reports.tables.orientation_table` (those of :data:`SWEEP_COLUMNS`
 #: only when :func:`gyroblock.sweep` provides them)
@@ -117,17 +124,22 @@ ORIENTATION_COLUMNS = [
     "theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg",
     *[f"n3_{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)],
     "branch", "n_equal_optima", "J", "J_lqr", "closed_form_gap", "realizable", "eigenvalues", "max_real_eig",
-    "sigma_min_output", "sigma_min_input", "ill_conditioned", "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct",
+    "sigma_min_output", "sigma_min_input", "ill_conditioned", "mounting_margin_deg", "mountable", "mounting",
+    "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct",
     "overshoot_mean_pct", "overshoot_worst_pct", "overshoot_rms_pct", "overshoot_best_pct", "settling_time_s",
     "settling_time_2pct_s", "gyro_settling_time_s", "settling_ratio", "static_error_max_pct", "classic_error_max_pct",
     "sim_t_end_s", "sim_outcome", "sim_diverged", "sim_status", "success", "status",
 ]
 
+#: the mounting margin and verdict: in the orientation table (from the sweep) and the designs table
+MOUNTING_COLUMNS = ("ill_conditioned", "mounting_margin_deg", "mountable", "mounting")
+
 #: columns of :func:`~gyroblock.reports.tables.designs_table`
 DESIGN_COLUMNS = [
     "name", "description", "convention", "free", "a1", "a2", "a3", "theta1_1_deg", "theta21_deg", "theta2_2_deg",
     "theta2_3_deg",
-    *[c for c in ORIENTATION_COLUMNS if c != "theta21_deg" and c not in ("success", "status") and c not in SWEEP_COLUMNS],
+    *[c for c in ORIENTATION_COLUMNS if c != "theta21_deg" and c not in ("success", "status")
+      and (c not in SWEEP_COLUMNS or c in MOUNTING_COLUMNS)],
     "min_singular_value", "success", "status",
 ]
 
@@ -143,9 +155,11 @@ SIM_COLUMNS = [
 COMPLEX_COLUMNS = frozenset({"eigenvalues"})
 
 #: columns of booleans, integers and text (the CSV reader restores their types from these)
-BOOL_COLUMNS = frozenset({"realizable", "sim_diverged", "success", "stable", "controllable", "ill_conditioned"})
+BOOL_COLUMNS = frozenset({"realizable", "sim_diverged", "success", "stable", "controllable", "ill_conditioned",
+                          "mountable"})
 INT_COLUMNS = frozenset({"branch", "n_equal_optima"})
-STR_COLUMNS = frozenset({"name", "description", "convention", "free", "sim_outcome", "sim_status", "status"})
+STR_COLUMNS = frozenset({"name", "description", "convention", "free", "sim_outcome", "sim_status", "status",
+                         "mounting"})
 
 
 def column_type(name: str) -> str | None:
@@ -203,6 +217,7 @@ EXCERPTS = {
             ("Euler angles of gyro 3, cost and conditioning",
              ("theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "J", "closed_form_gap",
               "max_real_eig", "sigma_min_output", "sigma_min_input")),
+            ("mounting margin and verdict", ("theta21_deg", "mounting_margin_deg", "mounting")),
             ("step response (overshoot of the paper's step; worst and RMS over 26 step directions, linearized)",
              ("theta21_deg", "branch", "overshoot_mean_pct", "overshoot_worst_pct", "overshoot_rms_pct",
               "settling_time_s", "settling_ratio")),
@@ -217,6 +232,7 @@ EXCERPTS = {
             ("direction cosines N3 of gyro 3 (rows: output, input, spin axis in the body frame)", ("row", *N3_COLUMNS)),
             ("cost and conditioning", ("name", "J", "J_lqr", "closed_form_gap", "max_real_eig", "sigma_min_output",
                                        "sigma_min_input")),
+            ("mounting margin and verdict", ("name", "mounting_margin_deg", "mounting")),
             ("step response", ("name", "overshoot_mean_pct", "overshoot_worst_pct", "overshoot_rms_pct",
                                "settling_time_s", "settling_ratio")),
         ),
@@ -246,6 +262,7 @@ LATEX_LABELS = {
     "overshoot_worst_pct": _two_lines(r"$\mathrm{OS}_{\mathrm{worst}}$", r"(\%)"),
     "overshoot_rms_pct": _two_lines(r"$\mathrm{OS}_{\mathrm{rms}}$", r"(\%)"),
     "settling_time_s": _two_lines(r"$t_{5\%}$", "(ms)"), "settling_ratio": _two_lines("gyro / $x$", "(-)"),
+    "mounting_margin_deg": _two_lines("mounting margin", "(deg)"), "mounting": "verdict",
     "success": "ok", "note": "note", "row": "\\#", "paper_printed": "paper-printed", "verdict": "status",
 }
 
@@ -258,7 +275,8 @@ MARKDOWN_LABELS = {
     "J": "J (τ)", "J_lqr": "J_lqr (τ)", "closed_form_gap": "J/J_lqr − 1", "max_real_eig": "max Re λ (1/τ)",
     "sigma_min_output": "σ_min(M)", "sigma_min_input": "σ_min(N_in)", "overshoot_mean_pct": "mean OS (%)",
     "overshoot_worst_pct": "worst OS (%)", "overshoot_rms_pct": "RMS OS (%)", "settling_time_s": "t_5% (ms)",
-    "settling_ratio": "gyro / x", "success": "ok", "note": "note", "row": "#", "paper_printed": "paper-printed",
+    "settling_ratio": "gyro / x", "mounting_margin_deg": "mounting margin (deg)", "mounting": "verdict",
+    "success": "ok", "note": "note", "row": "#", "paper_printed": "paper-printed",
     "verdict": "status",
 }
 

@@ -38,6 +38,7 @@ from .. import paper_data as pdat
 from ..direct_design import design, sweep
 from ..errors import GyroblockError, InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
+from ..mounting import mounting_margin, verdict_words
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, dcm
 from ..paper_method import evaluate_orientation, paper_route, realizable_bands
 from ..params import as_weights
@@ -336,6 +337,15 @@ def _from_design(d: Any, convention: str, realizable: bool) -> dict[str, Any]:
     }
 
 
+def _mounting_columns(o: Any) -> dict[str, Any]:
+    """ill_conditioned, the mounting margin and the verdict of a stable orientation ``o`` (None: none)."""
+    if o is None:
+        return {"ill_conditioned": False, "mounting_margin_deg": math.nan, "mountable": False, "mounting": "no design"}
+    m = mounting_margin(o)
+    return {"ill_conditioned": m.ill_conditioned, "mounting_margin_deg": m.margin_deg, "mountable": m.mountable,
+            "mounting": verdict_words(m)}
+
+
 def _realizable(theta21: float, convention: str, weights: Any = (1.0, 1.0, 1.0)) -> bool:
     try:
         return bool(paper_route(theta21, convention, weights).realizable)
@@ -494,6 +504,7 @@ def designs_table(
         spec = NAMED_DESIGNS[n]
         row = spec.build(ctx)
         o = row.pop("_orientation", None)
+        row.update(_mounting_columns(o if row["success"] else None))
         if not simulate:
             row.update(_nan_sim("not simulated: simulate=False"))
         elif o is None:
