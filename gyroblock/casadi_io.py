@@ -8,18 +8,29 @@ into, numpy arrays (CasADi's column-major layout is the C layout of the transpos
 copy is made). Failures raise what a call raises (``RuntimeError``), and a Function wrapped in
 :class:`~gyroblock.interrupts.InterruptSafe` (a solver plugin) runs under
 :func:`gyroblock.interrupts.deferred_interrupt`, as its call does.
+
+:func:`evaluate_in_chunks` runs a step over many samples (a ``mapaccum`` chain or a ``map``)
+in chunks of at most :data:`CHUNK_STEPS` steps. CasADi builds a ``mapaccum`` of N steps as an
+expression graph of N calls, about 10 kB a step (measured with CasADi 3.8: 1.0 GB for a chain of
+1e5 steps of a 3-state step, 1.0 kB a point for a ``map``), and a cached chain of 1e6 steps
+keeps 10 GB alive after the call; chained chunks of a fixed length cost a bounded 10 MB,
+whatever the number of samples, and give the same numbers (the same step, called in the same
+order on the same inputs).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from .interrupts import InterruptSafe, deferred_interrupt
 
-__all__ = ["evaluate"]
+__all__ = ["CHUNK_STEPS", "chunk_length", "evaluate", "evaluate_in_chunks"]
+
+#: Most steps of one chained (``mapaccum``) or mapped Function in :func:`evaluate_in_chunks`
+CHUNK_STEPS = 1024
 
 
 def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | None = None) -> tuple[np.ndarray, ...]:
@@ -90,3 +101,71 @@ def evaluate(f: Any, args: Sequence[Any] | Mapping[str, Any], *, n_out: int | No
     else:
         trigger()
     return tuple(o.T for o in outs)
+
+
+def chunk_length(n_steps: int) -> int:
+    """The length of the chained Function that runs the last ``n_steps`` (<= :data:`CHUNK_STEPS`) steps.
+
+    The next power of two >= ``n_steps`` (at least 16), so that every run is made of at most
+    eight distinct lengths (16 .. 1024), each built once and cached by the caller.
+    """
+    size = 16
+    while size < n_steps:
+        size *= 2
+    return min(size, CHUNK_STEPS)
+
+
+def evaluate_in_chunks(chain: Callable[[int], Any], n_steps: int, args: Sequence[Any], per_step: Sequence[int],
+                       n_accum: int = 0, rows: Mapping[int, Sequence[int]] | None = None) -> tuple[np.ndarray, ...]:
+    """The outputs of ``n_steps`` steps of a chained (or mapped) Function, evaluated chunk by chunk.
+
+    Parameters
+    ----------
+    chain : callable
+        ``chain(size)``: the Function of ``size`` steps (a ``mapaccum`` whose first ``n_accum``
+        inputs and outputs are the accumulated state, or a ``map``), called with the sizes
+        :data:`CHUNK_STEPS` and :func:`chunk_length` (cache it: it is called once per chunk).
+    n_steps : int
+        Steps to run (>= 1).
+    args : sequence of array_like
+        The inputs of one chain: the accumulated states first (one column each, the state before
+        the first step), then the others.
+    per_step : sequence of int
+        Indices of the inputs with one column per step, given as ``(rows, n_steps)`` arrays; the
+        other inputs are the same for every step.
+    n_accum : int
+        Accumulated inputs (0 for a ``map``): each chunk starts from the last column of the
+        previous chunk's accumulated outputs.
+    rows : mapping, optional
+        ``{output: row indices}``: only these rows of that output are kept (chunk by chunk, so
+        the rows not asked for never exist for the whole run).
+
+    Returns
+    -------
+    tuple of ndarray
+        Each output of the chain over the ``n_steps`` steps, ``(rows, n_steps)``: what one chain of
+        ``n_steps`` steps gives. The last chunk is padded with copies of its last column up to
+        :func:`chunk_length`; the padding's outputs are dropped (a step depends only on the steps
+        before it).
+    """
+    columns = {i: np.asarray(args[i], float) for i in per_step}
+    state = [np.asarray(args[i], float).reshape(-1) for i in range(n_accum)]
+    parts: list[tuple[np.ndarray, ...]] = []
+    k = 0
+    while k < n_steps:
+        m = min(CHUNK_STEPS, n_steps - k)
+        size = CHUNK_STEPS if m == CHUNK_STEPS else chunk_length(m)
+        a = list(args)
+        a[:n_accum] = state
+        for i, col in columns.items():
+            block = col[:, k : k + m]
+            if size > m:
+                block = np.hstack([block, np.repeat(block[:, -1:], size - m, axis=1)])
+            a[i] = block
+        out = tuple(o[:, :m] for o in evaluate(chain(size), a))
+        state = [out[j][:, -1].copy() for j in range(n_accum)]
+        parts.append(out if not rows else tuple(o[list(rows[j]), :] if j in rows else o for j, o in enumerate(out)))
+        k += m
+    if len(parts) == 1:
+        return tuple(np.ascontiguousarray(o) for o in parts[0])
+    return tuple(np.hstack([p[j] for p in parts]) for j in range(len(parts[0])))

@@ -58,3 +58,27 @@ def test_a_failing_solver_raises_what_a_call_raises():
     np.testing.assert_allclose(xf[0], 1.0 / (1.0 - 0.1 * np.linspace(0, 1, 5)), rtol=1e-8)  # x' = p x^2: CVODES at rtol 1e-10
     with pytest.raises(RuntimeError):  # blow-up at t = 1/p = 0.1: too much work
         evaluate(F, {"x0": 1.0, "p": 10.0})
+
+
+@pytest.mark.parametrize("n_steps", [1, 37, 1024, 2500])
+def test_chunked_chains_give_what_one_chain_gives(n_steps):
+    # evaluate_in_chunks: chains of at most CHUNK_STEPS steps, the last one padded, state carried over
+    from gyroblock.casadi_io import CHUNK_STEPS, chunk_length, evaluate_in_chunks
+
+    x, P, u, c = ca.SX.sym("x", 2), ca.SX.sym("P", 4), ca.SX.sym("u", 3), ca.SX.sym("c")
+    step = ca.Function("step", [x, P, u, c], [ca.vertcat(0.9 * x[0] + u[0] * c, ca.sin(x[1]) + u[1]),
+                                              P * 0.99 + u[2], ca.sumsqr(x) + u[0]])
+    rng = np.random.default_rng(5)
+    x0, P0, U = rng.normal(size=2), rng.normal(size=4), rng.normal(size=(3, n_steps))
+    want = evaluate(step.mapaccum("whole", n_steps, 2), [x0, P0, U, 0.3])
+    sizes = []
+
+    def chain(size):
+        sizes.append(size)
+        return step.mapaccum(f"chain{size}", size, 2)
+
+    got = evaluate_in_chunks(chain, n_steps, [x0, P0, U, 0.3], per_step=[2], n_accum=2, rows={1: [0, 3]})
+    np.testing.assert_array_equal(got[0], want[0])  # the same steps in the same order: bit for bit
+    np.testing.assert_array_equal(got[1], want[1][[0, 3]])
+    np.testing.assert_array_equal(got[2], want[2])
+    assert max(sizes) <= CHUNK_STEPS and sizes[-1] == chunk_length(n_steps % CHUNK_STEPS or CHUNK_STEPS)

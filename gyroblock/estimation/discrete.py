@@ -31,7 +31,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..casadi_io import evaluate
+from ..casadi_io import evaluate_in_chunks
 from ..codegen import compile_function
 from ..errors import InvalidParameterError
 from ..model import gyro_param_len, inverse_problem_function, theta_rad, zero_order_vector
@@ -136,7 +136,11 @@ def compiled_step(method: str) -> ca.Function:
 
 @lru_cache(maxsize=32)
 def discrete_integrator(method: str, n_steps: int) -> ca.Function:
-    """``n_steps`` steps of :func:`step_function` chained (CasADi ``mapaccum``), on its compiled step."""
+    """``n_steps`` steps of :func:`step_function` chained (CasADi ``mapaccum``), on its compiled step.
+
+    About 10 kB of CasADi graph a step: :func:`sampled_onboard` runs chains of at most
+    :data:`gyroblock.casadi_io.CHUNK_STEPS` steps (:func:`gyroblock.casadi_io.evaluate_in_chunks`).
+    """
     return compiled_step(method).mapaccum(f"onboard_{method}_{n_steps}", n_steps)
 
 
@@ -185,8 +189,11 @@ def sampled_onboard(
     S = np.hstack([b, db, ddb, q])  # (n, 12)
     pairs = np.hstack([S[:-1], S[1:]]).T  # (24, n-1)
     xx0 = np.zeros(3) if x0 is None else finite_array(x0, "x0", shape=(3,))
-    xs, r = evaluate(discrete_integrator(method, n - 1),
-                     [xx0, pairs, theta_rad(orientation), zero_order_vector(as_gyro_triple(params)), h])
+    if n < 2:
+        return np.repeat(xx0[None, :], n, axis=0), 0.0
+    xs, r = evaluate_in_chunks(lambda size: discrete_integrator(method, size), n - 1,
+                               [xx0, pairs, theta_rad(orientation), zero_order_vector(as_gyro_triple(params)), h],
+                               per_step=[1], n_accum=1)
     x = np.vstack([xx0[None, :], xs.T])
     r = r.ravel()
     return x, float(np.max(r)) if r.size else 0.0

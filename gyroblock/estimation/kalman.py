@@ -29,7 +29,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..casadi_io import evaluate
+from ..casadi_io import evaluate_in_chunks
 from ..codegen import compile_function
 from ..error_budget import ErrorBudget
 from ..estimator_models import kalman_model, kalman_process_noise, kalman_substeps
@@ -69,7 +69,11 @@ def ekf_step_function(n_sub: int) -> ca.Function:
 
 @lru_cache(maxsize=32)
 def ekf_trajectory_function(n_sub: int, n_steps: int) -> ca.Function:
-    """``n_steps`` EKF steps chained (CasADi ``mapaccum``: xi and P accumulated)."""
+    """``n_steps`` EKF steps chained (CasADi ``mapaccum``: xi and P accumulated).
+
+    CasADi's graph costs about 10 kB a step: :func:`ekf_run` chains at most
+    :data:`gyroblock.casadi_io.CHUNK_STEPS` steps (:func:`gyroblock.casadi_io.evaluate_in_chunks`).
+    """
     return ekf_step_function(n_sub).mapaccum(f"ekf_{n_sub}_{n_steps}", n_steps, 2)
 
 
@@ -121,10 +125,10 @@ def ekf_run(orientation: BlockOrientation, params: tuple[GyroParams, GyroParams,
     w[0] = xi0[6:9]
     sd[0] = np.sqrt(np.diag(ks.P_filt)[6:9])
     if n > 1:
-        f = ekf_trajectory_function(n_sub, n - 1)
-        X, PP = evaluate(f, [xi0, P0, b[1:].T, qm[:-1].T, theta_rad(orientation), zero_order_vector(params), h,
-                             float(q), r2, sq2])
+        X, PP = evaluate_in_chunks(lambda size: ekf_trajectory_function(n_sub, size), n - 1,
+                                   [xi0, P0, b[1:].T, qm[:-1].T, theta_rad(orientation), zero_order_vector(params), h,
+                                    float(q), r2, sq2], per_step=[2, 3], n_accum=2,
+                                   rows={1: [10 * k for k in range(6, 9)]})  # column-major vec: P[k, k] at 10 k
         w[1:] = X[6:9].T
-        diag = PP[[0 + 9 * k + k for k in range(9)]]  # column-major vec: P[k, k] at 10 k
-        sd[1:] = np.sqrt(np.maximum(diag[6:9].T, 0.0))
+        sd[1:] = np.sqrt(np.maximum(PP.T, 0.0))
     return w, sd

@@ -18,6 +18,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..casadi_io import evaluate_in_chunks
 from ..estimator_models import static_residual
 from ..model import gyro_param_len, theta_rad, zero_order_vector
 from ..orientation import BlockOrientation
@@ -50,7 +51,7 @@ def static_reading_function(n: int) -> ca.Function:
         x = x - ca.solve(Jv, gv)
     res = ca.norm_inf(G(x, b, q, theta, p)[0])
     f = ca.Function("static_reading", [x0, b, q, theta, p], [x, res])
-    return f.map(f"static_reading_{n}", "serial", n, [3, 4], [])
+    return f.map(f"static_reading_{n}", "serial", n, [3, 4], [])  # 1 kB of CasADi a point: run in chunks
 
 
 def static_reading(orientation: BlockOrientation, params: tuple[GyroParams, GyroParams, GyroParams],
@@ -63,6 +64,8 @@ def static_reading(orientation: BlockOrientation, params: tuple[GyroParams, Gyro
     q = np.asarray(Q, float)
     x0 = classic_reading(orientation, params, q)
     n = b.shape[0]
-    f = static_reading_function(n)
-    x, r = f(x0.T, b.T, q.T, theta_rad(orientation), zero_order_vector(params))
-    return np.asarray(x.full()).T.reshape(n, 3), float(np.nanmax(np.asarray(r.full()))) if n else 0.0
+    if not n:
+        return np.zeros((0, 3)), 0.0
+    x, r = evaluate_in_chunks(static_reading_function, n, [x0.T, b.T, q.T, theta_rad(orientation),
+                                                           zero_order_vector(params)], per_step=[0, 1, 2])
+    return np.ascontiguousarray(x.T), float(np.nanmax(r))
