@@ -33,10 +33,24 @@ from .errors import InvalidParameterError
 from .params import GyroParams
 from .validation import finite_scalar, positive_scalar
 
-__all__ = ["NOISE_FIELDS", "ErrorBudget", "SensorNoise", "as_budget", "as_noise", "check_rate", "rate_equivalent_noise"]
+__all__ = ["BETA_NOISE_LIMIT_RAD", "NOISE_FIELDS", "Q_NOISE_LIMIT", "ErrorBudget", "SensorNoise", "as_budget", "as_noise", "check_rate", "rate_equivalent_noise"]
 
 #: the fields of :class:`SensorNoise` (the keys a dict of noise may have)
 NOISE_FIELDS = ("beta_rad", "Q", "beta_quant_rad", "Q_quant")
+#: Largest noise standard deviation or quantization step of the gimbal angle beta, rad: pi. beta
+#: is an angle: a reading whose noise or step is half a turn says nothing about it (the gimbals
+#: of a rate gyro stay within a few degrees), and every larger value means the same nothing.
+BETA_NOISE_LIMIT_RAD = math.pi
+#: Largest noise standard deviation or quantization step of Q (units of Q, H rad/s): 1e100, a
+#: numerical bound. The noise model works with variances (``s^2``, ``q^2 / 12``, the
+#: rate-equivalent ``(s / H)^2``) and carries them through Lyapunov and Riccati equations with
+#: gains up to ``1 / h^2``; s <= 1e100 keeps s^2 at 1e200, leaving 1e108 of the double range
+#: (1.8e308) to those factors, where 1e300 overflowed at once (OverflowError computing s^2).
+Q_NOISE_LIMIT = 1e100
+_NOISE_LIMITS = {"beta_rad": (BETA_NOISE_LIMIT_RAD, "rad (pi: half a turn of the gimbal angle)"),
+                 "beta_quant_rad": (BETA_NOISE_LIMIT_RAD, "rad (pi: half a turn of the gimbal angle)"),
+                 "Q": (Q_NOISE_LIMIT, "(units of Q; the noise model squares it)"),
+                 "Q_quant": (Q_NOISE_LIMIT, "(units of Q; the noise model squares it)")}
 
 
 @dataclass(frozen=True)
@@ -46,13 +60,20 @@ class SensorNoise:
     Attributes
     ----------
     beta_rad : float
-        Standard deviation of white Gaussian noise on each sample of beta_i, rad (>= 0).
+        Standard deviation of white Gaussian noise on each sample of beta_i, rad, in
+        [0, :data:`BETA_NOISE_LIMIT_RAD`].
     Q : float
-        Standard deviation of white noise on each sample of Q_i, units of Q (H rad/s) (>= 0).
+        Standard deviation of white noise on each sample of Q_i, units of Q (H rad/s), in
+        [0, :data:`Q_NOISE_LIMIT`].
     beta_quant_rad : float
-        Quantization step of beta, rad (0 = none).
+        Quantization step of beta, rad (0 = none), in [0, :data:`BETA_NOISE_LIMIT_RAD`].
     Q_quant : float
-        Quantization step of Q (0 = none).
+        Quantization step of Q (0 = none), in [0, :data:`Q_NOISE_LIMIT`].
+
+    Raises
+    ------
+    InvalidParameterError
+        A field that is not a finite real >= 0, or above its limit (the limits' docs say why).
     """
 
     beta_rad: float = 0.0
@@ -62,7 +83,11 @@ class SensorNoise:
 
     def __post_init__(self) -> None:
         for name in NOISE_FIELDS:
-            object.__setattr__(self, name, positive_scalar(getattr(self, name), f"noise.{name}", allow_zero=True))
+            v = positive_scalar(getattr(self, name), f"noise.{name}", allow_zero=True)
+            limit, unit = _NOISE_LIMITS[name]
+            if v > limit:
+                raise InvalidParameterError(f"noise.{name} must be in [0, {limit:.6g}] {unit}, got {v!r}")
+            object.__setattr__(self, name, v)
 
     @property
     def is_zero(self) -> bool:

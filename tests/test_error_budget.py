@@ -2,13 +2,19 @@
 
 import math
 
+import numpy as np
 import pytest
 
 import gyroblock as gb
 from gyroblock import error_budget as eb
 from gyroblock import estimation
+from gyroblock.error_budget import SensorNoise, rate_equivalent_noise
 from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation import sensors
+from gyroblock.noise_model import noise_covariance
+from gyroblock.params import as_gyro_triple
+
+TH3_40 = (283.5124756509727, 23.905055982026134, 190.12661292138444)  # the J-optimal gyro 3 at 40 deg
 
 
 def test_reference_and_exact_budgets():
@@ -67,3 +73,26 @@ def test_bad_budget_objects_and_fields():
     assert eb.as_budget(None) == gb.ErrorBudget.reference()
     with pytest.raises(InvalidParameterError, match="ErrorBudget has no fields"):
         gb.ErrorBudget.reference().replace(rate=1.0)
+
+
+@pytest.mark.parametrize("field, value, match", [
+    ("beta_rad", 1e300, r"noise.beta_rad must be in \[0, 3.14159\] rad \(pi: half a turn"),
+    ("beta_quant_rad", 4.0, r"noise.beta_quant_rad must be in \[0, 3.14159\] rad"),
+    ("Q", 1e300, r"noise.Q must be in \[0, 1e\+100\]"),
+    ("Q_quant", 1e101, r"noise.Q_quant must be in \[0, 1e\+100\]"),
+])
+def test_noise_beyond_its_range_is_named(field, value, match):
+    # the issue: beta_rad=1e300 was accepted and later raised OverflowError(34) squaring it
+    with pytest.raises(gb.InvalidParameterError, match=match):
+        gb.ErrorBudget(noise={field: value}, rate_hz=2000.0)
+    with pytest.raises(gb.InvalidParameterError, match=match):
+        SensorNoise(**{field: value})
+
+
+def test_noise_at_its_limits_is_finite_everywhere():
+    nz = SensorNoise(beta_rad=math.pi, Q=1e100, beta_quant_rad=math.pi, Q_quant=1e100)
+    assert math.isfinite(nz.beta_total) and math.isfinite(nz.Q_total)
+    assert math.isfinite(rate_equivalent_noise(nz, as_gyro_triple(None)))
+    b = gb.ErrorBudget(noise=nz, rate_hz=2000.0)
+    V = noise_covariance(gb.BlockOrientation.paper(40.0, TH3_40), b, "compensated")
+    assert np.all(np.isfinite(V))
