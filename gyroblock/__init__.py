@@ -16,6 +16,8 @@ from .errors import (
     ConvergenceError,
     GyroblockError,
     InvalidParameterError,
+    OutOfMemoryError,
+    ResourceLimitError,
     ShapeError,
     SingularOrientationError,
     UncontrollableError,
@@ -38,7 +40,8 @@ from .version import __version__ as __version__
 
 __all__ = [
     "BlockOrientation", "ConvergenceError", "DesignResult", "ErrorBudget", "GyroParams", "GyroblockError", "InvalidParameterError",
-    "PAPER_GYRO", "SensorNoise", "ShapeError", "Simulation", "SingularOrientationError", "UncontrollableError",
+    "OutOfMemoryError", "PAPER_GYRO", "ResourceLimitError", "SensorNoise", "ShapeError", "Simulation",
+    "SingularOrientationError", "UncontrollableError",
     "Weights", "candidates", "compare_estimators", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",
     "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",
     "linearized_F_t", "monte_carlo", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",

@@ -14,6 +14,7 @@ __all__ = [
     "UncontrollableError",
     "ConvergenceError",
     "ResourceLimitError",
+    "OutOfMemoryError",
     "GyroblockWarning",
     "DesignAngleWarning",
 ]
@@ -35,7 +36,9 @@ class SingularOrientationError(GyroblockError, ValueError):
     """The block orientation makes a matrix singular that must be inverted.
 
     Raised when the output-axis matrix M (rows: the gyros' output axes in the body frame U) is
-    singular, so that the inverse problem (2) cannot be solved for x'.
+    singular, so that the inverse problem (2) cannot be solved for x', and when the input-axis
+    matrix N_in of the nominal block of a Monte Carlo is singular, so that no onboard estimator
+    can resolve the body rate (:func:`gyroblock.model.check_input_axes`).
     """
 
 
@@ -52,6 +55,16 @@ class ResourceLimitError(InvalidParameterError, MemoryError):
 
     Raised before any work is done, with the estimate and the limit in the message; also a
     :class:`MemoryError` for callers that catch the builtin.
+    """
+
+
+class OutOfMemoryError(GyroblockError, MemoryError):
+    """An allocation failed while the work was running (numpy's ``MemoryError``, CasADi's ``std::bad_alloc``).
+
+    The backstop of :class:`ResourceLimitError` for what the estimate did not foresee (the
+    memory taken by other processes, an address-space limit reached by fragmentation); the
+    message says which call and which arguments to lower. The original error is its
+    ``__cause__``.
     """
 
 

@@ -41,6 +41,7 @@ __all__ = [
     "linearized_F",
     "linearized_F_t",
     "check_output_axes",
+    "check_input_axes",
     "criterion_matrix",
     "cost_matrix",
     "ReducedSystem",
@@ -363,6 +364,28 @@ def check_output_axes(orientation: BlockOrientation, name: str = "orientation") 
             "axes that span the body frame (for the paper's placement: n^3_13 != 0)"
         )
     return M
+
+
+def check_input_axes(orientation: BlockOrientation, name: str = "orientation") -> np.ndarray:
+    """Return N_in (input-axis matrix), raising :class:`SingularOrientationError` if it is singular.
+
+    With a singular N_in the gyros' input axes miss a direction of the body frame: the classic
+    reading ``N_in^{-1} x*`` does not exist and ``F = -M^{-1} N_in`` has a zero eigenvalue (the
+    onboard algorithm (2) never converges along that direction), so no onboard estimator
+    resolves the body rate. :func:`gyroblock.simulate` reports such a block as diverged; a Monte
+    Carlo of it (:func:`gyroblock.monte_carlo`, :func:`gyroblock.compare_estimators`) refuses it.
+    """
+    N_in = as_orientation(orientation, name).input_axes
+    smin = np.linalg.svd(N_in, compute_uv=False)[-1]
+    if smin < SINGULAR_M_TOL:
+        raise SingularOrientationError(
+            f"{name}: the input-axis matrix N_in is singular (smallest singular value {smin:.3g} < {SINGULAR_M_TOL:g}): "
+            "the gyros' input axes do not span the body frame, so no onboard estimator can resolve the body rate "
+            "(the classic reading N_in^-1 x* does not exist, F = -M^-1 N_in has a zero eigenvalue: every run would "
+            "diverge). Expected three input axes that span the body frame (no two of them parallel, not all three "
+            "in one plane)"
+        )
+    return N_in
 
 
 def linearized_F(theta21_deg: Any = None, theta3_deg: Any = None, *, orientation: BlockOrientation | None = None) -> np.ndarray:

@@ -14,11 +14,17 @@ from typing import Any
 
 import numpy as np
 
+try:
+    import resource
+except ImportError:  # pragma: no cover - Windows: no address-space limit to read
+    resource = None  # type: ignore[assignment]
+
 from .errors import InvalidParameterError, ResourceLimitError, ShapeError
 
 __all__ = [
     "ANGLE_LIMIT_DEG",
     "MEMORY_ENV",
+    "address_space_headroom",
     "angle_array_deg",
     "angle_deg",
     "choice",
@@ -234,30 +240,68 @@ def memory_limit_bytes() -> float:
         return 4.0 * 1024.0**3
 
 
-def memory_budget(n_bytes: float, what: str) -> None:
+def address_space_headroom() -> float:
+    """Bytes this process may still map under its address-space limit (``RLIMIT_AS``, ``ulimit -v``).
+
+    The soft limit minus the process's current virtual size (``/proc/self/statm``); inf without
+    a limit (or where it cannot be read). Past it every allocation fails (numpy's
+    ``MemoryError``, CasADi's ``std::bad_alloc``) however much RAM is free.
+    """
+    if resource is None:  # pragma: no cover - Windows
+        return math.inf
+    try:
+        soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - a platform without RLIMIT_AS
+        return math.inf
+    if soft == resource.RLIM_INFINITY or soft < 0:
+        return math.inf
+    try:
+        with open("/proc/self/statm") as f:
+            used = float(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):  # pragma: no cover - no procfs (macOS does not enforce RLIMIT_AS)
+        used = 0.0
+    return max(float(soft) - used, 0.0)
+
+
+def memory_budget(n_bytes: float, what: str, *, per_process: float | None = None, lower: str = "") -> None:
     """Refuse a request whose estimated memory ``n_bytes`` exceeds :func:`memory_limit_bytes`.
 
     Called before any work (or allocation) is done, with an estimate of the arrays and rows the
-    call will hold at once.
+    call will hold at once. The part one process holds (``per_process``: all of it for a serial
+    call) must also fit in the address space left to this process (:func:`address_space_headroom`:
+    the workers of a pool inherit its limit).
 
     Parameters
     ----------
     n_bytes : float
-        The estimate, bytes.
+        The estimate, bytes: every process of the call together.
     what : str
         What needs it, with the arguments that make it large ("runs=1e12 rows of 60 columns").
+    per_process : float, optional
+        The largest part one process holds, bytes (default ``n_bytes``).
+    lower : str
+        What to lower to need less ("rate_hz, t_end or runs"), for the message.
 
     Raises
     ------
     ResourceLimitError
-        ``n_bytes`` > the limit; the message gives both and how to change the limit.
+        ``n_bytes`` > the limit, or ``per_process`` > the address space left; the message gives
+        the estimate, the limit, how to change it and what to lower.
     """
+    hint = f"; lower {lower}" if lower else ""
     limit = memory_limit_bytes()
     if not n_bytes <= limit:  # also refuses an overflowing (inf) or NaN estimate
         source = f"{MEMORY_ENV}" if os.environ.get(MEMORY_ENV, "").strip() else f"half the RAM; set {MEMORY_ENV} to change it"
         raise ResourceLimitError(
             f"{what} needs about {format_bytes(n_bytes)} of memory (estimate), more than the limit of "
-            f"{format_bytes(limit)} ({source})"
+            f"{format_bytes(limit)} ({source}){hint}"
+        )
+    one = n_bytes if per_process is None else per_process
+    room = address_space_headroom()
+    if not one <= room:
+        raise ResourceLimitError(
+            f"{what} needs about {format_bytes(one)} of memory in one process (estimate), more than the "
+            f"{format_bytes(room)} of address space left to it under its limit (RLIMIT_AS, ulimit -v){hint}"
         )
 
 

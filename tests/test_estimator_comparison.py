@@ -147,3 +147,32 @@ def test_goals_tradeoff_and_recommendation_read_the_table():
     assert not g2["fast"]["met"] and g2["fast"]["best"] == "c"
     with pytest.raises(InvalidParameterError, match="must contain the 'classic' estimator"):
         ec.goals(t[t["estimator"] != "classic"])
+
+
+def test_a_run_that_cannot_be_computed_is_counted_and_named(j_optimal_40, monkeypatch):
+    kw = dict(budget=gb.ErrorBudget.reference(), estimators=["classic", "compensated"], runs=3, seed=1)
+    real = ec.run_measurements
+
+    def fails_on_run_1(spec, i):
+        if i == 1:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return real(spec, i)
+
+    monkeypatch.setattr(ec, "run_measurements", fails_on_run_1)
+    t = gb.compare_estimators(T21, j_optimal_40.theta3_deg, **kw)
+    assert list(t["status"]) == [("failed in 1 of 3 runs (run 1: failed: LinAlgError: Singular matrix); the other "
+                                  "runs' statistics are given")] * 2
+    assert np.allclose(t["diverged_frac"], 1 / 3) and (t["runs"] == 3).all()
+    assert np.isfinite(t[["bias_p95_pct", "total_error_p95_pct", "settling_time_s", "gyro_settling_time_s"]]
+                       .to_numpy(float)).all()
+    # an estimator failing on its own fails only its row
+    monkeypatch.setattr(ec, "run_measurements", real)
+    from gyroblock.estimation.estimators import Classic
+
+    def classic_fails(self, data, onboard, budget):
+        raise FloatingPointError("overflow")
+
+    monkeypatch.setattr(Classic, "estimate", classic_fails)
+    t2 = gb.compare_estimators(T21, j_optimal_40.theta3_deg, **kw)
+    assert t2.loc[0, "status"].startswith("failed in 3 of 3 runs (run 0: failed: FloatingPointError: overflow)")
+    assert t2.loc[1, "status"] == "ok" and t2.loc[1, "diverged_frac"] == 0.0

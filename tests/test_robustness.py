@@ -298,3 +298,44 @@ def test_steady_static_errors_are_the_simulated_static_errors_run_by_run():
     small = steady_static_errors(o, 400, misalignment_arcmin=0.1, seed=1)
     std = small[[f"static_error_pct_{j}" for j in (1, 2, 3)]].std(ddof=1).to_numpy()
     np.testing.assert_allclose(std, static_error_sensitivity(o).std_pct(misalignment_arcmin=0.1), rtol=0.11)
+
+
+# --------------------------------------------------------------------------------------------
+# runs that cannot be computed, and blocks that cannot be estimated
+
+
+def test_a_singular_input_axis_matrix_is_refused_once_by_name():
+    # the issue: gyro 3's input axis parallel to gyro 1's; monte_carlo raised numpy's LinAlgError
+    # and lost every run while simulate_step reports the single simulation as diverged
+    assert gb.simulate_step(40.0, (0.0, 90.0, 0.0), n_points=101).outcome == "diverged"
+    with pytest.raises(gb.SingularOrientationError, match="input-axis matrix N_in is singular"):
+        monte_carlo(40.0, (0.0, 90.0, 0.0), runs=40)
+    with pytest.raises(gb.SingularOrientationError, match="input-axis matrix N_in is singular"):
+        gb.compare_estimators(40.0, (0.0, 90.0, 0.0), runs=2)
+
+
+@pytest.mark.parametrize("rate_hz", [None, 4000.0])
+def test_a_run_that_cannot_be_computed_is_a_row_with_a_status(th3, monkeypatch, rate_hz):
+    kw = dict(runs=3, misalignment_arcmin=1.0, rate_hz=rate_hz, seed=3)
+    good = monte_carlo(T21, th3, **kw)
+    real = robust.trials.classic_body_error
+
+    calls = []
+
+    def fails_on_run_1(sim, o_nom):  # serially, run i makes the (i + 1)-th call
+        calls.append(1)
+        if len(calls) == 2:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return real(sim, o_nom)
+
+    monkeypatch.setattr(robust.trials, "classic_body_error", fails_on_run_1)
+    mc = monte_carlo(T21, th3, **kw)
+    assert list(mc["run"]) == [0, 1, 2]
+    cols = [c for c in mc.columns if c != "wall_time_s"]
+    pd.testing.assert_frame_equal(mc.loc[[0, 2], cols], good.loc[[0, 2], cols])  # the others unaffected
+    bad = mc.loc[1]
+    assert bad["outcome"] == "failed" and bad["diverged"] and bad["status"] == "failed: LinAlgError: Singular matrix"
+    assert np.isnan(bad[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy(float)).all()
+    drawn = [c for c in mc.columns if c.startswith(("mis_", "dH_"))]
+    np.testing.assert_array_equal(bad[drawn].to_numpy(float), good.loc[1, drawn].to_numpy(float))
+    assert bad["mode"] == good.loc[1, "mode"] and bad["stable"] == good.loc[1, "stable"]

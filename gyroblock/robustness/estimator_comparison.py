@@ -26,6 +26,10 @@ steady window
 ``noise_rms_lyapunov_rad_s``
     The prediction of the linearized estimator at the step's steady state
     (:meth:`~gyroblock.estimation.estimators.Estimator.noise_covariance`).
+``diverged_frac``, ``status``
+    The fraction of runs without a usable estimate (diverged, or failed: the run could not be
+    computed), and what went wrong, if anything ("ok", "diverged in k of N runs", "failed in k of
+    N runs (run i: failed: <error>: <message>)", "not settled ...").
 ``settling_time_s``
     The median over the runs of the worst axis' 5 % settling time of the run without noise
     (:func:`gyroblock.simulation.metrics.settling_times` on the sample grid; NaN when more
@@ -54,7 +58,7 @@ from ..errors import InvalidParameterError
 from ..estimation.estimators import TUNING_NAMES, Estimator, Measurements, Onboard, as_estimators
 from ..estimation.sensors import measure
 from ..execution import check_executor, run_chunks, worker_count
-from ..model import check_output_axes, param_vector, resolve_orientation, theta_rad
+from ..model import check_input_axes, check_output_axes, param_vector, resolve_orientation, theta_rad
 from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
@@ -62,8 +66,9 @@ from ..simulation import simulate, simulate_gyros, step_profile
 from ..simulation.integrators import steady_state_solver
 from ..simulation.metrics import BAND_5PCT, BLOWUP_FACTOR, max_defined, max_or_nan, settling_times
 from ..validation import choice, flag, integer, memory_budget, positive_scalar, vector3
+from .memory import allocation_guard, comparison_bytes, failure_status, is_run_failure
 from .perturbations import ARCMIN, draws, misalign, perturb_params
-from .trials import STARTS, STEADY_FRACTION
+from .trials import LOWER, STARTS, STEADY_FRACTION
 
 __all__ = ["COLUMNS", "ComparisonSpec", "compare_estimators", "comparison_chunk", "comparison_run",
            "estimator_label", "estimator_responses", "goals", "recommend", "run_measurements", "steady_beta", "tradeoff"]
@@ -144,11 +149,37 @@ def comparison_run(spec: ComparisonSpec, i: int) -> dict[str, Any]:
 
     Returns a dict with ``run``, ``gyro_settling_time_s`` and, per estimator (list in the order
     of ``spec.estimators``): the worst-axis relative errors of the steady window (noisy run),
-    the worst-axis bias, the sum of squared noise and its count, the settling time, and whether
-    the estimate diverged.
+    the worst-axis bias, the sum of squared noise and its count, the settling time, whether
+    the estimate diverged, and ``failed``: None, or why the estimate could not be computed
+    (:func:`gyroblock.robustness.memory.failure_status`; a failed simulation fails every
+    estimator of the run). A failed run or estimate does not affect the others.
+
+    Raises
+    ------
+    OutOfMemoryError
+        An allocation failed (numpy's MemoryError, CasADi's std::bad_alloc).
     """
+    n = spec.n_samples
+    size = f"{n} samples a run at rate_hz={spec.budget.rate_hz:g}, t_end={spec.t_end:g}" if n else "continuous"
+    with allocation_guard(f"compare_estimators run {i} ({size}, {len(spec.estimators)} estimators)", LOWER):
+        try:
+            sim, clean, noisy = run_measurements(spec, i)
+        except Exception as exc:  # is_run_failure decides; the rest propagates
+            if not is_run_failure(exc):
+                raise
+            why = failure_status(exc)
+            return {"run": i, "gyro_settling_time_s": float("nan"), "failed": why,
+                    "per": [_failed_estimate(why) for _ in spec.estimators]}
+        return _estimates(spec, i, sim, clean, noisy)
+
+
+def _failed_estimate(why: str) -> dict[str, Any]:
+    return {"rel": np.zeros(0), "bias": float("nan"), "ss": float("nan"), "count": 0, "settling": float("nan"),
+            "diverged": False, "failed": why}
+
+
+def _estimates(spec: ComparisonSpec, i: int, sim: Any, clean: Measurements, noisy: Measurements) -> dict[str, Any]:
     b = spec.budget
-    sim, clean, noisy = run_measurements(spec, i)
     t = clean.t
     w = np.asarray(sim.omega, float)
     wf = w[-1]
@@ -156,10 +187,17 @@ def comparison_run(spec: ComparisonSpec, i: int) -> dict[str, Any]:
     steady = t >= (1.0 - STEADY_FRACTION) * t[-1]
     scale = np.abs(wf)
     bound = BLOWUP_FACTOR * max(float(np.max(np.abs(w))), 1e-12)
-    out: dict[str, Any] = {"run": i, "gyro_settling_time_s": max_defined(sim.gyro_settling_time_s), "per": []}
+    out: dict[str, Any] = {"run": i, "gyro_settling_time_s": max_defined(sim.gyro_settling_time_s), "failed": None,
+                           "per": []}
     for e in spec.estimators:
-        xc = e.estimate(clean, onboard, b)
-        xn = xc if noisy is clean else e.estimate(noisy, onboard, b)
+        try:
+            xc = e.estimate(clean, onboard, b)
+            xn = xc if noisy is clean else e.estimate(noisy, onboard, b)
+        except Exception as exc:  # is_run_failure decides; the rest propagates
+            if not is_run_failure(exc):
+                raise
+            out["per"].append(_failed_estimate(failure_status(exc)))
+            continue
         ok = bool(np.all(np.isfinite(xc)) and np.all(np.isfinite(xn)) and np.max(np.abs(xn)) <= bound
                   and np.max(np.abs(xc)) <= bound)
         if ok:
@@ -170,7 +208,8 @@ def comparison_run(spec: ComparisonSpec, i: int) -> dict[str, Any]:
             ts = max_or_nan(settling_times(t, np.abs(xc - w), wf, BAND_5PCT))
         else:
             rel, bias, ss, cnt, ts = np.full(int(steady.sum()), np.nan), float("nan"), float("nan"), 0, float("nan")
-        out["per"].append({"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "diverged": not ok})
+        out["per"].append({"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "diverged": not ok,
+                           "failed": None})
     return out
 
 
@@ -307,11 +346,24 @@ def compare_estimators(
         One row per (estimator, tuning), the columns :data:`COLUMNS` (defined in the module
         docstring); ``df.attrs`` holds the settings (budget, orientation, runs, seed, wall time).
 
+    A run that cannot be computed (its simulation or one estimator's estimate raises: a singular
+    matrix, an overflow, a solver's error) is left out of the statistics of the rows it affects,
+    counted in their ``diverged_frac`` (no usable estimate), and their ``status`` says how many
+    runs failed and why (the first one's error); the other runs and rows are unaffected.
+
     Raises
     ------
     InvalidParameterError
         An unknown estimator name, a bad tuning, a budget that is not an ErrorBudget, "kalman"
         with a continuous budget, runs < 1, a bad executor, a span with fewer than 10 samples.
+    SingularOrientationError
+        The nominal block's input-axis matrix N_in is singular (no estimator resolves the body
+        rate), or its output-axis matrix M with a compensated estimator.
+    ResourceLimitError
+        Before any work: the estimated memory exceeds the limit (the estimate is derived in
+        :mod:`gyroblock.robustness.memory`).
+    OutOfMemoryError
+        An allocation failed all the same while the runs ran; the message says what to lower.
     """
     b = as_budget(budget)
     n_runs = integer(runs, "runs", minimum=1)
@@ -323,8 +375,17 @@ def compare_estimators(
     if b.rate_hz is not None and b.rate_hz * T < 10:
         raise InvalidParameterError(f"budget.rate_hz * t_end must be >= 10 samples, got rate_hz={b.rate_hz!r}, t_end={T!r}")
     ests = as_estimators(estimators, tunings, b.rate_hz is not None)
-    memory_budget(len(ests) * (n_runs * 20e3 + (0.0 if b.rate_hz is None else (b.rate_hz * T + 1.0) * 1e3)),  # as monte_carlo
-                  f"compare_estimators(runs={n_runs}, {len(ests)} estimators, rate_hz={b.rate_hz!r}, t_end={T!r})")
+    n_samples = 0 if b.rate_hz is None else round(T * b.rate_hz) + 1
+    if ex is None:
+        size = 1
+    elif size is None:
+        size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
+    workers = 1 if ex is None else min(worker_count(ex, nw), math.ceil(n_runs / size))
+    total, per_worker = comparison_bytes(n_runs, n_samples, {e.name for e in ests}, len(ests), STEADY_FRACTION, workers,
+                                         own_processes=ex == "process")
+    memory_budget(total, f"compare_estimators(runs={n_runs}, {len(ests)} estimators, rate_hz={b.rate_hz!r}, t_end={T!r}: "
+                  f"{n_samples} samples a run, {workers} worker{'s' if workers > 1 else ''})", per_process=per_worker,
+                  lower=f"{LOWER}, or the estimators and tunings")
     if b.rate_hz is None and any(e.name == "kalman" for e in ests):
         raise InvalidParameterError(
             "estimator 'kalman' is a sampled-data filter: it needs budget.rate_hz > 0, got a continuous budget; "
@@ -333,21 +394,18 @@ def compare_estimators(
     o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
     if any(e.name.startswith("compensated") for e in ests):
         check_output_axes(o)  # (2) is solved for x' with M
+    check_input_axes(o)  # no estimator resolves the body rate without it
     gy = as_gyro_triple(params)
     amp = vector3(amplitude, "amplitude")
     spec = ComparisonSpec(o, gy, b, tuple(ests), amp, T, seed, start, float(rtol), float(atol))
     tic = time.perf_counter()
-    if ex is None:
-        size = 1
-    elif size is None:
-        size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
     chunks = [range(k, min(k + size, n_runs)) for k in range(0, n_runs, size)]
     res = run_chunks(comparison_chunk, [(spec, c) for c in chunks], executor=ex, n_workers=nw,
                      progress=flag(progress, "progress"), desc="compare estimators", sizes=[len(c) for c in chunks])
     res.sort(key=lambda r: r["run"])
     onboard = Onboard(o, gy)
     beta0 = steady_beta(o, gy, amp)
-    gyro_ts = np.array([r["gyro_settling_time_s"] for r in res])
+    gyro_ts = np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None])
     rows = []
     for k, e in enumerate(ests):
         per = [r["per"][k] for r in res]
@@ -356,21 +414,28 @@ def compare_estimators(
         cnt = sum(p["count"] for p in per)
         ss = sum(p["ss"] for p in per if p["count"])
         ts = np.array([p["settling"] for p in per])
-        div = np.array([p["diverged"] for p in per])
+        failed = np.array([p["failed"] is not None for p in per])
+        div = np.array([p["diverged"] for p in per]) | failed  # no usable estimate
         lyap, bw = float("nan"), float("nan")
         if b.rate_hz is not None or e.name in ("classic", "classic-static"):
             try:
                 V = e.noise_covariance(onboard, b, beta0=beta0, w0=np.asarray(amp))
                 lyap = float(math.sqrt(max(np.trace(V), 0.0) / 3.0))
-            except InvalidParameterError:  # an unstable scheme has no stationary noise
-                pass
+            except (ValueError, ArithmeticError):  # an unstable scheme has no stationary noise; an
+                pass  # ill-conditioned Riccati equation (LinAlgError) no solution: NaN
         try:
             bw = e.bandwidth_hz(onboard, b)
-        except InvalidParameterError:  # a sampled filter under a continuous budget
+        except (ValueError, ArithmeticError):  # a sampled filter under a continuous budget, a failed Riccati
             pass
         ok = ~div
         status = "ok"
-        if div.any():
+        if failed.any():
+            first = int(np.flatnonzero(failed)[0])
+            status = (f"failed in {int(failed.sum())} of {len(div)} runs (run {res[first]['run']}: "
+                      f"{per[first]['failed']}); the other runs' statistics are given")
+            if (div & ~failed).any():
+                status += f"; diverged in {int((div & ~failed).sum())} of {len(div)} runs"
+        elif div.any():
             status = f"diverged in {int(div.sum())} of {len(div)} runs"
         elif not np.isfinite(_median_or_nan(ts)):
             status = "not settled within the 5 % band at t_end in most runs"

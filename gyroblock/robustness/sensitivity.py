@@ -37,6 +37,7 @@ from ..params import as_gyro_triple
 from ..simulation.integrators import steady_state_solver
 from ..interrupts import interrupt_safe
 from ..validation import choice, integer, memory_budget, positive_scalar, vector3
+from .memory import noise_amplification_bytes
 from .perturbations import ARCMIN, draws
 
 __all__ = ["STEADY_RESIDUAL_TOL", "Sensitivity", "euler_sym", "noise_amplification", "static_error_function",
@@ -252,7 +253,8 @@ def noise_amplification(
     rate = check_rate(rate_hz, allow_none=False)
     choice(method, "method", METHODS)
     n_samples = integer(n_samples, "n_samples", minimum=100)
-    memory_budget(n_samples * 1e3, f"noise_amplification(n_samples={n_samples})")  # ~1 kB a sample, as monte_carlo
+    memory_budget(noise_amplification_bytes(n_samples), f"noise_amplification(n_samples={n_samples})",
+                  lower="n_samples")  # derived in gyroblock.robustness.memory
     gyros = as_gyro_triple(params)
     p, _ = param_vector(gyros)
     w = np.asarray(vector3(amplitude, "amplitude"))

@@ -61,11 +61,12 @@ from ..estimation.discrete import METHODS, check_rate, sampled_onboard
 from ..estimation.sensors import SensorNoise, as_noise, measure, rate_equivalent_noise
 from ..errors import InvalidParameterError
 from ..execution import check_executor, run_chunks, worker_count
-from ..model import check_output_axes, linearized_F_t, resolve_orientation
+from ..model import check_input_axes, check_output_axes, linearized_F_t, resolve_orientation
 from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
 from ..simulation import METRIC_KEYS, GyroResponse, Simulation, simulate, simulate_gyros, step_profile
+from ..simulation import OUTCOMES as SIMULATION_OUTCOMES
 from ..simulation.metrics import (
     BAND_2PCT,
     BAND_5PCT,
@@ -78,10 +79,11 @@ from ..simulation.metrics import (
     settling_times,
 )
 from ..validation import choice, flag, integer, memory_budget, positive_scalar, vector3
+from .memory import allocation_guard, failure_status, is_run_failure, monte_carlo_bytes
 from .perturbations import ARCMIN, draws, drawn_columns, misalign, perturb_params
 
-__all__ = ["STARTS", "STEADY_FRACTION", "MonteCarloSpec", "classic_body_error", "monte_carlo", "run_chunk", "run_one",
-           "sampled_metrics"]
+__all__ = ["LOWER", "OUTCOMES", "STARTS", "STEADY_FRACTION", "MonteCarloSpec", "classic_body_error", "failed_row",
+           "monte_carlo", "run_chunk", "run_one", "sampled_metrics"]
 
 #: when the sampled onboard computer starts: "after_step" = at t = 0+ with x = 0 and a
 #: differentiator history consistent with the gyros' state at 0+ (the paper's and
@@ -91,6 +93,11 @@ __all__ = ["STARTS", "STEADY_FRACTION", "MonteCarloSpec", "classic_body_error", 
 STARTS = ("after_step", "at_rest")
 #: the steady window of a sampled run: the last quarter of the span
 STEADY_FRACTION = 0.25
+#: the outcomes of a Monte Carlo row: a sampled run's (:func:`sampled_metrics`), a continuous run's
+#: (:data:`gyroblock.simulation.OUTCOMES`), and "failed": the run could not be computed (:func:`run_one`)
+OUTCOMES = (*SIMULATION_OUTCOMES, "failed")
+#: what to lower when a Monte Carlo needs too much memory
+LOWER = "rate_hz or t_end (the samples a run), runs, or n_workers"
 
 
 @dataclass(frozen=True)
@@ -158,10 +165,38 @@ def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
     block (:func:`gyroblock.simulate`); a sampled run simulates the true gyros alone
     (:func:`gyroblock.simulation.simulate_gyros`) and runs the discrete algorithm on their
     measured samples, so that every metric of x in its row is the discrete estimate's.
+
+    A run that cannot be computed (a singular matrix, an overflow, a solver's error: see
+    :func:`gyroblock.robustness.memory.is_run_failure`) is a row too: its drawn errors, NaN
+    metrics, ``outcome`` "failed", ``diverged`` True (no usable estimate) and a ``status``
+    "failed: <error>: <message>"; the other runs do not depend on it.
+
+    Raises
+    ------
+    OutOfMemoryError
+        An allocation failed (numpy's MemoryError, CasADi's std::bad_alloc): the message says
+        what to lower.
     """
     tic = time.perf_counter()
     n = spec.n_samples
-    delta, factors, nb, nq = draws(spec.seed, i, spec.misalignment_arcmin * ARCMIN, spec.param_spread, n)
+    size = f"{n} samples a run at rate_hz={spec.rate_hz:g}, t_end={spec.t_end:g}" if n else "continuous"
+    with allocation_guard(f"monte_carlo run {i} ({size})", LOWER):
+        delta, factors, nb, nq = draws(spec.seed, i, spec.misalignment_arcmin * ARCMIN, spec.param_spread, n)
+        try:
+            row = _computed_row(spec, i, delta, factors, nb, nq)
+        except Exception as exc:  # is_run_failure decides; the rest propagates
+            if not is_run_failure(exc):
+                raise
+            row = failed_row(spec, i, failure_status(exc))
+    row.update(drawn_columns(delta, factors))
+    row["wall_time_s"] = time.perf_counter() - tic
+    return row
+
+
+def _computed_row(spec: MonteCarloSpec, i: int, delta: np.ndarray, factors: np.ndarray, nb: Any, nq: Any
+                  ) -> dict[str, Any]:
+    """The row of run i up to its mode (the drawn columns and the wall time are added by :func:`run_one`)."""
+    n = spec.n_samples
     o_true = misalign(spec.orientation, delta)
     p_true = spec.params if spec.param_spread == 0.0 else perturb_params(spec.params, factors)
     kw: dict[str, Any] = {"rtol": spec.rtol, "atol": spec.atol}
@@ -180,14 +215,37 @@ def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
     cb = classic_body_error(sim, spec.orientation)
     for j in range(3):
         row[f"classic_body_error_pct_{j + 1}"] = cb[j]
+    _own_columns(row, spec, sampled)
+    return row
+
+
+def _own_columns(row: dict[str, Any], spec: MonteCarloSpec, sampled: Mapping[str, Any]) -> None:
     nan = float("nan")
     row.update(noise_rms_rad_s=nan, classic_noise_rms_rad_s=nan, noise_amplification=nan,
                classic_noise_amplification=nan, max_newton_residual=nan)
     row.update(sampled)
     row["rate_hz"] = nan if spec.rate_hz is None else spec.rate_hz
     row["mode"] = "continuous" if spec.rate_hz is None else f"sampled {spec.method}"
-    row.update(drawn_columns(delta, factors))
-    row["wall_time_s"] = time.perf_counter() - tic
+
+
+def failed_row(spec: MonteCarloSpec, i: int, status: str) -> dict[str, Any]:
+    """The row of a run that could not be computed, up to its mode: NaN metrics and ``status``.
+
+    ``outcome`` is "failed" and ``diverged`` True (the run gives no usable estimate);
+    ``stable`` and ``slowest_decay_rate_1_s`` are those of the nominal block, as in every row.
+    """
+    nan = float("nan")
+    row: dict[str, Any] = {"run": i, **{k: nan for k in METRIC_KEYS}}
+    try:
+        ev = _nominal_F_eigenvalues(spec.orientation, spec.params)
+        row["slowest_decay_rate_1_s"] = float(-np.max(ev.real))
+        row["stable"] = bool(np.all(ev.real < 0))
+    except (ArithmeticError, ValueError, RuntimeError):
+        row["stable"] = False
+    row.update(diverged=True, outcome="failed", status=status)
+    for j in range(3):
+        row[f"classic_body_error_pct_{j + 1}"] = nan
+    _own_columns(row, spec, {})
     return row
 
 
@@ -354,13 +412,25 @@ def monte_carlo(
         columns, ``classic_body_error_pct_j``, the noise columns, ``rate_hz``, ``mode``, the drawn
         errors ``mis_<gyro>_<out|in|spin>_arcmin`` and ``d<H|A|B|c|kappa>_<gyro>`` (relative
         deviation of the true value), and ``wall_time_s``. ``df.attrs`` records the settings and
-        the total wall time.
+        the total wall time. A run that could not be computed is a row with NaN metrics,
+        ``outcome`` "failed" and a ``status`` saying why (:func:`run_one`); the others are
+        unaffected.
 
     Raises
     ------
     InvalidParameterError
         runs < 1 or not an integer, negative spreads, rate_hz <= 0, noise without rate_hz,
         unknown method or executor.
+    SingularOrientationError
+        The nominal block's output-axis matrix M or input-axis matrix N_in is singular: no run
+        could estimate the body rate (:func:`gyroblock.model.check_input_axes`).
+    ResourceLimitError
+        Before any work: the estimated memory exceeds the limit
+        (:func:`gyroblock.validation.memory_budget`; the estimate, about 3.1 kB a sample per
+        worker plus 10 kB a row, is derived in :mod:`gyroblock.robustness.memory`).
+    OutOfMemoryError
+        An allocation failed all the same while the runs ran (numpy's MemoryError, CasADi's
+        std::bad_alloc); the message says what to lower.
 
     Examples
     --------
@@ -391,17 +461,22 @@ def monte_carlo(
     T = positive_scalar(t_end, "t_end")
     if rate is not None and rate * T < 10:
         raise InvalidParameterError(f"rate_hz * t_end must be >= 10 samples, got rate_hz={rate!r}, t_end={T!r}")
-    memory_budget(n_runs * 20e3 + (0.0 if rate is None else (rate * T + 1.0) * 1e3),  # measured: 18 kB a row, 0.8 kB a sample
-                  f"monte_carlo(runs={n_runs}, rate_hz={rate!r}, t_end={T!r})")
-    o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
-    check_output_axes(o)
-    spec = MonteCarloSpec(o, as_gyro_triple(params), vector3(amplitude, "amplitude"), T, mis, ps, nz, rate, seed,
-                          method, float(rtol), float(atol), start)
-    tic = time.perf_counter()
+    n_samples = 0 if rate is None else round(T * rate) + 1
     if ex is None:
         size = 1
     elif size is None:
         size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
+    n_chunks = math.ceil(n_runs / size)
+    workers = 1 if ex is None else min(worker_count(ex, nw), n_chunks)
+    total, per_worker = monte_carlo_bytes(n_runs, n_samples, workers, own_processes=ex == "process")
+    memory_budget(total, f"monte_carlo(runs={n_runs}, rate_hz={rate!r}, t_end={T!r}: {n_samples} samples a run, "
+                  f"{workers} worker{'s' if workers > 1 else ''})", per_process=per_worker, lower=LOWER)
+    o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
+    check_output_axes(o)
+    check_input_axes(o)
+    spec = MonteCarloSpec(o, as_gyro_triple(params), vector3(amplitude, "amplitude"), T, mis, ps, nz, rate, seed,
+                          method, float(rtol), float(atol), start)
+    tic = time.perf_counter()
     chunks = [range(k, min(k + size, n_runs)) for k in range(0, n_runs, size)]
     rows = run_chunks(run_chunk, [(spec, c) for c in chunks], executor=ex, n_workers=nw,
                       progress=flag(progress, "progress"), desc="monte carlo", sizes=[len(c) for c in chunks])
