@@ -19,6 +19,11 @@ except ImportError:  # pragma: no cover - Windows has no resource module (and no
 
 import numpy as np
 
+try:
+    import resource
+except ImportError:  # pragma: no cover - Windows: no address-space limit to read
+    resource = None  # type: ignore[assignment]
+
 from .errors import InvalidParameterError, ResourceLimitError, ShapeError
 
 __all__ = [
@@ -273,35 +278,51 @@ def _memory_limit() -> tuple[float, str]:
         ram = 4.0 * 1024.0**3
     room = address_space_headroom()
     if room < ram:
-        return room, f"what the address-space limit (ulimit -v) leaves this process; set {MEMORY_ENV} to override it"
+        return room, f"what the address-space limit (ulimit -v, RLIMIT_AS) leaves this process; set {MEMORY_ENV} to override it"
     return ram, f"half the RAM; set {MEMORY_ENV} to change it"
 
 
-def memory_budget(n_bytes: float, what: str, advice: str = "") -> None:
+def memory_budget(n_bytes: float, what: str, advice: str = "", *, per_process: float | None = None,
+                  lower: str = "") -> None:
     """Refuse a request whose estimated memory ``n_bytes`` exceeds :func:`memory_limit_bytes`.
 
     Called before any work (or allocation) is done, with an estimate of the arrays and rows the
-    call will hold at once.
+    call will hold at once. The part one process holds (``per_process``: all of it for a serial
+    call) must also fit in the address space left to this process (:func:`address_space_headroom`:
+    the workers of a pool inherit its limit).
 
     Parameters
     ----------
     n_bytes : float
-        The estimate, bytes.
+        The estimate, bytes: every process of the call together.
     what : str
         What needs it, with the arguments that make it large ("runs=1e12 rows of 60 columns").
     advice : str, optional
         What to change, appended to the message ("expected fewer output points: lower n_points").
+    per_process : float, optional
+        The largest part one process holds, bytes (default ``n_bytes``).
+    lower : str
+        What to lower to need less ("rate_hz, t_end or runs"), for the message.
 
     Raises
     ------
     ResourceLimitError
-        ``n_bytes`` > the limit; the message gives both and how to change the limit.
+        ``n_bytes`` > the limit, or ``per_process`` > the address space left; the message gives
+        the estimate, the limit, how to change it and what to lower.
     """
+    hint = ("; " + advice if advice else "") + (f"; lower {lower}" if lower else "")
     limit, source = _memory_limit()
     if not n_bytes <= limit:  # also refuses an overflowing (inf) or NaN estimate
         raise ResourceLimitError(
             f"{what} needs about {format_bytes(n_bytes)} of memory (estimate), more than the limit of "
-            f"{format_bytes(limit)} ({source}){'; ' + advice if advice else ''}"
+            f"{format_bytes(limit)} ({source}){hint}"
+        )
+    one = n_bytes if per_process is None else per_process
+    room = address_space_headroom()
+    if not one <= room:
+        raise ResourceLimitError(
+            f"{what} needs about {format_bytes(one)} of memory in one process (estimate), more than the "
+            f"{format_bytes(room)} of address space left to it under its limit (RLIMIT_AS, ulimit -v){hint}"
         )
 
 
