@@ -350,7 +350,8 @@ def _field(d: Any, name: str) -> Any:
 
 
 def _mounting_text(d: Any) -> str | None:
-    return None if getattr(d, "mounting", None) is None else verdict_text(d.mounting)
+    m = _field(d, "mounting")
+    return None if m is None else verdict_text(m)
 
 
 def design_record(d: Any) -> dict[str, Any]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 __all__ = [
     "GyroblockError",
+    "allocation_cause",
     "InvalidParameterError",
     "ShapeError",
     "SingularOrientationError",
@@ -53,10 +54,9 @@ class ConvergenceError(GyroblockError, RuntimeError):
 class ResourceLimitError(InvalidParameterError, MemoryError):
     """A request needs more memory than the limit (:func:`gyroblock.validation.memory_budget`).
 
-    Raised before any work is done, with the estimate and the limit in the message; and, as a
-    backstop, when an allocation fails during the work all the same (CasADi's ``std::bad_alloc``,
-    numpy's ``MemoryError``), with the estimate and the argument to lower. Also a
-    :class:`MemoryError` for callers that catch the builtin.
+    Raised before any work is done, with the estimate, the limit and what to lower in the
+    message (an allocation that fails during the work all the same is :class:`OutOfMemoryError`).
+    Also a :class:`MemoryError` for callers that catch the builtin.
     """
 
 
@@ -68,6 +68,14 @@ class OutOfMemoryError(GyroblockError, MemoryError):
     message says which call and which arguments to lower. The original error is its
     ``__cause__``.
     """
+
+
+def allocation_cause(exc: BaseException) -> BaseException:
+    """The failed allocation under ``exc``: its chain of :class:`OutOfMemoryError` followed to the
+    numpy ``MemoryError`` or CasADi ``RuntimeError`` (std::bad_alloc) that started it."""
+    while isinstance(exc, OutOfMemoryError) and exc.__cause__ is not None:
+        exc = exc.__cause__
+    return exc
 
 
 class GyroblockWarning(UserWarning):

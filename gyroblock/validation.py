@@ -248,9 +248,9 @@ def address_space_headroom() -> float:
 def memory_limit_bytes() -> float:
     """The most memory one call may plan to use: :data:`MEMORY_ENV`, else half the machine's RAM.
 
-    Without :data:`MEMORY_ENV`, also at most :func:`address_space_headroom` (what an address-space
-    limit, ``ulimit -v``, still allows the process to map): beyond it, an allocation would fail
-    whatever the RAM. :data:`MEMORY_ENV` is the user's word and is taken as given.
+    An address-space limit (``ulimit -v``) bounds each process apart: :func:`memory_budget`
+    checks the part one process holds against :func:`address_space_headroom` (unless
+    :data:`MEMORY_ENV` is set: the user's word is taken as given).
 
     Raises
     ------
@@ -276,9 +276,6 @@ def _memory_limit() -> tuple[float, str]:
         ram = 0.5 * os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError, AttributeError):  # no sysconf (Windows): a conservative 4 GiB
         ram = 4.0 * 1024.0**3
-    room = address_space_headroom()
-    if room < ram:
-        return room, f"what the address-space limit (ulimit -v, RLIMIT_AS) leaves this process; set {MEMORY_ENV} to override it"
     return ram, f"half the RAM; set {MEMORY_ENV} to change it"
 
 
@@ -289,7 +286,7 @@ def memory_budget(n_bytes: float, what: str, advice: str = "", *, per_process: f
     Called before any work (or allocation) is done, with an estimate of the arrays and rows the
     call will hold at once. The part one process holds (``per_process``: all of it for a serial
     call) must also fit in the address space left to this process (:func:`address_space_headroom`:
-    the workers of a pool inherit its limit).
+    the workers of a pool inherit its limit), unless :data:`MEMORY_ENV` sets the limit.
 
     Parameters
     ----------
@@ -317,6 +314,8 @@ def memory_budget(n_bytes: float, what: str, advice: str = "", *, per_process: f
             f"{what} needs about {format_bytes(n_bytes)} of memory (estimate), more than the limit of "
             f"{format_bytes(limit)} ({source}){hint}"
         )
+    if source == MEMORY_ENV:
+        return
     one = n_bytes if per_process is None else per_process
     room = address_space_headroom()
     if not one <= room:

@@ -131,7 +131,9 @@ def outcome():
 
 
 limit = outcome()
-trials.memory_budget = lambda *a, **k: None  # the estimate out of the way: the allocation itself must fail
+trials.memory_budget = lambda *a, **k: None  # the estimates out of the way: the allocation itself must fail
+from gyroblock.simulation import simulator
+simulator.memory_budget = lambda *a, **k: None
 print(json.dumps({{"limit": limit, "backstop": outcome()}}))
 """
 

@@ -464,7 +464,7 @@ def test_casadi_bad_alloc_is_a_named_memory_error_not_a_failed_integration(orien
 
     monkeypatch.setattr(sim.integrators, "evaluate", bad_alloc)
     for f in (sim.simulate, sim.simulate_gyros):
-        with pytest.raises(gb.errors.ResourceLimitError,
+        with pytest.raises(gb.errors.OutOfMemoryError,
                            match=rf"{f.__name__} ran out of memory \(std::bad_alloc\) over n_points=101 output points: "
                                  r".* need about 100 MiB \(estimate.* lower n_points") as info:
             f(orient, n_points=101)
@@ -509,10 +509,10 @@ def test_out_of_memory_under_an_address_space_limit_is_named(tmp_path):
     estimate, backstop = run.stdout.splitlines()
     # the estimate refuses at once: the memory limit counts what ulimit -v leaves the process
     assert estimate.startswith("ResourceLimitError True simulate over n_points=2000001 output points"), estimate
-    assert "address-space limit (ulimit -v)" in estimate and "lower n_points" in estimate
+    assert "ulimit -v" in estimate and "lower n_points" in estimate
     # with the limit overridden (GYROBLOCK_MAX_MEMORY), the allocation fails in CasADi or numpy during
     # the run: the same error class, the estimate and the argument to lower, not a raw bad_alloc
     message, _cause = backstop.split(" | cause: ")
-    assert message.startswith("ResourceLimitError True simulate ran out of memory"), backstop
+    assert message.startswith("OutOfMemoryError True simulate ran out of memory"), backstop
     assert "n_points=2000001" in message and "need about 6.06 GiB" in message and "lower n_points" in message
     assert "bad_alloc" in message or "MemoryError" in message, backstop

@@ -161,11 +161,16 @@ def test_an_address_space_limit_lowers_the_memory_limit(monkeypatch):
     monkeypatch.setattr(v.resource, "getrlimit", lambda which: (mapped + room, v.resource.RLIM_INFINITY))
     # the mapped size may move by a few pages between the two reads
     assert abs(v.address_space_headroom() - room) < 0.1 * room
-    assert v.memory_limit_bytes() == pytest.approx(room, rel=0.1)
-    with pytest.raises(ResourceLimitError, match=r"limit of .* \(what the address-space limit \(ulimit -v\) leaves"):
+    v.memory_budget(0.5 * room, "a small thing")
+    with pytest.raises(ResourceLimitError, match=r"in one process .* address space left to it under its limit "
+                                                 r"\(RLIMIT_AS, ulimit -v\)"):
         v.memory_budget(1e9, "a big thing")
+    with pytest.raises(ResourceLimitError, match="in one process"):  # a pool: each worker holds its part
+        v.memory_budget(1e9, "two workers", per_process=0.5e9)
+    v.memory_budget(1e8, "many small workers", per_process=0.5 * room)
     monkeypatch.setenv(v.MEMORY_ENV, "2G")  # the user's word is taken as given
     assert v.memory_limit_bytes() == 2 * 1024.0**3
+    v.memory_budget(1e9, "a big thing")
 
 
 def test_requests_that_cannot_fit_are_refused_before_any_work(monkeypatch):

@@ -62,7 +62,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
-from ..errors import GyroblockError, OutOfMemoryError
+from ..errors import GyroblockError, OutOfMemoryError, allocation_cause
 from ..simulation.simulator import DEFAULT_N_POINTS
 
 __all__ = [
@@ -172,8 +172,9 @@ def allocation_guard(what: str, lower: str) -> Iterator[None]:
 
     numpy's ``MemoryError`` and CasADi's ``std::bad_alloc`` (a ``RuntimeError`` whose message
     contains "bad_alloc") become one named error saying which call ran out and what to lower;
-    gyroblock's own errors (a :class:`~gyroblock.errors.ResourceLimitError` refused up front)
-    pass unchanged.
+    gyroblock's own refusals (a :class:`~gyroblock.errors.ResourceLimitError` up front) pass
+    unchanged; an :class:`~gyroblock.errors.OutOfMemoryError` of a lower layer (a simulation) is
+    said again for this call, with its original cause.
 
     Parameters
     ----------
@@ -184,6 +185,11 @@ def allocation_guard(what: str, lower: str) -> Iterator[None]:
     """
     try:
         yield
+    except OutOfMemoryError as exc:  # from a lower layer (a simulation): said again for this call, same cause
+        cause = allocation_cause(exc)
+        how = ("CasADi could not allocate (std::bad_alloc)" if "bad_alloc" in str(cause)
+               else "numpy could not allocate an array")
+        raise OutOfMemoryError(_message(what, how, lower)) from cause
     except MemoryError as exc:
         if isinstance(exc, GyroblockError):
             raise

@@ -23,7 +23,7 @@ Memory
 A run holds about :data:`BYTES_PER_OUTPUT_POINT` bytes per output point at once
 (:func:`simulation_memory_bytes`, checked before the work starts); CasADi's ``std::bad_alloc``
 (a ``RuntimeError``) or numpy's ``MemoryError`` during the work is raised as a
-:class:`~gyroblock.errors.ResourceLimitError` (:func:`trajectory`, :func:`signals`), never taken
+:class:`~gyroblock.errors.OutOfMemoryError` (:func:`trajectory`, :func:`signals`), never taken
 for a failure of the integration.
 """
 
@@ -38,7 +38,7 @@ import numpy as np
 
 from ..casadi_io import evaluate, is_out_of_memory
 from ..codegen import compile_function
-from ..errors import ResourceLimitError
+from ..errors import GyroblockError, OutOfMemoryError
 from ..model import gyro_dynamics_function, inverse_problem_function
 from ..interrupts import interrupt_safe
 from ..validation import format_bytes
@@ -90,8 +90,8 @@ def simulation_memory_bytes(n_points: int, n_states: int = 15) -> float:
     return (float(n_points) + MAX_METRIC_POINTS) * BYTES_PER_OUTPUT_POINT * max(1.0, n_states / 15.0)
 
 
-def _out_of_memory(exc: BaseException, what: str, n_points: int, n_states: int) -> ResourceLimitError:
-    return ResourceLimitError(
+def _out_of_memory(exc: BaseException, what: str, n_points: int, n_states: int) -> OutOfMemoryError:
+    return OutOfMemoryError(
         f"out of memory {what} on {n_points} output points ({type(exc).__name__}: "
         f"{'std::bad_alloc' if 'bad_alloc' in str(exc) else str(exc) or 'allocation failed'}): a simulation over "
         f"{n_points} points needs about {format_bytes(simulation_memory_bytes(n_points, n_states))} (estimate); "
@@ -231,12 +231,12 @@ def signals(orders: tuple[int, int, int], structure: Any, n_points: int, X: np.n
     """w, w', Q, beta'', dx/dt, dQ/dt (each (3, n_points)) of the states X (columns) at the points ``s_grid``.
 
     :func:`signals_map` evaluated; running out of memory (building the map or evaluating it)
-    raises :class:`~gyroblock.errors.ResourceLimitError`.
+    raises :class:`~gyroblock.errors.OutOfMemoryError`.
     """
     try:
         return evaluate(signals_map(orders, structure, n_points), [X, s_grid, P])
     except (RuntimeError, MemoryError) as exc:
-        if isinstance(exc, ResourceLimitError) or not is_out_of_memory(exc):
+        if isinstance(exc, GyroblockError) or not is_out_of_memory(exc):
             raise
         raise _out_of_memory(exc, "evaluating the signals", n_points, X.shape[0]) from exc
 
@@ -251,7 +251,7 @@ def trajectory(orders: tuple[int, int, int], structure: Any, n_points: int, rtol
     ------
     RuntimeError
         CVODES failed (as the integrator's call does).
-    ResourceLimitError
+    OutOfMemoryError
         Out of memory building or running the integrator (CasADi's ``std::bad_alloc``): not a
         failure of the integration.
     """
@@ -259,7 +259,7 @@ def trajectory(orders: tuple[int, int, int], structure: Any, n_points: int, rtol
         return evaluate(cvodes_integrator(orders, structure, n_points, rtol, atol, max_num_steps, which),
                         {"x0": x0, "p": P}, n_out=1)[0]
     except (RuntimeError, MemoryError) as exc:
-        if isinstance(exc, ResourceLimitError) or not is_out_of_memory(exc):
+        if isinstance(exc, GyroblockError) or not is_out_of_memory(exc):
             raise
         raise _out_of_memory(exc, "in the CVODES integration", n_points, np.size(x0)) from exc
 

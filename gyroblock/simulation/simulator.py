@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from ..casadi_io import is_out_of_memory
-from ..errors import InvalidParameterError, ResourceLimitError
+from ..errors import InvalidParameterError, OutOfMemoryError, ResourceLimitError, allocation_cause
 from ..model import check_output_axes, linearized_F_t, param_vector, theta_rad, zero_order_vector
 from ..orientation import PAPER_GYRO1_DEG, PAPER_PRINTED_GYRO1_DEG, BlockOrientation
 from ..paper_data import STEP_RAD_S
@@ -380,20 +380,24 @@ def _memory_backstop(n: int, n_states: int, func: str) -> Iterator[None]:
 
     CasADi's ``std::bad_alloc`` (a ``RuntimeError``) and numpy's ``MemoryError``, whether raw or
     already translated by :func:`~gyroblock.simulation.integrators.trajectory`, become one
-    :class:`~gyroblock.errors.ResourceLimitError` saying how much the output grid needs and
-    which argument to lower.
+    :class:`~gyroblock.errors.OutOfMemoryError` saying how much the output grid needs and
+    which argument to lower (a refusal by the estimate, :class:`~gyroblock.errors.ResourceLimitError`,
+    passes as it is).
     """
     try:
         yield
+    except ResourceLimitError:
+        raise
     except (MemoryError, RuntimeError) as exc:
         if not is_out_of_memory(exc):
             raise
-        cause = "std::bad_alloc" if "bad_alloc" in str(exc) else type(exc).__name__
-        raise ResourceLimitError(
+        root = allocation_cause(exc)
+        cause = "std::bad_alloc" if "bad_alloc" in str(root) else type(root).__name__
+        raise OutOfMemoryError(
             f"{func} ran out of memory ({cause}) over n_points={n} output points: their trajectories, signals "
             f"and metrics need about {format_bytes(simulation_memory_bytes(n, n_states))} (estimate, "
             f"{BYTES_PER_OUTPUT_POINT:g} B a point), more than this process could allocate; expected fewer "
-            "output points: lower n_points (or raise dt)") from exc
+            "output points: lower n_points (or raise dt)") from root
 
 
 def _gyro_start(o: BlockOrientation, prof: Profile, orders: tuple[int, int, int]) -> np.ndarray:
@@ -488,8 +492,9 @@ def simulate(
     SingularOrientationError
         The onboard output-axis matrix is singular: (2) cannot be solved for x'.
     ResourceLimitError
-        The output grid needs more memory than the limit (estimate, before any work), or an
-        allocation failed during the run all the same; both say how much and to lower n_points.
+        The output grid needs more memory than the limit (estimate, before any work).
+    OutOfMemoryError
+        An allocation failed during the run all the same; it says how much and to lower n_points.
     """
     o = check_orientation(orientation, "orientation")
     gyros = as_gyro_triple(params)
