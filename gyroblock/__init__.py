@@ -18,6 +18,7 @@ from .errors import (
     InvalidParameterError,
     ShapeError,
     SingularOrientationError,
+    Terminated,
     UncontrollableError,
 )
 from .error_budget import ErrorBudget, SensorNoise
@@ -38,7 +39,7 @@ from .version import __version__ as __version__
 
 __all__ = [
     "BlockOrientation", "ConvergenceError", "DesignResult", "ErrorBudget", "GyroParams", "GyroblockError", "InvalidParameterError",
-    "PAPER_GYRO", "SensorNoise", "ShapeError", "Simulation", "SingularOrientationError", "UncontrollableError",
+    "PAPER_GYRO", "SensorNoise", "ShapeError", "Simulation", "SingularOrientationError", "Terminated", "UncontrollableError",
     "Weights", "candidates", "compare_estimators", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",
     "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",
     "linearized_F_t", "monte_carlo", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",

@@ -10,11 +10,13 @@ traceback: :class:`gyroblock.errors.GyroblockError`, :class:`OSError` and :class
 caught at the top. Commands that write files check the output folder before computing anything
 and write every file atomically (:func:`gyroblock.reports.table_io.atomic_write`), so a failure leaves no
 partial file. Ctrl-C stops a command every time with exit status 130 (``gyroblock: error:
-interrupted``): a computing command runs under :func:`gyroblock.interrupts.deferred_interrupt`,
-so the interrupt is never raised inside CasADi (where it would be lost or turned into another
-error) but at the next checkpoint (each solver call's end, each chunk, before output is
-committed); nothing computed under an interrupt is written and an existing output file keeps
-its content.
+interrupted``), SIGTERM with exit status 143 (``gyroblock: error: terminated``): a computing
+command runs under :func:`gyroblock.interrupts.deferred_interrupt`, so the signal is never
+raised inside CasADi (where it would be lost or turned into another error) but at the next
+checkpoint (each solver call's end, each chunk, before output is committed); nothing computed
+under an interrupt is written and an existing output file keeps its content. Nothing the
+command started outlives it: the workers of its process pools and the notebooks' kernels (and
+their children) are stopped on the way out.
 A design that fails still prints its record (``--json``: ``"success": false`` and nulls), then
 exits with status 1. Progress bars are drawn on a terminal only; elsewhere long commands report
 one line per step.
@@ -40,9 +42,9 @@ import numpy as np
 
 from . import notebooks as nbs
 from .direct_design import design, sweep
-from .errors import GyroblockError, InvalidParameterError
+from .errors import EXIT_TERMINATED, GyroblockError, InvalidParameterError, Terminated, one_line
 from .execution import run_chunks
-from .interrupts import deferred_interrupt
+from .interrupts import deferred_interrupt, raising_signals
 from .orientation import BlockOrientation
 from .paper_method import paper_route
 from .reports.table_io import check_writable, table_metadata, to_json_text, write_table
@@ -60,6 +62,7 @@ EXIT_USAGE = 2
 EXIT_FAILURE = 1
 #: exit status after Ctrl-C (128 + SIGINT, the shell's convention); nothing is written
 EXIT_INTERRUPTED = 130
+# EXIT_TERMINATED (imported): exit status after SIGTERM (128 + SIGTERM); nothing is written
 #: exit status when stdout was closed by its reader (128 + SIGPIPE)
 EXIT_BROKEN_PIPE = 141
 
@@ -83,7 +86,8 @@ class Command:
     run: Callable[[argparse.Namespace], int]
     #: run the whole command under :func:`gyroblock.interrupts.deferred_interrupt` (no Ctrl-C is
     #: ever raised inside CasADi; it stops the command at the next checkpoint). Off for commands
-    #: that only wait for other processes (``run``: the notebooks' kernels get their own signal).
+    #: that only wait for other processes (``run``: papermill reaches no checkpoint; a signal raises
+    #: where it arrives, and the notebooks' kernels are shut down on the way out).
     defer_interrupts: bool = True
 
 
@@ -123,13 +127,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _one_line(exc: BaseException) -> str:
-    text = str(exc) or type(exc).__name__
-    if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in text:
-        text = f"{text}: {exc.filename}"
-    return " ".join(text.split())
-
-
 def _is_terminal() -> bool:
     """Whether stderr (where progress bars go) is a terminal."""
     try:
@@ -152,9 +149,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         Arguments without the program name; default ``sys.argv[1:]``.
     """
     try:
-        return _main(argv)
+        with raising_signals():  # SIGTERM raises Terminated, as SIGINT raises KeyboardInterrupt
+            return _main(argv)
     except KeyboardInterrupt:  # wherever it arrives: parsing, the command, printing an error
         return _fail("interrupted", EXIT_INTERRUPTED)
+    except Terminated:
+        return _fail("terminated", EXIT_TERMINATED)
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -162,7 +162,9 @@ def _main(argv: Sequence[str] | None) -> int:
     try:
         args = parser.parse_args(argv)
     except _UsageError as exc:
-        return _fail(_one_line(exc), EXIT_USAGE)
+        return _fail(one_line(exc), EXIT_USAGE)
+    except Terminated:
+        raise
     except SystemExit as exc:  # --help, --version
         return int(exc.code or 0)
     try:
@@ -173,21 +175,22 @@ def _main(argv: Sequence[str] | None) -> int:
         _silence_stdout()
         return EXIT_BROKEN_PIPE
     except Exception as exc:
-        if _caused_by_interrupt(exc):
-            raise KeyboardInterrupt from exc
+        stop = _interrupt_in_chain(exc)
+        if stop is not None:
+            raise (Terminated() if isinstance(stop, Terminated) else KeyboardInterrupt()) from exc
         if isinstance(exc, (GyroblockError, OSError, ValueError)):
-            return _fail(_one_line(exc), EXIT_FAILURE)
+            return _fail(one_line(exc), EXIT_FAILURE)
         raise
 
 
-def _caused_by_interrupt(exc: BaseException) -> bool:
-    """Whether a ``KeyboardInterrupt`` is in ``exc``'s chain of causes and contexts.
+def _interrupt_in_chain(exc: BaseException) -> BaseException | None:
+    """The ``KeyboardInterrupt`` or :class:`~gyroblock.errors.Terminated` in ``exc``'s chain of causes and contexts.
 
-    Ctrl-C raises ``KeyboardInterrupt`` in whatever Python code runs when the signal is handled;
-    inside a conversion that C code drives (numpy reading a CasADi matrix through
-    ``__array__``, a SWIG wrapper) the C caller may replace it by its own error (``SystemError:
-    ... returned a result with an exception set``), with the interrupt as its cause or context.
-    Such an error is the interrupt, not a failure of the computation.
+    A signal raises its exception in whatever Python code runs when it is handled; inside a
+    conversion that C code drives (numpy reading a CasADi matrix through ``__array__``, a SWIG
+    wrapper) the C caller may replace it by its own error (``SystemError: ... returned a result
+    with an exception set``), with the interrupt as its cause or context. Such an error is the
+    interrupt, not a failure of the computation. None if there is no interrupt in the chain.
     """
     seen: set[int] = set()
     todo: list[BaseException | None] = [exc]
@@ -195,11 +198,11 @@ def _caused_by_interrupt(exc: BaseException) -> bool:
         e = todo.pop()
         if e is None or id(e) in seen:
             continue
-        if isinstance(e, KeyboardInterrupt):
-            return True
+        if isinstance(e, (KeyboardInterrupt, Terminated)):
+            return e
         seen.add(id(e))
         todo += [e.__cause__, e.__context__]
-    return False
+    return None
 
 
 def _silence_stdout() -> None:

@@ -2,6 +2,10 @@
 
 Every error raised on bad input derives from :class:`GyroblockError` and from the builtin that
 best describes it, so ``except ValueError`` keeps working for callers that do not know gyroblock.
+
+:class:`Terminated` is no error but a request to stop (SIGTERM), delivered as an exception so
+that a run unwinds (pools stopped, temporaries removed); like ``KeyboardInterrupt`` it is not an
+``Exception``, so that no ``except Exception`` swallows it.
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ __all__ = [
     "UncontrollableError",
     "ConvergenceError",
     "ResourceLimitError",
+    "Terminated",
+    "EXIT_TERMINATED",
+    "one_line",
     "GyroblockWarning",
     "DesignAngleWarning",
 ]
@@ -55,6 +62,26 @@ class ResourceLimitError(InvalidParameterError, MemoryError):
     """
 
 
+#: exit status of a process stopped by SIGTERM (128 + 15, the shell's convention)
+EXIT_TERMINATED = 143
+
+
+class Terminated(SystemExit):
+    """The process received SIGTERM: the run stops, as after Ctrl-C, and the process exits.
+
+    Raised at a checkpoint of :mod:`gyroblock.interrupts` (never inside CasADi), or where the
+    signal arrives outside a deferral. A ``SystemExit`` with code :data:`EXIT_TERMINATED`: left
+    uncaught, the interpreter exits with status 143 and prints no traceback; ``finally`` blocks
+    and context managers run on the way out.
+    """
+
+    def __init__(self, code: int = EXIT_TERMINATED) -> None:
+        super().__init__(code)
+
+    def __str__(self) -> str:
+        return "terminated (SIGTERM)"
+
+
 class GyroblockWarning(UserWarning):
     """Base class of gyroblock's warnings: the call did what was asked, which may not be what was meant."""
 
@@ -66,3 +93,10 @@ class DesignAngleWarning(GyroblockWarning):
     valid but different (non-optimal) block, with another J.
     """
 
+
+def one_line(exc: BaseException) -> str:
+    """``exc``'s message on one line (an OSError with the file it names), for messages that embed it."""
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in text:
+        text = f"{text}: {exc.filename}"
+    return " ".join(text.split())

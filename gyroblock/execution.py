@@ -7,7 +7,13 @@ One convention for every parallel entry point (:func:`gyroblock.sweep`, :func:`g
     In this process, chunk after chunk (no start-up cost).
 ``executor="process"``
     A :class:`~concurrent.futures.ProcessPoolExecutor` of ``n_workers`` processes (default
-    ``os.cpu_count()``), made for the call and shut down after it.
+    ``os.cpu_count()``), made for the call and shut down after it. Its workers never outlive the
+    call: an interrupt or an error terminates them (then kills those that do not stop within
+    :data:`STOP_GRACE_S`) and waits for them, and on Linux each worker gets SIGTERM when its
+    parent dies, however it dies (``prctl(PR_SET_PDEATHSIG)``). A worker disregards SIGINT (the
+    parent stops the pool) and stops at SIGTERM, shutting down what its chunk started
+    (:func:`gyroblock.interrupts.worker_signals`), and exits (status 143) instead of waiting
+    for another chunk.
 any :class:`concurrent.futures.Executor`
     Used as given (a pool of one's own, a Dask ``Client.get_executor()``...).
 
@@ -21,7 +27,9 @@ terminal; ``True`` always reports, as a bar on a terminal and otherwise as one l
 
 from __future__ import annotations
 
+import ctypes
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -29,11 +37,11 @@ from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import nullcontext
 from typing import Any, TypeVar
 
-from .errors import InvalidParameterError
-from .interrupts import checkpoint, deferred_interrupt
+from .errors import EXIT_TERMINATED, InvalidParameterError
+from .interrupts import checkpoint, deferred_interrupt, signals_received, worker_signals
 from .validation import flag, integer
 
-__all__ = ["EXECUTOR_KINDS", "Progress", "check_executor", "progress_bar", "run_chunks", "worker_count"]
+__all__ = ["EXECUTOR_KINDS", "STOP_GRACE_S", "Progress", "check_executor", "progress_bar", "run_chunks", "worker_count"]
 
 #: the executor names accepted besides an Executor instance (None is "serial")
 EXECUTOR_KINDS = ("serial", "process")
@@ -147,28 +155,81 @@ def progress_bar(total: int, desc: str, enabled: bool | None = None) -> Progress
     return Progress(total, desc, mode)
 
 
+#: seconds a terminated worker gets to stop (its chunk's solver call to end, a notebook's kernel
+#: to be shut down) before it is killed
+STOP_GRACE_S = 10.0
+
+#: prctl(2) option: the signal a process gets when its parent dies (Linux)
+PR_SET_PDEATHSIG = 1
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Initializer of the workers of a pool made for the call: signals, and death with the parent."""
+    worker_signals(exit_after_s=STOP_GRACE_S)
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no libc prctl
+            pass
+    if os.getppid() != parent_pid:  # the parent died before prctl: nobody will stop this worker
+        os._exit(EXIT_TERMINATED)
+
+
+def _in_worker(func: Callable[[T], Sequence[R]], chunk: T) -> Sequence[R]:
+    """``func(chunk)`` in a worker of a pool made for the call; the worker exits after a SIGTERM.
+
+    :class:`~gyroblock.errors.Terminated` has unwound the chunk (its ``finally`` blocks have
+    run); the worker then exits instead of waiting for another chunk from a parent that may be
+    gone. So it does when the exception was lost or replaced by another (raised inside CasADi
+    code outside a deferral, which swallowed it): the count of SIGTERMs says the chunk got one.
+    """
+    received = signals_received(signal.SIGTERM)
+    try:
+        out = func(chunk)
+    except BaseException:
+        if signals_received(signal.SIGTERM) > received:
+            _exit_worker()
+        raise
+    if signals_received(signal.SIGTERM) > received:
+        _exit_worker()
+    return out
+
+
+def _exit_worker() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError, AttributeError):
+            pass
+    os._exit(EXIT_TERMINATED)
+
+
 def _stop_pool(pool: ProcessPoolExecutor) -> None:
-    """Shut a pool made for the call down at once: pending chunks cancelled, running ones killed.
+    """Shut a pool made for the call down at once: pending chunks cancelled, running ones stopped.
 
     An interrupt (or an error) ends the call; chunks still running in the workers would otherwise
-    keep the interpreter's exit waiting for them (concurrent.futures joins its workers at exit).
+    keep the interpreter's exit waiting for them (concurrent.futures joins its workers at exit),
+    or, if this process exits anyway, be orphaned. Every worker gets SIGTERM; one still alive
+    after :data:`STOP_GRACE_S` is killed; all are waited for. Signals that arrive meanwhile are
+    held back until the workers are gone.
     """
-    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
-    if terminate is not None:  # pragma: no cover - newer Python
-        terminate()
-        return
-    procs = list((getattr(pool, "_processes", None) or {}).values())  # the stdlib's own record of its workers
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        try:
-            proc.terminate()
-        except (OSError, AttributeError, ValueError):  # already gone
-            pass
-    for proc in procs:
-        try:
-            proc.join(timeout=5.0)
-        except (OSError, AttributeError, ValueError, AssertionError):
-            pass
+    with deferred_interrupt():
+        procs = list((getattr(pool, "_processes", None) or {}).values())  # the stdlib's own record of its workers
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            try:
+                proc.terminate()
+            except (OSError, AttributeError, ValueError):  # already gone
+                pass
+        deadline = time.monotonic() + STOP_GRACE_S
+        for proc in procs:
+            try:
+                proc.join(timeout=max(0.0, deadline - time.monotonic()))
+                if proc.exitcode is None:
+                    proc.kill()
+                    proc.join(timeout=STOP_GRACE_S)
+            except (OSError, AttributeError, ValueError, AssertionError):
+                pass
 
 
 #: seconds between the checks for a deferred interrupt while a pool's result is awaited
@@ -223,9 +284,11 @@ def run_chunks(
 
     Notes
     -----
-    An interrupt (``KeyboardInterrupt``, in this process or raised by a worker's chunk) cancels the
-    chunks not yet started, terminates the workers of a pool made for the call (chunks running
-    there are abandoned) and propagates; nothing is returned. Inside a chunk, every solver call
+    An interrupt (``KeyboardInterrupt``, or :class:`~gyroblock.errors.Terminated` for SIGTERM, in
+    this process or raised by a worker's chunk) cancels the chunks not yet started, stops the
+    workers of a pool made for the call (chunks running there are abandoned: each worker gets
+    SIGTERM, is killed after :data:`STOP_GRACE_S` if still alive, and is waited for) and
+    propagates; nothing is returned. Inside a chunk, every solver call
     defers a SIGINT to its end (:func:`gyroblock.interrupts.deferred_interrupt`), so no chunk
     result ever depends on an interrupt. Unless ``defer_interrupts`` is False, the call runs under
     one deferral (a caller's, such as a CLI command's, or its own): the interrupt is delivered at
@@ -245,10 +308,11 @@ def run_chunks(
                 bar.update(u)
             return out
         own = ex == "process"
-        pool: Executor = ProcessPoolExecutor(max_workers=worker_count(ex, nw)) if own else ex
+        pool: Executor = (ProcessPoolExecutor(max_workers=worker_count(ex, nw), initializer=_init_worker,
+                                              initargs=(os.getpid(),)) if own else ex)
         futures: list[Future] = []
         try:
-            futures = [pool.submit(func, c) for c in chunks]
+            futures = [pool.submit(_in_worker, func, c) if own else pool.submit(func, c) for c in chunks]
             for f, u in zip(futures, units):
                 out.extend(_result(f))
                 bar.update(u)

@@ -1,4 +1,4 @@
-"""Ctrl-C (SIGINT) around CasADi: interrupts that stop a run without corrupting it.
+"""Ctrl-C (SIGINT) and SIGTERM around CasADi: interrupts that stop a run without corrupting it.
 
 Why
 ---
@@ -18,16 +18,33 @@ Around CasADi that is often code that C calls back, and the C caller mishandles 
 
 So an interrupt could be lost, or turned into an unrelated error or a result that depends on it.
 
+SIGTERM (``kill PID``, a batch system's time limit, a container stopping) has the same problem
+once it is turned into an exception, and a worse one left to its default action: the process
+dies on the spot, and what it started (the workers of a process pool, Jupyter kernels) is
+orphaned, blocked for ever on a pipe that nobody writes to.
+
 What
 ----
-:func:`deferred_interrupt` runs a block with a SIGINT handler that only records a first signal;
-the signal is delivered (as ``KeyboardInterrupt``, through the handler that was installed
-before) at the next :func:`checkpoint`, at the end of a nested :func:`deferred_interrupt`
-block, or when the outermost block ends, always from plain Python code of this package, never
-from code that C called. A second SIGINT in the same block raises at once (to stop a plugin
-that runs too long; the run is abandoned, and the exception is chained to the interrupt when
-the block ends). Outside the main thread (signals are only handled there) and when SIGINT is
-ignored, a block runs unchanged.
+:func:`deferred_interrupt` runs a block with SIGINT and SIGTERM handlers that only record a
+first signal; the signal is delivered at the next :func:`checkpoint`, at the end of a nested
+:func:`deferred_interrupt` block, or when the outermost block ends, always from plain Python
+code of this package, never from code that C called: SIGINT as ``KeyboardInterrupt`` (through
+the handler that was installed before), SIGTERM as :class:`~gyroblock.errors.Terminated`
+(through the handler installed before when there is one, else raised: a ``SystemExit`` with
+status 143, so the run unwinds, its ``finally`` blocks stop its pools and remove its
+temporaries, and the process exits as the default action would have, with 143). A second
+signal in the same block raises at once (to stop a plugin that runs too long; the run is
+abandoned, and the exception is chained to the interrupt when the block ends); a pending SIGTERM
+wins over a pending SIGINT. Outside the main thread (signals are only handled there) a block
+runs unchanged, and an ignored signal stays ignored.
+
+Outside a deferral, :func:`raising_signals` (the CLI's whole call) makes SIGTERM raise
+:class:`~gyroblock.errors.Terminated` where it arrives, as SIGINT raises ``KeyboardInterrupt``.
+:func:`worker_signals` is the signal set-up of a pool worker (:mod:`gyroblock.execution`):
+no deferral inherited from the parent, SIGINT disregarded (the parent decides), SIGTERM raising.
+:func:`signals_received` counts the signals this process got through these handlers, so that
+code which cannot see the exception yet (a kernel being shut down under a propagating
+interrupt) can tell that the run is being abandoned.
 
 Two uses:
 
@@ -41,13 +58,116 @@ Two uses:
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["InterruptSafe", "InterruptState", "checkpoint", "deferred_interrupt", "interrupt_safe"]
+from .errors import EXIT_TERMINATED, Terminated
+
+__all__ = [
+    "HELD_SIGNALS", "InterruptSafe", "InterruptState", "checkpoint", "deferred_interrupt", "interrupt_safe",
+    "raise_interrupt", "raise_terminated", "raising_signals", "signals_received", "worker_signals",
+]
+
+#: the signals :func:`deferred_interrupt` holds back
+HELD_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+#: signal number -> how many were received through this module's handlers, in this process
+_RECEIVED = {int(s): 0 for s in HELD_SIGNALS}
+
+
+def signals_received(signum: int | None = None) -> int:
+    """How many SIGINTs and SIGTERMs (or only ``signum`` s) this process has received through this module's handlers.
+
+    A count that grew since a run started means that the run is being abandoned, even where the
+    exception has not arrived (a ``finally`` block deeper in the stack runs first) or was lost
+    (raised inside C code that swallowed it).
+    """
+    return sum(_RECEIVED.values()) if signum is None else _RECEIVED.get(int(signum), 0)
+
+
+#: seconds after a first SIGTERM at which the process exits whatever happens (worker_signals)
+_EXIT_AFTER: list[float] = []
+
+
+def _count(signum: int) -> None:
+    """Count a received signal; in a pool worker, a first SIGTERM also sets the deadline of its exit."""
+    _RECEIVED[int(signum)] = _RECEIVED.get(int(signum), 0) + 1
+    if signum == signal.SIGTERM and _EXIT_AFTER:
+        timer = threading.Timer(_EXIT_AFTER.pop(), os._exit, (EXIT_TERMINATED,))
+        timer.daemon = True
+        timer.start()
+
+
+def raise_terminated(signum: int, frame: Any) -> None:
+    """A SIGTERM handler: raise :class:`~gyroblock.errors.Terminated` (counted by :func:`signals_received`)."""
+    _count(signal.SIGTERM)
+    raise Terminated
+
+
+def raise_interrupt(signum: int, frame: Any) -> None:
+    """A SIGINT handler: raise ``KeyboardInterrupt``, as Python's default one (counted by :func:`signals_received`)."""
+    _count(signal.SIGINT)
+    raise KeyboardInterrupt
+
+
+@contextmanager
+def raising_signals() -> Iterator[None]:
+    """In the block, SIGTERM raises :class:`~gyroblock.errors.Terminated` and SIGINT ``KeyboardInterrupt``.
+
+    Where they arrive (a :func:`deferred_interrupt` inside holds them back to its checkpoints
+    and delivers them through these handlers). Only handlers still at Python's defaults
+    (SIG_DFL for SIGTERM, ``signal.default_int_handler`` for SIGINT) are replaced, and only in
+    the main thread; the previous ones are back after the block.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    wanted = {signal.SIGTERM: (signal.SIG_DFL, raise_terminated),
+              signal.SIGINT: (signal.default_int_handler, raise_interrupt)}
+    replaced = {}
+    try:
+        for signum, (default, handler) in wanted.items():
+            if signal.getsignal(signum) is default:
+                replaced[signum] = signal.signal(signum, handler)
+        yield
+    finally:
+        for signum, previous in replaced.items():
+            signal.signal(signum, previous)
+
+
+def worker_signals(exit_after_s: float | None = None) -> None:
+    """Signal handling of a pool worker process, called first in the worker.
+
+    The deferral a forked worker inherits from its parent is dropped (its own solver calls
+    defer again, from scratch); SIGINT does nothing (a Ctrl-C reaches the whole process group:
+    the parent stops the pool); SIGTERM raises :class:`~gyroblock.errors.Terminated`, at the end
+    of the worker's current solver call at the latest, so that what the chunk started (a
+    notebook's kernel) is shut down on the way out. Both are Python handlers, which programs the
+    worker starts do not inherit (an ignored SIGINT would be inherited: a Jupyter kernel started
+    with it misbehaves when it is interrupted before its shutdown).
+
+    Parameters
+    ----------
+    exit_after_s : float, optional
+        After a SIGTERM the process exits (status 143) this many seconds later at the latest,
+        whatever became of the exception: C code may swallow it, and the pool's own worker loop
+        catches every exception of a chunk and then waits for the next one.
+    """
+    _ACTIVE.clear()
+    for signum in _RECEIVED:  # this process's own counts from here on (not the parent's)
+        _RECEIVED[signum] = 0
+    _EXIT_AFTER[:] = [] if exit_after_s is None else [float(exit_after_s)]
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _disregard)
+        signal.signal(signal.SIGTERM, raise_terminated)
+
+
+def _disregard(signum: int, frame: Any) -> None:
+    """A signal handler that does nothing."""
 
 
 class InterruptState:
@@ -56,40 +176,61 @@ class InterruptState:
     Attributes
     ----------
     received : int
-        SIGINTs received by the block so far (including those already delivered).
+        Signals (SIGINT, SIGTERM) received by the block so far (including those already delivered).
     pending : int
-        SIGINTs recorded and not yet delivered.
+        Signals recorded and not yet delivered.
+    terminate : bool
+        A SIGTERM is among the pending signals (it is delivered instead of a SIGINT).
+    previous : dict
+        Signal number -> the handler installed before the block (for the signals it holds back).
     """
 
-    def __init__(self, previous: Any) -> None:
+    def __init__(self, previous: dict[int, Any]) -> None:
         self.previous = previous
         self.received = 0
         self.pending = 0
+        self.terminate = False
 
     def handler(self, signum: int, frame: Any) -> None:
+        _count(signum)
         self.received += 1
         self.pending += 1
-        if self.pending >= 2:  # a second Ctrl-C: stop at once (the run is abandoned anyway)
-            raise KeyboardInterrupt
+        if signum == signal.SIGTERM:
+            self.terminate = True
+        if self.pending >= 2:  # a second signal: stop at once (the run is abandoned anyway); it
+            # stays pending, so that the block's end delivers it again should C code have mangled it
+            raise Terminated if self.terminate else KeyboardInterrupt
 
     def deliver(self, cause: BaseException | None = None) -> None:
-        """Deliver a pending SIGINT through the previous handler (usually: raise KeyboardInterrupt)."""
+        """Deliver the pending signal through the previous handler.
+
+        SIGINT: usually ``KeyboardInterrupt``; SIG_DFL: the default action, with the previous
+        handler back in place. SIGTERM: the previous handler when it is a function, else
+        :class:`~gyroblock.errors.Terminated` (instead of the default action, which would kill
+        the process before it stops what it started). A pending SIGTERM wins over a SIGINT.
+        """
         if not self.pending:
             return
+        signum = signal.SIGTERM if self.terminate else signal.SIGINT
         self.pending = 0
-        prev = self.previous
+        self.terminate = False
+        prev = self.previous.get(signum, signal.SIG_DFL)
         try:
+            if prev is raise_terminated or prev is raise_interrupt:  # this module's: counted on receipt
+                raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
             if callable(prev):
-                prev(signal.SIGINT, None)
+                prev(signum, None)
+            elif signum == signal.SIGTERM:
+                raise Terminated
             else:  # SIG_DFL: the default action, with the previous handler back in place
-                current = signal.signal(signal.SIGINT, prev)
+                current = signal.signal(signum, prev)
                 try:
-                    signal.raise_signal(signal.SIGINT)
+                    signal.raise_signal(signum)
                 finally:
-                    signal.signal(signal.SIGINT, current)
-        except KeyboardInterrupt as ki:
-            if cause is not None and not isinstance(cause, KeyboardInterrupt):
-                raise ki from cause
+                    signal.signal(signum, current)
+        except (KeyboardInterrupt, Terminated) as stop:
+            if cause is not None and not isinstance(cause, type(stop)):
+                raise stop from cause
             raise
         # a custom handler that did not raise: the signal was delivered, nothing more to do
 
@@ -99,11 +240,11 @@ _ACTIVE: list[InterruptState] = []
 
 @contextmanager
 def deferred_interrupt() -> Iterator[InterruptState | None]:
-    """Hold back SIGINT in the block; deliver it at a checkpoint or when the block ends.
+    """Hold back SIGINT and SIGTERM in the block; deliver them at a checkpoint or when the block ends.
 
     Yields the :class:`InterruptState` of the outermost block (None where the block runs
-    unchanged: another thread, SIGINT ignored). A nested block is part of the outermost one and
-    ends with a :func:`checkpoint`. An exception of the block is chained to an interrupt
+    unchanged: another thread, both signals ignored). A nested block is part of the outermost
+    one and ends with a :func:`checkpoint`. An exception of the block is chained to an interrupt
     delivered at its end.
     """
     if threading.current_thread() is not threading.main_thread():
@@ -113,34 +254,44 @@ def deferred_interrupt() -> Iterator[InterruptState | None]:
         yield _ACTIVE[0]
         checkpoint()
         return
-    try:
-        previous = signal.getsignal(signal.SIGINT)
-    except (ValueError, OSError):  # pragma: no cover - no signal support
-        previous = None
-    if previous is None or previous is signal.SIG_IGN:
+    previous = {}
+    for signum in HELD_SIGNALS:
+        try:
+            handler = signal.getsignal(signum)
+        except (ValueError, OSError):  # pragma: no cover - no signal support
+            continue
+        # None: set outside Python; ignored or disregarded (a pool worker's SIGINT): stays so
+        if handler is not None and handler is not signal.SIG_IGN and handler is not _disregard:
+            previous[signum] = handler
+    if not previous:
         yield None
         return
     state = InterruptState(previous)
-    signal.signal(signal.SIGINT, state.handler)
+    for signum in previous:
+        signal.signal(signum, state.handler)
     _ACTIVE.append(state)
+
+    def restore() -> None:
+        _ACTIVE.pop()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
     try:
         yield state
     except BaseException as exc:
-        _ACTIVE.pop()
-        signal.signal(signal.SIGINT, previous)
+        restore()
         state.deliver(exc)
         raise
     else:
-        _ACTIVE.pop()
-        signal.signal(signal.SIGINT, previous)
+        restore()
         state.deliver()
 
 
 def checkpoint() -> None:
-    """Deliver a SIGINT recorded by the active :func:`deferred_interrupt` block, if any.
+    """Deliver a signal recorded by the active :func:`deferred_interrupt` block, if any.
 
     Call it where stopping is clean: between the units of a long loop, before committing output.
-    Without an active block it does nothing (a SIGINT then raises where it is handled).
+    Without an active block it does nothing (a signal then acts where it is handled).
     """
     if _ACTIVE and threading.current_thread() is threading.main_thread():
         _ACTIVE[0].deliver()

@@ -91,6 +91,8 @@ def solve(solver: Any, **arguments: Any) -> tuple[dict[str, Any], str, int]:
     KeyboardInterrupt
         A SIGINT arrived during the solve (the solve's result is discarded;
         see :func:`gyroblock.interrupts.deferred_interrupt`).
+    gyroblock.errors.Terminated
+        A SIGTERM arrived during the solve (likewise).
     """
     with deferred_interrupt():
         sol = {k: v.full() for k, v in solver(**arguments).items()}

@@ -1,13 +1,17 @@
 """Shared fixtures: expensive results are computed once per test session.
 
-Sections: general; notebooks (each registered notebook executed once, small parameters, in the
-background while the unit tests run); design (direct_design results shared by several test
-files); estimation.
+Sections: general; process trees (a run in a subprocess, and every process it starts);
+notebooks (each registered notebook executed once, small parameters, in the background while
+the unit tests run); design (direct_design results shared by several test files); estimation.
 """
 
+import os
 import shutil
 import subprocess
+import sys
 import tempfile
+import time
+import uuid
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -20,6 +24,7 @@ nbs.import_papermill()
 
 import nbformat  # noqa: E402
 import numpy as np  # noqa: E402
+import psutil  # noqa: E402
 import pytest  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
@@ -40,6 +45,83 @@ settings.load_profile("ci")
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+# --------------------------------------------------------------------------------------------
+# process trees
+
+#: environment variable marking every process of a :class:`ProcessTree` (inherited by all it starts)
+TREE_MARKER = "GYROBLOCK_TEST_TREE"
+
+
+class ProcessTree:
+    """``python -c code *args`` in a subprocess, and every process it starts, found by a marker
+    in their environment (kept through re-parenting to init, new sessions and exec).
+
+    ``processes()`` lists those alive (the root included until it has been waited for);
+    ``wait_until(predicate)`` polls with a generous deadline (a bound on how long the test may
+    hang, never the property tested); ``close()`` kills whatever is left (a failed test).
+    """
+
+    def __init__(self, code, *args, cwd=None):
+        self.marker = uuid.uuid4().hex
+        env = dict(os.environ, **{TREE_MARKER: self.marker})
+        self.root = subprocess.Popen([sys.executable, "-c", code, *map(str, args)], cwd=cwd, env=env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def processes(self):
+        found = []
+        for p in psutil.process_iter():
+            try:
+                if p.pid != os.getpid() and p.environ().get(TREE_MARKER) == self.marker and p.status() != psutil.STATUS_ZOMBIE:
+                    found.append(p)
+            except (psutil.Error, OSError):  # gone, or another user's
+                pass
+        return found
+
+    def children(self):
+        return [p for p in self.processes() if p.pid != self.root.pid]
+
+    def wait_until(self, predicate, what, deadline_s=60.0, root_alive=False):
+        """Poll ``predicate`` until it holds; AssertionError after ``deadline_s`` or, with
+        ``root_alive``, as soon as the root has exited without it holding."""
+        t_end = time.monotonic() + deadline_s
+        while not predicate():
+            if root_alive and self.root.poll() is not None:
+                out, err = self.root.communicate()
+                raise AssertionError(f"the run ended (exit {self.root.returncode}) before {what}: {err[-3000:]}")
+            if time.monotonic() > t_end:
+                raise AssertionError(f"{what}: not within {deadline_s} s")
+            time.sleep(0.05)
+
+    def finish(self, timeout=60.0):
+        """(exit status, stdout, stderr) of the root, once it has exited."""
+        out, err = self.root.communicate(timeout=timeout)
+        return self.root.returncode, out, err
+
+    def close(self):
+        for p in self.processes():
+            try:
+                p.kill()
+            except psutil.Error:
+                pass
+        if self.root.poll() is None:
+            self.root.kill()
+        self.root.communicate()
+
+
+@pytest.fixture
+def process_tree():
+    """Start :class:`ProcessTree` s; whatever they leave alive is killed after the test."""
+    trees = []
+
+    def start(code, *args, **kw):
+        trees.append(ProcessTree(code, *args, **kw))
+        return trees[-1]
+
+    yield start
+    for t in trees:
+        t.close()
 
 
 # --------------------------------------------------------------------------------------------

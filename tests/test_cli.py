@@ -441,20 +441,27 @@ sys.exit(main(["sweep", "--start", "20", "--stop", "160", "--step", "2", "--out"
 '''
 
 
-def test_an_error_caused_by_an_interrupt_is_the_interrupt(capsys, monkeypatch):
+#: signal -> (exit status, message) of a command it stops
+STOPPED = {"SIGINT": (130, "gyroblock: error: interrupted\n"), "SIGTERM": (143, "gyroblock: error: terminated\n")}
+
+
+@pytest.mark.parametrize("sig", sorted(STOPPED))
+def test_an_error_caused_by_an_interrupt_is_the_interrupt(capsys, monkeypatch, sig):
     # numpy reading a CasADi matrix turns a KeyboardInterrupt raised inside it into SystemError
     # (measured, CasADi 3.8): the command was interrupted, not broken
     import gyroblock.cli as cli
 
+    stop = KeyboardInterrupt if sig == "SIGINT" else gb.errors.Terminated
+
     def mangled(args):
         try:
-            raise KeyboardInterrupt
-        except KeyboardInterrupt as ki:
+            raise stop
+        except stop as ki:
             raise SystemError("<function DM.__array__> returned a result with an exception set") from ki
 
     monkeypatch.setitem(cli.COMMANDS, "design", dataclasses.replace(cli.COMMANDS["design"], run=mangled))
     rc, out, err = run_cli(capsys, "design", "40")
-    assert rc == 130 and err == "gyroblock: error: interrupted\n"
+    assert (rc, err) == STOPPED[sig]
     assert cli.COMMANDS["run"].defer_interrupts is False and cli.COMMANDS["sweep"].defer_interrupts
 
 
@@ -473,8 +480,39 @@ def test_a_ctrl_c_during_a_command_is_delivered_at_a_checkpoint(capsys, monkeypa
 
     monkeypatch.setattr(cli, "sweep", sweep_then_ctrl_c)
     rc, out, err = run_cli(capsys, "sweep", "--start", "40", "--stop", "41", "--out", str(target), "--no-progress")
-    assert rc == 130 and err == "gyroblock: error: interrupted\n" and out == ""
+    assert (rc, err) == STOPPED["SIGINT"] and out == ""
     assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+
+
+SWEEP_THEN_SIGTERM = r'''
+import os, signal, sys
+import gyroblock.cli as cli
+
+real = cli.sweep
+
+
+def sweep_then_sigterm(*args, **kwargs):
+    df = real(*args, **kwargs)
+    os.kill(os.getpid(), signal.SIGTERM)  # recorded by the command's deferral, not raised here
+    return df
+
+
+cli.sweep = sweep_then_sigterm
+sys.exit(cli.main(["sweep", "--start", "40", "--stop", "41", "--out", sys.argv[1], "--no-progress"]))
+'''
+
+
+def test_sigterm_during_a_command_stops_it_as_ctrl_c_does(tmp_path):
+    # before: the default action killed the process on the spot (exit -15, no message); now the
+    # signal is held back to the next checkpoint (before the file is committed), the old file
+    # is kept, and the console script exits 143 with one line (in a subprocess: SIGTERM's default
+    # action would stop this test run if it came back)
+    target = tmp_path / "a.csv"
+    target.write_text("old\n")
+    p = subprocess.run([sys.executable, "-c", SWEEP_THEN_SIGTERM, str(target)], capture_output=True, text=True,
+                       timeout=120)
+    assert (p.returncode, p.stderr) == STOPPED["SIGTERM"] and p.stdout == ""
+    assert target.read_text() == "old\n" and sorted(q.name for q in tmp_path.iterdir()) == ["a.csv"]
 
 
 def test_ctrl_c_stops_sweep_and_tables_every_time(tmp_path):

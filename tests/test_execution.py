@@ -100,3 +100,36 @@ def test_an_interrupt_stops_a_process_pool_at_once(tmp_path):
     assert p.stdout.startswith("interrupted after"), (p.stdout, p.stderr)
     assert float(p.stdout.split()[2]) < 3.0  # the 0.5 s of the timer, not the 20 s of a chunk
     assert p.returncode == 0
+
+
+# --------------------------------------------------------------------------------------------
+# SIGTERM: nothing a run started outlives it
+
+MC_IN_A_SCRIPT = textwrap.dedent('''
+    import gyroblock as gb
+    # far more work than the test waits for: the pool is busy when the signal comes
+    gb.monte_carlo(40.0, [30.0, 60.0, 90.0], runs=2000, misalignment_arcmin=1.0, executor="process",
+                   n_workers=2, chunk_size=1)
+    print("not reached", flush=True)
+''')
+
+
+@pytest.mark.parametrize("sig", [
+    "SIGTERM",
+    pytest.param("SIGKILL", marks=pytest.mark.skipif(not sys.platform.startswith("linux"),
+                                                     reason="the workers' parent-death signal is Linux's prctl")),
+])
+def test_a_killed_monte_carlo_leaves_no_worker(process_tree, sig):
+    # a script using the library: SIGTERM stops the run and the interpreter exits with 143 and no
+    # traceback, as after the default action; even SIGKILL (nothing can be cleaned up) leaves no
+    # worker behind (each gets SIGTERM when its parent dies). Before: both workers stayed, for
+    # ever, reparented to init and blocked on their call queue's pipe.
+    import signal
+
+    tree = process_tree(MC_IN_A_SCRIPT)
+    tree.wait_until(lambda: len(tree.children()) >= 2, "the pool's two workers are started", root_alive=True)
+    tree.root.send_signal(getattr(signal, sig))
+    rc, out, err = tree.finish()
+    assert rc == (143 if sig == "SIGTERM" else -signal.SIGKILL), err
+    assert out == "" and "Traceback" not in err, err
+    tree.wait_until(lambda: not tree.processes(), "every worker is gone")

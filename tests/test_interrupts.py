@@ -8,8 +8,9 @@ import casadi as ca
 import pytest
 
 from gyroblock import solver_options as so
+from gyroblock.errors import Terminated
 from gyroblock.execution import run_chunks
-from gyroblock.interrupts import checkpoint, deferred_interrupt, interrupt_safe
+from gyroblock.interrupts import checkpoint, deferred_interrupt, interrupt_safe, raising_signals, signals_received
 
 
 def _sigint():
@@ -72,10 +73,19 @@ def test_deferred_interrupt_respects_an_ignored_sigint_and_other_threads():
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         with deferred_interrupt() as state:
-            assert state is None
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN and signal.SIGINT not in state.previous
             _sigint()  # ignored, as the process asked
+            assert state.received == 0
     finally:
         signal.signal(signal.SIGINT, old)
+    old_term = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with deferred_interrupt() as state:
+            assert state is None  # both ignored: the block runs unchanged
+    finally:
+        signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGTERM, old_term)
     out = []
     x = ca.SX.sym("x", 2)
     S = ca.nlpsol("q", "ipopt", {"x": x, "f": ca.sumsqr(x - 1)}, so.ipopt_options(tol=1e-10, max_iter=50))
@@ -95,6 +105,78 @@ def test_a_custom_previous_handler_receives_the_signal():
         assert got == [signal.SIGINT]  # delivered to it once, at the end; it did not raise
     finally:
         signal.signal(signal.SIGINT, old)
+
+
+def _sigterm():
+    os.kill(os.getpid(), signal.SIGTERM)  # held back by the blocks below; never the default action here
+
+
+def test_sigterm_is_held_back_and_delivered_as_terminated():
+    done = []
+    n0 = signals_received()
+    with pytest.raises(Terminated) as info:
+        with deferred_interrupt() as state:
+            _sigterm()
+            done.append("the block went on")  # as a SIGINT: recorded, not raised inside the block
+            assert state.pending == 1 and state.terminate
+            checkpoint()
+            done.append("not reached")
+    assert done == ["the block went on"] and signals_received() == n0 + 1
+    assert isinstance(info.value, SystemExit) and info.value.code == 143 and not isinstance(info.value, Exception)
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # handler restored
+    with pytest.raises(Terminated):  # a pending SIGTERM wins over a SIGINT
+        with deferred_interrupt():
+            _sigint()
+            _sigterm()  # the second signal: raised at once
+            done.append("not reached")
+    with pytest.raises(Terminated) as info:  # an error of the block is chained to it
+        with deferred_interrupt():
+            _sigterm()
+            raise RuntimeError("Error in Function::call: SystemExit")
+    assert isinstance(info.value.__cause__, RuntimeError)
+    assert done == ["the block went on"]
+
+
+def test_raising_signals_raises_where_the_signal_arrives_and_restores():
+    with pytest.raises(Terminated):
+        with raising_signals():
+            assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+            _sigterm()
+            for _ in range(1000):  # handled at the next bytecode boundary
+                pass
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    with pytest.raises(Terminated):  # through a deferral: delivered at its end, through the handler
+        with raising_signals(), deferred_interrupt():
+            _sigterm()
+
+
+UNCAUGHT = """
+import os, signal, sys, types
+# gyroblock.interrupts alone (errors, interrupts), without the package's __init__
+pkg = types.ModuleType("gyroblock")
+pkg.__path__ = [sys.argv[1]]
+sys.modules["gyroblock"] = pkg
+from gyroblock.interrupts import checkpoint, deferred_interrupt
+with deferred_interrupt():
+    os.kill(os.getpid(), signal.SIGTERM)
+    print("held back", flush=True)
+    checkpoint()
+print("not reached", flush=True)
+"""
+
+
+def test_an_uncaught_terminated_exits_143_without_a_traceback():
+    # a script: SIGTERM in a deferral ends it as the default action would (status 143), but
+    # through the checkpoint, so that the run unwinds first
+    import subprocess
+    import sys
+
+    import gyroblock
+
+    pkg = os.path.dirname(gyroblock.__file__)
+    p = subprocess.run([sys.executable, "-c", UNCAUGHT, pkg], capture_output=True, text=True, timeout=60)
+    assert (p.returncode, p.stdout, p.stderr) == (143, "held back\n", "")
 
 
 def test_interrupt_safe_forwards_the_function():
