@@ -33,11 +33,26 @@ Contract between the runner and a notebook
   (:data:`gyroblock.reports.schema.TABLE_STEMS`) to notebook 04 (``gyroblock run`` writes them itself
   when notebook 04 is not run); notebook 03 also writes ``fig2_*``/``fig3_*`` figures and table.
 * A ``notebooks/*.ipynb`` file that is not registered is not run (``gyroblock run`` says so).
+
+Executed notebooks are written like tables: papermill would write its output file in place as
+the notebook runs (an interrupted run left a previously complete notebook half-overwritten, a
+full disk a truncated file), so it writes into memory instead (:data:`STAGING_SCHEME`) and the
+executed notebook is committed with :func:`gyroblock.reports.table_io.atomic_write_text` only
+once papermill is done. An interrupted run, a dead kernel or a failed write leaves the previous
+notebook as it was; a notebook whose cell raised is a complete record of that failure and is
+committed. The kernel a run started never outlives it: nbclient shuts it down at the end of
+the run; after SIGINT or SIGTERM (received through :mod:`gyroblock.interrupts`' handlers, as in
+``gyroblock run`` and its pool workers) it is killed at once with its process group, so that its
+own children go too; and one still running when papermill returns or raises is killed likewise.
 """
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
 import sys
+import uuid
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,12 +61,16 @@ from typing import Any
 
 import numpy as np
 
-from .errors import GyroblockError, InvalidParameterError
+from .errors import GyroblockError, InvalidParameterError, one_line
+from .interrupts import signals_received
+from .reports.table_io import atomic_write_text
 from .validation import choice
 
 __all__ = [
     "NOTEBOOKS",
     "SIZES",
+    "STAGING_SCHEME",
+    "StagedNotebooks",
     "NotebookError",
     "NotebookSpec",
     "available_notebooks",
@@ -281,6 +300,107 @@ def import_papermill() -> Any:
     return papermill
 
 
+#: papermill output paths under this prefix are kept in memory (:class:`StagedNotebooks`)
+STAGING_SCHEME = "gyroblock-staged://"
+
+#: seconds to wait for a killed kernel to be reaped
+KERNEL_KILL_WAIT_S = 10.0
+
+
+class StagedNotebooks:
+    """A papermill I/O handler that keeps the notebooks written to it in memory.
+
+    Registered for :data:`STAGING_SCHEME` (papermill's documented extension point for
+    storage back-ends); :func:`run_notebook` gives papermill such a path, takes the text when
+    papermill is done (:meth:`take`) and commits it atomically.
+    """
+
+    texts: dict[str, str] = {}
+
+    @classmethod
+    def write(cls, buf: str, path: str) -> None:
+        cls.texts[path] = buf
+
+    @classmethod
+    def read(cls, path: str) -> str:
+        return cls.texts[path]
+
+    @classmethod
+    def listdir(cls, path: str) -> list[str]:
+        return [p for p in cls.texts if p.startswith(path)]
+
+    @classmethod
+    def pretty_path(cls, path: str) -> str:
+        return path
+
+    @classmethod
+    def take(cls, path: str) -> str | None:
+        """The text written to ``path`` (None if none was), forgotten here."""
+        return cls.texts.pop(path, None)
+
+
+#: the papermill I/O registries :class:`StagedNotebooks` is registered with
+_STAGING_REGISTERED: list[Any] = []
+
+
+def _register_staging() -> None:
+    from papermill.iorw import papermill_io  # lazy: the notebook stack, as above
+
+    if not any(r is papermill_io for r in _STAGING_REGISTERED):
+        papermill_io.register(STAGING_SCHEME, StagedNotebooks)
+        _STAGING_REGISTERED.append(papermill_io)
+
+
+def _kernel_manager_class(started: list[Any], signals_at_start: int) -> type:
+    """nbclient's kernel manager, recording each instance in ``started``; it kills its kernel at
+    once (``now=True``: SIGKILL to the kernel's process group) instead of asking it to shut down
+    when this process has received SIGINT or SIGTERM since the run started."""
+    from jupyter_client.manager import AsyncKernelManager  # lazy: the notebook stack, as above
+
+    class RunKernelManager(AsyncKernelManager):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            started.append(self)
+
+        async def shutdown_kernel(self, now: bool = False, restart: bool = False) -> None:
+            abandoned = signals_received() > signals_at_start  # the exception is on its way up
+            await super().shutdown_kernel(now=now or abandoned, restart=restart)
+
+    return RunKernelManager
+
+
+def _kill_kernels(managers: list[Any]) -> None:
+    """Kill the kernels of ``managers`` that are still running, with their process groups.
+
+    nbclient shuts its kernel down on the way out of a run; this is for a run it could not
+    clean up after (an exception raised while its event loop was stopped).
+    """
+    for km in managers:
+        provisioner = getattr(km, "provisioner", None)
+        proc = getattr(provisioner, "process", None)
+        if not isinstance(proc, subprocess.Popen) or proc.poll() is not None:
+            continue
+        pgid = getattr(provisioner, "pgid", None)
+        try:
+            if pgid and hasattr(os, "killpg"):
+                os.killpg(pgid, signal.SIGKILL)  # the kernel and what it started (its session leader)
+            else:  # pragma: no cover - no process groups
+                proc.kill()
+            proc.wait(timeout=KERNEL_KILL_WAIT_S)
+        except (OSError, subprocess.TimeoutExpired):
+            pass
+
+
+def _commit_notebook(text: str, target: Path) -> None:
+    """Write the executed notebook ``text`` to ``target`` atomically, its papermill metadata naming ``target``."""
+    import nbformat  # lazy: as above
+
+    nb = nbformat.reads(text, as_version=4)
+    if "papermill" in nb.metadata:
+        nb.metadata.papermill["output_path"] = str(target)
+    atomic_write_text(target, nbformat.writes(nb))
+
+
 def run_notebook(
     name: str,
     out_dir: str | Path,
@@ -322,10 +442,18 @@ def run_notebook(
     ------
     NotebookError
         Missing file, unknown parameter, unknown kernel, or an error in a cell (the message
-        names the notebook, the failing cell and the exception; the partially executed notebook
-        is kept at the returned path for inspection).
+        names the notebook, the failing cell and the exception; the executed notebook, with the
+        error in it, is written to the returned path for inspection), or the executed notebook
+        could not be written (a full disk: the previous notebook is left as it was).
     OSError
-        ``out_dir`` cannot be created or written.
+        ``out_dir`` cannot be created.
+
+    Notes
+    -----
+    The executed notebook is kept in memory while papermill runs and written atomically at the
+    end (module docstring): an interrupt, SIGTERM, a dead kernel or a failed write leaves the
+    previous ``<name>.ipynb`` byte for byte and no temporary file. The kernel never outlives
+    the call (module docstring).
     """
     papermill = import_papermill()
     from papermill.exceptions import PapermillExecutionError  # lazy: the notebook stack, as above
@@ -349,28 +477,50 @@ def run_notebook(
     params.setdefault("out_dir", str(out))
     params = _jsonable(params)
     target = out / "notebooks" / f"{name}.ipynb"
+    _register_staging()
+    staged = f"{STAGING_SCHEME}{uuid.uuid4().hex}/{target.name}"
+    started: list[Any] = []
+    failed = None
     try:
-        papermill.execute_notebook(
-            str(src),
-            str(target),
-            parameters=params,
-            kernel_name=kernel_name,
-            progress_bar=progress,
-            cwd=str(out),
-            execution_timeout=cell_timeout_s,
-            # CurveZMQ keys for the kernel's sockets (when its kernelspec supports them): encrypted
-            # traffic, and no "Kernel is running over TCP without encryption" warning per notebook
-            config=Config({"KernelManager": {"transport_encryption": "auto"}}),
-        )
-    except PapermillExecutionError as exc:
-        first = (exc.source or "").strip().splitlines()
-        line = first[0] if first else ""
-        raise NotebookError(
-            f"notebook {name!r} failed in cell {exc.cell_index} (execution count {exc.exec_count}, "
-            f"starting {line!r}): {exc.ename}: {exc.evalue}; partial output in {target}"
-        ) from exc
+        try:
+            papermill.execute_notebook(
+                str(src),
+                staged,
+                parameters=params,
+                kernel_name=kernel_name,
+                progress_bar=progress,
+                cwd=str(out),
+                execution_timeout=cell_timeout_s,
+                request_save_on_cell_execute=False,  # written once, when done
+                kernel_manager_class=_kernel_manager_class(started, signals_received()),
+                # CurveZMQ keys for the kernel's sockets (when its kernelspec supports them): encrypted
+                # traffic, and no "Kernel is running over TCP without encryption" warning per notebook
+                config=Config({"KernelManager": {"transport_encryption": "auto"}}),
+            )
+        except PapermillExecutionError as exc:
+            failed = exc  # a complete notebook recording the failure: committed for inspection
+        text = StagedNotebooks.take(staged)
+        if text is None:
+            raise NotebookError(f"notebook {name!r}: papermill wrote no executed notebook; {target} is unchanged")
+        try:
+            _commit_notebook(text, target)
+        except OSError as exc:
+            raise NotebookError(
+                f"notebook {name!r}: the executed notebook could not be written to {target} ({one_line(exc)}); "
+                "the previous file, if any, is unchanged"
+            ) from exc
     except Exception as exc:  # kernel not found, kernel died, bad notebook JSON...
-        if isinstance(exc, (GyroblockError, OSError)):
+        if isinstance(exc, GyroblockError):
             raise
         raise NotebookError(f"notebook {name!r} could not be executed: {type(exc).__name__}: {exc}") from exc
+    finally:
+        StagedNotebooks.take(staged)
+        _kill_kernels(started)
+    if failed is not None:
+        first = (failed.source or "").strip().splitlines()
+        line = first[0] if first else ""
+        raise NotebookError(
+            f"notebook {name!r} failed in cell {failed.cell_index} (execution count {failed.exec_count}, "
+            f"starting {line!r}): {failed.ename}: {failed.evalue}; executed notebook in {target}"
+        ) from failed
     return target

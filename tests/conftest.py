@@ -124,6 +124,20 @@ def process_tree():
         t.close()
 
 
+def write_sleeper_notebook(path):
+    """A notebook that writes ``out_dir/started_<tag>`` (the kernel is executing it), then sleeps
+    ``seconds`` and prints; parameters ``out_dir``, ``seconds``, ``tag``."""
+    nb = nbformat.v4.new_notebook()
+    params = nbformat.v4.new_code_cell("out_dir = None\nseconds = 0.0\ntag = 'a'")
+    params.metadata["tags"] = ["parameters"]
+    nb.cells = [params, nbformat.v4.new_code_cell(
+        "import pathlib, time\npathlib.Path(out_dir, f'started_{tag}').write_text('x')\ntime.sleep(seconds)\n"
+        "print('slept', seconds)")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, path)
+    return path
+
+
 # --------------------------------------------------------------------------------------------
 # notebooks
 

@@ -15,6 +15,7 @@ import pytest
 import gyroblock as gb
 from gyroblock import notebooks as nbs
 from gyroblock.cli import COMMANDS, main
+from tests.conftest import write_sleeper_notebook
 
 NB01 = "01_model_and_paper_route"
 
@@ -228,6 +229,53 @@ def test_a_notebook_kernel_runs_encrypted_without_the_tcp_warning(tmp_path, monk
     assert done.cells[-1].outputs[0]["text"] == "3\n"
     err = capfd.readouterr().err  # the kernel's stderr is this process's file descriptor 2
     assert "without encryption" not in err
+
+
+# a `gyroblock run` of sleeping notebooks (tests/conftest.py: write_sleeper_notebook) in a subprocess:
+# argv = source folder, tags (one notebook each), results folder, --jobs
+RUN_HARNESS = r'''
+import sys
+from pathlib import Path
+from gyroblock import notebooks as nbs
+from gyroblock.cli import main
+
+src, tags, out, jobs = Path(sys.argv[1]), sys.argv[2].split(","), sys.argv[3], sys.argv[4]
+nbs.notebooks_dir = lambda: src
+nbs.NOTEBOOKS.clear()
+for tag in tags:
+    nbs.NOTEBOOKS[f"sleep_{tag}"] = nbs.NotebookSpec(file="sleeper.ipynb", small={"seconds": 600.0, "tag": tag})
+sys.exit(main(["run", "--small", "--no-tables", "--no-progress", "--out", out, "--jobs", jobs]))
+'''
+
+
+@pytest.mark.parametrize("sig, jobs", [("SIGTERM", 2), ("SIGINT", 1)])  # a pool of kernels; one, in-process
+def test_a_signal_stops_run_leaving_no_process_and_the_previous_notebooks(process_tree, tmp_path, sig, jobs):
+    # a second run into a folder with complete notebooks, stopped while its kernels execute:
+    # - before, SIGTERM killed `run` on the spot and left its pool workers (and their kernels'
+    #   children) alive for ever; now it exits 143 like Ctrl-C exits 130, with one line;
+    # - before, papermill wrote each notebook in place as it ran, so the previous complete
+    #   notebooks were overwritten by partial ones; now they are kept byte for byte
+    src, out = tmp_path / "src", tmp_path / "results"
+    src.mkdir()
+    write_sleeper_notebook(src / "sleeper.ipynb")
+    (out / "notebooks").mkdir(parents=True)
+    tags = ["a", "b"][:jobs]  # one notebook per kernel, all running when the signal comes
+    previous = {}
+    for t in tags:
+        path = out / "notebooks" / f"sleep_{t}.ipynb"
+        path.write_text(f'{{"previous": "complete notebook {t}"}}\n')
+        previous[path.name] = path.read_bytes()
+    tree = process_tree(RUN_HARNESS, src, ",".join(tags), out, jobs)
+    tree.wait_until(lambda: all((out / f"started_{t}").exists() for t in tags), "every kernel runs its notebook",
+                    root_alive=True)
+    tree.root.send_signal(getattr(signal, sig))
+    rc, stdout, err = tree.finish()
+    word, status = {"SIGTERM": ("terminated", 143), "SIGINT": ("interrupted", 130)}[sig]
+    assert rc == status, err
+    assert {p.name: p.read_bytes() for p in (out / "notebooks").iterdir()} == previous  # and no temporary
+    assert err.splitlines()[-1:] == [f"gyroblock: error: {word}"] and "Traceback" not in err, err
+    # the pool's workers, the kernels and whatever they started: all gone
+    tree.wait_until(lambda: not tree.processes(), "no process of the run is left")
 
 
 # --------------------------------------------------------------------------------------------

@@ -16,7 +16,7 @@ import pytest
 import gyroblock as gb
 from gyroblock import notebooks as nbs
 from gyroblock import paper_method as pm
-from tests.conftest import assert_executed_without_errors
+from tests.conftest import assert_executed_without_errors, write_sleeper_notebook
 
 REPO = Path(__file__).resolve().parent.parent
 NB_DIR = REPO / "notebooks"
@@ -101,6 +101,80 @@ def test_run_notebook_rejects_bad_arguments(tmp_path):
         nbs.run_notebook(NB01, tmp_path, parameters={"theta_21": 100.0})
     with pytest.raises(gb.InvalidParameterError, match="size"):
         nbs.run_notebook(NB01, tmp_path, size="medium")
+
+
+def full_disk(monkeypatch, folder):
+    """Writing into ``folder`` fails as on a full disk: a file opened there for writing (by path,
+    or by descriptor as ``os.fdopen`` does) takes half of the first text written to it, then
+    raises ``OSError(ENOSPC)``."""
+    import builtins
+    import errno
+    import io
+    import os
+
+    real_open = io.open
+    folder = Path(folder).resolve()
+
+    def inside(file):
+        if isinstance(file, int):
+            st = os.fstat(file)
+            return any(os.path.samestat(st, os.stat(p)) for p in folder.iterdir())
+        try:
+            return Path(os.fspath(file)).resolve().parent == folder
+        except TypeError:
+            return False
+
+    class Full:
+        def __init__(self, fh):
+            self.fh = fh
+
+        def write(self, text):
+            self.fh.write(text[: len(text) // 2])
+            self.fh.flush()
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+        def __getattr__(self, name):
+            return getattr(self.fh, name)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+    def fake_open(file, mode="r", *args, **kwargs):
+        writing = any(c in mode for c in "wax+") and inside(file)
+        fh = real_open(file, mode, *args, **kwargs)
+        return Full(fh) if writing else fh
+
+    monkeypatch.setattr(builtins, "open", fake_open)
+    monkeypatch.setattr(io, "open", fake_open)
+
+
+def test_a_full_disk_leaves_the_previous_notebook_and_says_so(tmp_path, monkeypatch):
+    # before: papermill wrote the executed notebook in place, so a full disk left a truncated,
+    # invalid notebook over the previous one, and a raw OSError; now the notebook is written
+    # atomically: the previous file is kept, no temporary is left, and the error is the package's
+    import errno
+    import os
+
+    src, out = tmp_path / "src", tmp_path / "out"
+    src.mkdir()
+    write_sleeper_notebook(src / "sleeper.ipynb")
+    monkeypatch.setattr(nbs, "notebooks_dir", lambda: src)
+    monkeypatch.setitem(nbs.NOTEBOOKS, "sleep_a", nbs.NotebookSpec(file="sleeper.ipynb", small={"seconds": 0.0}))
+    target = out / "notebooks" / "sleep_a.ipynb"
+    target.parent.mkdir(parents=True)
+    target.write_text('{"previous": "complete notebook"}\n')
+    before = target.read_bytes()
+    full_disk(monkeypatch, target.parent)
+    with pytest.raises(nbs.NotebookError) as info:
+        nbs.run_notebook("sleep_a", out, size="small", progress=False)
+    msg = str(info.value)
+    assert isinstance(info.value, gb.GyroblockError) and "\n" not in msg
+    assert "'sleep_a'" in msg and str(target) in msg and os.strerror(errno.ENOSPC) in msg, msg
+    assert (out / "started_a").is_file()  # the notebook did run: only its write failed
+    assert target.read_bytes() == before and [p.name for p in target.parent.iterdir()] == [target.name]
 
 
 # --------------------------------------------------------------------------------------------
