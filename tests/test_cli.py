@@ -16,6 +16,7 @@ import pytest
 import gyroblock as gb
 from gyroblock import notebooks as nbs
 from gyroblock.cli import COMMANDS, main
+from tests.conftest import write_sleeper_notebook
 
 NB01 = "01_model_and_paper_route"
 
@@ -271,6 +272,53 @@ def test_a_notebook_kernel_runs_encrypted_without_the_tcp_warning(tmp_path, monk
     assert "without encryption" not in err
 
 
+# a `gyroblock run` of sleeping notebooks (tests/conftest.py: write_sleeper_notebook) in a subprocess:
+# argv = source folder, tags (one notebook each), results folder, --jobs
+RUN_HARNESS = r'''
+import sys
+from pathlib import Path
+from gyroblock import notebooks as nbs
+from gyroblock.cli import main
+
+src, tags, out, jobs = Path(sys.argv[1]), sys.argv[2].split(","), sys.argv[3], sys.argv[4]
+nbs.notebooks_dir = lambda: src
+nbs.NOTEBOOKS.clear()
+for tag in tags:
+    nbs.NOTEBOOKS[f"sleep_{tag}"] = nbs.NotebookSpec(file="sleeper.ipynb", small={"seconds": 600.0, "tag": tag})
+sys.exit(main(["run", "--small", "--no-tables", "--no-progress", "--out", out, "--jobs", jobs]))
+'''
+
+
+@pytest.mark.parametrize("sig, jobs", [("SIGTERM", 2), ("SIGINT", 1)])  # a pool of kernels; one, in-process
+def test_a_signal_stops_run_leaving_no_process_and_the_previous_notebooks(process_tree, tmp_path, sig, jobs):
+    # a second run into a folder with complete notebooks, stopped while its kernels execute:
+    # - before, SIGTERM killed `run` on the spot and left its pool workers (and their kernels'
+    #   children) alive for ever; now it exits 143 like Ctrl-C exits 130, with one line;
+    # - before, papermill wrote each notebook in place as it ran, so the previous complete
+    #   notebooks were overwritten by partial ones; now they are kept byte for byte
+    src, out = tmp_path / "src", tmp_path / "results"
+    src.mkdir()
+    write_sleeper_notebook(src / "sleeper.ipynb")
+    (out / "notebooks").mkdir(parents=True)
+    tags = ["a", "b"][:jobs]  # one notebook per kernel, all running when the signal comes
+    previous = {}
+    for t in tags:
+        path = out / "notebooks" / f"sleep_{t}.ipynb"
+        path.write_text(f'{{"previous": "complete notebook {t}"}}\n')
+        previous[path.name] = path.read_bytes()
+    tree = process_tree(RUN_HARNESS, src, ",".join(tags), out, jobs)
+    tree.wait_until(lambda: all((out / f"started_{t}").exists() for t in tags), "every kernel runs its notebook",
+                    root_alive=True)
+    tree.root.send_signal(getattr(signal, sig))
+    rc, stdout, err = tree.finish()
+    word, status = {"SIGTERM": ("terminated", 143), "SIGINT": ("interrupted", 130)}[sig]
+    assert rc == status, err
+    assert {p.name: p.read_bytes() for p in (out / "notebooks").iterdir()} == previous  # and no temporary
+    assert err.splitlines()[-1:] == [f"gyroblock: error: {word}"] and "Traceback" not in err, err
+    # the pool's workers, the kernels and whatever they started: all gone
+    tree.wait_until(lambda: not tree.processes(), "no process of the run is left")
+
+
 # --------------------------------------------------------------------------------------------
 # design, sweep, simulate, tables
 
@@ -482,20 +530,27 @@ sys.exit(main(["sweep", "--start", "20", "--stop", "160", "--step", "2", "--out"
 '''
 
 
-def test_an_error_caused_by_an_interrupt_is_the_interrupt(capsys, monkeypatch):
+#: signal -> (exit status, message) of a command it stops
+STOPPED = {"SIGINT": (130, "gyroblock: error: interrupted\n"), "SIGTERM": (143, "gyroblock: error: terminated\n")}
+
+
+@pytest.mark.parametrize("sig", sorted(STOPPED))
+def test_an_error_caused_by_an_interrupt_is_the_interrupt(capsys, monkeypatch, sig):
     # numpy reading a CasADi matrix turns a KeyboardInterrupt raised inside it into SystemError
     # (measured, CasADi 3.8): the command was interrupted, not broken
     import gyroblock.cli as cli
 
+    stop = KeyboardInterrupt if sig == "SIGINT" else gb.errors.Terminated
+
     def mangled(args):
         try:
-            raise KeyboardInterrupt
-        except KeyboardInterrupt as ki:
+            raise stop
+        except stop as ki:
             raise SystemError("<function DM.__array__> returned a result with an exception set") from ki
 
     monkeypatch.setitem(cli.COMMANDS, "design", dataclasses.replace(cli.COMMANDS["design"], run=mangled))
     rc, out, err = run_cli(capsys, "design", "40")
-    assert rc == 130 and err == "gyroblock: error: interrupted\n"
+    assert (rc, err) == STOPPED[sig]
     assert cli.COMMANDS["run"].defer_interrupts is False and cli.COMMANDS["sweep"].defer_interrupts
 
 
@@ -514,8 +569,39 @@ def test_a_ctrl_c_during_a_command_is_delivered_at_a_checkpoint(capsys, monkeypa
 
     monkeypatch.setattr(cli, "sweep", sweep_then_ctrl_c)
     rc, out, err = run_cli(capsys, "sweep", "--start", "40", "--stop", "41", "--out", str(target), "--no-progress")
-    assert rc == 130 and err == "gyroblock: error: interrupted\n" and out == ""
+    assert (rc, err) == STOPPED["SIGINT"] and out == ""
     assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+
+
+SWEEP_THEN_SIGTERM = r'''
+import os, signal, sys
+import gyroblock.cli as cli
+
+real = cli.sweep
+
+
+def sweep_then_sigterm(*args, **kwargs):
+    df = real(*args, **kwargs)
+    os.kill(os.getpid(), signal.SIGTERM)  # recorded by the command's deferral, not raised here
+    return df
+
+
+cli.sweep = sweep_then_sigterm
+sys.exit(cli.main(["sweep", "--start", "40", "--stop", "41", "--out", sys.argv[1], "--no-progress"]))
+'''
+
+
+def test_sigterm_during_a_command_stops_it_as_ctrl_c_does(tmp_path):
+    # before: the default action killed the process on the spot (exit -15, no message); now the
+    # signal is held back to the next checkpoint (before the file is committed), the old file
+    # is kept, and the console script exits 143 with one line (in a subprocess: SIGTERM's default
+    # action would stop this test run if it came back)
+    target = tmp_path / "a.csv"
+    target.write_text("old\n")
+    p = subprocess.run([sys.executable, "-c", SWEEP_THEN_SIGTERM, str(target)], capture_output=True, text=True,
+                       timeout=120)
+    assert (p.returncode, p.stderr) == STOPPED["SIGTERM"] and p.stdout == ""
+    assert target.read_text() == "old\n" and sorted(q.name for q in tmp_path.iterdir()) == ["a.csv"]
 
 
 def test_ctrl_c_stops_sweep_and_tables_every_time(tmp_path):
