@@ -490,13 +490,17 @@ def test_concurrent_processes_leave_one_complete_set(tmp_path):
 
 
 def _killed_after_first_rename(folder: str, signum: int = signal.SIGKILL) -> None:
-    """A commit killed (SIGKILL, or SIGTERM's default action: no cleanup) between its first and second rename."""
+    """A commit signalled (SIGKILL; or SIGTERM with its default action, which the commit holds back) between
+    its first and second rename."""
     real = os.replace
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
+    sent = []
+
     def replace(src, dst):
         real(src, dst)
-        if Path(dst).name in SET:
+        if Path(dst).name in SET and not sent:  # one signal, after the first rename
+            sent.append(signum)
             os.kill(os.getpid(), signum)
 
     os.replace = replace
@@ -516,17 +520,27 @@ def _killed_while_staging(folder: str, signum: int) -> None:
     tio.atomic_write(target, write)
 
 
-def _run_killed(fn, folder: Path, signum: int = signal.SIGKILL) -> None:
+def _run_killed(fn, folder: Path, signum: int = signal.SIGKILL, exitcode: int | None = None) -> None:
     import multiprocessing
 
     p = multiprocessing.get_context("fork").Process(target=fn, args=(str(folder), signum))
     p.start()
     p.join(60)
-    assert p.exitcode == -signum
+    assert p.exitcode == (-signum if exitcode is None else exitcode)
 
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
-@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM], ids=["SIGKILL", "SIGTERM"])
+def test_a_sigterm_between_renames_lets_the_commit_finish_then_stops(tmp_path):
+    # SIGTERM (its default action in place) is held back during a commit (gyroblock.interrupts)
+    # and delivered at its end as Terminated: one complete new set, nothing to recover, exit 143
+    tio.atomic_write_texts(_texts(tmp_path, "old"))
+    _run_killed(_killed_after_first_rename, tmp_path, signal.SIGTERM, exitcode=143)
+    assert set(_tags(tmp_path).values()) == {"new\n"} and len(_tags(tmp_path)) == len(SET)
+    assert _leftovers(tmp_path) == [] and tio.recover_commit(tmp_path) is None
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+@pytest.mark.parametrize("signum", [signal.SIGKILL], ids=["SIGKILL"])
 @pytest.mark.parametrize("recover", ["recover_commit", "check_writable", "next commit"])
 def test_a_commit_killed_between_renames_is_rolled_forward(tmp_path, recover, signum):
     tio.atomic_write_texts(_texts(tmp_path, "old"))
