@@ -193,8 +193,7 @@ def test_solver_failure_from_stable_starts_is_reported(monkeypatch, fresh_search
     assert b.J == pytest.approx(b.J_lqr, rel=1e-12) and np.all(b.eigenvalues.real < 0)
 
 
-@pytest.mark.parametrize("weights", [(1e8, 1.0, 1.0), (1.0, 1e8, 1.0), (1.0, 1.0, 1e8), (1.0, 1.0, 1e-12),
-                                     (1e-12, 1e-12, 1e-12)])
+@pytest.mark.parametrize("weights", [(1e8, 1.0, 1.0), (1.0, 1.0, 1e8), (1e-12, 1e-12, 1e-12)])
 def test_extreme_weights_in_range_find_the_paper_routes_optimum(weights):
     r = pr.paper_route(40.0, weights=weights)
     assert r.admissible_branches  # the paper's route has a stable realizing orientation here

@@ -52,7 +52,7 @@ from ..symmetry import mirror_applies, mirror_gyro3
 from .continuation import PointResult, Walker
 from .problem import DesignOptions, DesignProblem
 from .result import Attempt, SearchRecord
-from .solve import Candidate, frame, lqr_realizations, merge, verify
+from .solve import Candidate, frame, lqr_optimum, lqr_realizations, merge, verify
 from .starts import grid_starts, phase1_starts
 from .tiebreak import EQUAL_J_RTOL
 
@@ -194,9 +194,11 @@ class _Search:
         prob = self.problem.at_theta21(t)
         attempts = [g.attempt]
         found = list(g.found)
-        lqr, J_lqr = lqr_realizations(prob)
+        F_lqr, J_lqr = lqr_optimum(prob)
         best = min((c.J for c in found), default=float("inf"))
-        if lqr and not best <= J_lqr * (1.0 + EQUAL_J_RTOL):  # the grid missed the global optimum
+        missed = F_lqr is not None and not best <= J_lqr * (1.0 + EQUAL_J_RTOL)
+        lqr = lqr_realizations(prob, F_lqr) if missed else []
+        if lqr:  # the grid missed the global optimum
             attempts.append(Attempt("LQR realization", 0, len(lqr), "the LQR gain of (7) realized in closed form by "
                                     f"{len(lqr)} orientations (J = J_lqr), missed by the start grid"))
             found += [c for c in lqr if not any(c.same_orientation(f) for f in found)]

@@ -34,7 +34,7 @@ from .problem import DesignProblem
 __all__ = [
     "ACCEPTABLE_DECREMENT_TOL", "DECREMENT_TOL", "SAME_ORIENTATION_TOL", "SOLVED_ORIGINS", "STALL_DECREMENT_MAX", "STALL_RTOL",
     "Candidate", "equal_optima", "lqr_bound",
-    "cost_P", "frame", "lqr_realizations", "merge", "numpy_F", "quick_J", "solve_ipopt", "solve_starts", "solve_warm", "swap_for", "verify",
+    "cost_P", "frame", "lqr_optimum", "lqr_realizations", "merge", "numpy_F", "quick_J", "solve_ipopt", "solve_starts", "solve_warm", "swap_for", "verify",
 ]
 
 #: relative Newton decrement ``grad^T hess^{-1} grad / 2`` (of J / J_scale) below which a warm
@@ -478,31 +478,31 @@ def lqr_bound(problem: DesignProblem) -> float:
 
 
 
-def lqr_realizations(problem: DesignProblem) -> tuple[list[Candidate], float]:
-    """The orientations of gyro 3 that realize the LQR gain of the reduced problem (7), verified.
+def lqr_optimum(problem: DesignProblem) -> tuple[np.ndarray | None, float]:
+    """(F*, J_lqr): the optimal loop of the reduced problem (7) and its cost, (None, NaN) where undefined.
 
-    The stabilizing Riccati solution A gives the optimal loop ``F* = C - b K``,
-    ``K = (b^T A + N^T) / R``; every frame with ``n_1 F* + n_2 = 0`` (:func:`gyroblock.symmetry.realizations`,
-    the closed form (10)-(12) of any placement) that keeps M non-singular is a candidate. Each has
-    J = J_lqr, the lower bound of every orientation (:func:`lqr_bound`): where one exists it is
-    the global optimum, however badly scaled the NLP around it (large weight ratios).
-
-    Returns
-    -------
-    candidates : list of Candidate
-        Origin "lqr"; empty where the gain is not realizable by an orthonormal N^3 or the
-        Riccati equation has no stabilizing solution.
-    J_lqr : float
-        trace(W A) (NaN where undefined).
+    The stabilizing Riccati solution A gives ``F* = C - b K``, ``K = (b^T A + N^T) / R``, and
+    ``J_lqr = trace(W A)`` (:func:`lqr_bound`).
     """
     rs = reduced_system(problem.base_orientation(), problem.weights)
     if controllability_rank(rs) < 3 or rs.R <= 0:
-        return [], float("nan")
+        return None, float("nan")
     try:
         A = solve_care(rs.C, rs.b, rs.Q, rs.R, rs.N)
     except ConvergenceError:
-        return [], float("nan")
-    F_lqr = rs.C - np.outer(rs.b, (rs.b @ A + rs.N) / rs.R)
+        return None, float("nan")
+    return rs.C - np.outer(rs.b, (rs.b @ A + rs.N) / rs.R), float(np.sum(problem.objective * A))
+
+
+def lqr_realizations(problem: DesignProblem, F_lqr: np.ndarray) -> list[Candidate]:
+    """The orientations of gyro 3 that realize the LQR loop ``F_lqr`` (:func:`lqr_optimum`), verified.
+
+    Every frame with ``n_1 F* + n_2 = 0`` (:func:`gyroblock.symmetry.realizations`, the closed
+    form (10)-(12) of any placement) that keeps M non-singular. Each has J = J_lqr, the lower
+    bound of every orientation (:func:`lqr_bound`): where one exists it is the global optimum,
+    however badly scaled the NLP around it (large weight ratios). Origin "lqr"; empty where the
+    gain is not realizable by an orthonormal N^3.
+    """
     M12 = problem.base_rows[0]
     out: list[Candidate] = []
     for N in realizations(F_lqr):
@@ -510,4 +510,4 @@ def lqr_realizations(problem: DesignProblem) -> tuple[list[Candidate], float]:
             continue
         x = np.concatenate([problem.theta1, problem.theta2, euler_from_dcm(N, tol=1e-8)])
         merge(out, _candidate(problem, x, "Solve_Succeeded", "lqr", 0))
-    return out, float(np.sum(problem.objective * A))
+    return out
