@@ -25,6 +25,7 @@ from .errors import (
 )
 from .error_budget import ErrorBudget, SensorNoise
 from .model import cost_matrix, criterion_matrix, linearized_F, linearized_F_t, reduced_system
+from .mounting import MountingMargin, mounting_margin, mounting_margins
 from .orientation import BlockOrientation, dcm, euler_from_dcm, gimbal_matrix, is_orthonormal, is_proper_rotation
 from .paper_method import evaluate_orientation, paper_route
 from .params import PAPER_GYRO, GyroParams, Weights
@@ -41,10 +42,10 @@ from .version import __version__ as __version__
 
 __all__ = [
     "BlockOrientation", "ConvergenceError", "DesignResult", "ErrorBudget", "GyroParams", "GyroblockError", "InvalidParameterError",
-    "OutOfMemoryError", "PAPER_GYRO", "ResourceLimitError", "SensorNoise", "ShapeError", "Simulation",
+    "MountingMargin", "OutOfMemoryError", "PAPER_GYRO", "ResourceLimitError", "SensorNoise", "ShapeError", "Simulation",
     "SingularOrientationError", "Terminated", "UncontrollableError",
     "Weights", "candidates", "compare_estimators", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",
     "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",
-    "linearized_F_t", "monte_carlo", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
+    "linearized_F_t", "monte_carlo", "mounting_margin", "mounting_margins", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
     "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",
 ]

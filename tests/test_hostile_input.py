@@ -121,6 +121,11 @@ CALLS = {
     "overshoot_sweep": (dict(theta21_deg=[40.0], n_points=101, t_end=0.05),
                         dict(theta21_deg=st.lists(HOSTILE, min_size=1, max_size=2), amplitude=H("size"),
                              t_end=H("size"), n_points=H("count"), rtol=H(), atol=H(), progress=H("flag"))),
+    "mounting_margin": (dict(orientation=O40, samples=8),
+                        dict(orientation=H(), tolerance_deg=H("size"), samples=H("count"), seed=H("count"))),
+    "mounting_margins": (dict(orientations=[O40], samples=8),
+                         dict(orientations=st.one_of(st.lists(HOSTILE, min_size=1, max_size=2), H()),
+                              tolerance_deg=H("size"), samples=H("count"), seed=H("count"))),
     "monte_carlo": (dict(theta21_deg=40.0, theta3_deg=TH3_40, runs=1, rtol=1e-8, atol=1e-10),
                     dict(theta21_deg=H(), theta3_deg=H(), runs=H("count"), misalignment_arcmin=H(),
                          param_spread=H(), noise=H(), rate_hz=H("size"), seed=H("count"), executor=H("executor"),
@@ -149,7 +154,7 @@ def test_every_public_callable_is_covered():
     public = [n for n in gb.__all__ if callable(getattr(gb, n))
               and not (isinstance(getattr(gb, n), type) and issubclass(getattr(gb, n), BaseException))]
     # result classes are made by the package, not by users' arguments
-    made_by_the_package = {"DesignResult", "Simulation"}
+    made_by_the_package = {"DesignResult", "Simulation", "MountingMargin"}
     assert sorted(set(public) - made_by_the_package - set(CALLS)) == []
     assert sorted(set(CALLS) - set(public)) == []
 

@@ -11,7 +11,11 @@ penalty. Printed ratios:
   (:func:`gyroblock.sweep`), whose rows are checked against independent cold single-point designs
   at every 10th point (equal J within 1e-10 relative, or lower);
 * ``joint design: N x single point``: ``gb.design(free="theta21+theta3")`` over one cold
-  single-point design.
+  single-point design;
+* ``fine sweep: N.N ms/point (0.1 deg) vs M.M ms/point (1 deg)``: both sweeps from an empty
+  lattice memory, and the check that every point of the 0.1 deg grid gets one answer: the row of
+  the 0.1 deg sweep, the row of the 1 deg sweep (where it has the point) and ``gb.design(t)``
+  agree in success and J (1e-9 relative; 1e-6 where J >= 1e3).
 """
 
 from __future__ import annotations
@@ -23,7 +27,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import minimize
 
-from ..direct_design import SOLVER_KIND, DesignProblem, design, sweep
+from ..direct_design import SOLVER_KIND, DesignProblem, design, search, sweep
 from ..direct_design.solve import solve_starts
 from ..direct_design.starts import grid_starts
 from ..errors import GyroblockError
@@ -116,7 +120,9 @@ def main(points: np.ndarray | None = None) -> dict[str, float]:
     t_joint = time.perf_counter() - t0
     print(f"joint design: theta21 = {joint.theta21_deg:.4f} deg, J = {joint.J:.9g} (best sweep row "
           f"{tab.J.min():.9g}), {t_joint:.3f} s; one cold single-point design {1e3 * t_single:.2f} ms")
+    fine = fine_sweep_check()
     out = {
+        "fine ms/point": fine[0], "coarse ms/point": fine[1],
         "design speedup": med_sp / med_nlp,
         "sweep speedup": med_sp * 360.0 / t_sweep,
         "joint ratio": t_joint / t_single,
@@ -125,6 +131,49 @@ def main(points: np.ndarray | None = None) -> dict[str, float]:
     print(f"sweep speedup: {out['sweep speedup']:.1f}x")
     print(f"joint design: {out['joint ratio']:.1f} x single point")
     return out
+
+
+def _agree(a_ok: bool, a_J: float, b_ok: bool, b_J: float) -> bool:
+    if a_ok != b_ok:
+        return False
+    return not a_ok or abs(a_J - b_J) <= (1e-9 if a_J < 1e3 else 1e-6) * abs(a_J)
+
+
+def fine_sweep_check(step: float = 0.1) -> tuple[float, float]:
+    """The 0.1 deg and 1 deg sweeps timed from an empty lattice memory; every 0.1 deg point's answer compared."""
+    coarse = np.arange(0.0, 360.0, 1.0)
+    fine = np.arange(round(360.0 / step)) * step
+    t1s = []
+    for _ in range(3):  # the median of three (a 1 deg sweep takes a few seconds: noise matters)
+        search.clear_memo()
+        t0 = time.perf_counter()
+        tab1 = sweep(coarse, progress=False)
+        t1s.append((time.perf_counter() - t0) / coarse.size)
+    t1 = float(np.median(t1s))
+    search.clear_memo()
+    t0 = time.perf_counter()
+    tab01 = sweep(fine, progress=False)
+    t01 = (time.perf_counter() - t0) / fine.size
+    rows1 = {float(r.theta21_deg): (bool(r.success), float(r.J)) for r in tab1.itertuples()}
+    n_sweeps = n_design = 0
+    disagree = []
+    for r in tab01.itertuples():
+        t = float(r.theta21_deg)
+        if t in rows1:
+            n_sweeps += 1
+            if not _agree(*rows1[t], bool(r.success), float(r.J)):
+                disagree.append(f"{t:g} (1 deg sweep)")
+        if t in (0.0, 180.0):
+            continue  # rank W < 3: design() raises UncontrollableError, the rows say so
+        d = design(t)
+        n_design += 1
+        if not _agree(d.success, d.J, bool(r.success), float(r.J)):
+            disagree.append(f"{t:g} (design)")
+    print(f"fine sweep: {1e3 * t01:.1f} ms/point ({step:g} deg) vs {1e3 * t1:.1f} ms/point (1 deg); "
+          f"{int(tab01.success.sum())}/{fine.size} rows with a design ({int(tab01.mountable.sum())} mountable)")
+    print(f"one answer per block: {n_sweeps} points of both sweeps and {n_design} designs compared with the "
+          f"{step:g} deg rows, {len(disagree)} disagree" + (f": {', '.join(disagree[:10])}" if disagree else ""))
+    return 1e3 * t01, 1e3 * t1
 
 
 if __name__ == "__main__":

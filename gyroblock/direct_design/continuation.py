@@ -146,8 +146,9 @@ class Walker:
 
     # ---------------------------------------------------------------- solves
 
-    def _warm_one(self, prob: DesignProblem, c: Candidate) -> Candidate | None:
-        """One warm solve of branch ``c`` at ``prob`` (secant predictor first when it is stable)."""
+    def _warm_one(self, prob: DesignProblem, c: Candidate, fallback: bool = True) -> Candidate | None:
+        """One warm solve of branch ``c`` at ``prob`` (secant predictor first when it is stable);
+        ``fallback`` False: sqpmethod only, no IPOPT where it fails."""
         fixed = np.concatenate([prob.theta1, prob.theta2])
         plain = np.concatenate([fixed, c.angles[6:]])
         starts = [plain]
@@ -160,27 +161,27 @@ class Walker:
                     starts.insert(0, pred)
         for s in starts:
             t0 = time.perf_counter()
-            r, _, it = solve_warm(prob, s, c.J, fallback=c.origin in _SOLVED)
+            r, _, it = solve_warm(prob, s, c.J, fallback=fallback and c.origin in _SOLVED)
             self._count(t0, it)
             if r is not None:
                 return r.with_(lineage=c.lineage, previous=c.angles)
         return None
 
-    def continue_branch(self, prob: DesignProblem, c: Candidate, depth: int = 0, max_depth: int = SUBSTEP_DEPTH
-                        ) -> Candidate | None:
+    def continue_branch(self, prob: DesignProblem, c: Candidate, depth: int = 0, max_depth: int = SUBSTEP_DEPTH,
+                        fallback: bool = True) -> Candidate | None:
         """Branch ``c`` continued to ``prob``'s theta21 (None when lost), over substeps when the direct step fails.
 
         An orientation derived by symmetry (origin "realization" or "swap") gets one attempt: the
-        symmetries give it again from the continued optima.
+        symmetries give it again from the continued optima. ``fallback`` False: sqpmethod only.
         """
-        r = self._warm_one(prob, c)
+        r = self._warm_one(prob, c, fallback)
         if r is not None or depth >= max_depth or c.origin not in _SOLVED:
             return r
         mid = 0.5 * (float(c.angles[3]) + float(prob.theta2[0]))
-        m = self.continue_branch(prob.at_theta21(mid), c, depth + 1, max_depth)
+        m = self.continue_branch(prob.at_theta21(mid), c, depth + 1, max_depth, fallback)
         if m is None:
             return None
-        return self.continue_branch(prob, m, depth + 1, max_depth)
+        return self.continue_branch(prob, m, depth + 1, max_depth, fallback)
 
     def solve_cold(self, prob: DesignProblem, starts: Sequence[np.ndarray]) -> list[Candidate]:
         """A solve from each start at ``prob``: the verified optima (distinct orientations); statuses in ``statuses``.

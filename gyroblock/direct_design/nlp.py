@@ -181,5 +181,8 @@ def phase1_solver() -> ca.Function:
     F = linearized_F_function()(theta)[0]
     P = lyapunov_sym(F - s * ca.SX.eye(3), ca.SX.eye(3))
     f = s - 1e-6 * ca.sum1(ca.log(ca.vertcat(*leading_minors_sym(P))))
-    return ca.nlpsol("gyroblock_phase1", "ipopt", {"x": ca.vertcat(x, s), "p": theta_p, "f": f},
-                     ipopt_options(tol=1e-8, max_iter=200))
+    opts = ipopt_options(tol=1e-8, max_iter=200)
+    S = ca.nlpsol("gyroblock_phase1", "ipopt", {"x": ca.vertcat(x, s), "p": theta_p, "f": f}, dict(opts))
+    C = compile_nlp(S, "gyroblock_phase1", opts)
+    SOLVER_KIND[("phase1", False)] = "symbolic" if C is None else "compiled C (cached)"
+    return C or S

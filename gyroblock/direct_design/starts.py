@@ -96,8 +96,7 @@ def cost_of_F(F: np.ndarray, ok: np.ndarray, weights: Any = (1.0, 1.0, 1.0), obj
         Q = np.eye(3) + Ft @ a @ F[stable]
         I3 = np.eye(3)
         L = np.einsum("ij,nkl->nikjl", I3, Ft).reshape(m, 9, 9) + np.einsum("nij,kl->nikjl", Ft, I3).reshape(m, 9, 9)
-        P = np.linalg.solve(L, -Q.reshape(m, 9, 1)).reshape(m, 3, 3)
-        J[stable] = np.einsum("ij,nij->n", Wj, P)
+        J[stable] = np.einsum("ij,nij->n", Wj, _lyapunov_batch(L, -Q.reshape(m, 9, 1)))
     mr = None
     if max_real:
         mr = np.full(n, np.inf)
@@ -110,6 +109,25 @@ def cost_of_F(F: np.ndarray, ok: np.ndarray, weights: Any = (1.0, 1.0, 1.0), obj
             pick[np.argsort(-rh)[:preselect]] = True
         mr[pick] = np.linalg.eigvals(F[pick]).real.max(axis=1)
     return J, mr
+
+
+def _lyapunov_batch(L: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """P (m, 3, 3) of the batched 9x9 systems ``L vec(P) = rhs``; inf where a system is singular.
+
+    A block whose Routh-Hurwitz test passes at the edge of stability (or of the float range:
+    a nearly singular M makes F huge) can leave its Lyapunov operator singular to rounding: that
+    block gets J = inf (no start), the others their P.
+    """
+    try:
+        return np.linalg.solve(L, rhs).reshape(-1, 3, 3)
+    except np.linalg.LinAlgError:
+        P = np.full((L.shape[0], 3, 3), np.inf)
+        for k in range(L.shape[0]):
+            try:
+                P[k] = np.linalg.solve(L[k], rhs[k]).reshape(3, 3)
+            except np.linalg.LinAlgError:
+                pass
+        return P
 
 
 def _det3(A: np.ndarray) -> np.ndarray:

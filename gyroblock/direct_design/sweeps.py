@@ -147,7 +147,8 @@ def _continued_member(problem: DesignProblem, options: DesignOptions, cands: Seq
                       t: float) -> Candidate | None:
     """``a`` (one of its point's ``cands``) continued to ``t``.
 
-    A solved optimum is continued by a warm solve; an orientation derived by symmetry (which
+    A solved optimum is continued by warm sqpmethod solves (substeps where the direct step fails;
+    no IPOPT fallback: a branch that sqpmethod cannot follow is a new branch); an orientation derived by symmetry (which
     often has no stable neighbour of its own in the sliver near 180 deg) through its family's
     solved optimum: that one continued, its equal-J orientations derived at ``t``, and the one
     nearest ``a`` taken (the members of a family are 0.3 or more apart in N^3, a branch moves by
@@ -156,11 +157,11 @@ def _continued_member(problem: DesignProblem, options: DesignOptions, cands: Seq
     walker = Walker(problem, options)
     prob = problem.at_theta21(t)
     if a.origin in SOLVED_ORIGINS:
-        return walker.continue_branch(prob, a)
+        return walker.continue_branch(prob, a, fallback=False)
     source = next((c for c in cands if c.family == a.family and c.origin in SOLVED_ORIGINS), None)
     if source is None:
         return None
-    r = walker.continue_branch(prob, source)
+    r = walker.continue_branch(prob, source, fallback=False)
     if r is None:
         return None
     family = [r, *equal_optima(prob, r, swap_for(prob))]
