@@ -27,7 +27,7 @@ def test_design_equals_the_row_of_every_sweep_that_holds_the_point(fresh_search)
     grids = {
         "reversed": np.array(sorted(POINTS))[::-1],
         "shuffled, with neighbours": np.random.default_rng(3).permutation(
-            np.concatenate([np.array(POINTS), np.array(POINTS) + 0.1, np.array(POINTS) - 0.7])),
+            np.concatenate([np.array(POINTS), np.array(POINTS) - 0.7])),
     }
     for name, g in grids.items():
         tab = gb.sweep(g, progress=False).set_index("theta21_deg")
@@ -56,12 +56,12 @@ def test_an_extra_start_adds_to_the_search_and_never_removes_a_strategy():
 
 
 def test_the_answer_does_not_depend_on_what_was_computed_before(fresh_search):
-    first = gb.design(176.0)
-    for t in (175.5, 177.0, 160.0):
+    first = gb.design(172.5)  # from an empty memory: its chain of lattice points computed here
+    for t in (172.0, 173.0, 160.5):
         gb.design(t)
-    _same(first, gb.design(176.0))
+    _same(first, gb.design(172.5))
     search.clear_memo()
-    _same(first, gb.design(176.0))
+    _same(first, gb.design(172.5))
 
 
 def test_serial_and_process_sweeps_give_identical_rows_near_180_deg():

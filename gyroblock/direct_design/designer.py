@@ -16,7 +16,6 @@ from ..error_budget import as_budget
 from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
-from ..mounting import mounting_margin
 from ..noise_model import noise_rms_rad_s
 from ..params import criterion_weights
 from ..symmetry import mirror_applies
@@ -31,8 +30,7 @@ from .solve import Candidate, lqr_bound, merge, solve_ipopt
 from .starts import grid_starts
 from .tiebreak import choose
 
-__all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "design", "design_free", "design_joint", "point_result",
-           "with_mounting"]
+__all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "design", "design_free", "design_joint", "point_result"]
 
 #: step of the coarse theta21 continuation that starts the joint design, degrees
 JOINT_COARSE_STEP_DEG = 3.0
@@ -207,22 +205,14 @@ def design(
     problem = DesignProblem(theta1=th1, theta2=np.array([t21, 0.0, 90.0]), free=free, weights=w, objective=W,
                             min_sv_output=b_out, min_sv_input=b_in)
     if criterion == "transient+noise":
-        return with_mounting(design_transient_noise(
+        return design_transient_noise(
             problem, options, noise_weight, bud, estimator=estimator, cutoff_hz=cutoff_hz, include_static=include_static,
-            extra_starts=None if extra is None else [np.concatenate([th1, problem.theta2, extra])]))
-    result = with_mounting(_transient_design(problem, options, extra, progress))
+            extra_starts=None if extra is None else [np.concatenate([th1, problem.theta2, extra])])
+    result = _transient_design(problem, options, extra, progress)
     if bud is None or not result.success:
         return result
     tuning = cutoff_hz if estimator == "compensated+filter" else None
     return result.replace(noise_rms_rad_s=noise_rms_rad_s(result.orientation, bud, estimator, tuning))
-
-
-def with_mounting(result: DesignResult) -> DesignResult:
-    """``result`` with its mounting margin and verdict (:func:`gyroblock.mounting.mounting_margin`; a
-    failed design has none)."""
-    if not result.success:
-        return result
-    return result.replace(mounting=mounting_margin(result.orientation))
 
 
 def _transient_design(problem: DesignProblem, options: DesignOptions, extra: np.ndarray | None,

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import html
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from ..errors import GyroblockError
-from ..mounting import MountingMargin, verdict_text, verdict_words
+from ..mounting import MountingMargin, mounting_margin, verdict_text, verdict_words
 from ..orientation import BlockOrientation, dcm
 from ..symmetry import canonical_gyro  # re-exported: the sibling modules' one canonical form
 
@@ -142,10 +143,6 @@ class DesignResult:
         otherwise).
     search : SearchRecord or None
         What the search tried, strategy by strategy (free="theta3"; None for the other free sets).
-    mounting : MountingMargin or None
-        The design's mounting margin and verdict (:func:`gyroblock.mounting.mounting_margin`;
-        None without a design): :attr:`mounting_margin_deg`, :attr:`mountable`,
-        :attr:`verdict`.
 
     Notes
     -----
@@ -177,7 +174,12 @@ class DesignResult:
     n_equal_optima: int = 0
     noise_rms_rad_s: float = float("nan")
     search: SearchRecord | None = None
-    mounting: MountingMargin | None = None
+
+    @cached_property
+    def mounting(self) -> MountingMargin | None:
+        """The design's mounting margin and verdict (:func:`gyroblock.mounting.mounting_margin`,
+        computed when first asked for); None without a design."""
+        return mounting_margin(self.orientation) if self.success else None
 
     @property
     def mounting_margin_deg(self) -> float:

@@ -129,7 +129,7 @@ def _row(t21: float, d: DesignResult, realizable: bool) -> dict[str, Any]:
         eigenvalues=tuple(complex(v) for v in d.eigenvalues), max_real_eig=float(np.max(d.eigenvalues.real)),
         sigma_min_output=d.sigma_min_output, sigma_min_input=d.sigma_min_input,
         ill_conditioned=bool(min(d.sigma_min_output, d.sigma_min_input) < ILL_CONDITIONED_SIGMA),
-        mounting_margin_deg=d.mounting_margin_deg, mountable=d.mountable, mounting=d.verdict, branch=-1,
+        mounting_margin_deg=float("nan"), mountable=False, mounting="", branch=-1,  # by _add_mounting, all at once
         n_equal_optima=d.n_equal_optima, n_starts=d.n_starts, n_distinct=d.n_distinct, solve_time_s=d.solve_time_s,
     )
 
