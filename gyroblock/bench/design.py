@@ -114,7 +114,12 @@ def main(points: np.ndarray | None = None) -> dict[str, float]:
     same = bool((tab2[cols].fillna(-1) == tab[cols].fillna(-1)).all().all())
     print(f"full 1 deg sweep, 2 processes (pool start-up included): {t_par:.3f} s, rows identical to serial: {same}")
     # the joint design against one cold single-point design
-    t_single = _median_time(lambda: design(40.0), 5)
+    def cold_single() -> None:  # a fresh search: no remembered lattice design helps it
+        search.clear_memo()
+        design(40.0)
+
+    t_single = _median_time(cold_single, 5)
+    search.clear_memo()
     t0 = time.perf_counter()
     joint = design(free="theta21+theta3", progress=False)
     t_joint = time.perf_counter() - t0
