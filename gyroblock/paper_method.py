@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from .conventions import CONVENTIONS, base_orientation, convention_setup
+from .block import Block, UnsupportedBlockError, require_gyros
 from .errors import ConvergenceError, InvalidParameterError, UncontrollableError
 from .matrix_equations import solve_care, sylvester_criterion
 from .model import (
@@ -393,9 +394,22 @@ def _route_core(theta21_deg: Any, convention: str, weights: Any
     return t21, w_given, base, system, A, K, F_lqr
 
 
+def _block_route(block: Any, convention: str | None) -> tuple[Any, str]:
+    """(theta21, convention) of the paper's route asked for as a float or as a :class:`~gyroblock.block.Block`."""
+    if not isinstance(block, Block):
+        return block, "physical" if convention is None else convention
+    require_gyros(block, 3, "gb.paper_route")
+    if not block.is_paper_placement or not block.free_mask[2].all():
+        raise UnsupportedBlockError("gb.paper_route takes a block of the paper's placement with gyro 3 free "
+                                    f"(gb.Block.paper(theta21_deg)), got {block!r}")
+    if convention is not None and convention != block.convention:
+        raise InvalidParameterError(f"convention={convention!r} contradicts the block's {block.convention!r}")
+    return block.theta21_deg, block.convention
+
+
 def paper_route(
-    theta21_deg: float = 140.0,
-    convention: str = "physical",
+    theta21_deg: float | Block = 140.0,
+    convention: str | None = None,
     weights: Any = (1.0, 1.0, 1.0),
     integrate: bool = False,
 ) -> PaperRouteResult:
@@ -403,9 +417,12 @@ def paper_route(
 
     Parameters
     ----------
-    theta21_deg : float
-        theta^2_1, degrees; multiples of 180 deg make rank W < 3.
-    convention : {"physical", "paper-printed"}
+    theta21_deg : float or Block
+        theta^2_1, degrees; multiples of 180 deg make rank W < 3. Or a block of the paper's
+        placement with gyro 3 free (:meth:`gyroblock.Block.paper`), which also gives the
+        convention.
+    convention : {"physical", "paper-printed"}, optional
+        Default "physical" (or the block's).
     weights : sequence of 3 float
         a_j of (8); a_3 > 0.
     integrate : bool
@@ -434,6 +451,7 @@ def paper_route(
     >>> np.round(r.A[0], 3).tolist(), r.realizable, len(r.admissible_branches)
     ([3.247, 0.754, 0.657], True, 4)
     """
+    theta21_deg, convention = _block_route(theta21_deg, convention)
     t21, w_given, base, system, A, K, F_lqr = _route_core(theta21_deg, convention, weights)
     A_ode = riccati_ode_solution(system)[0] if flag(integrate, "integrate") else None
     branches = closed_form_branches(F_lqr, base, A)

@@ -127,7 +127,7 @@ def test_function_level_imports_are_lazy_and_say_so(name):
 LAYERS = [
     {"errors", "validation", "version", "interrupts", "solver_options", "casadi_io", "codegen", "execution",
      "paper_data"},
-    {"orientation", "params", "matrix_equations", "error_budget"},
+    {"orientation", "params", "block", "matrix_equations", "error_budget"},
     {"model", "conventions", "step_response", "estimator_models", "noise_model", "symmetry", "mounting"},
     {"paper_method", "direct_design"},
     {"simulation"},

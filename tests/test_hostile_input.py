@@ -83,6 +83,10 @@ def H(kind="any"):
 
 #: public callable -> (cheap valid keyword arguments, {argument: strategy of its hostile values})
 CALLS = {
+    "Block": (dict(angles_deg=[(0.0, 0.0, 0.0), (40.0, 0.0, 90.0), TH3_40]),
+              dict(angles_deg=st.one_of(H(), st.lists(st.lists(HOSTILE, min_size=3, max_size=3), min_size=3,
+                                                       max_size=4)),
+                   params=H(), convention=H())),
     "BlockOrientation": (dict(theta1_deg=(0.0, 0.0, 0.0), theta2_deg=(40.0, 0.0, 90.0), theta3_deg=TH3_40),
                          dict(theta1_deg=H(), theta2_deg=H(), theta3_deg=H())),
     "GyroParams": (dict(), dict(H=H(), A=H(), B=H(), c=H(), kappa=H(), reg_den=H(), reg_num=H())),

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..error_budget import as_budget
+from ..block import Block, UnsupportedBlockError, require_gyros
 from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
@@ -30,7 +31,8 @@ from .solve import Candidate, lqr_bound, merge, solve_ipopt
 from .starts import grid_starts
 from .tiebreak import choose
 
-__all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "design", "design_free", "design_joint", "point_result"]
+__all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "block_problem", "design", "design_free", "design_joint",
+           "point_result"]
 
 #: step of the coarse theta21 continuation that starts the joint design, degrees
 JOINT_COARSE_STEP_DEG = 3.0
@@ -60,8 +62,8 @@ def point_result(problem: DesignProblem, point: PointResult) -> tuple[DesignResu
 
 
 def design(
-    theta21_deg: float = 40.0,
-    free: str = "theta3",
+    theta21_deg: float | Block = 40.0,
+    free: str | None = None,
     weights: Any = (1.0, 1.0, 1.0),
     *,
     x0_deg: Any = None,
@@ -91,11 +93,14 @@ def design(
 
     Parameters
     ----------
-    theta21_deg : float
+    theta21_deg : float or Block
         theta^2_1, degrees (fixed for free="theta3"; the start of free="gyro2+gyro3"; ignored for
-        free="theta21+theta3", which searches it).
-    free : {"theta3", "theta21+theta3", "gyro2+gyro3"}
-        Which angles are free. Gyro 1 is always the block reference.
+        free="theta21+theta3", which searches it); or a :class:`gyroblock.Block` of three gyros
+        whose free angles say what to design (:func:`block_problem`; the result's ``block`` is it,
+        designed).
+    free : {"theta3", "theta21+theta3", "gyro2+gyro3"}, optional
+        Which angles are free (default "theta3", or what the block says). Gyro 1 is always the
+        block reference.
     weights : sequence of 3 float
         a_j of criterion (8).
     x0_deg : array_like, shape (3,), optional
@@ -175,6 +180,11 @@ def design(
     >>> d.success, round(d.J, 4), abs(d.closed_form_gap) < 1e-9
     (True, 12.3522, True)
     """
+    if isinstance(theta21_deg, Block):
+        theta21_deg, free, gyro1_deg, template = block_problem(theta21_deg, free)
+    else:
+        template = None
+    free = "theta3" if free is None else free
     choice(free, "free", FREE_SETS)
     choice(criterion, "criterion", CRITERIA)
     include_static = flag(include_static, "include_static")
@@ -207,12 +217,43 @@ def design(
     if criterion == "transient+noise":
         return design_transient_noise(
             problem, options, noise_weight, bud, estimator=estimator, cutoff_hz=cutoff_hz, include_static=include_static,
-            extra_starts=None if extra is None else [np.concatenate([th1, problem.theta2, extra])])
-    result = _transient_design(problem, options, extra, progress)
+            extra_starts=None if extra is None else [np.concatenate([th1, problem.theta2, extra])]
+        ).replace(template=template)
+    result = _transient_design(problem, options, extra, progress).replace(template=template)
     if bud is None or not result.success:
         return result
     tuning = cutoff_hz if estimator == "compensated+filter" else None
     return result.replace(noise_rms_rad_s=noise_rms_rad_s(result.orientation, bud, estimator, tuning))
+
+
+def block_problem(block: Block, free: str | None) -> tuple[float, str, tuple[float, float, float], Block]:
+    """(theta21, free set, gyro 1's angles, the block) of a design asked for as a :class:`~gyroblock.block.Block`.
+
+    The free set follows from the block's free angles: gyro 3 alone ("theta3"), theta^2_1 with
+    gyro 3 ("theta21+theta3"), or gyros 2 and 3 ("gyro2+gyro3", started from gyro 2 at
+    (40, 0, 90) deg where its angles are free); gyro 1 is the fixed reference.
+
+    Raises
+    ------
+    UnsupportedBlockError
+        Not three gyros, gyro 1 free, another pattern of free angles, or a ``free`` that says
+        otherwise than the block.
+    """
+    require_gyros(block, 3, "gb.design")
+    mask = block.free_mask
+    g2 = block.angles_deg[1]
+    pattern = {(False, False, False): "theta3", (True, False, False): "theta21+theta3", (True, True, True): "gyro2+gyro3"}
+    kind = pattern.get(tuple(bool(v) for v in mask[1])) if not mask[0].any() and mask[2].all() else None
+    if kind == "theta21+theta3" and g2[1:] != (0.0, 90.0):
+        kind = None
+    if kind is None:
+        raise UnsupportedBlockError(
+            "gb.design designs gyro 3, theta^2_1 with gyro 3 (gyro 2 at (free, 0, 90) deg) or all angles of gyros 2 "
+            f"and 3, gyro 1 fixed: got {block!r}")
+    if free is not None and free != kind:
+        raise InvalidParameterError(f"free={free!r} contradicts the block's free angles, which ask for free={kind!r}")
+    t21 = 40.0 if kind != "theta3" else float(g2[0])
+    return t21, kind, block.angles_deg[0], block
 
 
 def _transient_design(problem: DesignProblem, options: DesignOptions, extra: np.ndarray | None,

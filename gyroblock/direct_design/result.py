@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ..block import Block
 from ..errors import GyroblockError
 from ..mounting import MountingMargin, mounting_margin, verdict_text, verdict_words
 from ..orientation import BlockOrientation, dcm
@@ -143,6 +144,9 @@ class DesignResult:
         otherwise).
     search : SearchRecord or None
         What the search tried, strategy by strategy (free="theta3"; None for the other free sets).
+    template : Block or None
+        The block the design was asked for (None for the float shorthand: the paper's placement);
+        :attr:`block` is it with the designed angles.
 
     Notes
     -----
@@ -174,6 +178,16 @@ class DesignResult:
     n_equal_optima: int = 0
     noise_rms_rad_s: float = float("nan")
     search: SearchRecord | None = None
+    template: Block | None = None
+
+    @property
+    def block(self) -> Block:
+        """The designed block (:class:`gyroblock.Block`): the block asked for (or the paper's
+        placement) with the designed angles; gyro 3 free without a design."""
+        angles = (tuple(self.theta1_deg), tuple(self.theta2_deg), tuple(self.theta3_deg))
+        if self.template is None:
+            return Block(angles)
+        return Block(angles, self.template.params, self.template.convention)
 
     @cached_property
     def mounting(self) -> MountingMargin | None:

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..block import Block, UnsupportedBlockError, as_block, require_gyros
 from ..errors import ConvergenceError, InvalidParameterError, UncontrollableError
 from ..execution import check_executor, run_chunks
 from ..model import controllability_rank, reduced_system
@@ -213,6 +214,7 @@ def sweep(
     exhaustive: bool = False,
     executor: Any = None,
     progress: bool | None = None,
+    block: Block | None = None,
 ) -> pd.DataFrame:
     """Optimal gyro-3 orientation at each theta^2_1: the design of :func:`gyroblock.design` at each point.
 
@@ -236,6 +238,10 @@ def sweep(
         See :mod:`gyroblock.execution`; the rows do not depend on it.
     progress : bool, optional
         Progress report (default: a bar on a terminal for more than 50 points).
+    block : Block, optional
+        The block swept: the paper's placement with gyro 3 free (:meth:`gyroblock.Block.paper`;
+        its gyro 1 and convention are used, gyro 2 goes to each theta^2_1). Default: the
+        physical convention's.
 
     Returns
     -------
@@ -277,8 +283,9 @@ def sweep(
                             fine_step_deg=EXHAUSTIVE_STEP_DEG if exhaustive else None)
     b_out, b_in = conditioning_bounds("theta3", min_singular_value, None, None)
     check_executor(executor)
-    problem = DesignProblem(theta1=np.zeros(3), theta2=np.array([0.0, 0.0, 90.0]), free="theta3", weights=w,
-                            objective=np.eye(3), min_sv_output=b_out, min_sv_input=b_in)
+    template = Block.paper(0.0) if block is None else _sweep_block(block)
+    problem = DesignProblem(theta1=np.array(template.angles_deg[0]), theta2=np.array([0.0, 0.0, 90.0]), free="theta3",
+                            weights=w, objective=np.eye(3), min_sv_output=b_out, min_sv_input=b_in)
     reduced = [math.fmod(float(x), 360.0) % 360.0 for x in t]  # exact remainders in [0, 360)
     canon = [canonical_point(problem, r) for r in reduced]
     todo = sorted(set(canon))
@@ -305,7 +312,17 @@ def sweep(
     _add_mounting(rows)
     for row, b in zip(rows, _branches(problem, options, points, chosen, canon)):
         row["branch"] = b
-    return pd.DataFrame(rows, columns=SWEEP_COLUMNS)
+    df = pd.DataFrame(rows, columns=SWEEP_COLUMNS)
+    df.attrs["block"] = template.to_dict()
+    return df
+
+
+def _sweep_block(block: Any) -> Block:
+    b = require_gyros(as_block(block), 3, "gb.sweep")
+    if not b.is_paper_placement or not b.free_mask[2].all():
+        raise UnsupportedBlockError("gb.sweep sweeps theta^2_1 of the paper's placement with gyro 3 free "
+                                    f"(gb.Block.paper(theta21_deg)), got {b!r}")
+    return b
 
 
 def conditioning_tradeoff(bounds: Sequence[float] = (0.5, 0.4, 0.3, 0.2, 0.1, 0.05), weights: Any = (1.0, 1.0, 1.0),
