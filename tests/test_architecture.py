@@ -125,7 +125,7 @@ def test_function_level_imports_are_lazy_and_say_so(name):
 
 #: the layers of the data flow, lowest first; a module may import only from its own layer or below
 LAYERS = [
-    {"errors", "validation", "version", "interrupts", "solver_options", "casadi_io", "codegen", "execution",
+    {"errors", "validation", "version", "interrupts", "solver_options", "casadi_io", "codegen", "execution", "layout",
      "paper_data"},
     {"orientation", "params", "block", "matrix_equations", "error_budget"},
     {"model", "conventions", "step_response", "estimator_models", "noise_model", "symmetry", "mounting"},

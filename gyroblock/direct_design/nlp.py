@@ -37,18 +37,30 @@ from typing import Any
 import casadi as ca
 
 from ..codegen import compile_function, compile_nlp, compiled_library
+from ..layout import Layout
 from ..matrix_equations import leading_minors_sym, lyapunov_sym
 from ..model import linearized_F_function
 from ..solver_options import ipopt_options
 
-__all__ = ["BARRIER_MU", "FALLBACK_OPTIONS", "FREE_IDX", "FREE_SETS", "IPOPT_OPTIONS", "SOLVER_KIND", "SQP_OPTIONS",
+__all__ = ["ANGLES", "BARRIER_MU", "FALLBACK_OPTIONS", "FREE_ANGLES", "FREE_IDX", "FREE_SETS", "NLP_P", "IPOPT_OPTIONS", "SOLVER_KIND", "SQP_OPTIONS",
            "derivatives",
            "nlp_parts", "phase1_solver", "solver", "sqp_solver"]
 
-#: the free sets of :func:`gyroblock.design`
-FREE_SETS = ("theta3", "theta21+theta3", "gyro2+gyro3")
-#: indices, in the 9 stacked angles, of the free variables of each free set
-FREE_IDX = {"theta3": (6, 7, 8), "theta21+theta3": (3, 6, 7, 8), "gyro2+gyro3": (3, 4, 5, 6, 7, 8)}
+#: the nine angles of a block of three gyros, in the order of every angle vector of the design
+ANGLES = Layout(gyro1=3, gyro2=3, gyro3=3)
+#: the parameter vector ``p`` of the design NLPs: the nine angles (rad; the free ones are
+#: overwritten by x), the weights a_j, vec(W) (column-major), the conditioning bounds, the barrier
+#: weight and the objective scale
+NLP_P = Layout(theta=9, a=3, W=9, s_out=1, s_in=1, mu=1, J_scale=1)
+#: the free sets of :func:`gyroblock.design`, each as the (gyro, angle) pieces it frees
+FREE_ANGLES = {
+    "theta3": (("gyro3", 0), ("gyro3", 1), ("gyro3", 2)),
+    "theta21+theta3": (("gyro2", 0), ("gyro3", 0), ("gyro3", 1), ("gyro3", 2)),
+    "gyro2+gyro3": (("gyro2", 0), ("gyro2", 1), ("gyro2", 2), ("gyro3", 0), ("gyro3", 1), ("gyro3", 2)),
+}
+FREE_SETS = tuple(FREE_ANGLES)
+#: positions, in :data:`ANGLES`, of the free variables of each free set
+FREE_IDX = {free: tuple(ANGLES.index(g, k) for g, k in pieces) for free, pieces in FREE_ANGLES.items()}
 #: weight of the log barrier on P's leading minors
 BARRIER_MU = 1e-12
 
@@ -78,30 +90,29 @@ SQP_OPTIONS = {
 SOLVER_KIND: dict[tuple[str, bool], str] = {}
 
 
-def _angles(free: str) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """(x, theta_p, theta): the free angles, the 9 given angles and the 9 angles used."""
+def _angles(free: str) -> tuple[ca.SX, ca.SX, dict[str, ca.SX]]:
+    """(x, p, pieces): the free angles, the parameter vector of :data:`NLP_P` and its pieces by
+    name, with ``pieces["theta_used"]`` the 9 angles the model uses (the given ones, the free ones
+    from x)."""
     idx = FREE_IDX[free]
     x = ca.SX.sym("x", len(idx))
-    theta_p = ca.SX.sym("theta_p", 9)
-    th = [theta_p[i] for i in range(9)]
+    p, pieces = NLP_P.symbols()
+    th = [pieces["theta"][i] for i in range(ANGLES.size)]
     for k, i in enumerate(idx):
         th[i] = x[k]
-    return x, theta_p, ca.vertcat(*th)
+    return x, p, {**pieces, "theta_used": ca.vertcat(*th)}
 
 
 @cache
 def nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, Any]:
     """The NLP over the free angles (radians) as expressions: x, p, J, f = J/J_scale + barrier, g, P, F.
 
-    ``p = [theta_p (9), a (3), vec(W) (9), s_out, s_in, mu, J_scale]``.
+    ``p`` laid out by :data:`NLP_P`.
     """
-    x, theta_p, theta = _angles(free)
-    a = ca.SX.sym("a", 3)
-    Wj = ca.SX.sym("W", 3, 3)
-    s_out = ca.SX.sym("s_out")
-    s_in = ca.SX.sym("s_in")
-    mu = ca.SX.sym("mu")
-    scale = ca.SX.sym("J_scale")
+    x, p, par = _angles(free)
+    theta = par["theta_used"]
+    a, Wj, s_out, s_in, mu, scale = (par["a"], ca.reshape(par["W"], 3, 3), par["s_out"], par["s_in"], par["mu"],
+                                      par["J_scale"])
     F, M, Nin = linearized_F_function()(theta)
     Q = ca.SX.eye(3) + ca.mtimes([F.T, ca.diag(a), F])
     P = lyapunov_sym(F, Q)
@@ -111,7 +122,6 @@ def nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, Any
         *leading_minors_sym(ca.mtimes(M, M.T) - s_out**2 * ca.SX.eye(3)),
         *leading_minors_sym(ca.mtimes(Nin, Nin.T) - s_in**2 * ca.SX.eye(3)),
     ) if conditioning else ca.SX(0, 1)
-    p = ca.vertcat(theta_p, a, ca.vec(Wj), s_out, s_in, mu, scale)
     return {"x": x, "p": p, "J": J, "f": J / scale + barrier, "g": g, "P": P, "F": F}
 
 
@@ -176,13 +186,13 @@ def phase1_solver() -> ca.Function:
     ``min s`` over (theta3, s) with ``(F - s I)^T P + P (F - s I) + I = 0`` and P > 0 (barrier
     as in the main NLP): s decreases to just above max Re lambda(F); s < 0 gives a stable start.
     """
-    x, theta_p, theta = _angles("theta3")
+    x, _, par = _angles("theta3")
     s = ca.SX.sym("s")
-    F = linearized_F_function()(theta)[0]
+    F = linearized_F_function()(par["theta_used"])[0]
     P = lyapunov_sym(F - s * ca.SX.eye(3), ca.SX.eye(3))
     f = s - 1e-6 * ca.sum1(ca.log(ca.vertcat(*leading_minors_sym(P))))
     opts = ipopt_options(tol=1e-8, max_iter=200)
-    S = ca.nlpsol("gyroblock_phase1", "ipopt", {"x": ca.vertcat(x, s), "p": theta_p, "f": f}, dict(opts))
+    S = ca.nlpsol("gyroblock_phase1", "ipopt", {"x": ca.vertcat(x, s), "p": par["theta"], "f": f}, dict(opts))
     C = compile_nlp(S, "gyroblock_phase1", opts)
     SOLVER_KIND[("phase1", False)] = "symbolic" if C is None else "compiled C (cached)"
     return C or S

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..orientation import BlockOrientation, dcm_rad
 from ..validation import finite_array, finite_scalar, integer, memory_budget, positive_scalar
-from .nlp import BARRIER_MU, FREE_IDX
+from .nlp import BARRIER_MU, FREE_IDX, NLP_P
 
 __all__ = ["DEFAULT_MIN_SV_FREE", "EXHAUSTIVE_STEP_DEG", "DesignOptions", "DesignProblem", "conditioning_bounds",
            "objective_matrix_of"]
@@ -87,10 +87,10 @@ class DesignProblem:
         return BlockOrientation(tuple(self.theta1), tuple(self.theta2), (0.0, 45.0, 0.0))
 
     def nlp_parameters(self, angles_deg: np.ndarray, J_scale: float = 1.0) -> np.ndarray:
-        """The NLP's ``p``: the 9 angles (free ones overwritten by x), weights, vec(W), bounds, mu, J_scale."""
-        return np.concatenate([np.radians(angles_deg), np.asarray(self.weights, float),
-                               self.objective.reshape(-1, order="F"),
-                               [self.min_sv_output, self.min_sv_input, BARRIER_MU, float(J_scale)]])
+        """The NLP's ``p`` (:data:`~gyroblock.direct_design.nlp.NLP_P`): the 9 angles (free ones
+        overwritten by x), weights, vec(W), bounds, mu, J_scale."""
+        return NLP_P.pack(theta=np.radians(angles_deg), a=self.weights, W=self.objective.reshape(-1, order="F"),
+                          s_out=self.min_sv_output, s_in=self.min_sv_input, mu=BARRIER_MU, J_scale=float(J_scale))
 
     def at_theta21(self, theta21_deg: float) -> DesignProblem:
         """The same problem with gyro 2 at (theta21_deg, 0, 90)."""
