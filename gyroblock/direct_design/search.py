@@ -56,7 +56,7 @@ from .solve import Candidate, frame, lqr_optimum, lqr_realizations, merge, verif
 from .starts import grid_starts, phase1_starts
 from .tiebreak import EQUAL_J_RTOL
 
-__all__ = ["LATTICE_STEP_DEG", "MEMO_POINTS", "STRATEGIES", "canonical_point", "clear_memo", "lattice_previous",
+__all__ = ["LATTICE_STEP_DEG", "MEMO_POINTS", "PLAN", "STRATEGIES", "canonical_point", "clear_memo", "lattice_previous",
            "mirror_point", "search_point"]
 
 #: the strategies of the search, in the order they are tried
@@ -126,6 +126,75 @@ class _Grid:
         return self.attempt.stable_starts > 0
 
 
+@dataclass
+class _Point:
+    """What the strategies at one point share: the point, its grid, the seed to continue, what was found."""
+
+    t: float
+    prob: DesignProblem
+    grid: _Grid
+    seed: PointResult | None
+    source: float | None
+    found: list[Candidate]
+    searched: bool  # an optimum was found by a search strategy (grid, continuation, phase 1)
+    previous: Sequence[Candidate] = ()
+
+
+def _lqr_strategy(search: _Search, pt: _Point) -> Attempt | None:
+    """LQR realization: where the grid's best is above the bound and the LQR gain is realizable."""
+    F_lqr, J_lqr = lqr_optimum(pt.prob)
+    best = min((c.J for c in pt.found), default=float("inf"))
+    lqr = lqr_realizations(pt.prob, F_lqr) if F_lqr is not None and not best <= J_lqr * (1.0 + EQUAL_J_RTOL) else []
+    if not lqr:
+        return None
+    pt.found += [c for c in lqr if not any(c.same_orientation(f) for f in pt.found)]
+    return Attempt("LQR realization", 0, len(lqr), "the LQR gain of (7) realized in closed form by "
+                   f"{len(lqr)} orientations (J = J_lqr), missed by the start grid")
+
+
+def _continuation_strategy(search: _Search, pt: _Point) -> Attempt | None:
+    """Continuation from the design at the lattice point ``pt.source``, where the grid has no stable point."""
+    if pt.grid.stable or pt.source is None or pt.seed is None:
+        return None
+    src = pt.source
+    if not pt.seed.candidates:
+        return Attempt("continuation", 0, 0, f"continuation: no design at theta21 = {src:.10g} deg to continue from",
+                       source_deg=src)
+    cont, _ = search.walker.continue_all(pt.prob, pt.seed.candidates)
+    pt.previous = pt.seed.candidates
+    for c in cont:
+        merge(pt.found, c)
+    pt.searched = pt.searched or bool(cont)
+    outcome = (f"continued from theta21 = {src:.10g} deg: no stable point on the start grid here" if cont
+               else f"continuation from theta21 = {src:.10g} deg: every branch lost at {pt.t:.10g} deg")
+    return Attempt("continuation", 0, len(cont), outcome, source_deg=src)
+
+
+def _phase1_strategy(search: _Search, pt: _Point) -> Attempt | None:
+    """Phase 1, where the grid has no stable point and nothing was found."""
+    if pt.grid.stable or pt.searched:
+        return None
+    p1, note = phase1_starts(pt.prob, search.options.n_starts, search.options.grid_step_deg)
+    got = search.walker.solve_cold(pt.prob, p1)
+    for c in got:
+        merge(pt.found, c)
+    pt.searched = bool(got)
+    tail = "" if got or not p1 else f"; no verified optimum from its {len(p1)} starts"
+    return Attempt("phase 1", 0, len(got), note + tail, stable_starts=len(p1))
+
+
+def _fine_grid_strategy(search: _Search, pt: _Point) -> Attempt | None:
+    """The fine grid (exhaustive mode), where nothing else found a design."""
+    o = search.options
+    if pt.grid.stable or pt.searched or not o.fine_step_deg:
+        return None
+    fine, note = grid_starts(pt.prob, o.n_starts, o.grid_step_deg, fine_step_deg=o.fine_step_deg, phase1=False)
+    got = search.walker.solve_cold(pt.prob, fine)
+    for c in got:
+        merge(pt.found, c)
+    return Attempt("fine grid", 0, len(got), note.split("; ", 1)[-1], stable_starts=len(fine))
+
+
 class _Search:
     """One call's search context: the problem, the options, a walker that counts the solves."""
 
@@ -185,70 +254,41 @@ class _Search:
                  extra: Sequence[np.ndarray]) -> PointResult:
         """The strategies after the start grid at ``t`` (``seed``: the design at the lattice point ``source``).
 
-        The solves counted are those of ``g`` and of these strategies at ``t``.
+        Each strategy of :data:`PLAN` in turn says whether it applies and, if so, what it tried
+        (an :class:`~gyroblock.direct_design.result.Attempt`); then the optima found are completed
+        by their equal-J orientations, and the given starts come last. The solves counted are
+        those of ``g`` and of these strategies at ``t``.
         """
         w = self.walker
         n_g, i_g, t_g = g.cost
         n0, i0, t0 = w.snapshot()
         snap = (n0 - n_g, i0 - i_g, t0 - t_g)
-        prob = self.problem.at_theta21(t)
+        pt = _Point(t, self.problem.at_theta21(t), g, seed, source, list(g.found), bool(g.found))
         attempts = [g.attempt]
-        found = list(g.found)
-        F_lqr, J_lqr = lqr_optimum(prob)
-        best = min((c.J for c in found), default=float("inf"))
-        missed = F_lqr is not None and not best <= J_lqr * (1.0 + EQUAL_J_RTOL)
-        lqr = lqr_realizations(prob, F_lqr) if missed else []
-        if lqr:  # the grid missed the global optimum
-            attempts.append(Attempt("LQR realization", 0, len(lqr), "the LQR gain of (7) realized in closed form by "
-                                    f"{len(lqr)} orientations (J = J_lqr), missed by the start grid"))
-            found += [c for c in lqr if not any(c.same_orientation(f) for f in found)]
-        previous: Sequence[Candidate] = ()
-        searched = bool(g.found)
-        if not g.stable and source is not None and seed is not None:
-            n0 = w.n_solves
-            if seed.candidates:
-                cont, _ = w.continue_all(prob, seed.candidates)
-                previous = seed.candidates
-                outcome = (f"continued from theta21 = {source:.10g} deg: no stable point on the start grid here" if cont
-                           else f"continuation from theta21 = {source:.10g} deg: every branch lost at {t:.10g} deg")
-            else:
-                cont = []
-                outcome = f"continuation: no design at theta21 = {source:.10g} deg to continue from"
-            attempts.append(Attempt("continuation", w.n_solves - n0, len(cont), outcome, source_deg=source))
-            for c in cont:
-                merge(found, c)
-            searched = searched or bool(cont)
-        if not g.stable and not searched:
-            n0 = w.n_solves
-            p1, note = phase1_starts(prob, self.options.n_starts, self.options.grid_step_deg)
-            got = w.solve_cold(prob, p1)
-            attempts.append(Attempt("phase 1", w.n_solves - n0, len(got),
-                                    note + ("" if got or not p1 else f"; no verified optimum from its {len(p1)} starts"),
-                                    stable_starts=len(p1)))
-            for c in got:
-                merge(found, c)
-            searched = bool(got)
-        if not g.stable and not searched and self.options.fine_step_deg:
-            n0 = w.n_solves
-            fine, note = grid_starts(prob, self.options.n_starts, self.options.grid_step_deg,
-                                     fine_step_deg=self.options.fine_step_deg, phase1=False)
-            got = w.solve_cold(prob, fine)
-            attempts.append(Attempt("fine grid", w.n_solves - n0, len(got), note.split("; ", 1)[-1],
-                                    stable_starts=len(fine)))
-            for c in got:
-                merge(found, c)
-        cands = w.finish(prob, found, previous) if found else []
-        if len(extra):  # last: an orientation the search found is kept as the search found it
-            fixed = np.concatenate([prob.theta1, prob.theta2])
-            n0 = w.n_solves
-            given = w.solve_cold(prob, [np.concatenate([fixed, np.asarray(e, float)[-3:]]) for e in extra])
-            new = [c for c in given if not any(c.same_orientation(f) for f in cands)]
-            outcome = (f"given start: {len(given)} optima, {len(new)} not found otherwise" if given
-                       else "given start: no verified optimum (" + "; ".join(dict.fromkeys(w.statuses)) + ")")
-            attempts.append(Attempt("given start", w.n_solves - n0, len(new), outcome))
-            if new:
-                cands = w.finish(prob, found + new, previous)
+        for strategy in PLAN:
+            n1 = w.n_solves
+            attempt = strategy(self, pt)
+            if attempt is not None:
+                attempts.append(replace(attempt, solves=w.n_solves - n1))
+        cands = w.finish(pt.prob, pt.found, pt.previous) if pt.found else []
+        if len(extra):
+            attempt, cands = self.given_starts(pt, extra, cands)
+            attempts.append(attempt)
         return w.point(t, cands, snap, float("nan"), SearchRecord(t, tuple(attempts)))
+
+    def given_starts(self, pt: _Point, extra: Sequence[np.ndarray], cands: list[Candidate]
+                     ) -> tuple[Attempt, list[Candidate]]:
+        """The caller's starts, last: an orientation the search found is kept as the search found it."""
+        w = self.walker
+        fixed = np.concatenate([pt.prob.theta1, pt.prob.theta2])
+        n0 = w.n_solves
+        given = w.solve_cold(pt.prob, [np.concatenate([fixed, np.asarray(e, float)[-3:]]) for e in extra])
+        new = [c for c in given if not any(c.same_orientation(f) for f in cands)]
+        outcome = (f"given start: {len(given)} optima, {len(new)} not found otherwise" if given
+                   else "given start: no verified optimum (" + "; ".join(dict.fromkeys(w.statuses)) + ")")
+        if new:
+            cands = w.finish(pt.prob, pt.found + new, pt.previous)
+        return Attempt("given start", w.n_solves - n0, len(new), outcome), cands
 
     def point(self, t: float, extra: Sequence[np.ndarray]) -> PointResult:
         if not len(extra) and _on_lattice(t):
@@ -257,6 +297,10 @@ class _Search:
         prev = lattice_previous(t)
         seed = self.lattice(prev) if not g.stable and prev is not None else None
         return self.complete(t, g, seed, prev, extra)
+
+
+#: the strategies after the start grid, in order (each returns what it tried, or None where it does not apply)
+PLAN = (_lqr_strategy, _continuation_strategy, _phase1_strategy, _fine_grid_strategy)
 
 
 def search_point(problem: DesignProblem, options: DesignOptions, theta21_deg: float,
