@@ -293,7 +293,15 @@ def sweep(
     show = (None if t.size > 50 else False) if progress is None else progress
     results = run_chunks(sweep_chunk, [(c, problem, options) for c in cuts], executor=executor, progress=show,
                          desc="sweep theta21", sizes=[len(c) for c in cuts])
-    solved = dict(zip(todo, results))
+    df = pd.DataFrame(_rows(problem, options, reduced, canon, dict(zip(todo, results))), columns=SWEEP_COLUMNS)
+    df.attrs["block"] = template.to_dict()
+    return df
+
+
+def _rows(problem: DesignProblem, options: DesignOptions, reduced: Sequence[float], canon: Sequence[float],
+          solved: dict[float, _Solved]) -> list[dict[str, Any]]:
+    """The table's rows in grid order: each point's design (the mirror image where its canonical
+    point is 360 - t), the mounting margins of all rows at once, then the branch ids."""
     rows: list[dict[str, Any]] = []
     points: list[PointResult | None] = []
     chosen: list[Candidate | None] = []
@@ -312,9 +320,7 @@ def sweep(
     _add_mounting(rows)
     for row, b in zip(rows, _branches(problem, options, points, chosen, canon)):
         row["branch"] = b
-    df = pd.DataFrame(rows, columns=SWEEP_COLUMNS)
-    df.attrs["block"] = template.to_dict()
-    return df
+    return rows
 
 
 def _sweep_block(block: Any) -> Block:
