@@ -77,6 +77,17 @@ def solve_care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarra
         No stabilizing solution found: not exactly n stable eigenvalues (some on the imaginary
         axis or infinite), U1 singular, or the symmetry check failed.
     """
+    H, n, m = _extended_pencil(a, b, q, r, s)
+    sca = _balance(H, n, m)
+    AA, BB = _deflated(H, n, m)
+    U = _stable_subspace(AA, BB, n)
+    return _solution(U, n, sca)
+
+
+def _extended_pencil(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarray, s: np.ndarray | None
+                     ) -> tuple[np.ndarray, int, int]:
+    """Step 1 of :func:`solve_care`: ``H = [[a, 0, b], [-q, -a^T, -s], [s^T, b^T, r]]`` (the pencil's
+    ``J = diag(I, I, 0)`` is implicit), with n and m; shapes checked, coefficients finite."""
     A = np.asarray(a, float)
     if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
         raise ShapeError(f"a must be a non-empty square matrix, got shape {A.shape}")
@@ -101,7 +112,16 @@ def solve_care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarra
         H[n2:, :n] = S.T
     if not np.all(np.isfinite(H)):
         raise ConvergenceError("the Riccati equation's coefficients are not finite")
-    # 2. balancing of |H| + |J| without its diagonal (J = diag(I, 0) is kept by the similarity)
+    return H, n, m
+
+
+def _balance(H: np.ndarray, n: int, m: int) -> np.ndarray | None:
+    """Step 2 of :func:`solve_care`, in place: ``H`` balanced symplectically; the scaling (None: none).
+
+    ``dgebal`` of ``|H| + |J|`` without its diagonal (J = diag(I, 0) is kept by the similarity),
+    its state and co-state scalings made ``D, D^-1``.
+    """
+    n2 = 2 * n
     Mag = np.abs(H)
     Mag[_diag(n2)] = 1.0
     Mag[_diag(n2 + m)] = 0.0
@@ -112,15 +132,29 @@ def solve_care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarra
         t = np.round(0.5 * (ld[n:n2] - ld[:n]))
         sca = np.exp2(np.concatenate([t, -t, ld[n2:]]))
         H *= sca[:, None] / sca[None, :]
-    # 3. deflate the m input columns: rows m: of Q^T [H[:, :2n], J[:, :2n]]
+    return sca
+
+
+def _deflated(H: np.ndarray, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Step 3 of :func:`solve_care`: the m input columns deflated, rows m: of ``Q^T [H[:, :2n], J[:, :2n]]``
+    (``H[:, 2n:] = Q R`` by QR): the ``2n x 2n`` pencil (AA, BB)."""
+    n2 = 2 * n
     qr, tau = lapack.dgeqrf(H[:, n2:])[:2]
     W = np.zeros((n2 + m, 2 * n2))
     W[:, :n2] = H[:, :n2]
     W[_diag(n2)[0], n2 + _diag(n2)[1]] = 1.0
     W = lapack.dormqr("L", "T", qr, tau, W, lwork=max(1, 2 * n2 * 64))[0]
-    # 4. generalized real Schur form, stable eigenvalues first
+    return W[m:, :n2], W[m:, n2:]
+
+
+def _stable_subspace(AA: np.ndarray, BB: np.ndarray, n: int) -> np.ndarray:
+    """Step 4 of :func:`solve_care`: the deflating subspace ``[U1; U2]`` (2n x n) of the n stable
+    eigenvalues of the pencil (AA, BB): its real generalized Schur form, stable eigenvalues first.
+
+    Raises ConvergenceError when the QZ iteration fails or there are not exactly n stable eigenvalues.
+    """
     AA, BB, _, alphar, _, beta, _, Z, _, info = lapack.dgges(
-        _no_sort, W[m:, :n2], W[m:, n2:], jobvsl=0, jobvsr=1, sort_t=0, overwrite_a=1, overwrite_b=1)
+        _no_sort, AA, BB, jobvsl=0, jobvsr=1, sort_t=0, overwrite_a=1, overwrite_b=1)
     if info != 0:
         raise ConvergenceError(f"the QZ iteration of the Riccati pencil failed (LAPACK dgges info={info})")
     stable = (alphar < 0) & (beta > 0)
@@ -128,9 +162,13 @@ def solve_care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarra
         raise ConvergenceError(
             f"the Hamiltonian pencil has {int(stable.sum())} stable eigenvalues, expected {n}: no stabilizing solution"
         )
-    U = lapack.dtgsen(stable.astype(np.int32), AA, BB, Z, Z, ijob=0, wantq=0, wantz=1)[6]
+    return lapack.dtgsen(stable.astype(np.int32), AA, BB, Z, Z, ijob=0, wantq=0, wantz=1)[6]
+
+
+def _solution(U: np.ndarray, n: int, sca: np.ndarray | None) -> np.ndarray:
+    """Step 5 of :func:`solve_care`: ``X = U2 U1^{-1}`` by LU, un-scaled and symmetrized, with scipy's two
+    checks (U1 not numerically singular, ``U1^T U2`` symmetric), each a ConvergenceError."""
     U1, U2 = U[:n, :n], U[n:, :n]
-    # 5. X U1 = U2, with scipy's two checks
     lu, piv, info = lapack.dgetrf(U1)
     rcond = lapack.dgecon(lu, float(np.abs(U1).sum(axis=0).max()), norm="1")[0] if info == 0 else 0.0
     if not rcond >= _EPS:
