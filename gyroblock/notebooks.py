@@ -37,7 +37,7 @@ Contract between the runner and a notebook
 Executed notebooks are written like tables: papermill would write its output file in place as
 the notebook runs (an interrupted run left a previously complete notebook half-overwritten, a
 full disk a truncated file), so it writes into memory instead (:data:`STAGING_SCHEME`) and the
-executed notebook is committed with :func:`gyroblock.reports.table_io.atomic_write_text` only
+executed notebook is committed with :func:`gyroblock.reports.commit.atomic_write_text` only
 once papermill is done. An interrupted run, a dead kernel or a failed write leaves the previous
 notebook as it was; a notebook whose cell raised is a complete record of that failure and is
 committed. The kernel a run started never outlives it: nbclient shuts it down at the end of
@@ -63,7 +63,7 @@ import numpy as np
 
 from .errors import GyroblockError, InvalidParameterError, one_line
 from .interrupts import signals_received
-from .reports.table_io import atomic_write_text
+from .reports.commit import atomic_write_text
 from .validation import choice
 
 __all__ = [

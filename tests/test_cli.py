@@ -414,12 +414,12 @@ def test_tables_command(capsys, tmp_path):
 
 
 def test_tables_interrupted_by_a_serialization_error_leaves_no_file(capsys, tmp_path, monkeypatch):
-    from gyroblock.reports import table_io as tio
+    from gyroblock.reports import writers  # where render_table looks up to_json_text (table_io re-exports it)
 
     def broken(*args, **kwargs):
         raise ValueError("cannot serialize this table")
 
-    monkeypatch.setattr(tio, "to_json_text", broken)
+    monkeypatch.setattr(writers, "to_json_text", broken)
     out_dir = tmp_path / "t"
     rc, _out, err = run_cli(capsys, "tables", "--out", str(out_dir), "--step", "180", "--only", "orientation",
                            "--no-simulation", "--no-progress")

@@ -3,8 +3,14 @@
 * :mod:`~gyroblock.reports.schema` — the columns of the export tables, with units and types, and
   the excerpts (:class:`~gyroblock.reports.schema.Excerpt`) their LaTeX/Markdown versions show;
 * :mod:`~gyroblock.reports.tables` — the table builders (orientation over theta^2_1, named designs);
-* :mod:`~gyroblock.reports.table_io` — CSV, JSON, LaTeX and Markdown writers (pandas where it
-  writes what is needed), and readers that check a file against its metadata;
+* :mod:`~gyroblock.reports.table_io` — the facade of the table files, re-exporting the public
+  names of the four modules below;
+* :mod:`~gyroblock.reports.commit` — atomic file commits (a folder's lock and journal, recovery
+  of an interrupted commit) and the checks of an output folder;
+* :mod:`~gyroblock.reports.cells` — one value as text (report cells, complex lists);
+* :mod:`~gyroblock.reports.writers` — CSV, JSON, LaTeX and Markdown writers (pandas where it
+  writes what is needed), every file of a table as one commit;
+* :mod:`~gyroblock.reports.readers` — readers that check a file against its metadata;
 * :mod:`~gyroblock.reports.figures` and :mod:`~gyroblock.reports.robustness_figures` — matplotlib
   figures (imported on demand: matplotlib is heavy);
 * :mod:`~gyroblock.reports.audit` — every printed number of the paper beside the project's, one

@@ -48,7 +48,7 @@ from ..paper_method import evaluate_orientation, paper_route, realizable_bands
 from ..simulation import Simulation, describe_orientation, last_exit_time, simulate, simulate_step, step_profile
 from ..validation import positive_scalar
 from .schema import Excerpt
-from .table_io import FORMATS, table_metadata, write_table
+from .writers import FORMATS, table_metadata, write_table
 
 __all__ = [
     "AUDIT_COLUMNS", "AUDIT_EXCERPT", "CLAIMS", "CONVENTION_LABELS", "Audit", "Check", "Claim", "Relabelling",
@@ -762,7 +762,7 @@ def write_audit(result: Audit, folder: str | Path, stem: str = "audit", formats:
                 date: Any = None) -> dict[str, Path]:
     """Write the audit table (CSV and JSON: every column; LaTeX and Markdown: :data:`AUDIT_EXCERPT`).
 
-    Returns format -> path (:func:`gyroblock.reports.table_io.write_table`).
+    Returns format -> path (:func:`gyroblock.reports.writers.write_table`).
     """
     meta = table_metadata(result.table, "audit", result.parameters, convention="both", date=date)
     sims = "; ".join(f"{c}: {describe_orientation(s.orientation)}" for c, s in result.simulations.items())

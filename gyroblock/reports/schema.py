@@ -1,8 +1,8 @@
 """The schema of the export tables: every column with its description, units and type.
 
-One definition read by the table builders (:mod:`gyroblock.reports.tables`), the writers and
-readers (:mod:`gyroblock.reports.table_io`), the JSON metadata and the README's schema section
-(:func:`schema_markdown` prints its rows).
+One definition read by the table builders (:mod:`gyroblock.reports.tables`), the writers
+(:mod:`gyroblock.reports.writers`) and readers (:mod:`gyroblock.reports.readers`), the JSON
+metadata and the README's schema section (:func:`schema_markdown` prints its rows).
 
 Symbols, each used for one thing only: OS_j is the overshoot of x_j (the paper's sigma_j),
 sigma_min the smallest singular value of a matrix, theta^i_k the Euler angles (degrees), J the

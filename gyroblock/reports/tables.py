@@ -16,7 +16,7 @@ simulation that diverges says so in ``sim_status`` / ``sim_diverged`` with NaN m
 is filled in silently.
 
 Both tables are written by :func:`write_tables` / :func:`export_tables` through
-:mod:`gyroblock.reports.table_io` as CSV, JSON (a metadata block: versions, parameters,
+:mod:`gyroblock.reports.writers` as CSV, JSON (a metadata block: versions, parameters,
 convention, weights, date), LaTeX (booktabs) and Markdown, all files of one export as one atomic
 commit.
 """
@@ -56,9 +56,8 @@ from .schema import (
     SWEEP_COLUMNS,
     TABLE_STEMS,
 )
-from .table_io import (
-    FORMATS, atomic_write_texts, check_formats, check_writable, iso_date, render_table, table_files, table_metadata,
-)
+from .commit import atomic_write_texts, check_writable
+from .writers import FORMATS, check_formats, iso_date, render_table, table_files, table_metadata
 
 __all__ = [
     "MAX_GRID_POINTS", "NAMED_DESIGNS", "ExportResult", "NamedDesign", "SimulationSettings", "designs_table",
@@ -641,7 +640,7 @@ def export_tables(
     Each table goes to ``folder/<stem>.<fmt>`` with its metadata block (parameters from the
     DataFrame's ``attrs``), LaTeX/Markdown showing the excerpts :data:`~gyroblock.reports.schema.EXCERPTS`.
     Everything is rendered first and written as one commit
-    (:func:`~gyroblock.reports.table_io.atomic_write_texts`): after an error or an interrupt the
+    (:func:`~gyroblock.reports.commit.atomic_write_texts`): after an error or an interrupt the
     folder holds either every new file or the files it held before.
     """
     fs = check_formats(formats)

@@ -1,0 +1,134 @@
+"""Tests of gyroblock.reports.writers: the JSON metadata, the LaTeX and Markdown excerpts, nothing written on failure.
+
+The tables here are small synthetic ones with documented columns (no computation): the formats,
+not the numbers, are under test. LaTeX is compiled when pdflatex is installed. Reading the files
+back: tests/test_reports_readers.py.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import gyroblock as gb
+from gyroblock.reports import schema as sc
+from gyroblock.reports import writers
+from tests.conftest import compile_latex
+from tests.table_samples import DATE, listing, sample_table
+
+
+@pytest.fixture
+def table():
+    return sample_table()
+
+
+# --------------------------------------------------------------------------------------------
+# JSON
+
+
+def test_json_is_strict_and_has_the_metadata(table):
+    meta = writers.table_metadata(table, "orientation", parameters={"step": 10.0}, date=DATE)
+    data = json.loads(writers.to_json_text(table, meta), parse_constant=lambda c: pytest.fail(f"non-strict JSON {c}"))
+    m = data["metadata"]
+    assert m["date"] == DATE and m["n_rows"] == 3 and m["schema_version"] == writers.JSON_SCHEMA_VERSION
+    assert set(m["versions"]) == {"gyroblock", "python", "numpy", "scipy", "casadi", "pandas"}
+    assert {c: v["type"] for c, v in m["columns"].items()} == {
+        "theta21_deg": "float", "branch": "int", "J": "float", "eigenvalues": "complex_list", "success": "bool",
+        "status": "str"}
+    assert m["columns"]["J"]["description"] == sc.COLUMNS["J"]
+    rows = data["rows"]
+    assert rows[0]["J"] is None and rows[0]["eigenvalues"] is None  # NaN -> null
+    assert rows[1]["eigenvalues"] == [[-1.0, 2.0], [-1.0, -2.0], [-3.0, 0.0]]
+
+
+def test_date_defaults_to_now_utc(table):
+    import re
+
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", writers.table_metadata(table)["date"])
+
+
+# --------------------------------------------------------------------------------------------
+# excerpts: LaTeX and Markdown
+
+
+@pytest.fixture
+def wide():
+    """36 rows every 5 deg, the orientation excerpt's columns, two distinct statuses."""
+    th = np.arange(0.0, 180.0, 5.0)
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame({"theta21_deg": th})
+    for c in sc.EXCERPTS["orientation"].columns:
+        if c not in df:
+            df[c] = rng.uniform(-1, 1, th.size) if c.startswith("n3_") else rng.uniform(0, 400, th.size)
+    # every other row at the widest formats: J in e-notation, sigma_min ~ 1e-7 (near 180 deg), huge overshoot
+    wide_values = {"J": 1.2345e7, "closed_form_gap": 1234.5, "max_real_eig": -1.5e-6, "sigma_min_output": 7e-7,
+                   "sigma_min_input": 2e-3, "overshoot_mean_pct": 1234.5, "overshoot_worst_pct": 12345.0,
+                   "overshoot_rms_pct": 1234.5, "theta3_1_deg": 359.999, "theta3_2_deg": -89.999}
+    for c, v in wide_values.items():
+        df.loc[::2, c] = v
+    df["branch"] = (th > 90).astype("int64") + 10
+    df["status"] = np.where(th > 100, "Solve_Succeeded", "no stable orientation found (searched 1296 starts)")
+    df["sim_status"] = "ok"
+    return df
+
+
+def test_orientation_excerpt_every_10_deg_with_numbered_notes(wide):
+    parts, notes = writers.excerpt_frames(wide, sc.EXCERPTS["orientation"])
+    assert len(parts) == len(sc.EXCERPTS["orientation"].parts)
+    for _title, frame in parts:
+        assert list(frame["theta21_deg"]) == [f"{int(v)}" for v in np.arange(0, 180, 10)]  # integers on an integer grid
+    assert notes == ["no stable orientation found (searched 1296 starts)", "Solve_Succeeded"]  # each text once
+    assert set(parts[-1][1]["note"]) == {"1", "2"}
+    md = writers.to_markdown_text(wide, sc.EXCERPTS["orientation"], caption="cap")
+    assert md.count("| θ²₁ (deg) |") == len(parts)
+    assert "1. no stable orientation found" in md and "2. Solve_Succeeded" in md
+    assert md.count("Solve_Succeeded") == 1  # once, as a note
+    for line in (x for x in md.splitlines() if x.startswith("|")):
+        assert line.endswith("|")
+
+
+def test_latex_is_booktabs_escaped_and_ascii(wide):
+    tex = writers.to_latex_text(wide, sc.EXCERPTS["orientation"], caption="orientation_table 100%")
+    n = len(sc.EXCERPTS["orientation"].parts)
+    for rule in (r"\toprule", r"\midrule", r"\bottomrule"):
+        assert tex.count(rule) == n
+    assert r"orientation\_table 100\%" in tex and "\\begin{enumerate}" in tex
+    assert tex.isascii()
+    long = writers.to_latex_text(pd.concat([wide] * 2, ignore_index=True), ["theta21_deg", "J", "status"])
+    assert r"\begin{longtable}" in long and r"\endhead" in long and "p{5cm}" in long
+
+
+@pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex is not installed")
+def test_latex_compiles_and_fits_a_page(tmp_path, wide):
+    """With a Debian LaTeX (texlive-latex-base + texlive-latex-recommended): no error, no overfull box."""
+    (tmp_path / "t.tex").write_text(writers.to_latex_text(wide, sc.EXCERPTS["orientation"], caption="orientation"))
+    (tmp_path / "l.tex").write_text(writers.to_latex_text(pd.concat([wide] * 2, ignore_index=True),
+                                                          ["theta21_deg", "J", "status"], caption="long"))
+    status, log = compile_latex(tmp_path, "\\input{t.tex}\n\\clearpage\n\\input{l.tex}")
+    assert status == 0, log[-2000:]
+    assert "Overfull \\hbox" not in log and "Overfull \\vbox" not in log
+
+
+# --------------------------------------------------------------------------------------------
+# writing
+
+
+def test_a_serializer_failure_writes_nothing(tmp_path, monkeypatch, table):
+    def broken(*args, **kwargs):
+        raise TypeError("cannot serialize")
+
+    monkeypatch.setattr(writers.json, "dumps", broken)
+    with pytest.raises(TypeError, match="cannot serialize"):
+        writers.write_table(table, tmp_path, "t")
+    assert listing(tmp_path) == []
+
+
+def test_bad_arguments(tmp_path, table):
+    with pytest.raises(gb.InvalidParameterError, match="formats"):
+        writers.write_table(table, tmp_path, "t", ("xls",))
+    with pytest.raises(gb.InvalidParameterError, match="stem"):
+        writers.write_table(table, tmp_path, "a/b")
