@@ -1,5 +1,6 @@
-"""Tests of gyroblock.reports.tables and schema: the rows are the package's results, failed rows say why,
-the export writes every format, the excerpts fit a page (I/O itself: tests/test_reports_table_io.py)."""
+"""Tests of gyroblock.reports.tables, named_designs, table_rows and schema: the rows are the package's results,
+failed rows say why, the export writes every format, the excerpts fit a page (I/O itself:
+tests/test_reports_writers.py, test_reports_readers.py and test_reports_commit.py)."""
 
 from __future__ import annotations
 
