@@ -456,9 +456,24 @@ def run_notebook(
     the call (module docstring).
     """
     papermill = import_papermill()
-    from papermill.exceptions import PapermillExecutionError  # lazy: the notebook stack, as above
-    from traitlets.config import Config  # lazy: as above
+    src, params = _checked_parameters(name, parameters, size)
+    out = Path(out_dir).resolve()
+    (out / "notebooks").mkdir(parents=True, exist_ok=True)
+    params.setdefault("out_dir", str(out))
+    params = _jsonable(params)
+    target = out / "notebooks" / f"{name}.ipynb"
+    failed = _execute_and_commit(papermill, name, src, target, params, cwd=out, kernel_name=kernel_name,
+                                 progress=progress, cell_timeout_s=cell_timeout_s)
+    if failed is not None:
+        raise _cell_failure(name, failed, target) from failed
+    return target
 
+
+def _checked_parameters(name: str, parameters: Mapping[str, Any] | None, size: str) -> tuple[Path, dict[str, Any]]:
+    """The notebook file of ``name`` and the parameters of its run (``size``'s set unless given), both checked.
+
+    Raises :class:`NotebookError` for a missing file or a parameter its ``parameters`` cell does not define.
+    """
     spec = _spec(name)
     choice(size, "size", SIZES)
     src = notebook_path(name)
@@ -472,11 +487,20 @@ def run_notebook(
             f"notebook {name!r}: parameters {unknown} are not defined in its 'parameters' cell; "
             f"expected a subset of {sorted(known)}"
         )
-    out = Path(out_dir).resolve()
-    (out / "notebooks").mkdir(parents=True, exist_ok=True)
-    params.setdefault("out_dir", str(out))
-    params = _jsonable(params)
-    target = out / "notebooks" / f"{name}.ipynb"
+    return src, params
+
+
+def _execute_and_commit(papermill: Any, name: str, src: Path, target: Path, params: dict[str, Any], *, cwd: Path,
+                        kernel_name: str, progress: bool, cell_timeout_s: float | None) -> Any:
+    """Execute ``src`` into memory with papermill (the kernel in ``cwd``), commit the executed notebook to ``target``.
+
+    Returns papermill's execution error when a cell raised (the notebook recording it is committed),
+    else None. Any other failure is a :class:`NotebookError`; the staged text is dropped and the
+    kernels the run started are killed whatever happens (module docstring).
+    """
+    from papermill.exceptions import PapermillExecutionError  # lazy: the notebook stack, as above
+    from traitlets.config import Config  # lazy: as above
+
     _register_staging()
     staged = f"{STAGING_SCHEME}{uuid.uuid4().hex}/{target.name}"
     started: list[Any] = []
@@ -489,7 +513,7 @@ def run_notebook(
                 parameters=params,
                 kernel_name=kernel_name,
                 progress_bar=progress,
-                cwd=str(out),
+                cwd=str(cwd),
                 execution_timeout=cell_timeout_s,
                 request_save_on_cell_execute=False,  # written once, when done
                 kernel_manager_class=_kernel_manager_class(started, signals_received()),
@@ -516,11 +540,14 @@ def run_notebook(
     finally:
         StagedNotebooks.take(staged)
         _kill_kernels(started)
-    if failed is not None:
-        first = (failed.source or "").strip().splitlines()
-        line = first[0] if first else ""
-        raise NotebookError(
-            f"notebook {name!r} failed in cell {failed.cell_index} (execution count {failed.exec_count}, "
-            f"starting {line!r}): {failed.ename}: {failed.evalue}; executed notebook in {target}"
-        ) from failed
-    return target
+    return failed
+
+
+def _cell_failure(name: str, failed: Any, target: Path) -> NotebookError:
+    """The error of a run whose cell raised: the notebook, the cell, the exception, where the record is."""
+    first = (failed.source or "").strip().splitlines()
+    line = first[0] if first else ""
+    return NotebookError(
+        f"notebook {name!r} failed in cell {failed.cell_index} (execution count {failed.exec_count}, "
+        f"starting {line!r}): {failed.ename}: {failed.evalue}; executed notebook in {target}"
+    )
