@@ -8,6 +8,8 @@
   with a comment containing "lazy"; never of a gyroblock module (layers are ordered, so no
   import needs to be deferred to dodge a cycle).
 * No module imports a layer above its own (the data flow of the README's Architecture section).
+* No module over 600 lines, no function over 100 (docstring included), but those listed as
+  still to be split (:data:`OVERSIZED_MODULES`, :data:`OVERSIZED_FUNCTIONS`).
 """
 
 from __future__ import annotations
@@ -170,3 +172,48 @@ def test_a_private_reach_in_is_detected(tmp_path, monkeypatch):
     attrs = [n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
              and n.value.id in aliases and n.attr.startswith("_")]
     assert found == ["_secret"] and attrs == ["_other"]
+
+
+#: the most lines of a module and of a function (its docstring included)
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 100
+
+#: modules and functions over the limits that are still to be split (owned by other work in
+#: progress); nothing may join these lists, and an entry goes once its module or function is split
+OVERSIZED_MODULES = {"gyroblock.cli", "gyroblock.mounting", "gyroblock.paper_method", "gyroblock.simulation.simulator"}
+OVERSIZED_FUNCTIONS = {
+    "gyroblock.direct_design.designer.design", "gyroblock.direct_design.noise_criterion.design_transient_noise",
+    "gyroblock.direct_design.noise_criterion.design_kalman", "gyroblock.direct_design.sweeps.sweep",
+    "gyroblock.matrix_equations.solve_care", "gyroblock.mounting._margins",
+    "gyroblock.robustness.estimator_comparison.compare_estimators", "gyroblock.robustness.trials.monte_carlo",
+}
+
+
+def _long_functions(tree: ast.Module, limit: int) -> list[tuple[str, int]]:
+    """(name, lines) of every function, nested ones included, longer than ``limit`` lines."""
+    return [(fn.name, fn.end_lineno - fn.lineno + 1) for fn in ast.walk(tree)
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) and fn.end_lineno - fn.lineno + 1 > limit]
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_no_module_is_over_the_line_limit(name):
+    if name in OVERSIZED_MODULES:
+        pytest.skip("still to be split")
+    n = len(_path(name).read_text().splitlines())
+    assert n <= MAX_MODULE_LINES, f"{name} has {n} lines; split it along its concepts (at most {MAX_MODULE_LINES})"
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_no_function_is_over_the_line_limit(name):
+    long = [(f, n) for f, n in _long_functions(ast.parse(_path(name).read_text()), MAX_FUNCTION_LINES)
+            if f"{name}.{f}" not in OVERSIZED_FUNCTIONS]
+    assert not long, f"{name}: functions over {MAX_FUNCTION_LINES} lines (docstring included): {long}"
+
+
+def test_the_size_checks_can_fail():
+    """A function of 101 lines is caught, one of 100 is not."""
+    def source(n_lines: int) -> str:
+        return "def f():\n" + '    """doc"""\n' + "    x = 1\n" * (n_lines - 2)
+
+    assert _long_functions(ast.parse(source(101)), MAX_FUNCTION_LINES) == [("f", 101)]
+    assert _long_functions(ast.parse(source(100)), MAX_FUNCTION_LINES) == []
