@@ -12,7 +12,7 @@ reports -> CLI and notebook runner. The names below are the public API.
 """
 
 from .block import Block, UnsupportedBlockError
-from .direct_design import DesignResult, design, sweep
+from .direct_design import DesignOptions, DesignResult, design, sweep
 from .errors import (
     ConvergenceError,
     GyroblockError,
@@ -42,7 +42,7 @@ from .simulation import Simulation, overshoot_sweep, simulate, simulate_step
 from .version import __version__ as __version__
 
 __all__ = [
-    "Block", "BlockOrientation", "UnsupportedBlockError", "ConvergenceError", "DesignResult", "ErrorBudget", "GyroParams", "GyroblockError", "InvalidParameterError",
+    "Block", "BlockOrientation", "DesignOptions", "UnsupportedBlockError", "ConvergenceError", "DesignResult", "ErrorBudget", "GyroParams", "GyroblockError", "InvalidParameterError",
     "MountingMargin", "OutOfMemoryError", "PAPER_GYRO", "ResourceLimitError", "SensorNoise", "ShapeError", "Simulation",
     "SingularOrientationError", "Terminated", "UncontrollableError",
     "Weights", "candidates", "compare_estimators", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from . import notebooks as nbs
-from .direct_design import design, sweep
+from .direct_design import DesignOptions, design, sweep
 from .errors import EXIT_TERMINATED, GyroblockError, InvalidParameterError, Terminated, one_line
 from .mounting import verdict_text
 from .execution import run_chunks
@@ -430,8 +430,8 @@ def _design_text(r: dict[str, Any]) -> str:
 )
 def cmd_design(args: argparse.Namespace) -> int:
     """``gyroblock design [THETA21] [--free F] [--weights a1 a2 a3] [--min-singular-value S] [--json]``."""
-    d = design(args.theta21, free=args.free, weights=tuple(args.weights), n_starts=args.n_starts,
-               min_singular_value=args.min_singular_value)
+    d = design(args.theta21, free=args.free, weights=tuple(args.weights),
+               min_singular_value=args.min_singular_value, options=DesignOptions(n_starts=args.n_starts))
     rec = design_record(d)
     if args.json:
         print(json.dumps(rec, indent=2, allow_nan=False))
@@ -465,7 +465,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise InvalidParameterError(f"--out must end in .csv or .json, got {args.out!r}")
         check_writable(out.parent, argument="--out")
     weights = tuple(args.weights)
-    df = sweep(grid, weights=weights, n_starts=args.n_starts, progress=False if args.no_progress else None)
+    df = sweep(grid, weights=weights, options=DesignOptions(n_starts=args.n_starts),
+               progress=False if args.no_progress else None)
     params = {"theta21_deg": {"start": args.start, "stop": args.stop, "step": args.step, "n": int(grid.size)},
               "n_starts": args.n_starts, "free": "theta3"}
     meta = table_metadata(df, "sweep", params, "physical", weights)

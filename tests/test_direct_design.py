@@ -110,7 +110,7 @@ def test_free_six_angle_design_respects_its_conditioning_bound(free6):
 
 
 def test_paper_printed_convention_as_placement_reproduces_printed_J():
-    d = gb.design(140.0, weights=(0.0, 1.0, 1.0), gyro1_deg=(180.0, 0.0, 0.0))
+    d = gb.design(gb.Block.paper(140.0, convention="paper-printed"), weights=(0.0, 1.0, 1.0))
     assert d.success
     # printed A to 4 decimals, three diagonal entries: trace within 3 * 5e-4
     assert d.J == pytest.approx(np.trace(paper_data.EXAMPLE_A), abs=1.5e-3)
@@ -120,11 +120,11 @@ def test_paper_printed_convention_as_placement_reproduces_printed_J():
 def test_objective_variants_are_bounded_by_the_lqr_matrix():
     r = pr.paper_route(40.0)
     y0 = np.array([1.0, 0.0, 0.0])
-    d = gb.design(40.0, y0=y0)
+    d = gb.design(40.0, objective=y0)
     assert d.success and d.J == pytest.approx(y0 @ d.P @ y0, rel=1e-12)
     assert d.J >= y0 @ r.A @ y0 * (1 - 1e-9)
     W = np.diag([1.0, 2.0, 3.0])
-    d2 = gb.design(40.0, objective_matrix=W)
+    d2 = gb.design(40.0, objective=W)
     assert d2.J == pytest.approx(np.trace(W @ d2.P), rel=1e-12)
     assert d2.J >= np.trace(W @ r.A) * (1 - 1e-9)
 
@@ -221,26 +221,20 @@ def test_result_prints_a_summary():
     "kwargs, exc, words",
     [
         (dict(free="theta2"), gb.InvalidParameterError, "free"),
-        (dict(theta21_deg=0.0), gb.UncontrollableError, "rank W"),
-        (dict(theta21_deg=180.0), gb.UncontrollableError, "theta21_deg"),
-        (dict(theta21_deg=1e300), gb.InvalidParameterError, "theta21_deg"),
-        (dict(min_singular_value=0.0), gb.InvalidParameterError, "min_singular_value"),
+        (dict(block=0.0), gb.UncontrollableError, "rank W"),
+        (dict(block=180.0), gb.UncontrollableError, "theta21_deg"),
+        (dict(block=1e300), gb.InvalidParameterError, "theta21_deg"),
+        (dict(min_singular_value=1.0), gb.InvalidParameterError, "min_singular_value"),
         (dict(min_singular_value=-0.2), gb.InvalidParameterError, "min_singular_value"),
-        (dict(free="gyro2+gyro3", min_singular_value=1.5), gb.InvalidParameterError, r"\(0, 1\)"),
+        (dict(min_singular_value=(0.2, 0.3, 0.4)), gb.InvalidParameterError, "min_singular_value"),
+        (dict(free="gyro2+gyro3", min_singular_value=1.5), gb.InvalidParameterError, r"\[0, 1\)"),
         (dict(x0_deg=(np.nan, 0.0, 0.0)), gb.InvalidParameterError, "x0_deg"),
-        (dict(theta21_deg=np.nan), gb.InvalidParameterError, "theta21_deg"),
-        (dict(n_starts=0), gb.InvalidParameterError, "n_starts"),
-        (dict(n_starts=2.5), gb.InvalidParameterError, "n_starts"),
-        (dict(n_starts=True), gb.InvalidParameterError, "n_starts"),
-        (dict(grid_step_deg=0), gb.InvalidParameterError, "grid_step_deg"),
-        (dict(grid_step_deg=-5), gb.InvalidParameterError, "grid_step_deg"),
-        (dict(grid_step_deg=np.nan), gb.InvalidParameterError, "grid_step_deg"),
-        (dict(grid_step_deg=120), gb.InvalidParameterError, "grid_step_deg"),
-        (dict(exhaustive="yes"), gb.InvalidParameterError, "exhaustive"),
-        (dict(conditioning=1), gb.InvalidParameterError, "conditioning"),
+        (dict(block=np.nan), gb.InvalidParameterError, "theta21_deg"),
+        (dict(options=dict(n_starts=2)), gb.InvalidParameterError, "options must be a gb.DesignOptions"),
         (dict(progress="bar"), gb.InvalidParameterError, "progress"),
-        (dict(y0=(0.0, 0.0, 0.0)), gb.InvalidParameterError, "y0"),
-        (dict(objective_matrix=-np.eye(3)), gb.InvalidParameterError, "objective_matrix"),
+        (dict(objective=(0.0, 0.0, 0.0)), gb.InvalidParameterError, "y0 must be non-zero"),
+        (dict(objective=-np.eye(3)), gb.InvalidParameterError, "positive semidefinite"),
+        (dict(objective=np.eye(2)), gb.InvalidParameterError, r"shape \(2, 2\)"),
     ],
 )
 def test_bad_input(kwargs, exc, words):
@@ -256,9 +250,27 @@ def test_conditioning_tradeoff_is_monotone():
     assert (t[["sigma_min_output", "sigma_min_input"]].min(axis=1) >= t.min_singular_value - 1e-6).all()
 
 
-def test_conditioning_false_rejects_bounds():
-    with pytest.raises(gb.InvalidParameterError, match="conditioning=False"):
-        gb.design(free="gyro2+gyro3", conditioning=False, min_singular_value=0.3)
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(n_starts=0), "n_starts"), (dict(n_starts=2.5), "n_starts"), (dict(n_starts=True), "n_starts"),
+        (dict(grid_step_deg=0), "grid_step_deg"), (dict(grid_step_deg=-5), "grid_step_deg"),
+        (dict(grid_step_deg=np.nan), "grid_step_deg"), (dict(grid_step_deg=120), "grid_step_deg"),
+        (dict(exhaustive="yes"), "exhaustive"),
+    ],
+)
+def test_bad_design_options(kwargs, words):
+    with pytest.raises(gb.InvalidParameterError, match=words):
+        gb.DesignOptions(**kwargs)
+
+
+def test_a_zero_bound_drops_the_conditioning_constraint():
+    free6 = gb.design(free="gyro2+gyro3", progress=False)  # the default bound 0.3
+    loose = gb.design(free="gyro2+gyro3", min_singular_value=0.0, progress=False)
+    assert min(free6.sigma_min_output, free6.sigma_min_input) >= 0.3 - 1e-6 and free6.min_singular_value == 0.3
+    assert loose.min_singular_value == 0.0 and (not loose.success or loose.J <= free6.J * (1 + 1e-9))
+    pair = gb.design(free="gyro2+gyro3", min_singular_value=(0.3, 0.1), progress=False)
+    assert pair.success and pair.sigma_min_output >= 0.3 - 1e-6 and pair.sigma_min_input >= 0.1 - 1e-6
 
 
 def test_six_angle_design_reports_progress_only_when_asked(capsys):

@@ -96,7 +96,7 @@ def test_the_record_says_how_each_design_was_reached():
 def test_without_the_mirror_the_upper_half_circle_is_searched_itself():
     # W with a (1, 3) entry is not kept by the mirror R = diag(1, 1, -1): 300 deg is searched at 300 deg
     W = np.array([[1.0, 0.0, 0.5], [0.0, 1.0, 0.0], [0.5, 0.0, 2.0]])
-    d = gb.design(300.0, objective_matrix=W)
+    d = gb.design(300.0, objective=W)
     assert d.success and d.search.mirrored_from is None and d.theta21_deg == 300.0
     prob = DesignProblem(np.zeros(3), np.array([300.0, 0.0, 90.0]), "theta3", (1.0, 1.0, 1.0), W)
     assert search.canonical_point(prob, 300.0) == 300.0

@@ -132,12 +132,8 @@ def test_sweep_bad_input():
         gb.sweep([40.0], free="gyro2+gyro3")
     with pytest.raises(gb.InvalidParameterError, match="theta21_deg"):
         gb.sweep([40.0, np.nan])
-    with pytest.raises(gb.InvalidParameterError, match="grid_step_deg"):
-        gb.sweep([40.0], grid_step_deg=0)
-    with pytest.raises(gb.InvalidParameterError, match="n_starts"):
-        gb.sweep([40.0], n_starts=0)
-    with pytest.raises(gb.InvalidParameterError, match="exhaustive"):
-        gb.sweep([40.0], exhaustive=None)
+    with pytest.raises(gb.InvalidParameterError, match="options must be a gb.DesignOptions"):
+        gb.sweep([40.0], options=15.0)
     with pytest.raises(gb.InvalidParameterError, match="executor"):
         gb.sweep([40.0], executor="threads")
 

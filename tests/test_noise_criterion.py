@@ -89,7 +89,8 @@ def test_bad_input_is_named(problem, kw, match):
 def test_gb_design_takes_the_noise_criterion(noise_designs, problem, reference_budget):
     """gb.design(criterion="transient+noise") is design_transient_noise of the same problem, and any
     design given a budget reports the exact noise of its orientation next to J."""
-    d = gb.design(40.0, criterion="transient+noise", noise_weight=1e-3, budget=reference_budget, n_starts=2)
+    d = gb.design(40.0, criterion="transient+noise", noise_weight=1e-3, budget=reference_budget,
+                  options=gb.DesignOptions(n_starts=2))
     ref = noise_designs[1e-3]
     assert d.success and d.J == pytest.approx(ref.J, rel=1e-10)
     assert d.noise_rms_rad_s == pytest.approx(ref.noise_rms_rad_s, rel=1e-10)

@@ -185,7 +185,7 @@ def test_notebook_04_writes_the_export_tables(executed):
     named = tio.read_csv_table(out / "tables" / "named_designs.csv")
     assert list(named.name) == small["designs"]
     assert s["designs"]["paper_printed_140"]["J"] == pytest.approx(
-        gb.design(140.0, weights=(0, 1, 1), gyro1_deg=(180, 0, 0)).J, rel=1e-9)
+        gb.design(gb.Block.paper(140.0, convention="paper-printed"), weights=(0, 1, 1)).J, rel=1e-9)
     assert s["designs"]["printed_N3_140"]["success"] is False
     assert s["designs"]["printed_N3_140"]["sim_outcome"] == "diverged"
     meta = orient.attrs["metadata"]

@@ -138,7 +138,7 @@ def test_named_designs(named):
     assert row.sim_diverged and row.sim_outcome == "diverged" and math.isnan(row.overshoot_mean_pct)
     pp = r.loc["paper_printed_140"]  # the paper-printed convention design at 140 deg: its P is the printed A
     assert pp.success and pp.convention == "paper-printed" and (pp.a1, pp.a2, pp.a3) == (0.0, 1.0, 1.0)
-    d = gb.design(140.0, weights=(0.0, 1.0, 1.0), gyro1_deg=(180.0, 0.0, 0.0))
+    d = gb.design(gb.Block.paper(140.0, convention="paper-printed"), weights=(0.0, 1.0, 1.0))
     assert pp.theta1_1_deg == 180.0 and pp.J == pytest.approx(d.J, rel=1e-9)
     assert f"max |P - printed A| = {np.max(np.abs(d.P - pdat.EXAMPLE_A)):.2e}" in pp.status
     # band edges (of the scan on the same grid): LQR bound attained

@@ -183,9 +183,9 @@ def test_requests_that_cannot_fit_are_refused_before_any_work(monkeypatch):
     with pytest.raises(ResourceLimitError, match=r"rate_hz=1000000000000.0"):
         gb.monte_carlo(40.0, th3, runs=1, rate_hz=1e12)
     with pytest.raises(ResourceLimitError, match="grid_step_deg=1e-06"):
-        gb.design(47.0, grid_step_deg=1e-6)
+        gb.DesignOptions(grid_step_deg=1e-6)
     with pytest.raises(ResourceLimitError, match="grid_step_deg=0.01"):
-        gb.sweep([47.0], grid_step_deg=0.01)
+        gb.DesignOptions(grid_step_deg=0.01)
     with pytest.raises(ResourceLimitError, match="n_samples"):
         gb.noise_amplification(gb.BlockOrientation.paper(40.0, th3), n_samples=10**12)
     with pytest.raises(ResourceLimitError, match=r"compare_estimators\(runs=1000000000000"):
@@ -195,9 +195,9 @@ def test_requests_that_cannot_fit_are_refused_before_any_work(monkeypatch):
 @pytest.mark.parametrize("step", [0, -5, math.nan, math.inf, 91.0])
 def test_grid_step_is_validated_in_design_and_sweep(step):
     with pytest.raises(gb.InvalidParameterError, match="grid_step_deg"):
-        gb.design(47.0, grid_step_deg=step)
+        gb.DesignOptions(grid_step_deg=step)
     with pytest.raises(gb.InvalidParameterError, match="grid_step_deg"):
-        gb.sweep([47.0], grid_step_deg=step)
+        gb.DesignOptions(grid_step_deg=step)
 
 
 def test_format_bytes():

@@ -24,7 +24,7 @@ from ..validation import angle_array_deg, angle_deg, choice, flag, positive_scal
 from .continuation import PointResult, Walker
 from .nlp import FREE_SETS
 from .noise_criterion import design_transient_noise
-from .problem import EXHAUSTIVE_STEP_DEG, DesignOptions, DesignProblem, conditioning_bounds, objective_matrix_of
+from .problem import DesignOptions, DesignProblem, as_design_options, conditioning_bounds, objective_matrix_of
 from .result import DesignResult, failed_result
 from .search import search_point
 from .solve import Candidate, lqr_bound, merge, solve_ipopt
@@ -32,7 +32,7 @@ from .starts import grid_starts
 from .tiebreak import choose
 
 __all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "block_problem", "design", "design_free", "design_joint",
-           "point_result"]
+           "design_problem", "point_result"]
 
 #: step of the coarse theta21 continuation that starts the joint design, degrees
 JOINT_COARSE_STEP_DEG = 3.0
@@ -62,21 +62,14 @@ def point_result(problem: DesignProblem, point: PointResult) -> tuple[DesignResu
 
 
 def design(
-    theta21_deg: float | Block = 40.0,
+    block: float | Block = 40.0,
     free: str | None = None,
     weights: Any = (1.0, 1.0, 1.0),
     *,
     x0_deg: Any = None,
-    n_starts: int = 4,
-    min_singular_value: float | None = None,
-    min_sv_output: float | None = None,
-    min_sv_input: float | None = None,
-    y0: Any = None,
-    objective_matrix: Any = None,
-    gyro1_deg: Any = (0.0, 0.0, 0.0),
-    grid_step_deg: float = 15.0,
-    exhaustive: bool = False,
-    conditioning: bool = True,
+    min_singular_value: Any = None,
+    objective: Any = None,
+    options: DesignOptions | None = None,
     progress: bool | None = None,
     criterion: str = "transient",
     noise_weight: float = 0.0,
@@ -88,90 +81,53 @@ def design(
     """Minimize the transient cost J over the orientation (direct NLP), optionally plus noise.
 
     J = trace(W P) with ``F^T P + P F + (I + F^T diag(a) F) = 0`` for the linearized inverse
-    problem y' = F y, F = -M^{-1} N_in (tau = (H/A) t units); W = I unless ``y0`` or
-    ``objective_matrix`` says otherwise. Stability (F Hurwitz) is a constraint.
+    problem y' = F y, F = -M^{-1} N_in (tau = (H/A) t); stability (F Hurwitz) is a constraint.
 
     Parameters
     ----------
-    theta21_deg : float or Block
-        theta^2_1, degrees (fixed for free="theta3"; the start of free="gyro2+gyro3"; ignored for
-        free="theta21+theta3", which searches it); or a :class:`gyroblock.Block` of three gyros
-        whose free angles say what to design (:func:`block_problem`; the result's ``block`` is it,
-        designed).
+    block : float or Block
+        theta^2_1 in degrees (the paper's placement, physical convention; the start of
+        free="gyro2+gyro3", ignored by free="theta21+theta3"), or a :class:`gyroblock.Block` of
+        three gyros whose free angles say what to design (:func:`block_problem`).
     free : {"theta3", "theta21+theta3", "gyro2+gyro3"}, optional
-        Which angles are free (default "theta3", or what the block says). Gyro 1 is always the
-        block reference.
+        Which angles are free (default "theta3", or the block's). Gyro 1 is the reference.
     weights : sequence of 3 float
-        a_j of criterion (8).
-    x0_deg : array_like, shape (3,), optional
-        An extra start for gyro 3 (for instance the neighbour's optimum in a sweep), degrees.
-    n_starts : int
-        Number of best stable points of the deterministic start grid to solve from (>= 1).
-    min_singular_value : float in (0, 1), optional
-        Lower bound on the smallest singular values of M and N_in; default 0.3 for
-        free="gyro2+gyro3" and off otherwise. ``min_sv_output``/``min_sv_input`` set them apart.
-    min_sv_output, min_sv_input : float in (0, 1), optional
-    y0 : array_like (3,), optional
-        Minimize y0^T P y0 instead of trace(P).
-    objective_matrix : (3, 3) array_like, optional
-        Minimize trace(W P) for a symmetric PSD W.
-    gyro1_deg : array_like (3,)
-        Gyro 1's angles, degrees ((180, 0, 0) with weights a_1 = 0 gives the paper-printed
-        convention).
-    grid_step_deg : float
-        Step of the deterministic start grid over gyro 3's angles, degrees (in (0, 90]).
-    exhaustive : bool
-        Where every other search finds no stable orientation, also scan a 6 deg grid (about
-        0.6 s a point).
-    conditioning : bool
-        False drops every conditioning constraint (to show the degenerate designs they
-        prevent); the bounds above must then be left at None.
+        a_j of criterion (8) (:func:`gyroblock.params.criterion_weights`).
+    x0_deg : array_like (3,), optional
+        An extra start for gyro 3, degrees (:mod:`~gyroblock.direct_design.search`).
+    min_singular_value : float or (float, float), optional
+        Lower bound on sigma_min(M) and sigma_min(N_in) (or one each), in [0, 1); 0 drops it;
+        default 0.3 for free="gyro2+gyro3", none otherwise.
+    objective : array_like (3,) or (3, 3), optional
+        y0 (minimize y0^T P y0) or a symmetric PSD W (minimize trace(W P)); default I.
+    options : DesignOptions, optional
+        The start grid (``n_starts``, ``grid_step_deg``) and ``exhaustive`` mode.
     progress : bool, optional
-        Progress report of the joint and six-angle designs (default: a bar on a terminal only).
+        Progress of the joint and six-angle designs (default: a bar on a terminal only).
     criterion : {"transient", "transient+noise"}
-        "transient": J alone. "transient+noise": ``J + noise_weight * E``, E the exact stationary
-        noise variance of the onboard estimate (rad^2/s^2, normalized as in
-        :mod:`gyroblock.direct_design.noise_criterion`) at the budget's sampling rate, from the
-        discrete Lyapunov equation of the linearized estimator driven by the sensor noises.
+        "transient+noise": ``J + noise_weight * E``, E the stationary noise variance of the
+        onboard estimate at the budget's rate (:mod:`gyroblock.direct_design.noise_criterion`).
     noise_weight : float
-        >= 0, the weight of E (criterion "transient+noise").
+        >= 0, the weight of E.
     budget : ErrorBudget, optional
-        The real block's errors (:class:`gyroblock.ErrorBudget`): needed by "transient+noise";
-        with any criterion it makes the result report ``noise_rms_rad_s``, the exact noise RMS
-        of ``estimator`` for the designed orientation.
+        Needed by "transient+noise"; with any criterion the result reports ``noise_rms_rad_s``.
     estimator : {"compensated", "compensated+filter"}
-        Whose noise: the paper's algorithm (2), or (2) with a low-pass filter of ``cutoff_hz``.
+        Whose noise: algorithm (2), or (2) with a low-pass filter of ``cutoff_hz`` Hz.
     cutoff_hz : float, optional
-        Cutoff of the filter of "compensated+filter", Hz.
     include_static : bool
-        "transient+noise" only: add the budget's first-order static error (misalignment and
-        parameter spread) to the noise variance.
+        "transient+noise": add the budget's first-order static error to E.
 
     Returns
     -------
     DesignResult
-        ``success`` False (with the reason and what was searched) when no verified optimum exists;
-        with a design, its mounting margin and verdict (``mounting``, ``mountable``, ``verdict``).
+        ``success`` False (the record says what was searched) when no verified optimum exists;
+        ``block``, ``search``, and the mounting margin and verdict (``mounting``, ``mountable``).
 
     Raises
     ------
     InvalidParameterError
-        Unknown ``free``, NaN angles or starts, a conditioning bound outside (0, 1), bad
-        ``n_starts``, ``grid_step_deg``, ``exhaustive``, ``conditioning`` or ``progress``.
-    UncontrollableError
-        free="theta3" at a theta21 where rank W < 3.
-
-    Notes
-    -----
-    Start strategy (free="theta3"): the ``n_starts`` best stable points of the grid (equal-J
-    duplicates removed), solved by IPOPT; where the grid has no stable point, continuation from
-    the nearest theta^2_1 where it has one (towards 90 or 270 deg), then phase 1 (the spectral
-    abscissa minimized), then, with ``exhaustive``, the fine grid. Every verified optimum is
-    completed with the orientations of equal J (:mod:`gyroblock.symmetry`: the other
-    realizations of its F and the output/input swap's twin), and one is reported by the rule
-    of :func:`gyroblock.direct_design.tiebreak.choose` (largest sigma_min(M), then lowest
-    worst-case overshoot), in the canonical form theta_2 > 0 (``n_equal_optima`` says how many
-    there were).
+        A bad argument, named; :class:`~gyroblock.block.UnsupportedBlockError` for a block it
+        cannot design; UncontrollableError at a theta21 where rank W < 3 (free="theta3").
 
     Examples
     --------
@@ -180,12 +136,8 @@ def design(
     >>> d.success, round(d.J, 4), abs(d.closed_form_gap) < 1e-9
     (True, 12.3522, True)
     """
-    if isinstance(theta21_deg, Block):
-        theta21_deg, free, gyro1_deg, template = block_problem(theta21_deg, free)
-    else:
-        template = None
-    free = "theta3" if free is None else free
-    choice(free, "free", FREE_SETS)
+    problem, template = design_problem(block, free, weights, min_singular_value, objective)
+    options = DesignOptions() if options is None else as_design_options(options)
     choice(criterion, "criterion", CRITERIA)
     include_static = flag(include_static, "include_static")
     bud = None if budget is None else as_budget(budget)
@@ -195,35 +147,34 @@ def design(
         noise_weight = positive_scalar(noise_weight, "noise_weight", allow_zero=True)
     elif noise_weight != 0.0 or include_static:
         raise InvalidParameterError('noise_weight and include_static apply to criterion="transient+noise" only')
-    w = criterion_weights(weights).a
-    t21 = angle_deg(theta21_deg, "theta21_deg")
-    th1 = angle_array_deg(gyro1_deg, "gyro1_deg", shape=(3,))
-    exhaustive = flag(exhaustive, "exhaustive")
-    conditioning = flag(conditioning, "conditioning")
     if progress is not None:
         progress = flag(progress, "progress")
-    options = DesignOptions(n_starts=n_starts, grid_step_deg=grid_step_deg,
-                            fine_step_deg=EXHAUSTIVE_STEP_DEG if exhaustive else None)
     extra = None if x0_deg is None else angle_array_deg(x0_deg, "x0_deg", shape=(3,))
-    W = objective_matrix_of(y0, objective_matrix)
-    if conditioning:
-        b_out, b_in = conditioning_bounds(free, min_singular_value, min_sv_output, min_sv_input)
-    elif any(v is not None for v in (min_singular_value, min_sv_output, min_sv_input)):
-        raise InvalidParameterError("conditioning=False takes no min_singular_value/min_sv_output/min_sv_input")
-    else:
-        b_out = b_in = 0.0
-    problem = DesignProblem(theta1=th1, theta2=np.array([t21, 0.0, 90.0]), free=free, weights=w, objective=W,
-                            min_sv_output=b_out, min_sv_input=b_in)
     if criterion == "transient+noise":
-        return design_transient_noise(
-            problem, options, noise_weight, bud, estimator=estimator, cutoff_hz=cutoff_hz, include_static=include_static,
-            extra_starts=None if extra is None else [np.concatenate([th1, problem.theta2, extra])]
-        ).replace(template=template)
+        starts = None if extra is None else [np.concatenate([problem.theta1, problem.theta2, extra])]
+        return design_transient_noise(problem, options, noise_weight, bud, estimator=estimator, cutoff_hz=cutoff_hz,
+                                      include_static=include_static, extra_starts=starts).replace(template=template)
     result = _transient_design(problem, options, extra, progress).replace(template=template)
     if bud is None or not result.success:
         return result
     tuning = cutoff_hz if estimator == "compensated+filter" else None
     return result.replace(noise_rms_rad_s=noise_rms_rad_s(result.orientation, bud, estimator, tuning))
+
+
+def design_problem(block: Any, free: str | None, weights: Any, min_singular_value: Any, objective: Any
+                   ) -> tuple[DesignProblem, Block | None]:
+    """The validated :class:`DesignProblem` of :func:`design`'s arguments, and the block asked for (None: a float)."""
+    template = None
+    if isinstance(block, Block):
+        t21, free, gyro1, template = block_problem(block, free)
+    else:
+        t21, gyro1 = angle_deg(block, "theta21_deg"), (0.0, 0.0, 0.0)
+    free = "theta3" if free is None else free
+    choice(free, "free", FREE_SETS)
+    b_out, b_in = conditioning_bounds(free, min_singular_value)
+    return DesignProblem(theta1=np.asarray(gyro1, float), theta2=np.array([t21, 0.0, 90.0]), free=free,
+                         weights=criterion_weights(weights).a, objective=objective_matrix_of(objective),
+                         min_sv_output=b_out, min_sv_input=b_in), template
 
 
 def block_problem(block: Block, free: str | None) -> tuple[float, str, tuple[float, float, float], Block]:

@@ -16,11 +16,11 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 from ..orientation import BlockOrientation, dcm_rad
-from ..validation import finite_array, finite_scalar, integer, memory_budget, positive_scalar
+from ..validation import finite_array, flag, integer, memory_budget, positive_scalar
 from .nlp import BARRIER_MU, FREE_IDX, NLP_P
 
-__all__ = ["DEFAULT_MIN_SV_FREE", "EXHAUSTIVE_STEP_DEG", "DesignOptions", "DesignProblem", "conditioning_bounds",
-           "objective_matrix_of"]
+__all__ = ["DEFAULT_MIN_SV_FREE", "EXHAUSTIVE_STEP_DEG", "DesignOptions", "DesignProblem", "as_design_options",
+           "conditioning_bounds", "objective_matrix_of"]
 
 #: default conditioning bound of free="gyro2+gyro3" (reproduction of the paper needs none for theta3)
 DEFAULT_MIN_SV_FREE = 0.3
@@ -105,89 +105,87 @@ class DesignProblem:
 
 @dataclass(frozen=True)
 class DesignOptions:
-    """The start strategy of a design (see :func:`gyroblock.design`, Notes).
+    """How a design searches (:mod:`gyroblock.direct_design.search`).
 
     Attributes
     ----------
     n_starts : int
-        Best stable points of the deterministic start grid solved from (>= 1).
+        Best stable points of the deterministic start grid solved from (>= 1; default 4).
     grid_step_deg : float
-        Step of that grid over a gyro's Euler angles, degrees (in (0, 90]).
-    warm_starts : int
-        In a sweep, grid starts added at every warm-started point (>= 0).
-    fine_step_deg : float or None
-        Exhaustive mode: the step of the fine grid scanned where the grid and phase 1 find no
-        stable orientation (None: off).
+        Step of that grid over a gyro's Euler angles, degrees (in (0, 90]; default 15).
+    exhaustive : bool
+        Where the grid, continuation and phase 1 find no stable orientation, also scan a
+        :data:`EXHAUSTIVE_STEP_DEG` grid (about 0.6 s a point).
     """
 
     n_starts: int = 4
     grid_step_deg: float = 15.0
-    warm_starts: int = 0
-    fine_step_deg: float | None = None
+    exhaustive: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_starts", integer(self.n_starts, "n_starts", minimum=1, maximum=10_000))
-        object.__setattr__(self, "warm_starts", integer(self.warm_starts, "warm_starts", minimum=0, maximum=10_000))
         step = positive_scalar(self.grid_step_deg, "grid_step_deg")
         if step > 90.0:
             raise InvalidParameterError(f"grid_step_deg must be in (0, 90] deg, got {step!r}")
         object.__setattr__(self, "grid_step_deg", step)
         memory_budget(128.0 * (360.0 / step) * (360.0 / step) * (180.0 / step + 4), f"the start grid of grid_step_deg={step!r}")
-        if self.fine_step_deg is not None:
-            object.__setattr__(self, "fine_step_deg", positive_scalar(self.fine_step_deg, "fine_step_deg"))
+        object.__setattr__(self, "exhaustive", flag(self.exhaustive, "exhaustive"))
+
+    @property
+    def fine_step_deg(self) -> float | None:
+        """The fine grid's step in exhaustive mode (None: off)."""
+        return EXHAUSTIVE_STEP_DEG if self.exhaustive else None
 
 
-def objective_matrix_of(y0: Any, objective_matrix: Any) -> np.ndarray:
-    """W of J = trace(W P): ``y0 y0^T``, a given symmetric PSD matrix, or I.
-
-    Raises
-    ------
-    InvalidParameterError
-        Both given, y0 = 0, or W not symmetric positive semidefinite and non-zero.
-    """
-    if y0 is not None and objective_matrix is not None:
-        raise InvalidParameterError("give at most one of y0 and objective_matrix")
-    if y0 is not None:
-        v = finite_array(y0, "y0", shape=(3,))
-        if not np.any(v):
-            raise InvalidParameterError("y0 must be non-zero")
-        return np.outer(v, v)
-    if objective_matrix is not None:
-        W = finite_array(objective_matrix, "objective_matrix", shape=(3, 3))
-        W = 0.5 * (W + W.T)
-        ev = np.linalg.eigvalsh(W)
-        if ev.min() < -1e-12 or ev.max() <= 0:
-            raise InvalidParameterError("objective_matrix must be symmetric positive semidefinite and non-zero")
-        return W
-    return np.eye(3)
+def as_design_options(value: Any) -> DesignOptions:
+    """``value``, checked to be a :class:`DesignOptions`."""
+    if not isinstance(value, DesignOptions):
+        raise InvalidParameterError(f"options must be a gb.DesignOptions(n_starts=..., grid_step_deg=..., exhaustive=...), "
+                                    f"got {type(value).__name__}")
+    return value
 
 
-def conditioning_bounds(free: str, min_singular_value: Any, min_sv_output: Any, min_sv_input: Any
-                        ) -> tuple[float, float]:
-    """(bound on sigma_min(M), bound on sigma_min(N_in)); defaults :data:`DEFAULT_MIN_SV_FREE` for
-    free="gyro2+gyro3", 0 (off) otherwise.
+def objective_matrix_of(objective: Any) -> np.ndarray:
+    """W of J = trace(W P): ``y0 y0^T`` for a vector y0 (3,), a symmetric PSD matrix (3, 3), or I.
 
     Raises
     ------
     InvalidParameterError
-        A bound outside (0, 1): the smallest singular value of a matrix of unit rows is at most 1.
+        Another shape, y0 = 0, or W not symmetric positive semidefinite and non-zero.
     """
+    if objective is None:
+        return np.eye(3)
+    arr = finite_array(objective, "objective")
+    if arr.shape == (3,):
+        if not np.any(arr):
+            raise InvalidParameterError("objective y0 must be non-zero")
+        return np.outer(arr, arr)
+    if arr.shape != (3, 3):
+        raise InvalidParameterError(f"objective must be y0 (3,) or W (3, 3), got shape {arr.shape}")
+    W = 0.5 * (arr + arr.T)
+    ev = np.linalg.eigvalsh(W)
+    if ev.min() < -1e-12 or ev.max() <= 0:
+        raise InvalidParameterError("objective W must be symmetric positive semidefinite and non-zero")
+    return W
 
-    def check(v: Any, name: str) -> float:
-        x = finite_scalar(v, name)
-        if not 0.0 < x < 1.0:
-            raise InvalidParameterError(
-                f"{name} must be in (0, 1) (smallest singular value of a matrix of unit rows), got {x!r}"
-            )
-        return x
 
-    if min_singular_value is not None:
-        b = check(min_singular_value, "min_singular_value")
-        out = inn = b
-    else:
-        out = inn = DEFAULT_MIN_SV_FREE if free == "gyro2+gyro3" else 0.0
-    if min_sv_output is not None:
-        out = check(min_sv_output, "min_sv_output")
-    if min_sv_input is not None:
-        inn = check(min_sv_input, "min_sv_input")
-    return out, inn
+def conditioning_bounds(free: str, min_singular_value: Any) -> tuple[float, float]:
+    """(bound on sigma_min(M), bound on sigma_min(N_in)) of ``min_singular_value``: one bound for
+    both or a pair, each in [0, 1) (0: none); default :data:`DEFAULT_MIN_SV_FREE` for
+    free="gyro2+gyro3", none otherwise.
+
+    Raises
+    ------
+    InvalidParameterError
+        A bound outside [0, 1): the smallest singular value of a matrix of unit rows is at most 1.
+    """
+    if min_singular_value is None:
+        b = DEFAULT_MIN_SV_FREE if free == "gyro2+gyro3" else 0.0
+        return b, b
+    arr = finite_array(min_singular_value, "min_singular_value")
+    pair = np.broadcast_to(arr, (2,)) if arr.ndim == 0 else arr
+    if pair.shape != (2,) or not np.all((pair >= 0.0) & (pair < 1.0)):
+        raise InvalidParameterError(
+            "min_singular_value must be a bound in [0, 1) or a pair (output axes, input axes) of them (the smallest "
+            f"singular value of a matrix of unit rows is at most 1; 0: no bound), got {min_singular_value!r}")
+    return float(pair[0]), float(pair[1])

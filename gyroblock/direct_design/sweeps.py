@@ -35,8 +35,8 @@ from ..paper_method import LqrPoint, lqr_point
 from ..params import criterion_weights
 from ..validation import angle_array_deg, choice, flag, memory_budget
 from .continuation import PointResult, Walker
-from .designer import EXHAUSTIVE_STEP_DEG, design, point_result
-from .problem import DesignOptions, DesignProblem, conditioning_bounds
+from .designer import design, point_result
+from .problem import DesignOptions, DesignProblem, as_design_options, conditioning_bounds
 from .result import DesignResult
 from .search import canonical_point, mirror_point, search_point
 from .solve import SOLVED_ORIGINS, Candidate, equal_optima, lqr_bound, swap_for
@@ -208,10 +208,8 @@ def sweep(
     free: str = "theta3",
     weights: Any = (1.0, 1.0, 1.0),
     *,
-    n_starts: int = 4,
-    grid_step_deg: float = 15.0,
-    min_singular_value: float | None = None,
-    exhaustive: bool = False,
+    options: DesignOptions | None = None,
+    min_singular_value: Any = None,
     executor: Any = None,
     progress: bool | None = None,
     block: Block | None = None,
@@ -226,14 +224,10 @@ def sweep(
         Only gyro 3 is optimized per point (use :func:`gyroblock.design` for the joint problems).
     weights : sequence of 3 float
         a_j of criterion (8).
-    n_starts : int
-        Grid starts solved at each point (>= 1).
-    grid_step_deg : float
-        Step of the deterministic start grid over gyro 3's angles, degrees.
-    min_singular_value : float, optional
-        Conditioning bound (off by default).
-    exhaustive : bool
-        As in :func:`gyroblock.design`.
+    options : DesignOptions, optional
+        The start grid and exhaustive mode, as in :func:`gyroblock.design`.
+    min_singular_value : float or (float, float), optional
+        Conditioning bound (none by default), as in :func:`gyroblock.design`.
     executor : None, "serial", "process" or concurrent.futures.Executor
         See :mod:`gyroblock.execution`; the rows do not depend on it.
     progress : bool, optional
@@ -276,12 +270,10 @@ def sweep(
         raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D array, got shape {t.shape}")
     memory_budget(BYTES_PER_POINT * t.size, f"a sweep of {t.size} points (theta21_deg)")
     w = criterion_weights(weights).a
-    exhaustive = flag(exhaustive, "exhaustive")
     if progress is not None:
         progress = flag(progress, "progress")
-    options = DesignOptions(n_starts=n_starts, grid_step_deg=grid_step_deg,
-                            fine_step_deg=EXHAUSTIVE_STEP_DEG if exhaustive else None)
-    b_out, b_in = conditioning_bounds("theta3", min_singular_value, None, None)
+    options = DesignOptions() if options is None else as_design_options(options)
+    b_out, b_in = conditioning_bounds("theta3", min_singular_value)
     check_executor(executor)
     template = Block.paper(0.0) if block is None else _sweep_block(block)
     problem = DesignProblem(theta1=np.array(template.angles_deg[0]), theta2=np.array([0.0, 0.0, 90.0]), free="theta3",
@@ -357,7 +349,7 @@ def conditioning_tradeoff(bounds: Sequence[float] = (0.5, 0.4, 0.3, 0.2, 0.1, 0.
     if include_unconstrained:
         cases.append((None, False))
     for b, cond in cases:
-        d = design(theta21_deg, "gyro2+gyro3", weights, min_singular_value=b, conditioning=cond)
+        d = design(theta21_deg, "gyro2+gyro3", weights, min_singular_value=b if cond else 0.0)
         rows.append(dict(
             min_singular_value=b if cond else 0.0, constrained=cond, J=d.J, sigma_min_output=d.sigma_min_output,
             sigma_min_input=d.sigma_min_input, theta2_1_deg=d.theta2_deg[0], theta2_2_deg=d.theta2_deg[1],

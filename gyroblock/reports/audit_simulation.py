@@ -23,6 +23,7 @@ import pandas as pd
 
 from .. import paper_data as pdat
 from ..conventions import CONVENTIONS
+from ..block import Block
 from ..direct_design import design
 from ..errors import InvalidParameterError
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, euler_from_dcm
@@ -303,7 +304,7 @@ def design_simulations(physical_theta21_deg: float, T: float, n_points: int, rto
     """The J-optimal designs simulated for Section 3: physical at ``physical_theta21_deg``, paper-printed at 220 deg."""
     t_best = pdat.BEST_THETA21_DEG
     d_ph = design(physical_theta21_deg)
-    d_pp = design(t_best, weights=(0.0, 1.0, 1.0), gyro1_deg=PAPER_PRINTED_GYRO1_DEG)
+    d_pp = design(Block.paper(t_best, convention="paper-printed"), weights=(0.0, 1.0, 1.0))
     designs, sims, orients = {}, {}, {}
     for c, d, t21, g1 in (("physical", d_ph, physical_theta21_deg, (0.0, 0.0, 0.0)),
                           ("paper-printed", d_pp, t_best, PAPER_PRINTED_GYRO1_DEG)):

@@ -21,11 +21,12 @@ import numpy as np
 import pandas as pd
 
 from .. import paper_data as pdat
+from ..block import Block
 from ..direct_design import design
 from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
 from ..mounting import mounting_margin, verdict_words
-from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation
+from ..orientation import BlockOrientation
 from ..paper_method import evaluate_orientation, paper_route, realizable_bands
 from ..validation import flag, positive_scalar
 from .schema import DESIGN_COLUMNS
@@ -123,7 +124,7 @@ def _build_printed_220(ctx: dict[str, Any]) -> dict[str, Any]:
 
 def _build_paper_printed_140(ctx: dict[str, Any]) -> dict[str, Any]:
     t = pdat.EXAMPLE_THETA21_DEG
-    d = design(t, weights=(0.0, 1.0, 1.0), gyro1_deg=PAPER_PRINTED_GYRO1_DEG)
+    d = design(Block.paper(t, convention="paper-printed"), weights=(0.0, 1.0, 1.0))
     row = _from_design(d, "paper-printed", _realizable(t, "paper-printed"))
     if d.success:
         dev = float(np.max(np.abs(d.P - pdat.EXAMPLE_A)))

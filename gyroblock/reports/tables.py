@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..direct_design import sweep
+from ..direct_design import DesignOptions, sweep
 from ..errors import InvalidParameterError
 from ..execution import progress_bar
 from ..orientation import BlockOrientation
@@ -120,7 +120,7 @@ def orientation_table(
     grid = np.arange(0.0, 360.0, 1.0) if theta21_deg is None else np.atleast_1d(np.asarray(theta21_deg, float))
     show = (None if grid.size > 50 else False) if progress is None else flag(progress, "progress")
     tic = time.perf_counter()
-    sw = sweep(grid, weights=w, n_starts=n_starts, progress=show, executor=executor)
+    sw = sweep(grid, weights=w, options=DesignOptions(n_starts=n_starts), progress=show, executor=executor)
     present = [c for c in SWEEP_COLUMNS if c in sw.columns]
     rows = []
     bar = progress_bar(len(sw), "simulate rows", show if simulate else False)
