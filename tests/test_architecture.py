@@ -8,6 +8,7 @@
   with a comment containing "lazy"; never of a gyroblock module (layers are ordered, so no
   import needs to be deferred to dodge a cycle).
 * No module imports a layer above its own (the data flow of the README's Architecture section).
+* The modules of the packages in ``SIZED`` are at most 600 lines, their functions at most 100.
 """
 
 from __future__ import annotations
@@ -170,3 +171,23 @@ def test_a_private_reach_in_is_detected(tmp_path, monkeypatch):
     attrs = [n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
              and n.value.id in aliases and n.attr.startswith("_")]
     assert found == ["_secret"] and attrs == ["_other"]
+
+
+#: Most lines of a module and of a function (its docstring included).
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 100
+#: The packages and modules held to those sizes so far (others, e.g. in reports/ and direct_design/, are
+#: still over them and being split; add a package here once it is within them).
+SIZED = ("gyroblock.simulation",)
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if any(m == s or m.startswith(s + ".") for s in SIZED)])
+def test_modules_and_functions_are_small(name):
+    source = _path(name).read_text()
+    bad = [f"{len(source.splitlines())} lines"] if len(source.splitlines()) > MAX_MODULE_LINES else []
+    for fn in ast.walk(ast.parse(source)):
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            size = fn.end_lineno - fn.lineno + 1
+            if size > MAX_FUNCTION_LINES:
+                bad.append(f"{fn.name}: {size} lines")
+    assert not bad, f"{name} is over {MAX_MODULE_LINES} lines a module or {MAX_FUNCTION_LINES} a function: {bad}"

@@ -132,7 +132,7 @@ def outcome():
 
 limit = outcome()
 trials.memory_budget = lambda *a, **k: None  # the estimates out of the way: the allocation itself must fail
-from gyroblock.simulation import simulator
+from gyroblock.simulation import arguments as simulator  # where simulate's memory check is
 simulator.memory_budget = lambda *a, **k: None
 print(json.dumps({{"limit": limit, "backstop": outcome()}}))
 """

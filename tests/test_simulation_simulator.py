@@ -412,7 +412,7 @@ def test_tolerances_are_named_with_their_range(orient):
 
 
 def test_a_failed_metrics_grid_is_a_status_with_metrics_on_the_output_grid(orient, monkeypatch):
-    real = sim.simulator.trajectory
+    real = sim.measurement.trajectory  # the metrics grid's integration (the output grid's is sim.run's)
     n = 101  # 1 ms between output points: too coarse for the modes, so the metrics grid is integrated
 
     def failing_on_the_metrics_grid(orders, structure, n_points, *args, **kwargs):
@@ -420,7 +420,7 @@ def test_a_failed_metrics_grid_is_a_status_with_metrics_on_the_output_grid(orien
             raise RuntimeError('CVode returned "CV_TOO_MUCH_WORK"')
         return real(orders, structure, n_points, *args, **kwargs)
 
-    monkeypatch.setattr(sim.simulator, "trajectory", failing_on_the_metrics_grid)
+    monkeypatch.setattr(sim.measurement, "trajectory", failing_on_the_metrics_grid)
     s = sim.simulate(orient, n_points=n)  # raised the RuntimeError
     assert s.outcome == "converged" and "the metrics grid could not be integrated" in s.status
     assert s.metric_points == n and np.all(np.isfinite(s.overshoot_pct))
@@ -445,7 +445,8 @@ def test_a_grid_that_cannot_fit_is_refused_before_any_work(orient, monkeypatch):
     def no_work(*args, **kwargs):
         raise AssertionError("the integration started")
 
-    monkeypatch.setattr(sim.simulator, "trajectory", no_work)
+    monkeypatch.setattr(sim.run, "trajectory", no_work)  # the block's integration
+    monkeypatch.setattr(sim.gyros, "trajectory", no_work)  # the gyros' alone
     for f in (sim.simulate, sim.simulate_gyros):
         with pytest.raises(gb.errors.ResourceLimitError,
                            match=rf"{f.__name__} over n_points=2000001 output points .* needs about 6.06 GiB .* "

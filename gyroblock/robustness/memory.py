@@ -63,7 +63,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
 from ..errors import GyroblockError, OutOfMemoryError, allocation_cause
-from ..simulation.simulator import DEFAULT_N_POINTS
+from ..simulation.arguments import DEFAULT_N_POINTS
 
 __all__ = [
     "BUILD_BYTES_PER_POINT",

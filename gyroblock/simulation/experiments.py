@@ -3,7 +3,8 @@
 :func:`simulate_step` is the paper's step of 0.10472 rad/s on each body axis
 (:data:`gyroblock.paper_data.STEP_RAD_S`) applied to the block of Fig. 1, gyro 3 J-optimal by
 default; :func:`overshoot_sweep` repeats it over theta^2_1 (Fig. 2: overshoots against
-theta^2_1); :func:`auto_t_end` picks a span long enough for x to settle.
+theta^2_1); :func:`~gyroblock.simulation.steady_state.auto_t_end` picks a span long enough for x to
+settle.
 """
 
 from __future__ import annotations
@@ -18,16 +19,19 @@ import pandas as pd
 from ..direct_design import design as direct_design
 from ..errors import GyroblockError, InvalidParameterError, ShapeError
 from ..execution import progress_bar
-from ..model import gyro3_angles, linearized_F, linearized_F_t
+from ..model import gyro3_angles, linearized_F
 from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams
 from ..step_response import STEP_DIRECTIONS, direction_overshoot_summary
 from ..validation import angle_array_deg, angle_deg, choice, flag, integer, positive_scalar
 from .profiles import step_profile
-from .simulator import DEFAULT_N_POINTS, Simulation, simulate, steady_state_modes
+from .arguments import DEFAULT_N_POINTS
+from .result import Simulation
+from .simulator import simulate
+from .steady_state import auto_t_end
 
-__all__ = ["PAPER_STEP_RAD_S", "auto_t_end", "direction_columns", "overshoot_sweep", "simulate_step", "sweep_columns"]
+__all__ = ["PAPER_STEP_RAD_S", "direction_columns", "overshoot_sweep", "simulate_step", "sweep_columns"]
 
 #: The paper's step of the angular velocity on each axis (Sec. 3), rad/s: :data:`gyroblock.paper_data.STEP_RAD_S`.
 PAPER_STEP_RAD_S = STEP_RAD_S
@@ -71,27 +75,6 @@ def sweep_columns(s: Simulation) -> dict[str, Any]:
     out["overshoot_mean_pct"] = m.pop("sigma_mean_pct")
     out.update(m)
     return out
-
-
-def auto_t_end(orientation: BlockOrientation, params: Any = None, minimum: float = 0.1, time_constants: float = 12.0,
-               amplitude: Any = STEP_RAD_S) -> float:
-    """A span long enough for x to settle: ``max(minimum, time_constants / slowest decay rate)`` s.
-
-    The slowest decay rate is the smaller of ``-max Re(eig F_t)`` of the linearized inverse
-    problem and ``-max Re`` of the block's modes at the steady state of the step ``amplitude``
-    (:func:`~gyroblock.simulation.simulator.steady_state_modes`; the gimbal angles and the B term
-    can make it much slower), 1/s; ``minimum`` covers the gyros' own transient (about 0.06 s for
-    the paper's gyro). Returns ``minimum`` for an unstable F; when x = w is unstable at the steady
-    state, F's rate is used (the simulation then reports that outcome).
-    """
-    ev = np.linalg.eigvals(linearized_F_t(orientation, params))
-    rate = -float(np.max(ev.real))
-    if rate <= 0:
-        return float(minimum)
-    modes = steady_state_modes(orientation, params, amplitude)
-    if modes.size and float(np.max(modes.real)) < 0:
-        rate = min(rate, -float(np.max(modes.real)))
-    return float(max(minimum, time_constants / rate))
 
 
 def simulate_step(
