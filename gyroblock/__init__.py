@@ -37,7 +37,8 @@ from .robustness import (
     pareto_front,
     robust_design,
 )
-from .simulation import Simulation, overshoot_sweep, simulate, simulate_step
+from .experiments import overshoot_sweep, simulate_step
+from .simulation import Simulation, simulate
 from .version import __version__ as __version__
 
 __all__ = [

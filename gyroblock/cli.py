@@ -50,7 +50,8 @@ from .orientation import BlockOrientation
 from .paper_method import paper_route
 from .reports.table_io import check_folder_path, check_writable, table_metadata, to_json_text, write_table
 from .reports.tables import theta21_grid, write_tables
-from .simulation import auto_t_end, simulate_step
+from .experiments import simulate_step
+from .simulation import auto_t_end
 from .validation import integer
 from .version import __version__
 

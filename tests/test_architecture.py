@@ -7,7 +7,8 @@
 * Imports inside functions only where they keep an optional or heavy dependency lazy, marked
   with a comment containing "lazy"; never of a gyroblock module (layers are ordered, so no
   import needs to be deferred to dodge a cycle).
-* No module imports a layer above its own (the data flow of the README's Architecture section).
+* No module imports a layer above its own (the data flow of the README's Architecture section), and
+  the design and the simulation, siblings in one layer, do not import each other.
 * The modules of the packages in ``SIZED`` are at most 600 lines, their functions at most 100.
 """
 
@@ -130,8 +131,8 @@ LAYERS = [
      "paper_data"},
     {"orientation", "params", "matrix_equations", "error_budget"},
     {"model", "conventions", "step_response", "estimator_models", "noise_model", "symmetry", "mounting"},
-    {"paper_method", "direct_design"},
-    {"simulation"},
+    {"paper_method", "direct_design", "simulation"},
+    {"experiments"},
     {"estimation"},
     {"robustness"},
     {"reports"},
@@ -162,6 +163,33 @@ def test_no_module_imports_a_layer_above_its_own(name):
     assert not bad, f"{name} (layer {mine}) imports from higher layers: {bad}"
 
 
+#: Siblings in one layer that must not import each other: the design and the simulation (what needs
+#: both, e.g. a step on a designed block, is in ``experiments``, above them)
+SIBLINGS = [({"paper_method", "direct_design"}, {"simulation"})]
+
+
+def _imported_gyroblock_modules(name: str) -> set[str]:
+    tree = ast.parse(_path(name).read_text())
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            out.add(_resolve(name, node.level, node.module))
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return {m for m in out if m.startswith("gyroblock.")}
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if m != "gyroblock"])
+def test_siblings_do_not_import_each_other(name):
+    top = name.split(".")[1]
+    bad = []
+    for a, b in SIBLINGS:
+        for mine, theirs in ((a, b), (b, a)):
+            if top in mine:
+                bad += [m for m in _imported_gyroblock_modules(name) if m.split(".")[1] in theirs]
+    assert not bad, f"{name} imports its siblings {bad}"
+
+
 def test_a_private_reach_in_is_detected(tmp_path, monkeypatch):
     """The checks above can fail: a module reaching into another's private name is caught."""
     src = "from .model import _secret\nimport gyroblock.model as m\nx = m._other\n"
@@ -178,7 +206,7 @@ MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 100
 #: The packages and modules held to those sizes so far (others, e.g. in reports/ and direct_design/, are
 #: still over them and being split; add a package here once it is within them).
-SIZED = ("gyroblock.simulation",)
+SIZED = ("gyroblock.simulation", "gyroblock.experiments")
 
 
 @pytest.mark.parametrize("name", [m for m in MODULES if any(m == s or m.startswith(s + ".") for s in SIZED)])

@@ -380,8 +380,8 @@ def test_simulate(capsys):
     rc, out, err = run_cli(capsys, "simulate", "40", "--n-points", "1001", "--rtol", "1e-9", "--atol", "1e-11", "--json")
     assert rc == 0 and err == ""
     d = json.loads(out)
+    from gyroblock.experiments import simulate_step
     from gyroblock.paper_method import closed_form_design as paper_route_design
-    from gyroblock.simulation import simulate_step
 
     th = gb.design(40.0).theta3_deg
     s = simulate_step(40.0, th, n_points=1001, rtol=1e-9, atol=1e-11)

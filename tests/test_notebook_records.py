@@ -134,8 +134,8 @@ def test_interactive_cells_are_guarded_and_compile(name):
 
 @pytest.mark.notebook
 def test_notebook_03_records_the_simulation(executed):
+    from gyroblock.experiments import overshoot_sweep, simulate_step
     from gyroblock.paper_method import closed_form_design
-    from gyroblock.simulation import overshoot_sweep, simulate_step
 
     path, out = executed(NB03)
     assert_executed_without_errors(path)

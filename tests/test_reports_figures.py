@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 import gyroblock as gb
+from gyroblock import experiments as exp
 from gyroblock import simulation as sim
 from gyroblock.paper_method import closed_form_design
 from gyroblock.reports import figures as plots
@@ -20,12 +21,12 @@ from gyroblock.reports import figures as plots
 
 @pytest.fixture(scope="module")
 def step():
-    return sim.simulate_step(40.0, design=closed_form_design, n_points=2001)
+    return exp.simulate_step(40.0, design=closed_form_design, n_points=2001)
 
 
 @pytest.fixture(scope="module")
 def sweep():
-    return sim.overshoot_sweep([-20.0, -10.0, 10.0, 20.0, 120.0], design=closed_form_design, n_points=501)
+    return exp.overshoot_sweep([-20.0, -10.0, 10.0, 20.0, 120.0], design=closed_form_design, n_points=501)
 
 
 @pytest.fixture(autouse=True)

@@ -13,12 +13,12 @@ import pytest
 
 import gyroblock as gb
 from gyroblock import paper_data as pdat
+from gyroblock.experiments import direction_columns
 from gyroblock.orientation import BlockOrientation, dcm
 from gyroblock.paper_method import realizable_bands
 from gyroblock.reports import schema as sc
 from gyroblock.reports import table_io as tio
 from gyroblock.reports import tables as tb
-from gyroblock.simulation import direction_columns
 from tests.conftest import compile_latex
 
 REPO = Path(__file__).resolve().parent.parent

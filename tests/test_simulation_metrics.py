@@ -15,9 +15,10 @@ from scipy.optimize import brentq, minimize_scalar
 
 import gyroblock as gb
 from gyroblock import paper_data
+from gyroblock.experiments import simulate_step
 from gyroblock.paper_method import closed_form_design
 from gyroblock.simulation import metrics as m
-from gyroblock.simulation import simulate, simulate_step
+from gyroblock.simulation import simulate
 from gyroblock.step_response import PAPER_DIRECTION_INDEX, linear_overshoot_pct
 
 W0 = paper_data.STEP_RAD_S

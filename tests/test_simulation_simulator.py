@@ -70,7 +70,7 @@ def test_static_error_below_1e_6_pct_and_classic_error_about_a_percent(orient, s
 
 def test_classic_error_of_gyro1_equals_its_steady_state():
     """Gyro 1 (N^1 = I) at steady state: kappa b = -H d2.w - B (d2.w)(d3.w), solved as a scalar root."""
-    s = sim.simulate_step(T21, closed_form_design(T21).theta3_deg, t_end=0.05, n_points=501)
+    s = gb.simulate_step(T21, closed_form_design(T21).theta3_deg, t_end=0.05, n_points=501)
     H, B, kappa, w = 1.0, 1e-3, 10.0, np.full(3, W0)
 
     def g(b):

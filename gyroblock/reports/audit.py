@@ -42,10 +42,11 @@ from .. import paper_data as pdat
 from ..conventions import CONVENTIONS, convention_setup
 from ..direct_design import design
 from ..errors import InvalidParameterError
+from ..experiments import simulate_step
 from ..model import controllability_rank, reduced_system
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, dcm, euler_from_dcm
 from ..paper_method import evaluate_orientation, paper_route, realizable_bands
-from ..simulation import Simulation, describe_orientation, last_exit_time, simulate, simulate_step, step_profile
+from ..simulation import Simulation, describe_orientation, last_exit_time, simulate, step_profile
 from ..validation import positive_scalar
 from .schema import Excerpt
 from .table_io import FORMATS, table_metadata, write_table

@@ -42,7 +42,8 @@ from ..mounting import mounting_margin, verdict_words
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, dcm
 from ..paper_method import evaluate_orientation, paper_route, realizable_bands
 from ..params import as_weights
-from ..simulation import auto_t_end, direction_columns, simulate, step_profile
+from ..experiments import direction_columns
+from ..simulation import auto_t_end, simulate, step_profile
 from ..validation import finite_scalar, flag, positive_scalar
 from .schema import (
     BOOL_COLUMNS,

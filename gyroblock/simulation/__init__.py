@@ -21,13 +21,13 @@ Modules, in the order of the data flow:
   the modes;
 * :mod:`~gyroblock.simulation.simulator` — :func:`simulate`, the block;
 * :mod:`~gyroblock.simulation.gyros` — :func:`simulate_gyros` (:class:`GyroResponse`), the gyros
-  alone, for estimators that run on their samples;
-* :mod:`~gyroblock.simulation.experiments` — the paper's step (:func:`simulate_step`) and the
-  Fig. 2 sweep (:func:`overshoot_sweep`), with the overshoot over step directions.
+  alone, for estimators that run on their samples.
+
+The paper's experiments that need a design of gyro 3 (:func:`gyroblock.simulate_step`,
+:func:`gyroblock.overshoot_sweep`) are in :mod:`gyroblock.experiments`, above this package.
 """
 
 from .arguments import DEFAULT_N_POINTS
-from .experiments import PAPER_STEP_RAD_S, direction_columns, overshoot_sweep, simulate_step, sweep_columns
 from .gyros import GyroResponse, simulate_gyros
 from .metrics import BAND_2PCT, BAND_5PCT, clip_overshoot, last_exit_time
 from .profiles import Profile, Sine, as_profile, ramp_profile, sampled_profile, sine_profile, step_profile
@@ -41,5 +41,4 @@ __all__ = [
     "Setup", "Signals", "Simulation", "Sine", "Verdict", "as_profile", "auto_t_end", "clip_overshoot",
     "describe_orientation", "last_exit_time", "ramp_profile", "sampled_profile", "simulate", "simulate_gyros",
     "sine_profile", "steady_state_modes", "step_profile",
-    "PAPER_STEP_RAD_S", "direction_columns", "overshoot_sweep", "simulate_step", "sweep_columns",
 ]

@@ -1,10 +1,12 @@
-"""The paper's experiments (Section 3): its step on the placement of Fig. 1, and the Fig. 2 sweep.
+"""The paper's experiments (Section 3), design and simulation together: its step on Fig. 1, the Fig. 2 sweep.
 
 :func:`simulate_step` is the paper's step of 0.10472 rad/s on each body axis
 (:data:`gyroblock.paper_data.STEP_RAD_S`) applied to the block of Fig. 1, gyro 3 J-optimal by
-default; :func:`overshoot_sweep` repeats it over theta^2_1 (Fig. 2: overshoots against
-theta^2_1); :func:`~gyroblock.simulation.steady_state.auto_t_end` picks a span long enough for x to
-settle.
+default (:func:`gyroblock.direct_design.design`); :func:`overshoot_sweep` repeats it over
+theta^2_1 (Fig. 2: overshoots against theta^2_1), with the linearized overshoot over step
+directions (:func:`direction_columns`). They stand above both the design
+(:mod:`gyroblock.direct_design`) and the simulation (:mod:`gyroblock.simulation`, whose
+:func:`~gyroblock.simulation.steady_state.auto_t_end` picks a span long enough for x to settle).
 """
 
 from __future__ import annotations
@@ -16,20 +18,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..direct_design import design as direct_design
-from ..errors import GyroblockError, InvalidParameterError, ShapeError
-from ..execution import progress_bar
-from ..model import gyro3_angles, linearized_F
-from ..orientation import BlockOrientation
-from ..paper_data import STEP_RAD_S
-from ..params import GyroParams
-from ..step_response import STEP_DIRECTIONS, direction_overshoot_summary
-from ..validation import angle_array_deg, angle_deg, choice, flag, integer, positive_scalar
-from .profiles import step_profile
-from .arguments import DEFAULT_N_POINTS
-from .result import Simulation
-from .simulator import simulate
-from .steady_state import auto_t_end
+from .direct_design import design as direct_design
+from .errors import GyroblockError, InvalidParameterError, ShapeError
+from .execution import progress_bar
+from .model import gyro3_angles, linearized_F
+from .orientation import BlockOrientation
+from .paper_data import STEP_RAD_S
+from .params import GyroParams
+from .simulation import DEFAULT_N_POINTS, Simulation, auto_t_end, simulate, step_profile
+from .step_response import STEP_DIRECTIONS, direction_overshoot_summary
+from .validation import angle_array_deg, angle_deg, choice, flag, integer, positive_scalar
 
 __all__ = ["PAPER_STEP_RAD_S", "direction_columns", "overshoot_sweep", "simulate_step", "sweep_columns"]
 
@@ -109,7 +107,7 @@ def simulate_step(
     design : callable, optional
         ``theta21_deg -> object with .theta3_deg, .success`` (see :func:`overshoot_sweep`).
     **kwargs
-        Passed to :func:`simulate` (dt, n_points, rtol, atol, x0, onboard_*).
+        Passed to :func:`~gyroblock.simulation.simulator.simulate` (dt, n_points, rtol, atol, x0, onboard_*).
 
     Returns
     -------
@@ -164,10 +162,11 @@ def overshoot_sweep(
     params, amplitude :
         As in :func:`simulate_step`.
     t_end : float or "auto"
-        s; ``"auto"`` uses :func:`auto_t_end` per point (x settles slowly near theta^2_1 = 0).
+        s; ``"auto"`` uses :func:`~gyroblock.simulation.steady_state.auto_t_end` per point (x settles
+        slowly near theta^2_1 = 0).
     n_points, rtol, atol :
-        As in :func:`simulate` (tolerances looser than a single run's default; the overshoot is
-        insensitive to them).
+        As in :func:`~gyroblock.simulation.simulator.simulate` (tolerances looser than a single
+        run's default; the overshoot is insensitive to them).
     progress : bool
         Show a tqdm progress bar.
 

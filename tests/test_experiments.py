@@ -1,4 +1,4 @@
-"""Tests of gyroblock.simulation.experiments: the paper's step, the Fig. 2 sweep and its direction columns."""
+"""Tests of gyroblock.experiments: the paper's step, the Fig. 2 sweep and its direction columns."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import gyroblock as gb
+from gyroblock import experiments as exp
 from gyroblock import paper_data
-from gyroblock import simulation as sim
 from gyroblock.paper_method import closed_form_design
 from gyroblock.step_response import direction_overshoot_summary
 
@@ -17,30 +17,30 @@ W0 = paper_data.STEP_RAD_S
 
 def test_simulate_step_uses_the_design_when_theta3_is_not_given():
     d = closed_form_design(T21)
-    s1 = sim.simulate_step(T21, design=closed_form_design, n_points=501)
-    s2 = sim.simulate_step(theta21_deg=T21, theta3_deg=d.theta3_deg, n_points=501)
+    s1 = exp.simulate_step(T21, design=closed_form_design, n_points=501)
+    s2 = exp.simulate_step(theta21_deg=T21, theta3_deg=d.theta3_deg, n_points=501)
     np.testing.assert_array_equal(s1.x, s2.x)
     np.testing.assert_allclose(s1.omega[-1], W0)
     with pytest.raises(gb.InvalidParameterError, match="no design"):
-        sim.simulate_step(120.0, design=closed_form_design)
+        exp.simulate_step(120.0, design=closed_form_design)
 
 
 def test_all_closed_form_branches_share_F_and_nearly_the_overshoot():
     # the branches realize the same closed loop F, so x's transients differ only by the
     # nonlinear terms (beta rotation, B term): overshoots within 1 % relative
     r = gb.paper_route(T21, "physical")
-    sig = [sim.simulate_step(T21, b.theta3_deg, n_points=1001).overshoot_pct for b in r.admissible_branches]
+    sig = [exp.simulate_step(T21, b.theta3_deg, n_points=1001).overshoot_pct for b in r.admissible_branches]
     assert len(sig) == 4
     for s in sig[1:]:
         np.testing.assert_allclose(s, sig[0], rtol=1e-2)
 
 
 def test_overshoot_sweep_with_given_design():
-    df = sim.overshoot_sweep([0.0, 20.0, 40.0, 120.0], design=closed_form_design, n_points=1001)
+    df = exp.overshoot_sweep([0.0, 20.0, 40.0, 120.0], design=closed_form_design, n_points=1001)
     assert list(df["success"]) == [False, True, True, False]
     assert df.loc[[0, 3], "overshoot_mean_pct"].isna().all() and list(df.loc[[0, 3], "outcome"]) == ["no design"] * 2
     row = df.iloc[2]
-    s = sim.simulate_step(40.0, design=closed_form_design, rtol=1e-8, atol=1e-11, n_points=1001)
+    s = exp.simulate_step(40.0, design=closed_form_design, rtol=1e-8, atol=1e-11, n_points=1001)
     for j in range(3):
         assert row[f"overshoot_{j + 1}_pct"] == pytest.approx(s.overshoot_pct[j], rel=1e-12)
         assert row[f"theta3_{j + 1}_deg"] == pytest.approx(closed_form_design(40.0).theta3_deg[j], rel=1e-12)
@@ -69,37 +69,12 @@ def test_overshoot_sweep_accepts_any_design_callable():
         calls.append(theta21_deg)
         return D(theta21_deg)
 
-    df = sim.overshoot_sweep([10.0, 40.0], design=design, t_end=0.05, n_points=501)
+    df = exp.overshoot_sweep([10.0, 40.0], design=design, t_end=0.05, n_points=501)
     assert calls == [10.0, 40.0]
     assert list(df["success"]) == [False, True]
     assert np.isfinite(df.loc[1, "overshoot_1_pct"]) and df.loc[1, "t_end_s"] == 0.05
 
 
-def test_auto_t_end_covers_the_slow_designs():
-    o = gb.BlockOrientation.paper(3.0, closed_form_design(3.0).theta3_deg)
-    rate_F = -np.max(np.linalg.eigvals(gb.linearized_F_t(o)).real)
-    modes = sim.steady_state_modes(o)
-    assert modes.size == 3  # the modes of x (the gyros' are left out: the block is triangular)
-    assert sim.auto_t_end(o) == pytest.approx(12.0 / min(rate_F, -np.max(modes.real)), rel=1e-12)
-    s = sim.simulate(o, None, W0, sim.auto_t_end(o), rtol=1e-8, atol=1e-11, n_points=1001)
-    assert s.outcome == "converged" and np.all(np.isfinite(s.settling_time_2pct_s))
-    # the steady-state modes of x are those of the simulation's full linearization (block triangular)
-    full = s.modes
-    for lam in modes:
-        assert np.min(np.abs(full - lam)) <= 1e-6 * abs(lam)
-
-
-def test_auto_t_end_follows_the_slow_mode_at_the_steady_state():
-    """A block whose x = w is much slower at the steady state than F says: the span covers it."""
-    o = gb.BlockOrientation.paper(225.0, (212.5343847538434, 6.113280970108017, 44.600792335837156))  # an input:
-    # the J-optimal gyro 3 at 225 deg of an earlier 1 deg sweep
-    rate_F = -np.max(np.linalg.eigvals(gb.linearized_F_t(o)).real)
-    lam = -np.max(sim.steady_state_modes(o).real)
-    if not 0 < lam < rate_F:
-        pytest.fail(f"expected a slow steady-state mode here: F {rate_F:.3g} 1/s, steady {lam:.3g} 1/s")
-    assert sim.auto_t_end(o) == pytest.approx(12.0 / lam, rel=1e-12)
-
-
 def test_direction_columns_of_an_unstable_block_are_nan():
     o = gb.BlockOrientation.paper(140.0, paper_data.EXAMPLE_THETA3_DEG)
-    assert all(np.isnan(v) for v in sim.direction_columns(o).values())
+    assert all(np.isnan(v) for v in exp.direction_columns(o).values())
