@@ -7,7 +7,8 @@
 * Imports inside functions only where they keep an optional or heavy dependency lazy, marked
   with a comment containing "lazy"; never of a gyroblock module (layers are ordered, so no
   import needs to be deferred to dodge a cycle).
-* No module imports a layer above its own (the data flow of the README's Architecture section).
+* No module imports a layer above its own (the data flow of the README's Architecture section), and
+  the design and the simulation, siblings in one layer, do not import each other.
 * No module over 600 lines, no function over 100 (docstring included), but those listed as
   still to be split (:data:`OVERSIZED_MODULES`, :data:`OVERSIZED_FUNCTIONS`).
 """
@@ -131,8 +132,8 @@ LAYERS = [
      "paper_data"},
     {"orientation", "params", "block", "matrix_equations", "error_budget"},
     {"model", "conventions", "step_response", "estimator_models", "noise_model", "symmetry", "mounting"},
-    {"paper_method", "direct_design"},
-    {"simulation"},
+    {"paper_method", "direct_design", "simulation"},
+    {"experiments"},
     {"estimation"},
     {"robustness"},
     {"reports"},
@@ -163,6 +164,33 @@ def test_no_module_imports_a_layer_above_its_own(name):
     assert not bad, f"{name} (layer {mine}) imports from higher layers: {bad}"
 
 
+#: Siblings in one layer that must not import each other: the design and the simulation (what needs
+#: both, e.g. a step on a designed block, is in ``experiments``, above them)
+SIBLINGS = [({"paper_method", "direct_design"}, {"simulation"})]
+
+
+def _imported_gyroblock_modules(name: str) -> set[str]:
+    tree = ast.parse(_path(name).read_text())
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            out.add(_resolve(name, node.level, node.module))
+        elif isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+    return {m for m in out if m.startswith("gyroblock.")}
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if m != "gyroblock"])
+def test_siblings_do_not_import_each_other(name):
+    top = name.split(".")[1]
+    bad = []
+    for a, b in SIBLINGS:
+        for mine, theirs in ((a, b), (b, a)):
+            if top in mine:
+                bad += [m for m in _imported_gyroblock_modules(name) if m.split(".")[1] in theirs]
+    assert not bad, f"{name} imports its siblings {bad}"
+
+
 def test_a_private_reach_in_is_detected(tmp_path, monkeypatch):
     """The checks above can fail: a module reaching into another's private name is caught."""
     src = "from .model import _secret\nimport gyroblock.model as m\nx = m._other\n"
@@ -180,7 +208,7 @@ MAX_FUNCTION_LINES = 100
 
 #: modules and functions over the limits that are still to be split (owned by other work in
 #: progress); nothing may join these lists, and an entry goes once its module or function is split
-OVERSIZED_MODULES = {"gyroblock.cli", "gyroblock.simulation.simulator"}
+OVERSIZED_MODULES = {"gyroblock.cli"}
 OVERSIZED_FUNCTIONS = {
     "gyroblock.direct_design.designer.design", "gyroblock.direct_design.noise_criterion.design_transient_noise",
     "gyroblock.direct_design.noise_criterion.design_kalman",

@@ -18,7 +18,7 @@ from gyroblock.direct_design.starts import canonical_start_grid, grid_candidates
 
 @pytest.mark.parametrize("t21", [10.0, 40.0, 320.0])
 def test_nlp_reaches_the_lqr_bound_where_the_closed_form_exists(t21):
-    d = gb.design(theta21_deg=t21)
+    d = gb.design(t21)
     r = pr.paper_route(t21, "physical")
     assert d.success and r.realizable
     assert d.J / d.J_lqr - 1 < 1e-8

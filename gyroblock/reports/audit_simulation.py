@@ -27,7 +27,8 @@ from ..block import Block
 from ..direct_design import design
 from ..errors import InvalidParameterError
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation, euler_from_dcm
-from ..simulation import Simulation, last_exit_time, simulate, simulate_step, step_profile
+from ..experiments import simulate_step
+from ..simulation import Simulation, last_exit_time, simulate, step_profile
 from .audit_checks import STATIC_ERROR_FACTOR, TOL_CLAIM_REL, TOL_CLASSIC_PRINTED, TOL_EXACT_REL, Check, audit_row
 
 __all__ = [

@@ -22,7 +22,8 @@ import pandas as pd
 
 from ..errors import GyroblockError, InvalidParameterError
 from ..orientation import dcm
-from ..simulation import auto_t_end, direction_columns, simulate, step_profile
+from ..experiments import direction_columns
+from ..simulation import auto_t_end, simulate, step_profile
 from ..validation import positive_scalar
 from .schema import BOOL_COLUMNS, COMPLEX_COLUMNS, INT_COLUMNS, SIM_COLUMNS, STR_COLUMNS
 

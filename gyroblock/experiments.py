@@ -1,9 +1,12 @@
-"""The paper's experiments (Section 3): its step on the placement of Fig. 1, and the Fig. 2 sweep.
+"""The paper's experiments (Section 3), design and simulation together: its step on Fig. 1, the Fig. 2 sweep.
 
 :func:`simulate_step` is the paper's step of 0.10472 rad/s on each body axis
 (:data:`gyroblock.paper_data.STEP_RAD_S`) applied to the block of Fig. 1, gyro 3 J-optimal by
-default; :func:`overshoot_sweep` repeats it over theta^2_1 (Fig. 2: overshoots against
-theta^2_1); :func:`auto_t_end` picks a span long enough for x to settle.
+default (:func:`gyroblock.direct_design.design`); :func:`overshoot_sweep` repeats it over
+theta^2_1 (Fig. 2: overshoots against theta^2_1), with the linearized overshoot over step
+directions (:func:`direction_columns`). They stand above both the design
+(:mod:`gyroblock.direct_design`) and the simulation (:mod:`gyroblock.simulation`, whose
+:func:`~gyroblock.simulation.steady_state.auto_t_end` picks a span long enough for x to settle).
 """
 
 from __future__ import annotations
@@ -15,19 +18,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..direct_design import design as direct_design
-from ..errors import GyroblockError, InvalidParameterError, ShapeError
-from ..execution import progress_bar
-from ..model import gyro3_angles, linearized_F, linearized_F_t
-from ..orientation import BlockOrientation
-from ..paper_data import STEP_RAD_S
-from ..params import GyroParams
-from ..step_response import STEP_DIRECTIONS, direction_overshoot_summary
-from ..validation import angle_array_deg, angle_deg, choice, flag, integer, positive_scalar
-from .profiles import step_profile
-from .simulator import DEFAULT_N_POINTS, Simulation, simulate, steady_state_modes
+from .direct_design import design as direct_design
+from .errors import GyroblockError, InvalidParameterError, ShapeError
+from .execution import progress_bar
+from .model import gyro3_angles, linearized_F
+from .orientation import BlockOrientation
+from .paper_data import STEP_RAD_S
+from .params import GyroParams
+from .simulation import DEFAULT_N_POINTS, Simulation, auto_t_end, simulate, step_profile
+from .step_response import STEP_DIRECTIONS, direction_overshoot_summary
+from .validation import angle_array_deg, angle_deg, choice, flag, integer, positive_scalar
 
-__all__ = ["PAPER_STEP_RAD_S", "auto_t_end", "direction_columns", "overshoot_sweep", "simulate_step", "sweep_columns"]
+__all__ = ["PAPER_STEP_RAD_S", "direction_columns", "overshoot_sweep", "simulate_step", "sweep_columns"]
 
 #: The paper's step of the angular velocity on each axis (Sec. 3), rad/s: :data:`gyroblock.paper_data.STEP_RAD_S`.
 PAPER_STEP_RAD_S = STEP_RAD_S
@@ -35,7 +37,7 @@ PAPER_STEP_RAD_S = STEP_RAD_S
 
 def _call_design(design: Callable[..., Any], theta21_deg: float) -> tuple[Any, str]:
     try:
-        return design(theta21_deg=theta21_deg), ""
+        return design(theta21_deg), ""
     except TypeError:
         raise
     except Exception as exc:  # noqa: BLE001 - a design that cannot be made at this theta21 is a row without design
@@ -73,27 +75,6 @@ def sweep_columns(s: Simulation) -> dict[str, Any]:
     return out
 
 
-def auto_t_end(orientation: BlockOrientation, params: Any = None, minimum: float = 0.1, time_constants: float = 12.0,
-               amplitude: Any = STEP_RAD_S) -> float:
-    """A span long enough for x to settle: ``max(minimum, time_constants / slowest decay rate)`` s.
-
-    The slowest decay rate is the smaller of ``-max Re(eig F_t)`` of the linearized inverse
-    problem and ``-max Re`` of the block's modes at the steady state of the step ``amplitude``
-    (:func:`~gyroblock.simulation.simulator.steady_state_modes`; the gimbal angles and the B term
-    can make it much slower), 1/s; ``minimum`` covers the gyros' own transient (about 0.06 s for
-    the paper's gyro). Returns ``minimum`` for an unstable F; when x = w is unstable at the steady
-    state, F's rate is used (the simulation then reports that outcome).
-    """
-    ev = np.linalg.eigvals(linearized_F_t(orientation, params))
-    rate = -float(np.max(ev.real))
-    if rate <= 0:
-        return float(minimum)
-    modes = steady_state_modes(orientation, params, amplitude)
-    if modes.size and float(np.max(modes.real)) < 0:
-        rate = min(rate, -float(np.max(modes.real)))
-    return float(max(minimum, time_constants / rate))
-
-
 def simulate_step(
     theta21_deg: float = 40.0,
     theta3_deg: Any = None,
@@ -126,7 +107,7 @@ def simulate_step(
     design : callable, optional
         ``theta21_deg -> object with .theta3_deg, .success`` (see :func:`overshoot_sweep`).
     **kwargs
-        Passed to :func:`simulate` (dt, n_points, rtol, atol, x0, onboard_*).
+        Passed to :func:`~gyroblock.simulation.simulator.simulate` (dt, n_points, rtol, atol, x0, onboard_*).
 
     Returns
     -------
@@ -173,7 +154,7 @@ def overshoot_sweep(
     theta21_deg : array_like
         theta^2_1 values, degrees.
     design : callable, optional
-        ``design(theta21_deg=...)`` returning an object with ``.theta3_deg`` (degrees) and
+        ``design(theta21_deg)`` returning an object with ``.theta3_deg`` (degrees) and
         ``.success`` (and optionally ``.J``, ``.orientation``). Default: :func:`gyroblock.design`
         (the direct NLP); :func:`gyroblock.paper_method.closed_form_design` gives the closed
         form's exact J optimum where it exists. Points where it raises or ``success`` is False
@@ -181,10 +162,11 @@ def overshoot_sweep(
     params, amplitude :
         As in :func:`simulate_step`.
     t_end : float or "auto"
-        s; ``"auto"`` uses :func:`auto_t_end` per point (x settles slowly near theta^2_1 = 0).
+        s; ``"auto"`` uses :func:`~gyroblock.simulation.steady_state.auto_t_end` per point (x settles
+        slowly near theta^2_1 = 0).
     n_points, rtol, atol :
-        As in :func:`simulate` (tolerances looser than a single run's default; the overshoot is
-        insensitive to them).
+        As in :func:`~gyroblock.simulation.simulator.simulate` (tolerances looser than a single
+        run's default; the overshoot is insensitive to them).
     progress : bool
         Show a tqdm progress bar.
 
