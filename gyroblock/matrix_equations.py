@@ -20,7 +20,7 @@ from scipy.linalg import lapack
 
 from .errors import ConvergenceError, ShapeError
 
-__all__ = ["leading_minors_sym", "lyapunov", "lyapunov_sym", "solve_care", "sylvester_criterion"]
+__all__ = ["leading_minors_sym", "lyapunov", "lyapunov_sym", "psd_invariants_sym", "solve_care", "sylvester_criterion"]
 
 
 def solve_care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float | np.ndarray, s: np.ndarray | None = None
@@ -232,6 +232,21 @@ def sylvester_criterion(A: np.ndarray) -> bool:
     """Sylvester's criterion for a symmetric 3x3 A: A11 > 0, A11 A22 - A12^2 > 0, det A > 0."""
     A = np.asarray(A, dtype=float)
     return bool(A[0, 0] > 0 and np.linalg.det(A[:2, :2]) > 0 and np.linalg.det(A) > 0)
+
+
+def psd_invariants_sym(S: ca.SX) -> list[ca.SX]:
+    """The coefficients (trace, sum of the principal 2x2 minors, determinant) of a symbolic
+    symmetric 3x3 matrix's characteristic polynomial: all >= 0 iff S is positive *semi*definite.
+
+    ``det(lambda I - S) = lambda^3 - e1 lambda^2 + e2 lambda - e3`` with e_k the elementary
+    symmetric functions of the eigenvalues; for real eigenvalues e1, e2, e3 >= 0 iff every
+    eigenvalue is >= 0 (by Descartes' rule, a negative root would need a sign change of the
+    polynomial in -lambda). The leading minors (:func:`leading_minors_sym`) are no such test with
+    ">= 0": two negative eigenvalues can pass it.
+    """
+    e2 = (S[0, 0] * S[1, 1] - S[0, 1] * S[1, 0] + S[0, 0] * S[2, 2] - S[0, 2] * S[2, 0]
+          + S[1, 1] * S[2, 2] - S[1, 2] * S[2, 1])
+    return [S[0, 0] + S[1, 1] + S[2, 2], e2, ca.det(S)]
 
 
 def leading_minors_sym(S: ca.SX) -> list[ca.SX]:

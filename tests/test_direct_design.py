@@ -29,7 +29,7 @@ def test_nlp_reaches_the_lqr_bound_where_the_closed_form_exists(t21):
 
 
 def test_result_fields():
-    d = gb.design(theta21_deg=40.0)
+    d = gb.design(40.0)
     assert d.theta3_deg.shape == (3,) and d.P.shape == (3, 3) and d.F.shape == (3, 3)
     assert d.eigenvalues.shape == (3,) and np.all(d.eigenvalues.real < 0)
     assert d.success and d.search.found_by == ("start grid",) and d.theta21_deg == 40.0
@@ -269,8 +269,9 @@ def test_a_zero_bound_drops_the_conditioning_constraint():
     loose = gb.design(free="gyro2+gyro3", min_singular_value=0.0, progress=False)
     assert min(free6.sigma_min_output, free6.sigma_min_input) >= 0.3 - 1e-6 and free6.min_singular_value == 0.3
     assert loose.min_singular_value == 0.0 and (not loose.success or loose.J <= free6.J * (1 + 1e-9))
-    pair = gb.design(free="gyro2+gyro3", min_singular_value=(0.3, 0.1), progress=False)
-    assert pair.success and pair.sigma_min_output >= 0.3 - 1e-6 and pair.sigma_min_input >= 0.1 - 1e-6
+    pair = gb.design(free="gyro2+gyro3", min_singular_value=(0.1, 0.3), progress=False)
+    assert pair.success and pair.sigma_min_output >= 0.1 - 1e-6 and pair.sigma_min_input >= 0.3 - 1e-6
+    assert pair.J <= free6.J * (1 + 1e-9)  # a looser bound on M: no worse
 
 
 def test_six_angle_design_reports_progress_only_when_asked(capsys):

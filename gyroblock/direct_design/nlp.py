@@ -9,8 +9,9 @@ Stability is a constraint enforced as a barrier: the log of P's leading principa
 outside the stable set (and where M is singular), so IPOPT's line search cuts back every step that
 would leave it; its weight mu = 1e-12 moves J by far less than the solver tolerance. P > 0 is
 equivalent to F Hurwitz because I + F^T diag(a) F > 0. The conditioning constraints
-``M M^T - s^2 I >= 0`` and ``N_in N_in^T - s^2 I >= 0`` (leading minors) bound the smallest
-singular values of the output- and input-axis matrices from below.
+``M M^T - s^2 I >= 0`` and ``N_in N_in^T - s^2 I >= 0`` (the coefficients of their
+characteristic polynomials, :func:`gyroblock.matrix_equations.psd_invariants_sym`) bound the
+smallest singular values of the output- and input-axis matrices from below.
 
 All nine angles are inputs; the free set picks which of them are the NLP variables ``x`` and the
 others, with the weights, W, the bounds, mu and the objective scale, are the NLP parameters
@@ -38,7 +39,7 @@ import casadi as ca
 
 from ..codegen import compile_function, compile_nlp, compiled_library
 from ..layout import Layout
-from ..matrix_equations import leading_minors_sym, lyapunov_sym
+from ..matrix_equations import leading_minors_sym, lyapunov_sym, psd_invariants_sym
 from ..model import linearized_F_function
 from ..solver_options import ipopt_options
 
@@ -66,13 +67,17 @@ BARRIER_MU = 1e-12
 
 #: IPOPT options of the design NLP. tol 1e-10 converges well-conditioned points to
 #: J/J_lqr - 1 ~ 1e-12; near-singular optima (n13 -> 0, J ~ 1e3) need the acceptable exit
-#: (measured: 40-80 iterations); the slowest successful solves take ~80 iterations.
-IPOPT_OPTIONS = ipopt_options(tol=1e-10, max_iter=150, acceptable_tol=1e-7, acceptable_iter=5)
+#: (measured: 40-80 iterations); the slowest successful solves take ~80 iterations. The
+#: conditioning constraints are met to 1e-9 (IPOPT's defaults, 1e-4 and 1e-2 at the acceptable
+#: level, let sigma_min fall 1e-4 below its bound, which the independent check then rejects).
+IPOPT_OPTIONS = ipopt_options(tol=1e-10, max_iter=150, acceptable_tol=1e-7, acceptable_iter=5, constr_viol_tol=1e-9,
+                              acceptable_constr_viol_tol=1e-9)
 
 #: IPOPT options of the fallback after a failed warm sqpmethod solve: the same tolerances, 30
 #: iterations (a warm start converges in a few, or not at all: measured over the 1 deg sweep,
 #: the fallbacks that did not converge in 30 did not in 150 either)
-FALLBACK_OPTIONS = ipopt_options(tol=1e-10, max_iter=30, acceptable_tol=1e-7, acceptable_iter=5)
+FALLBACK_OPTIONS = ipopt_options(tol=1e-10, max_iter=30, acceptable_tol=1e-7, acceptable_iter=5, constr_viol_tol=1e-9,
+                                 acceptable_constr_viol_tol=1e-9)
 
 #: sqpmethod options of the warm solves: exact Hessian convexified by reflecting negative
 #: eigenvalues (a Newton step that always descends), qrqp for the unconstrained QP, a backtracking
@@ -119,8 +124,8 @@ def nlp_parts(free: str = "theta3", conditioning: bool = False) -> dict[str, Any
     J = ca.sum1(ca.sum2(Wj * P))
     barrier = -mu * ca.sum1(ca.log(ca.vertcat(*leading_minors_sym(P))))
     g = ca.vertcat(
-        *leading_minors_sym(ca.mtimes(M, M.T) - s_out**2 * ca.SX.eye(3)),
-        *leading_minors_sym(ca.mtimes(Nin, Nin.T) - s_in**2 * ca.SX.eye(3)),
+        *psd_invariants_sym(ca.mtimes(M, M.T) - s_out**2 * ca.SX.eye(3)),
+        *psd_invariants_sym(ca.mtimes(Nin, Nin.T) - s_in**2 * ca.SX.eye(3)),
     ) if conditioning else ca.SX(0, 1)
     return {"x": x, "p": p, "J": J, "f": J / scale + barrier, "g": g, "P": P, "F": F}
 
