@@ -22,7 +22,7 @@ from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
 from .arguments import check_memory, check_orientation, memory_backstop, run_arguments
-from .integrators import beta_index, gyro_steady_state, rates_jacobian, signals, state_scale, trajectory
+from .integrators import beta_index, gyro_steady_state, pack_parameters, rates_jacobian, signals, state_scale, trajectory
 from .measurement import Solver, classic_metrics, on_metric_grid
 from .metrics import metric_segments, resolves
 from .profiles import Profile
@@ -148,7 +148,8 @@ def _simulate_gyros(o: BlockOrientation, gyros: tuple[GyroParams, GyroParams, Gy
     scale = state_scale(prof, T)
     abstol = atol * scale  # CVODES's: relative to the size of the signal (integrators' module docstring)
     # the parameter vector of the block's integrator; its onboard part is not read by the gyros' DAE
-    P = np.concatenate([theta_rad(o), p, theta_rad(o), zero_order_vector(gyros_ob), [0.0, T], prof.coefficients()])
+    P = pack_parameters(orders, prof.structure, theta_rad(o), p, theta_rad(o), zero_order_vector(gyros_ob), 0.0, T,
+                        prof.coefficients())
     z0 = gyro_start(o, prof, orders)
     nz = z0.size
     ib = beta_index(orders)

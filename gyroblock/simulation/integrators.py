@@ -41,6 +41,7 @@ from ..codegen import compile_function
 from ..errors import GyroblockError, OutOfMemoryError
 from ..model import gyro_dynamics_function, inverse_problem_function
 from ..interrupts import interrupt_safe
+from ..layout import Layout
 from ..validation import format_bytes
 from .metrics import MAX_METRIC_POINTS
 from .profiles import Profile, profile_expression, profile_length
@@ -56,6 +57,8 @@ __all__ = [
     "gyro_steady_reading",
     "gyro_steady_state",
     "integrate_until_failure",
+    "pack_parameters",
+    "parameter_layout",
     "onboard_equilibrium",
     "rates_jacobian",
     "signals",
@@ -111,10 +114,29 @@ def state_scale(profile: Profile, t_end: float, x0: np.ndarray | None = None) ->
 
 
 @cache
+def parameter_layout(orders: tuple[int, int, int], structure: tuple[int, tuple[float, ...] | None]) -> Layout:
+    """The layout of the block DAE's parameter vector P (:class:`~gyroblock.layout.Layout`).
+
+    ``theta`` (9, rad): the true gyros' angles; ``p``: their parameters
+    (:func:`gyroblock.model.param_vector`, its length set by the regulators' orders);
+    ``theta_ob``, ``p_ob``: what the onboard computer believes (zero-order parameters); ``t0``,
+    ``T``: t = t0 + T s; ``pw``: the profile's coefficients (:func:`profile_length`).
+    """
+    return Layout(theta=9, p=gyro_dynamics_function(orders).size1_in(1), theta_ob=9,
+                  p_ob=inverse_problem_function((0, 0, 0)).size1_in(1), t0=1, T=1, pw=profile_length(structure))
+
+
+def pack_parameters(orders: tuple[int, int, int], structure: Any, theta: Any, p: Any, theta_ob: Any, p_ob: Any,
+                    t0: float, T: float, pw: Any) -> np.ndarray:
+    """P of the block DAE for these pieces (:func:`parameter_layout`: each checked for its size)."""
+    return parameter_layout(orders, structure).pack(theta=theta, p=p, theta_ob=theta_ob, p_ob=p_ob, t0=t0, T=T, pw=pw)
+
+
+@cache
 def block_dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, ...] | None]) -> dict[str, Any]:
     """Gyros (1) + onboard algorithm (2) in normalized time s in [0, 1], t = t0 + T s.
 
-    Parameters ``P = [theta (9), p (gyros), theta_ob (9), p_ob (onboard, zero order), t0, T, pw]``.
+    Parameters P laid out by :func:`parameter_layout`.
     Returns a dict: ``dae`` (state X = [z, x], ``ode`` = T dX/dt), ``signals`` ((X, s, P) -> w, w',
     Q, beta'', dx/dt, dQ/dt, all in physical time), ``jacobian`` ((X, s, P) -> d(dX/dt)/dX, 1/s),
     ``gyro_dae`` (the gyros alone) and the sizes ``nz``, ``npar``, ``nob``, ``npw``.
@@ -128,13 +150,8 @@ def block_dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, .
     s = ca.SX.sym("s")
     z = ca.SX.sym("z", nz)
     x = ca.SX.sym("x", 3)
-    theta = ca.SX.sym("theta", 9)
-    p = ca.SX.sym("p", npar)
-    theta_ob = ca.SX.sym("theta_ob", 9)
-    p_ob = ca.SX.sym("p_ob", nob)
-    t0 = ca.SX.sym("t0")
-    T = ca.SX.sym("T")
-    pw = ca.SX.sym("pw", npw)
+    P, par = parameter_layout(orders, structure).symbols()
+    theta, p, theta_ob, p_ob, t0, T, pw = (par[k] for k in ("theta", "p", "theta_ob", "p_ob", "t0", "T", "pw"))
     t = t0 + T * s
     w, dw = profile_expression(t, pw, structure)
     dz, Q, ddbeta = gyro(theta, p, z, w, dw)
@@ -142,7 +159,6 @@ def block_dae(orders: tuple[int, int, int], structure: tuple[int, tuple[float, .
     beta = ca.vertcat(*[z[i] for i in ib])
     dbeta = ca.vertcat(*[z[i + 1] for i in ib])
     dx = inv(theta_ob, p_ob, x, beta, dbeta, ddbeta, Q)
-    P = ca.vertcat(theta, p, theta_ob, p_ob, t0, T, pw)
     X = ca.vertcat(z, x)
     rates = ca.vertcat(dz, dx)  # dX/dt, physical time
     # Q is a function of the gyro states only: dQ/dt = (dQ/dz) dz/dt, exact
@@ -294,8 +310,8 @@ def steady_state_solver(orders: tuple[int, int, int]) -> ca.Function:
 
 
 def t0_index(structure: Any, n_params: int) -> int:
-    """Index of t0 in the parameter vector P (T follows it): t0 and T come before the profile's coefficients."""
-    return n_params - profile_length(structure) - 2
+    """Index of t0 in the parameter vector P (T follows it; :func:`parameter_layout`)."""
+    return n_params - profile_length(structure) - 2  # P ends with t0, T, pw (parameter_layout)
 
 
 def rates_jacobian(orders: tuple[int, int, int], structure: Any, X: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -355,12 +371,11 @@ def gyro_steady_state(orders: tuple[int, int, int], P: np.ndarray, z_guess: np.n
     largest rate H/A (1/s): the residual's components are beta' (of size s) and beta'' (of size
     (H/A) s), so the test is relative, the same for any amplitude of w.
     """
-    npar = gyro_dynamics_function(orders).size1_in(1)
-    par = np.concatenate([P[:9], P[9 : 9 + npar], w_final])
-    zs, Qs = steady_state_solver(orders)(z_guess, par)
+    theta, p = P[:9], P[9 : 9 + gyro_dynamics_function(orders).size1_in(1)]  # the leading pieces of parameter_layout
+    zs, Qs = steady_state_solver(orders)(z_guess, np.concatenate([theta, p, w_final]))
     zs = zs.full().ravel()
     Qs = Qs.full().ravel()
-    dz = gyro_dynamics_function(orders)(P[:9], P[9 : 9 + npar], zs, w_final, np.zeros(3))[0].full().ravel()
+    dz = gyro_dynamics_function(orders)(theta, p, zs, w_final, np.zeros(3))[0].full().ravel()
     s = float(np.max(np.abs(w_final))) or 1.0
     if not np.all(np.isfinite(zs)) or not np.max(np.abs(dz)) <= 1e-8 * s * max(1.0, rate_scale):
         return None

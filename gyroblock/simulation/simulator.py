@@ -57,7 +57,7 @@ from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
 from ..validation import finite_array
 from .arguments import check_memory, check_orientation, memory_backstop, run_arguments
-from .integrators import state_scale
+from .integrators import pack_parameters, state_scale
 from .measurement import Solver, gyro_metrics, x_metrics
 from .metrics import clip_overshoot, mean_or_nan, settling_ratio
 from .profiles import Profile
@@ -150,7 +150,8 @@ def _simulate(o: BlockOrientation, gyros: tuple[GyroParams, GyroParams, GyroPara
               gyros_ob: tuple[GyroParams, GyroParams, GyroParams], prof: Profile, T: float, n: int, rtol: float,
               atol: float, steps: int, xx0: np.ndarray, p: np.ndarray, orders: tuple[int, int, int]) -> Simulation:
     """:func:`simulate` on checked arguments (``p, orders``: :func:`~gyroblock.model.param_vector` of the true gyros)."""
-    P = np.concatenate([theta_rad(o), p, theta_rad(o_ob), zero_order_vector(gyros_ob), [0.0, T], prof.coefficients()])
+    P = pack_parameters(orders, prof.structure, theta_rad(o), p, theta_rad(o_ob), zero_order_vector(gyros_ob), 0.0, T,
+                        prof.coefficients())
     ev = np.linalg.eigvals(linearized_F_t(o_ob, gyros_ob))
     stable = bool(np.all(ev.real < 0))
     scale = state_scale(prof, T, xx0)

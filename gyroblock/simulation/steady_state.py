@@ -22,7 +22,7 @@ from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
 from ..validation import choice
 from .arguments import check_orientation
-from .integrators import beta_index, gyro_steady_state, onboard_equilibrium, rates_jacobian
+from .integrators import beta_index, gyro_steady_state, onboard_equilibrium, pack_parameters, rates_jacobian
 from .profiles import Profile, as_profile
 from .run import Run
 
@@ -94,7 +94,8 @@ def steady_state_modes(orientation: BlockOrientation, params: GyroParams | Seque
     if not prof.is_step:
         raise InvalidParameterError("amplitude must be a step (scalar or (3,) rad/s)")
     p, orders = param_vector(gyros)
-    P = np.concatenate([theta_rad(o), p, theta_rad(o), zero_order_vector(gyros), [0.0, 1.0], prof.coefficients()])
+    P = pack_parameters(orders, prof.structure, theta_rad(o), p, theta_rad(o), zero_order_vector(gyros), 0.0, 1.0,
+                        prof.coefficients())
     wf = np.asarray(prof.step_rad_s, float)
     nz = sum(2 + ell for ell in orders)
     ss = gyro_steady_state(orders, P, np.zeros(nz), wf, max(g.H / g.A for g in gyros))
