@@ -11,7 +11,7 @@ from gyroblock import estimation
 from gyroblock.error_budget import SensorNoise, rate_equivalent_noise
 from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation import sensors
-from gyroblock.noise_model import noise_covariance
+from gyroblock.estimation.noise import noise_covariance
 from gyroblock.params import as_gyro_triple
 
 TH3_40 = (283.5124756509727, 23.905055982026134, 190.12661292138444)  # the J-optimal gyro 3 at 40 deg

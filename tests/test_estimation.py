@@ -11,7 +11,7 @@ from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation import Measurements, Onboard, make_estimator
 from gyroblock.estimation.estimators import Kalman, as_estimators, gyro_bandwidth_hz
 from gyroblock.estimation.filters import lowpass
-from gyroblock.noise_model import dlyap, estimator_noise_model, noise_weights
+from gyroblock.estimation.noise import dlyap, estimator_noise_model, noise_weights
 from gyroblock.robustness.estimator_comparison import steady_beta
 
 RATE = 2000.0

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import gyroblock as gb
-from gyroblock import noise_model as nm
+from gyroblock.estimation import noise as nm
 from gyroblock.direct_design import DesignOptions
 from gyroblock.direct_design.noise_criterion import (
     design_kalman,

@@ -1,4 +1,4 @@
-"""Tests of gyroblock.noise_model and gyroblock.estimator_models: Lyapunov and Riccati solutions,
+"""Tests of gyroblock.estimation.noise and gyroblock.estimation.models: Lyapunov and Riccati solutions,
 the symbolic forms of the design NLP, the Kalman filter's discretization, the static error floor."""
 
 import math
@@ -9,10 +9,10 @@ import pytest
 import scipy.linalg as sla
 
 import gyroblock as gb
-from gyroblock import noise_model as nm
+from gyroblock.estimation import noise as nm
 from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation.kalman import ekf_trajectory_function
-from gyroblock.estimator_models import filter_coefficient, kalman_model, kalman_process_noise
+from gyroblock.estimation.models import filter_coefficient, kalman_model, kalman_process_noise
 from gyroblock.model import theta_rad, zero_order_vector
 from gyroblock.robustness import ARCMIN, static_error_sensitivity
 

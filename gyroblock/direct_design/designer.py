@@ -16,7 +16,7 @@ from ..error_budget import as_budget
 from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
-from ..noise_model import noise_rms_rad_s
+from ..estimation.noise import noise_rms_rad_s
 from ..params import criterion_weights
 from ..symmetry import mirror_applies
 from ..validation import angle_array_deg, angle_deg, choice, flag, positive_scalar

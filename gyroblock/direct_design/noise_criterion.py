@@ -9,28 +9,28 @@ added to J::
 
 * ``v_noise``: the mean per-axis stationary variance of the estimate's noise, exact for the
   linearized estimator at the budget's sampling rate (a discrete Lyapunov equation with the
-  sensor noises as inputs, :func:`gyroblock.noise_model.noise_variance_function`, at rest);
+  sensor noises as inputs, :func:`gyroblock.estimation.noise.noise_variance_function`, at rest);
 * ``v_static`` (``include_static=True`` only): the mean per-axis first-order static error the
   budget's misalignment and parameter spread leave for a rate of the paper's step magnitude in a
-  random direction (:func:`gyroblock.noise_model.isotropic_static_variance`, ``~ ||N_in^{-1}||_F^2``);
+  random direction (:func:`gyroblock.estimation.noise.isotropic_static_variance`, ``~ ||N_in^{-1}||_F^2``);
 * ``sigma_in``: the sensors' rate-equivalent noise (:func:`gyroblock.error_budget.rate_equivalent_noise`),
   so that E is the squared noise amplification (with ``include_static``, of the total error) and
   ``noise_weight`` is in J units (tau) per unit of squared amplification.
 
 The transient cost J (and its stability barrier, conditioning bounds) is the transient-only
 NLP's, unchanged; the result's J is J alone, ``noise_rms_rad_s`` the exact noise RMS of the
-optimum (numpy, :func:`gyroblock.noise_model.noise_rms_rad_s`), so the Pareto front J against
+optimum (numpy, :func:`gyroblock.estimation.noise.noise_rms_rad_s`), so the Pareto front J against
 noise is read off the results over ``noise_weight``. The NLP is a CasADi MX graph (the Lyapunov
 solve is a linear solve of dimension (size of the estimator's state)^2).
 
 The Kalman filter's covariance (:func:`design_kalman`)
 -----------------------------------------------------
-With the Kalman filter of :mod:`gyroblock.estimator_models` the orientation enters through the
+With the Kalman filter of :mod:`gyroblock.estimation.models` the orientation enters through the
 filter's model only: its stability does not depend on F (the filter never integrates (2)), nor
 on M being invertible. The NLP minimizes the filter's own steady rate error variance,
 ``trace of the w block of P_filt / 3`` (plus ``v_static`` with ``include_static``), over the
 orientation, with the steady predicted covariance P (scaled) as variables constrained by the
-discrete Riccati equation (:func:`gyroblock.noise_model.kalman_dare_residual`); the optimum is
+discrete Riccati equation (:func:`gyroblock.estimation.noise.kalman_dare_residual`); the optimum is
 verified by scipy's ``solve_discrete_are`` at the found orientation.
 """
 
@@ -47,9 +47,9 @@ import numpy as np
 
 from ..error_budget import ErrorBudget, as_budget, rate_equivalent_noise
 from ..errors import InvalidParameterError
-from ..estimator_models import filter_coefficient, kalman_substeps
+from ..estimation.models import filter_coefficient, kalman_substeps
 from ..model import linearized_F_function, zero_order_vector
-from ..noise_model import (
+from ..estimation.noise import (
     isotropic_static_variance,
     kalman_dare_residual,
     kalman_design_noise,
@@ -144,7 +144,7 @@ def transient_noise_objective(problem: DesignProblem, angles_deg: Any, noise_wei
                               ) -> dict[str, float]:
     """The criterion's parts at the nine angles ``angles_deg`` (numpy, independent of the NLP).
 
-    Returns ``J``, ``noise_rms_rad_s`` (exact, :func:`gyroblock.noise_model.noise_rms_rad_s`),
+    Returns ``J``, ``noise_rms_rad_s`` (exact, :func:`gyroblock.estimation.noise.noise_rms_rad_s`),
     ``static_rms_rad_s`` (isotropic first order), ``sigma_in_rad_s`` and ``f``.
     """
     ang = np.asarray(angles_deg, float).reshape(3, 3)
@@ -335,7 +335,7 @@ class KalmanDesign:
         sqrt(trace of the w block of the steady filtered covariance / 3), by scipy's DARE at the
         optimum (independent of the NLP).
     static_rms_rad_s : float
-        The isotropic first-order static error RMS (:func:`gyroblock.noise_model.isotropic_static_variance`).
+        The isotropic first-order static error RMS (:func:`gyroblock.estimation.noise.isotropic_static_variance`).
     objective_rms_rad_s : float
         sqrt of the minimized variance (rate + static when ``include_static``).
     start_rms_rad_s : float

@@ -8,7 +8,7 @@ Every family is a small frozen dataclass with the same methods (:class:`Estimato
     sampling rate and the sensor noise a filter is designed for.
 ``noise_covariance(onboard, budget, beta0=None, w0=None) -> (3, 3)``
     The stationary noise of the linearized estimator at the budget's rate
-    (:func:`gyroblock.noise_model.noise_covariance`, a discrete Lyapunov equation).
+    (:func:`gyroblock.estimation.noise.noise_covariance`, a discrete Lyapunov equation).
 ``bandwidth_hz(onboard, budget) -> float``
     The slowest decay rate of its error dynamics at rest, over 2 pi: the gyros' own for the
     classic readings (they follow the gyros' transient), the slowest pole of the discrete
@@ -44,9 +44,9 @@ import numpy as np
 
 from ..error_budget import ErrorBudget
 from ..errors import InvalidParameterError
-from ..estimator_models import METHOD_THETA
+from .models import METHOD_THETA
 from ..model import gyro_dynamics_function, linearized_F_t, param_vector
-from ..noise_model import estimator_noise_model, kalman_steady_state, noise_covariance
+from .noise import estimator_noise_model, kalman_steady_state, noise_covariance
 from ..orientation import BlockOrientation
 from ..params import GyroParams, as_gyro_triple
 from ..validation import choice, integer, positive_scalar

@@ -8,7 +8,7 @@ Each section is the backward-Euler discretization of ``tau y' = u - y``::
 whose -3 dB frequency is ``cutoff_hz sqrt(2^(1/order) - 1)`` (0.64 cutoff_hz for two); its
 5 % step settling time is about ``4.74 tau`` for two sections. A cutoff at infinity gives a = 0,
 the identity (the unfiltered estimate, exactly). The same coefficient as the filter's linear
-model (:func:`gyroblock.estimator_models.filter_coefficient`).
+model (:func:`gyroblock.estimation.models.filter_coefficient`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 from scipy.linalg.lapack import dtbtrs
 
 from ..errors import InvalidParameterError
-from ..estimator_models import filter_coefficient
+from .models import filter_coefficient
 from ..validation import integer
 
 __all__ = ["check_cutoff", "lowpass"]

@@ -1,10 +1,10 @@
 """The extended Kalman filter of the block: the gyros (1) with the angular velocity as a random walk.
 
 State ``xi = (beta (3), beta' (3), w (3))``; model, discretization and process noise of
-:mod:`gyroblock.estimator_models` (``kalman_model``: RK4 steps of the continuous model with the
+:mod:`gyroblock.estimation.models` (``kalman_model``: RK4 steps of the continuous model with the
 measured Q held over the sample; ``kalman_process_noise``: the random walk of w of spectral density
 q and the noise of the measured Q); measurement ``beta_m,k = beta_k + n_k``, R = s_beta^2 I
-(:func:`gyroblock.noise_model.kalman_design_noise`). One step, from sample k to k+1::
+(:func:`gyroblock.estimation.noise.kalman_design_noise`). One step, from sample k to k+1::
 
     xi-   = RK4(xi_k, Q_m,k)                     P-   = Phi_k P_k Phi_k^T + Qd_k
     K     = P- H^T (H P- H^T + R)^{-1}           H    = (I, 0, 0)
@@ -16,7 +16,7 @@ sin(beta) n_3``, and the B term couples the axes). The whole run is one CasADi `
 
 Start: ``xi_0 = (beta_m,0, beta'_0, x0)`` with beta'_0 the differentiator history of the sampled
 computer (:data:`gyroblock.robustness.trials.STARTS`) and ``P_0`` the filter's steady covariance at
-rest (:func:`gyroblock.noise_model.kalman_steady_state`): the filter was running, in its steady
+rest (:func:`gyroblock.estimation.noise.kalman_steady_state`): the filter was running, in its steady
 state, before the computer's first sample, so the step response shows the steady filter's
 dynamics, not the decay of an arbitrary prior.
 """
@@ -32,9 +32,9 @@ import numpy as np
 from ..casadi_io import evaluate_in_chunks
 from ..codegen import compile_function
 from ..error_budget import ErrorBudget
-from ..estimator_models import kalman_model, kalman_process_noise, kalman_substeps
+from .models import kalman_model, kalman_process_noise, kalman_substeps
 from ..model import theta_rad, zero_order_vector
-from ..noise_model import KalmanSteadyState, kalman_design_noise, kalman_steady_state
+from .noise import KalmanSteadyState, kalman_design_noise, kalman_steady_state
 from ..orientation import BlockOrientation
 from ..params import GyroParams
 
@@ -80,7 +80,7 @@ def ekf_trajectory_function(n_sub: int, n_steps: int) -> ca.Function:
 @lru_cache(maxsize=256)
 def steady_filter(orientation: BlockOrientation, params: tuple[GyroParams, GyroParams, GyroParams],
                   budget: ErrorBudget, q: float) -> KalmanSteadyState:
-    """:func:`gyroblock.noise_model.kalman_steady_state` at rest, cached (the start covariance of every run)."""
+    """:func:`gyroblock.estimation.noise.kalman_steady_state` at rest, cached (the start covariance of every run)."""
     return kalman_steady_state(orientation, budget, q, params)
 
 

@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from ..casadi_io import evaluate_in_chunks
-from ..estimator_models import static_residual
+from .models import static_residual
 from ..model import gyro_param_len, theta_rad, zero_order_vector
 from ..orientation import BlockOrientation
 from ..params import GyroParams

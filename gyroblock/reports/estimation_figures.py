@@ -53,7 +53,7 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
         :func:`gyroblock.compare_estimators` (or :func:`~gyroblock.robustness.tradeoff`).
     title : str
     static_floor_pct : float, optional
-        :func:`gyroblock.noise_model.static_error_floor_pct` of the block and budget.
+        :func:`gyroblock.estimation.noise.static_error_floor_pct` of the block and budget.
     """
     need = {"estimator", "tuning", "settling_time_s", "total_error_p95_pct", "gyro_settling_time_s"}
     if not need <= set(getattr(df, "columns", ())):

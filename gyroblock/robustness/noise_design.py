@@ -8,7 +8,7 @@ static error the budget leaves, which a noise-only design may worsen: it trades 
 conditioning for the output axes').
 
 :func:`kalman_orientation_study` evaluates the steady Kalman filter of the block
-(:func:`gyroblock.noise_model.kalman_steady_state`) over gyro 3's orientations at a fixed theta^2_1
+(:func:`gyroblock.estimation.noise.kalman_steady_state`) over gyro 3's orientations at a fixed theta^2_1
 (seeded uniform draws of its Euler angles, plus the named designs) and compares the spread of
 its error with the spread of the compensated estimator's noise and of the static error floor over
 the same orientations: the measure of how much the orientation still matters when the estimator
@@ -30,7 +30,7 @@ from ..error_budget import ErrorBudget, as_budget, rate_equivalent_noise
 from ..errors import InvalidParameterError, SingularOrientationError
 from ..execution import run_chunks
 from ..model import cost_matrix, linearized_F
-from ..noise_model import isotropic_static_variance, kalman_steady_state, noise_rms_rad_s
+from ..estimation.noise import isotropic_static_variance, kalman_steady_state, noise_rms_rad_s
 from ..orientation import BlockOrientation
 from ..params import as_gyro_triple
 from ..validation import angle_deg, finite_array, integer, positive_scalar

@@ -1,6 +1,6 @@
 """The exact noise of the onboard estimate at the sampling rate: discrete Lyapunov and Riccati equations.
 
-For an onboard estimator written as the linear system of :mod:`gyroblock.estimator_models`,
+For an onboard estimator written as the linear system of :mod:`gyroblock.estimation.models`,
 ``z_{k+1} = Phi z_k + Gamma e_{k+1}`` with white sensor noises ``e = (n, m)`` of covariance
 ``W = diag(s_beta^2 I, s_Q^2 I)`` (:class:`~gyroblock.error_budget.SensorNoise`, quantization as
 white noise of variance step^2/12), the stationary covariance of z solves the discrete Lyapunov
@@ -34,9 +34,9 @@ import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
-from .error_budget import ErrorBudget, SensorNoise, as_budget, rate_equivalent_noise
-from .errors import InvalidParameterError
-from .estimator_models import (
+from ..error_budget import ErrorBudget, SensorNoise, as_budget, rate_equivalent_noise
+from ..errors import InvalidParameterError
+from .models import (
     LINEAR_ESTIMATORS,
     METHOD_THETA,
     filter_coefficient,
@@ -48,10 +48,10 @@ from .estimator_models import (
     linear_model_function,
     operating_point,
 )
-from .model import check_output_axes, theta_rad, zero_order_vector
-from .orientation import BlockOrientation
-from .params import as_gyro_triple
-from .validation import choice, integer, positive_scalar
+from ..model import check_output_axes, theta_rad, zero_order_vector
+from ..orientation import BlockOrientation
+from ..params import as_gyro_triple
+from ..validation import choice, integer, positive_scalar
 
 __all__ = [
     "BETA_NOISE_FLOOR_RAD",
@@ -114,7 +114,7 @@ def _sampled(budget: ErrorBudget) -> float:
 
 @dataclass(frozen=True)
 class KalmanSteadyState:
-    """The steady state of the Kalman filter of :mod:`gyroblock.estimator_models` at one point.
+    """The steady state of the Kalman filter of :mod:`gyroblock.estimation.models` at one point.
 
     Attributes
     ----------
@@ -174,7 +174,7 @@ def kalman_steady_state(orientation: BlockOrientation, budget: ErrorBudget, q: f
         Nominal mounting (the filter's model).
     budget : ErrorBudget
         Its rate and sensor noise set the sample period and R = s_beta^2 I, the measured Q's
-        noise enters Qd (:func:`gyroblock.estimator_models.kalman_process_noise`).
+        noise enters Qd (:func:`gyroblock.estimation.models.kalman_process_noise`).
     q : float
         Spectral density of w' in the model, rad^2/s^3 (> 0): the tuning.
     """
@@ -218,7 +218,7 @@ def _steady_Q_function() -> ca.Function:
 def estimator_noise_model(orientation: BlockOrientation, budget: ErrorBudget, estimator: str = "compensated",
                           tuning: float | None = None, *, params: Any = None, method: str = "backward_euler",
                           order: int = 2, beta0: Any = None, w0: Any = None):
-    """The :class:`~gyroblock.estimator_models.LinearModel` of an estimator (numeric).
+    """The :class:`~gyroblock.estimation.models.LinearModel` of an estimator (numeric).
 
     ``tuning``: the cutoff in Hz of "compensated+filter" (inf: no filter), q in rad^2/s^3 of
     "kalman"; ignored by the others.
@@ -295,8 +295,8 @@ def noise_variance_function(estimator: str = "compensated", method: str = "backw
     ``v = trace(C S C^T) / 3`` with S from the discrete Lyapunov equation solved as the linear
     system ``(I - Phi kron Phi) vec S = vec(Gamma W Gamma^T)`` (exact, differentiable; LAPACK's LU, 4.5x
     faster in the noise-aware design than CasADi's default sparse QR of this dense system); the
-    model at rest (:func:`gyroblock.estimator_models.linear_model_function`). ``a`` is the filter
-    coefficient of "compensated+filter" (:func:`gyroblock.estimator_models.filter_coefficient`).
+    model at rest (:func:`gyroblock.estimation.models.linear_model_function`). ``a`` is the filter
+    coefficient of "compensated+filter" (:func:`gyroblock.estimation.models.filter_coefficient`).
     """
     name = choice(estimator, "estimator", LINEAR_ESTIMATORS[:4])
     nord = order if name == "compensated+filter" else 0
@@ -320,7 +320,7 @@ def kalman_dare_residual(theta: Any, p: Any, h: float, q: Any, r2: float, sq2: f
     """``Phi P Phi^T + Qd - Phi P H^T (H P H^T + R)^{-1} H P Phi^T - P`` at rest, CasADi.
 
     ``P`` the (9, 9) symbolic predicted covariance; the model of
-    :func:`gyroblock.estimator_models.kalman_model` linearized at rest (theta symbolic).
+    :func:`gyroblock.estimation.models.kalman_model` linearized at rest (theta symbolic).
     """
     f = kalman_model(n_sub)
     _, Phi, GQ, F, G = f(ca.DM.zeros(9), ca.DM.zeros(3), theta, p, h)

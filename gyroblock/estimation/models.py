@@ -10,7 +10,7 @@ fed at each sample k by the noises of the measured samples, ``beta_m,k = beta_k 
 where z holds the estimator's own state and the few past noise samples it still uses (the
 backward differences beta' and beta'' reach back two samples). This module builds (Phi, Gamma, C)
 from the block's equations, as CasADi expressions of the orientation (so that the design NLP can
-differentiate them) and numerically. The noise variance itself is in :mod:`gyroblock.noise_model`.
+differentiate them) and numerically. The noise variance itself is in :mod:`gyroblock.estimation.noise`.
 
 The models (all with the onboard computer's nominal orientation and gyros, zero-order model)
 ------------------------------------------------------------------------------------------------
@@ -48,10 +48,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .errors import InvalidParameterError
-from .model import gyro_dynamics_function, gyro_param_len, inverse_problem_function
-from .orientation import dcm_rad
-from .validation import choice
+from ..errors import InvalidParameterError
+from ..model import gyro_dynamics_function, gyro_param_len, inverse_problem_function
+from ..orientation import dcm_rad
+from ..validation import choice
 
 __all__ = [
     "LINEAR_ESTIMATORS",
