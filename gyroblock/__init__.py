@@ -24,6 +24,7 @@ from .errors import (
     UncontrollableError,
 )
 from .error_budget import ErrorBudget, SensorNoise
+from .execution import RunOptions
 from .model import cost_matrix, criterion_matrix, linearized_F, linearized_F_t, reduced_system
 from .mounting import MountingMargin, mounting_margin, mounting_margins
 from .orientation import BlockOrientation, dcm, euler_from_dcm, gimbal_matrix, is_orthonormal, is_proper_rotation
@@ -42,7 +43,7 @@ from .version import __version__ as __version__
 
 __all__ = [
     "BlockOrientation", "ConvergenceError", "DesignResult", "ErrorBudget", "GyroParams", "GyroblockError", "InvalidParameterError",
-    "MountingMargin", "OutOfMemoryError", "PAPER_GYRO", "ResourceLimitError", "SensorNoise", "ShapeError", "Simulation",
+    "MountingMargin", "OutOfMemoryError", "PAPER_GYRO", "ResourceLimitError", "RunOptions", "SensorNoise", "ShapeError", "Simulation",
     "SingularOrientationError", "Terminated", "UncontrollableError",
     "Weights", "candidates", "compare_estimators", "cost_matrix", "criterion_matrix", "dcm", "design", "euler_from_dcm",
     "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",

@@ -19,6 +19,9 @@ any :class:`concurrent.futures.Executor`
 
 The caller cuts the work into chunks whose results do not depend on which worker runs them, so
 the results are identical whatever the executor; they are returned in chunk order.
+:class:`RunOptions` carries these settings (and the seed) as one value, and cuts a number of
+independent items into chunks (:meth:`RunOptions.chunks`): one item a chunk serially (progress
+and interrupts per item), ``chunk_size`` or about four chunks a worker otherwise.
 
 Progress (:func:`progress_bar`): ``progress=None`` shows a tqdm bar only when stderr is a
 terminal; ``True`` always reports, as a bar on a terminal and otherwise as one line per update
@@ -28,6 +31,7 @@ terminal; ``True`` always reports, as a bar on a terminal and otherwise as one l
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import signal
 import sys
@@ -35,13 +39,15 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import nullcontext
+from dataclasses import dataclass
 from typing import Any, TypeVar
 
 from .errors import EXIT_TERMINATED, InvalidParameterError
 from .interrupts import checkpoint, deferred_interrupt, signals_received, worker_signals
 from .validation import flag, integer
 
-__all__ = ["EXECUTOR_KINDS", "STOP_GRACE_S", "Progress", "check_executor", "progress_bar", "run_chunks", "worker_count"]
+__all__ = ["EXECUTOR_KINDS", "STOP_GRACE_S", "Progress", "RunOptions", "check_executor", "progress_bar", "run_chunks",
+           "worker_count"]
 
 #: the executor names accepted besides an Executor instance (None is "serial")
 EXECUTOR_KINDS = ("serial", "process")
@@ -327,3 +333,101 @@ def run_chunks(
             if own:
                 pool.shutdown()
     return out
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How a call of independent runs is executed, and its seed (one value for every such call).
+
+    Attributes
+    ----------
+    executor : None, "serial", "process" or concurrent.futures.Executor
+        Where the chunks run (module docstring; "serial" is stored as None).
+    n_workers : int, optional
+        Pool size for "process" (default ``os.cpu_count()``); with another executor, how many
+        workers the chunking plans for.
+    chunk_size : int, optional
+        Items per submitted chunk with an executor (default about four chunks a worker); serially
+        every item is its own chunk.
+    progress : bool or None
+        The progress report (:func:`progress_bar`): False silent (the default), True always, None
+        a bar on a terminal only.
+    seed : int
+        The seed of the call's random draws (>= 0); item i draws from its own stream of it, so the
+        results do not depend on the other settings.
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown executor, or a setting of the wrong type or range.
+    """
+
+    executor: Any = None
+    n_workers: int | None = None
+    chunk_size: int | None = None
+    progress: bool | None = False
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        ex, nw = check_executor(self.executor, self.n_workers)
+        object.__setattr__(self, "executor", ex)
+        object.__setattr__(self, "n_workers", nw)
+        if self.chunk_size is not None:
+            object.__setattr__(self, "chunk_size", integer(self.chunk_size, "chunk_size", minimum=1))
+        if self.progress is not None:
+            object.__setattr__(self, "progress", flag(self.progress, "progress"))
+        object.__setattr__(self, "seed", integer(self.seed, "seed", minimum=0))
+
+    @classmethod
+    def resolve(cls, options: RunOptions | None = None, **shorthand: Any) -> RunOptions:
+        """``options``, or the options made of the keywords given instead (``seed=``, ``executor=``...).
+
+        A keyword left at None is not given. Both at once are refused: a setting has one source.
+        """
+        given = {k: v for k, v in shorthand.items() if v is not None}
+        if options is None:
+            return cls(**given)
+        if not isinstance(options, RunOptions):
+            raise InvalidParameterError(f"options must be a gyroblock.RunOptions, got {options!r}")
+        if given:
+            raise InvalidParameterError(
+                f"give {', '.join(sorted(given))} in options=RunOptions(...) or as keywords, not both (got options="
+                f"{options!r} and {', '.join(f'{k}={v!r}' for k, v in sorted(given.items()))})"
+            )
+        return options
+
+    @property
+    def serial(self) -> bool:
+        """True when the chunks run in this process."""
+        return self.executor is None
+
+    @property
+    def own_processes(self) -> bool:
+        """True for a process pool made for the call (its workers' interpreters count in memory)."""
+        return isinstance(self.executor, str)
+
+    def chunk_length(self, n_items: int) -> int:
+        """Items a chunk for ``n_items`` items (class docstring)."""
+        if self.serial:
+            return 1
+        if self.chunk_size is not None:
+            return self.chunk_size
+        return max(1, math.ceil(n_items / (4 * worker_count(self.executor, self.n_workers))))
+
+    def chunks(self, n_items: int) -> list[range]:
+        """``range(n_items)`` cut into chunks (class docstring)."""
+        size = self.chunk_length(n_items)
+        return [range(k, min(k + size, n_items)) for k in range(0, n_items, size)]
+
+    def workers(self, n_items: int) -> int:
+        """How many chunks of ``n_items`` items run at once: 1 serially, else the workers planned for (at
+        most the chunks). Counted, not built: a request's memory is checked before its chunks exist."""
+        if self.serial:
+            return 1
+        return min(worker_count(self.executor, self.n_workers), math.ceil(n_items / self.chunk_length(n_items)))
+
+    def run(self, func: Callable[[T], Sequence[R]], chunks: Sequence[T], desc: str = "",
+            sizes: Sequence[int] | None = None, defer_interrupts: bool = True) -> list[R]:
+        """:func:`run_chunks` with these options."""
+        return run_chunks(func, chunks, executor=self.executor, n_workers=self.n_workers, progress=self.progress,
+                          desc=desc, sizes=sizes, defer_interrupts=defer_interrupts)

@@ -10,6 +10,7 @@ import pytest
 
 import gyroblock as gb
 from gyroblock import execution as ex
+from gyroblock.errors import InvalidParameterError
 
 
 def square_chunk(chunk):
@@ -133,3 +134,40 @@ def test_a_killed_monte_carlo_leaves_no_worker(process_tree, sig):
     assert rc == (143 if sig == "SIGTERM" else -signal.SIGKILL), err
     assert out == "" and "Traceback" not in err, err
     tree.wait_until(lambda: not tree.processes(), "every worker is gone")
+
+
+# --------------------------------------------------------------------------------------------
+# RunOptions: the run settings as one value
+
+
+def test_run_options_cut_the_items_as_the_calls_did():
+    serial = ex.RunOptions()
+    assert serial.serial and serial.executor is None and serial.progress is False and serial.seed == 0
+    assert [len(c) for c in serial.chunks(5)] == [1] * 5 and serial.workers(5) == 1  # one item a chunk serially
+    assert ex.RunOptions(executor="serial").executor is None and ex.RunOptions(executor="serial") == serial
+    pool = ex.RunOptions(executor="process", n_workers=2)
+    assert pool.own_processes and not pool.serial
+    assert [len(c) for c in pool.chunks(17)] == [3] * 5 + [2]  # about four chunks a worker: ceil(17 / 8)
+    assert pool.workers(17) == 2 and pool.workers(1) == 1  # never more workers than chunks
+    fixed = ex.RunOptions(executor="process", n_workers=4, chunk_size=5)
+    assert [list(c) for c in fixed.chunks(7)] == [[0, 1, 2, 3, 4], [5, 6]] and fixed.workers(7) == 2
+    assert ex.RunOptions(chunk_size=5).chunks(3) == [range(0, 1), range(1, 2), range(2, 3)]  # serially: per item
+    # counted, not built: a request's workers are known before its chunks exist
+    assert ex.RunOptions(executor="process", n_workers=2, chunk_size=1).workers(10**12) == 2
+
+
+def test_run_options_are_one_source_of_each_setting():
+    o = ex.RunOptions(seed=3, executor="process")
+    assert ex.RunOptions.resolve(None, seed=3, executor="process") == o
+    assert ex.RunOptions.resolve(o) is o
+    assert ex.RunOptions.resolve(None, seed=None, executor=None) == ex.RunOptions()  # None: not given
+    with pytest.raises(InvalidParameterError, match="not both"):
+        ex.RunOptions.resolve(o, seed=3)
+    with pytest.raises(InvalidParameterError, match="options must be a gyroblock.RunOptions"):
+        ex.RunOptions.resolve({"seed": 3})
+    for kw, match in [(dict(executor="threads"), "executor must be"), (dict(n_workers=0), "n_workers"),
+                      (dict(chunk_size=0), "chunk_size"), (dict(progress="yes"), "progress"),
+                      (dict(seed=-1), "seed must be an integer >= 0")]:
+        with pytest.raises(InvalidParameterError, match=match):
+            ex.RunOptions(**kw)
+    assert gb.RunOptions is ex.RunOptions
