@@ -170,3 +170,42 @@ def test_a_private_reach_in_is_detected(tmp_path, monkeypatch):
     attrs = [n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
              and n.value.id in aliases and n.attr.startswith("_")]
     assert found == ["_secret"] and attrs == ["_other"]
+
+
+#: the one module that spells the estimators' names (the registry); everything else reads it
+REGISTRY_MODULE = "gyroblock.estimation.estimators"
+#: string constants that equal an estimator's name but mean something else, with the reason
+NOT_AN_ESTIMATOR = {
+    ("gyroblock.simulation.simulator", "classic"): "the key of the gyros' classic-reading settling metrics",
+}
+
+
+def _docstring_nodes(tree: ast.AST) -> set[int]:
+    out = set()
+    for n in ast.walk(tree):
+        if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and n.body:
+            first = n.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+                out.add(id(first.value))
+    return out
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if m != REGISTRY_MODULE])
+def test_no_module_but_the_registry_spells_an_estimator_name(name):
+    """An estimator is chosen by its class or by the registry's name of it, never by a string spelled
+    again elsewhere (CLI choices, tables and notebooks read ``gyroblock.estimation.ESTIMATORS``)."""
+    from gyroblock.estimation import ESTIMATOR_NAMES
+
+    tree = ast.parse(_path(name).read_text())
+    docs = _docstring_nodes(tree)
+    bad = sorted({n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+                  and n.value in ESTIMATOR_NAMES and id(n) not in docs and (name, n.value) not in NOT_AN_ESTIMATOR})
+    assert not bad, f"{name} spells estimator names {bad}: use the classes of {REGISTRY_MODULE} or its ESTIMATORS"
+
+
+def test_the_name_check_can_fail():
+    tree = ast.parse('"""kalman in a docstring is prose"""\nx = {"kalman": 1}\n')
+    docs = _docstring_nodes(tree)
+    assert [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+            and id(n) not in docs] == ["kalman"]
+

@@ -11,7 +11,7 @@ from gyroblock import estimation
 from gyroblock.error_budget import SensorNoise, rate_equivalent_noise
 from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation import sensors
-from gyroblock.estimation.noise import noise_covariance
+from gyroblock.estimation import Compensated, Onboard
 from gyroblock.params import as_gyro_triple
 
 TH3_40 = (283.5124756509727, 23.905055982026134, 190.12661292138444)  # the J-optimal gyro 3 at 40 deg
@@ -94,5 +94,5 @@ def test_noise_at_its_limits_is_finite_everywhere():
     assert math.isfinite(nz.beta_total) and math.isfinite(nz.Q_total)
     assert math.isfinite(rate_equivalent_noise(nz, as_gyro_triple(None)))
     b = gb.ErrorBudget(noise=nz, rate_hz=2000.0)
-    V = noise_covariance(gb.BlockOrientation.paper(40.0, TH3_40), b, "compensated")
+    V = Compensated().noise_covariance(Onboard.of(gb.BlockOrientation.paper(40.0, TH3_40), None, b))
     assert np.all(np.isfinite(V))

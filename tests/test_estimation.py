@@ -11,7 +11,7 @@ from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation import Measurements, Onboard, make_estimator
 from gyroblock.estimation.estimators import Kalman, as_estimators, gyro_bandwidth_hz
 from gyroblock.estimation.filters import lowpass
-from gyroblock.estimation.noise import dlyap, estimator_noise_model, noise_weights
+from gyroblock.estimation.noise import dlyap, noise_weights
 from gyroblock.robustness.estimator_comparison import steady_beta
 
 RATE = 2000.0
@@ -22,13 +22,14 @@ LINEAR = [("classic", None), ("classic-static", None), ("compensated", None), ("
 
 
 @pytest.fixture(scope="module")
-def onboard(j_optimal_40):
-    return Onboard.of(j_optimal_40.orientation)
+def onboard(j_optimal_40, reference_budget):
+    """The reference budget's computer on the J-optimal block at 40 deg (2 kHz: the samples' period)."""
+    return Onboard.of(j_optimal_40.orientation, None, reference_budget)
 
 
 def _data(beta, Q, dbeta0=None):
     t = np.arange(beta.shape[0]) / RATE
-    return Measurements(t, beta, Q, True, dbeta0, None)
+    return Measurements(t, beta, Q, dbeta0, None)
 
 
 @pytest.mark.parametrize("name, tuning", LINEAR)
@@ -41,8 +42,8 @@ def test_the_linear_model_is_the_implemented_estimator(onboard, reference_budget
     for channel in (0, 4):  # n of gyro 1, m of gyro 2
         beta, Q = np.zeros((n, 3)), np.zeros((n, 3))
         (beta if channel < 3 else Q)[k0, channel % 3] = eps
-        x = e.estimate(_data(beta, Q), onboard, reference_budget)
-        lm = estimator_noise_model(onboard.orientation, reference_budget, name, tuning)
+        x = e.estimate(_data(beta, Q), onboard)
+        lm = e.linear_model(onboard)
         ev = np.zeros(6)
         ev[channel] = eps
         z = lm.Gamma @ ev
@@ -84,12 +85,12 @@ def test_monte_carlo_noise_matches_the_lyapunov_prediction(onboard, reference_bu
     beta = beta0 + b.noise.beta_rad * rng.standard_normal((n, 3))
     Q = Q0 + b.noise.Q * rng.standard_normal((n, 3))
     e = make_estimator(name, tuning)
-    x = e.estimate(_data(beta, Q, np.zeros(3)), onboard, b)[skip:]
+    x = e.estimate(_data(beta, Q, np.zeros(3)), onboard)[skip:]
     v_mc = float(np.mean(np.var(x, axis=0)))
-    lm = estimator_noise_model(onboard.orientation, b, name, tuning, beta0=beta0, w0=W_STEP)
+    lm = e.linear_model(onboard, beta0, W_STEP)
     S = dlyap(lm.Phi, lm.Gamma @ noise_weights(b.noise) @ lm.Gamma.T)
     v = float(np.trace(lm.C @ S @ lm.C.T) / 3)
-    assert v == pytest.approx(float(np.trace(e.noise_covariance(onboard, b, beta0, W_STEP))) / 3, rel=1e-12)
+    assert v == pytest.approx(float(np.trace(e.noise_covariance(onboard, beta0, W_STEP))) / 3, rel=1e-12)
     tol = _stat_tolerance(lm, S, n - skip)
     assert abs(v_mc - v) < 5 * tol, (v_mc, v, tol)
     assert tol < 0.2 * v  # the test can fail: the sample pins the variance to better than 20 %
@@ -100,10 +101,10 @@ def test_filter_with_infinite_cutoff_is_the_compensated_estimator(onboard, refer
     beta = 1e-2 + 1e-6 * rng.standard_normal((100, 3))
     Q = 0.1 + 1e-6 * rng.standard_normal((100, 3))
     d = _data(beta, Q, np.zeros(3))
-    a = make_estimator("compensated").estimate(d, onboard, reference_budget)
-    f = make_estimator("compensated+filter", math.inf).estimate(d, onboard, reference_budget)
+    a = make_estimator("compensated").estimate(d, onboard)
+    f = make_estimator("compensated+filter", math.inf).estimate(d, onboard)
     assert np.array_equal(a, f)
-    assert not np.array_equal(a, make_estimator("compensated+filter", 100.0).estimate(d, onboard, reference_budget))
+    assert not np.array_equal(a, make_estimator("compensated+filter", 100.0).estimate(d, onboard))
 
 
 def test_filter_sections_have_unit_gain_and_the_critically_damped_settling():
@@ -126,11 +127,11 @@ def test_static_estimators_agree_at_steady_state(onboard, reference_budget):
     n = 1000
     beta, Q = np.tile(beta0, (n, 1)), np.tile(10.0 * beta0, (n, 1))
     d = _data(beta, Q, np.zeros(3))
-    xs = make_estimator("classic-static").estimate(d, onboard, reference_budget)
+    xs = make_estimator("classic-static").estimate(d, onboard)
     np.testing.assert_allclose(xs, np.tile(W_STEP, (n, 1)), rtol=1e-12)
-    xk = make_estimator("kalman", 1e-4).estimate(d, onboard, reference_budget)
+    xk = make_estimator("kalman", 1e-4).estimate(d, onboard)
     np.testing.assert_allclose(xk[-1], W_STEP, rtol=1e-9)  # 0.5 s at a 37 Hz slowest pole: converged
-    xc = make_estimator("classic").estimate(d, onboard, reference_budget)
+    xc = make_estimator("classic").estimate(d, onboard)
     assert 0.5 < np.max(np.abs(xc[-1] / W_STEP - 1)) * 100 < 3
 
 
@@ -163,5 +164,35 @@ def test_bad_estimator_lists_and_continuous_kalman(onboard):
         as_estimators([3.0], None, True)
     assert [e.name for e in as_estimators(None, None, False)] == ["classic", "classic-static", "compensated"] + \
         ["compensated+filter"] * 7  # no Kalman filter without a sampling rate
-    with pytest.raises(InvalidParameterError, match="needs budget.rate_hz"):
-        Kalman(1e-6).estimate(_data(np.zeros((5, 3)), np.zeros((5, 3))), onboard, gb.ErrorBudget.exact())
+    with pytest.raises(InvalidParameterError, match="budget.rate_hz is None.*sampled-data filter"):
+        Kalman(1e-6).estimate(_data(np.zeros((5, 3)), np.zeros((5, 3))), Onboard.of(onboard.orientation))
+
+
+def test_the_registry_names_the_classes_once():
+    """One registry: name -> class, in the tables' order; each class carries its name, tuning and defaults."""
+    from gyroblock.estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter
+
+    assert list(ESTIMATORS.values()) == [Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman]
+    for name, cls in ESTIMATORS.items():
+        assert cls.name == name and make_estimator(name).name == name and isinstance(make_estimator(name), cls)
+    assert [make_estimator(n).label for n in ESTIMATORS] == ["classic", "classic-static", "compensated",
+                                                             "compensated+filter 50 Hz", "kalman q=1e-06"]
+    assert make_estimator("compensated+filter", 20.0) == CompensatedFilter(cutoff_hz=20.0)
+    assert math.isnan(Classic().tuning) and Kalman(1e-4).tuning == 1e-4
+    assert gb.estimation.DEFAULT_TUNINGS["kalman"] == Kalman.default_tunings
+    with pytest.raises(InvalidParameterError, match="carries its tuning"):
+        gb.estimation.as_estimator(Kalman(), 1e-6)
+    assert gb.estimation.as_estimator(None) == Compensated()  # the paper's algorithm (2)
+
+
+def test_the_computer_rate_is_the_one_sample_period(onboard, reference_budget):
+    """The estimators read the samples' values, never their times: the budget's rate is the sample period."""
+    rng = np.random.default_rng(5)
+    beta = 1e-2 + 1e-6 * rng.standard_normal((200, 3))
+    Q = 0.1 + 1e-6 * rng.standard_normal((200, 3))
+    d = _data(beta, Q, np.zeros(3))
+    other_times = Measurements(3.0 * d.t, beta, Q, np.zeros(3))
+    for e in (make_estimator("compensated"), make_estimator("compensated+filter", 100.0), Kalman(1e-6)):
+        np.testing.assert_array_equal(e.estimate(d, onboard), e.estimate(other_times, onboard))
+    slower = Onboard.of(onboard.orientation, None, reference_budget.replace(rate_hz=1000.0))
+    assert not np.array_equal(Kalman(1e-6).estimate(d, onboard), Kalman(1e-6).estimate(d, slower))

@@ -169,7 +169,7 @@ def test_a_run_that_cannot_be_computed_is_counted_and_named(j_optimal_40, monkey
     monkeypatch.setattr(ec, "run_measurements", real)
     from gyroblock.estimation.estimators import Classic
 
-    def classic_fails(self, data, onboard, budget):
+    def classic_fails(self, data, onboard):
         raise FloatingPointError("overflow")
 
     monkeypatch.setattr(Classic, "estimate", classic_fails)

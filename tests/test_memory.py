@@ -107,7 +107,7 @@ ests, tunings = ["classic", "compensated", "compensated+filter"], {{"compensated
 e = as_estimators(ests, tunings, True)
 ce = lambda r: gb.compare_estimators(40.0, TH3, budget=gb.ErrorBudget.reference().replace(rate_hz=r), estimators=ests,
                                      tunings=tunings, runs=1)
-out["comparison"] = (comparison_bytes(1, samples(3.5e5), {{x.name for x in e}}, len(e), 0.25)[0], peak_here(ce, 3.5e5))
+out["comparison"] = (comparison_bytes(1, samples(3.5e5), {{type(x) for x in e}}, len(e), 0.25)[0], peak_here(ce, 3.5e5))
 print(json.dumps(out))
 """
 

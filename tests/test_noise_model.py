@@ -1,5 +1,6 @@
-"""Tests of gyroblock.estimation.noise and gyroblock.estimation.models: Lyapunov and Riccati solutions,
-the symbolic forms of the design NLP, the Kalman filter's discretization, the static error floor."""
+"""Tests of gyroblock.estimation.noise, models and static_error: Lyapunov and Riccati solutions, the
+symbolic forms of the design NLP (each estimator's own), the Kalman filter's discretization, the static
+error floor."""
 
 import math
 
@@ -12,7 +13,9 @@ import gyroblock as gb
 from gyroblock.estimation import noise as nm
 from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation.kalman import ekf_trajectory_function
-from gyroblock.estimation.models import filter_coefficient, kalman_model, kalman_process_noise
+from gyroblock.estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, Onboard, make_estimator
+from gyroblock.estimation import static_error as se
+from gyroblock.estimation.models import kalman_model, kalman_process_noise
 from gyroblock.model import theta_rad, zero_order_vector
 from gyroblock.robustness import ARCMIN, static_error_sensitivity
 
@@ -33,28 +36,29 @@ def test_dlyap_residual_and_unstable_refusal():
 @pytest.mark.parametrize("estimator, tuning", [("compensated", None), ("compensated+filter", 50.0),
                                                ("classic", None), ("classic-static", None)])
 def test_symbolic_noise_variance_equals_numeric(j_optimal_40, reference_budget, estimator, tuning):
-    """The design NLP's MX Lyapunov solve and scipy's agree (same model, two solvers)."""
-    o, b = j_optimal_40.orientation, reference_budget
-    v = nm.noise_variance_function(estimator)(theta_rad(o), zero_order_vector(None), b.h,
-                                              filter_coefficient(tuning, b.h) if tuning else 0.0,
-                                              b.noise.beta_total**2, b.noise.Q_total**2)
-    ref = nm.noise_rms_rad_s(o, b, estimator, tuning) ** 2
+    """The design NLP's MX Lyapunov solve and scipy's agree (the estimator's one model, two solvers)."""
+    e = make_estimator(estimator, tuning)
+    onboard = Onboard.of(j_optimal_40.orientation, None, reference_budget)
+    v = e.noise_variance_function()(theta_rad(onboard.orientation), e.design_parameters(onboard))
+    ref = e.noise_rms_rad_s(onboard) ** 2
     assert float(v) == pytest.approx(ref, rel=1e-8)  # two direct linear solves of a 9..15-state system
 
 
 def test_filter_at_infinite_cutoff_is_the_compensated_noise(j_optimal_40, reference_budget):
-    o, b = j_optimal_40.orientation, reference_budget
-    assert nm.noise_rms_rad_s(o, b, "compensated+filter", math.inf) == pytest.approx(
-        nm.noise_rms_rad_s(o, b, "compensated"), rel=1e-12)
+    onboard = Onboard.of(j_optimal_40.orientation, None, reference_budget)
+    comp = Compensated().noise_rms_rad_s(onboard)
+    assert CompensatedFilter(math.inf).noise_rms_rad_s(onboard) == pytest.approx(comp, rel=1e-12)
     # and a finite cutoff filters: the noise falls roughly as cutoff^(3/2) for two sections
-    n50, n5 = (nm.noise_rms_rad_s(o, b, "compensated+filter", c) for c in (50.0, 5.0))
-    assert n5 < n50 / 10 < nm.noise_rms_rad_s(o, b, "compensated") / 10
+    n50, n5 = (CompensatedFilter(c).noise_rms_rad_s(onboard) for c in (50.0, 5.0))
+    assert n5 < n50 / 10 < comp / 10
+    # one CasADi model serves every cutoff (the coefficient is a number it takes)
+    assert CompensatedFilter(5.0).model_function() is CompensatedFilter(50.0).model_function()
 
 
 def test_static_error_covariance_against_casadi_sensitivity(j_optimal_40, reference_budget):
     """The closed form against the Jacobian of the two steady states (CasADi root-finders, all terms)."""
     o, b = j_optimal_40.orientation, reference_budget
-    V = nm.static_error_covariance(o, b, W_STEP) / np.outer(W_STEP, W_STEP) * 1e4  # %^2
+    V = se.static_error_covariance(o, b, W_STEP) / np.outer(W_STEP, W_STEP) * 1e4  # %^2
     S = static_error_sensitivity(o)
     ref = (S.misalignment @ S.misalignment.T) * (b.misalignment_arcmin * ARCMIN) ** 2 + \
         (S.params @ S.params.T) * b.param_spread**2
@@ -62,10 +66,10 @@ def test_static_error_covariance_against_casadi_sensitivity(j_optimal_40, refere
     np.testing.assert_allclose(np.diag(V), np.diag(ref), rtol=0.03)
     # isotropic variance = the average over the three axis directions of the same norm (E (n.w)^2 = |w|^2/3)
     wn = np.linalg.norm(W_STEP)
-    avg = np.mean([np.trace(nm.static_error_covariance(o, b, wn * e)) / 3 for e in np.eye(3)])
-    iso = nm.isotropic_static_variance(o.input_axes, b.misalignment_arcmin * ARCMIN, b.param_spread, wn)
+    avg = np.mean([np.trace(se.static_error_covariance(o, b, wn * e)) / 3 for e in np.eye(3)])
+    iso = se.isotropic_static_variance(o.input_axes, b.misalignment_arcmin * ARCMIN, b.param_spread, wn)
     assert iso == pytest.approx(avg, rel=1e-12)
-    assert nm.static_error_floor_pct(o, b, W_STEP) > 0.2  # the J-optimal block: about 0.27 % (p95 worst axis)
+    assert se.static_error_floor_pct(o, b, W_STEP) > 0.2  # the J-optimal block: about 0.27 % (p95 worst axis)
 
 
 def test_kalman_discretization_against_matrix_exponential(j_optimal_40, reference_budget):
@@ -88,7 +92,7 @@ def test_kalman_covariance_recursion_converges_to_scipy_dare(j_optimal_40, refer
     """The EKF's own covariance steps (compiled CasADi) reach scipy's discrete ARE solution."""
     o, b = j_optimal_40.orientation, reference_budget
     q = 1e-6
-    ks = nm.kalman_steady_state(o, b, q)
+    ks = Kalman(q).steady_state(Onboard.of(o, None, b))
     P0 = np.diag([1e-10] * 3 + [1e-4] * 3 + [1e-2] * 3)
     n = 3000  # slowest mode |z| = 0.990 a step: its covariance decays as 0.98^n ~ 1e-26
     r2, sq2 = nm.kalman_design_noise(b.noise)
@@ -103,11 +107,18 @@ def test_kalman_covariance_recursion_converges_to_scipy_dare(j_optimal_40, refer
 
 
 def test_kalman_needs_a_rate_and_a_positive_q(j_optimal_40):
+    o = j_optimal_40.orientation
     with pytest.raises(InvalidParameterError, match="budget.rate_hz is None"):
-        nm.kalman_steady_state(j_optimal_40.orientation, gb.ErrorBudget.exact(), 1e-6)
+        nm.kalman_steady_state(Onboard.of(o), 1e-6)
+    with pytest.raises(InvalidParameterError, match="budget.rate_hz is None"):
+        Compensated().noise_rms_rad_s(Onboard.of(o))  # a discrete scheme's noise needs its rate
+    assert Classic().noise_rms_rad_s(Onboard.of(o)) == 0.0  # a memoryless reading's holds at any rate
     with pytest.raises(InvalidParameterError, match="q must be > 0"):
-        nm.kalman_steady_state(j_optimal_40.orientation, gb.ErrorBudget.reference(), 0.0)
+        nm.kalman_steady_state(Onboard.of(o, None, gb.ErrorBudget.reference()), 0.0)
     with pytest.raises(InvalidParameterError, match="estimator must be one of"):
-        nm.noise_rms_rad_s(j_optimal_40.orientation, gb.ErrorBudget.reference(), "wiener")
+        make_estimator("wiener")
     with pytest.raises(InvalidParameterError, match="cutoff"):
-        nm.noise_rms_rad_s(j_optimal_40.orientation, gb.ErrorBudget.reference(), "compensated+filter", -5.0)
+        CompensatedFilter(-5.0)
+    with pytest.raises(InvalidParameterError, match="Riccati"):
+        Kalman().noise_variance_function()
+    assert ClassicStatic().noise_rms_rad_s(Onboard.of(o, None, gb.ErrorBudget.reference())) > 0

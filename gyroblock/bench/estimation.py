@@ -21,6 +21,7 @@ import time
 from ..direct_design import DesignOptions, design
 from ..direct_design.noise_criterion import design_kalman, design_transient_noise
 from ..error_budget import ErrorBudget
+from ..estimation import Kalman
 from ..robustness import compare_estimators, goals, monte_carlo
 from ..robustness.noise_design import paper_problem
 
@@ -71,7 +72,7 @@ def main() -> dict:
     print(f"transient+noise NLP, noise_weight 1e-3       : {t1:6.3f} s (J {dn.J:.4g})")
     print(f"noise-aware design against the transient-only design: {t1 / t_d:.1f}x (same NLP, weight 0: {t1 / t0:.1f}x)")
 
-    kd = design_kalman(prob, DesignOptions(n_starts=2), b, 1e-6, include_static=True)
+    kd = design_kalman(prob, DesignOptions(n_starts=2), b, Kalman(q=1e-6), include_static=True)
     dk = compare_estimators(orientation=kd.orientation, budget=b, runs=RUNS, seed=0)
     def angles(th):
         return "(" + ", ".join(f"{float(v):.2f}" for v in th) + ") deg"

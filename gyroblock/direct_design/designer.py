@@ -16,7 +16,7 @@ from ..error_budget import as_budget
 from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
-from ..estimation.noise import noise_rms_rad_s
+from ..estimation import Onboard, as_estimator
 from ..params import criterion_weights
 from ..symmetry import mirror_applies
 from ..validation import angle_array_deg, angle_deg, choice, flag, positive_scalar
@@ -79,7 +79,7 @@ def design(
     criterion: str = "transient",
     noise_weight: float = 0.0,
     budget: Any = None,
-    estimator: str = "compensated",
+    estimator: Any = None,
     cutoff_hz: float | None = None,
     include_static: bool = False,
 ) -> DesignResult:
@@ -134,10 +134,13 @@ def design(
         The real block's errors (:class:`gyroblock.ErrorBudget`): needed by "transient+noise";
         with any criterion it makes the result report ``noise_rms_rad_s``, the exact noise RMS
         of ``estimator`` for the designed orientation.
-    estimator : {"compensated", "compensated+filter"}
-        Whose noise: the paper's algorithm (2), or (2) with a low-pass filter of ``cutoff_hz``.
+    estimator : Estimator or str, optional
+        Whose noise (:mod:`gyroblock.estimation.estimators`): an estimator object, or a name of the
+        registry with ``cutoff_hz`` as its tuning; default the paper's algorithm (2)
+        (``Compensated()``). "transient+noise" takes one that integrates (2), e.g.
+        ``CompensatedFilter(cutoff_hz=50.0)``.
     cutoff_hz : float, optional
-        Cutoff of the filter of "compensated+filter", Hz.
+        The tuning of an estimator given by name (the filter's cutoff, Hz).
     include_static : bool
         "transient+noise" only: add the budget's first-order static error (misalignment and
         parameter spread) to the noise variance.
@@ -204,15 +207,15 @@ def design(
         b_out = b_in = 0.0
     problem = DesignProblem(theta1=th1, theta2=np.array([t21, 0.0, 90.0]), free=free, weights=w, objective=W,
                             min_sv_output=b_out, min_sv_input=b_in)
+    est = as_estimator(estimator, cutoff_hz)
     if criterion == "transient+noise":
         return design_transient_noise(
-            problem, options, noise_weight, bud, estimator=estimator, cutoff_hz=cutoff_hz, include_static=include_static,
+            problem, options, noise_weight, bud, est, include_static=include_static,
             extra_starts=None if extra is None else [np.concatenate([th1, problem.theta2, extra])])
     result = _transient_design(problem, options, extra, progress)
     if bud is None or not result.success:
         return result
-    tuning = cutoff_hz if estimator == "compensated+filter" else None
-    return result.replace(noise_rms_rad_s=noise_rms_rad_s(result.orientation, bud, estimator, tuning))
+    return result.replace(noise_rms_rad_s=est.noise_rms_rad_s(Onboard.of(result.orientation, None, bud)))
 
 
 def _transient_design(problem: DesignProblem, options: DesignOptions, extra: np.ndarray | None,

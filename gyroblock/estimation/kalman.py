@@ -31,12 +31,10 @@ import numpy as np
 
 from ..casadi_io import evaluate_in_chunks
 from ..codegen import compile_function
-from ..error_budget import ErrorBudget
-from .models import kalman_model, kalman_process_noise, kalman_substeps
 from ..model import theta_rad, zero_order_vector
+from .computer import Onboard
+from .models import kalman_model, kalman_process_noise, kalman_substeps
 from .noise import KalmanSteadyState, kalman_design_noise, kalman_steady_state
-from ..orientation import BlockOrientation
-from ..params import GyroParams
 
 __all__ = ["ekf_run", "ekf_step_function", "ekf_trajectory_function", "steady_filter"]
 
@@ -78,22 +76,20 @@ def ekf_trajectory_function(n_sub: int, n_steps: int) -> ca.Function:
 
 
 @lru_cache(maxsize=256)
-def steady_filter(orientation: BlockOrientation, params: tuple[GyroParams, GyroParams, GyroParams],
-                  budget: ErrorBudget, q: float) -> KalmanSteadyState:
+def steady_filter(onboard: Onboard, q: float) -> KalmanSteadyState:
     """:func:`gyroblock.estimation.noise.kalman_steady_state` at rest, cached (the start covariance of every run)."""
-    return kalman_steady_state(orientation, budget, q, params)
+    return kalman_steady_state(onboard, q)
 
 
-def ekf_run(orientation: BlockOrientation, params: tuple[GyroParams, GyroParams, GyroParams], budget: ErrorBudget,
-            q: float, beta: np.ndarray, Q: np.ndarray, dbeta0: Any = None, x0: Any = None) -> tuple[np.ndarray, np.ndarray]:
+def ekf_run(onboard: Onboard, q: float, beta: np.ndarray, Q: np.ndarray, dbeta0: Any = None, x0: Any = None
+            ) -> tuple[np.ndarray, np.ndarray]:
     """Run the EKF over sampled measurements.
 
     Parameters
     ----------
-    orientation, params :
-        The filter's model (nominal mounting and gyros).
-    budget : ErrorBudget
-        Its rate is the sample rate, its noise R and the Q noise of the model.
+    onboard : Onboard
+        The filter's model (nominal mounting and gyros); its rate is the sample rate, its noise R
+        and the Q noise of the model.
     q : float
         Spectral density of w' of the model, rad^2/s^3 (the tuning).
     beta, Q : (n, 3) ndarray
@@ -110,23 +106,24 @@ def ekf_run(orientation: BlockOrientation, params: tuple[GyroParams, GyroParams,
     sd : (n, 3) ndarray
         The filter's own standard deviation of each rate estimate (sqrt of P's diagonal), rad/s.
     """
-    h = float(budget.h)
+    h = onboard.sample_period("the Kalman filter (a sampled-data filter)")
+    params = onboard.params
     n_sub = kalman_substeps(h, max(g.c / g.A for g in params))
-    ks = steady_filter(orientation, tuple(params), budget, float(q))
+    ks = steady_filter(onboard, float(q))
     b = np.asarray(beta, float)
     qm = np.asarray(Q, float)
     n = b.shape[0]
     xi0 = np.concatenate([b[0], np.zeros(3) if dbeta0 is None else np.asarray(dbeta0, float),
                           np.zeros(3) if x0 is None else np.asarray(x0, float)])
     P0 = ks.P_filt.reshape(-1, order="F")
-    r2, sq2 = kalman_design_noise(budget.noise)
+    r2, sq2 = kalman_design_noise(onboard.noise)
     w = np.empty((n, 3))
     sd = np.empty((n, 3))
     w[0] = xi0[6:9]
     sd[0] = np.sqrt(np.diag(ks.P_filt)[6:9])
     if n > 1:
         X, PP = evaluate_in_chunks(lambda size: ekf_trajectory_function(n_sub, size), n - 1,
-                                   [xi0, P0, b[1:].T, qm[:-1].T, theta_rad(orientation), zero_order_vector(params), h,
+                                   [xi0, P0, b[1:].T, qm[:-1].T, theta_rad(onboard.orientation), zero_order_vector(params), h,
                                     float(q), r2, sq2], per_step=[2, 3], n_accum=2,
                                    rows={1: [10 * k for k in range(6, 9)]})  # column-major vec: P[k, k] at 10 k
         w[1:] = X[6:9].T

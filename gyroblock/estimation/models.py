@@ -10,7 +10,9 @@ fed at each sample k by the noises of the measured samples, ``beta_m,k = beta_k 
 where z holds the estimator's own state and the few past noise samples it still uses (the
 backward differences beta' and beta'' reach back two samples). This module builds (Phi, Gamma, C)
 from the block's equations, as CasADi expressions of the orientation (so that the design NLP can
-differentiate them) and numerically. The noise variance itself is in :mod:`gyroblock.estimation.noise`.
+differentiate them); each estimator of :mod:`gyroblock.estimation.estimators` assembles its own
+model from these blocks (``casadi_model``) and evaluates it numerically (``linear_model``). The
+noise variance itself is in :mod:`gyroblock.estimation.noise`.
 
 The models (all with the onboard computer's nominal orientation and gyros, zero-order model)
 ------------------------------------------------------------------------------------------------
@@ -48,13 +50,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..errors import InvalidParameterError
 from ..model import gyro_dynamics_function, gyro_param_len, inverse_problem_function
 from ..orientation import dcm_rad
 from ..validation import choice
 
 __all__ = [
-    "LINEAR_ESTIMATORS",
     "METHOD_THETA",
     "RK4_MAX_STEP",
     "LinearModel",
@@ -68,16 +68,12 @@ __all__ = [
     "kalman_process_noise",
     "kalman_rhs",
     "kalman_substeps",
-    "linear_model",
-    "linear_model_function",
     "operating_point",
     "static_residual",
 ]
 
 #: weight of the new end of a step in the theta-scheme of each discrete method
 METHOD_THETA = {"backward_euler": 1.0, "trapezoidal": 0.5, "forward_euler": 0.0}
-#: the estimators that have a linear model here
-LINEAR_ESTIMATORS = ("classic", "classic-static", "compensated", "compensated+filter", "kalman")
 #: largest |c/A| h of one RK4 substep of the Kalman filter's model (the gimbal's damping pole
 #: c/A = 144 1/s is the fastest of the model: 0.1 keeps RK4's local error below 1e-7 of a step)
 RK4_MAX_STEP = 0.1
@@ -338,35 +334,3 @@ def kalman_noise_model(Phi: Any, Gamma_Q: Any, K: Any) -> LinearModel:
     C = np.zeros((3, 12))
     C[:, 6:9] = np.eye(3)
     return LinearModel(P, Gam, C)
-
-
-@cache
-def linear_model_function(kind: str, method: str = "backward_euler", order: int = 0) -> ca.Function:
-    """CasADi Function ``(theta, p, h, beta0, w0, a) -> (Phi, Gamma, C)`` of a linear estimator.
-
-    ``kind`` one of "classic", "classic-static", "compensated" (``order`` = 0) or
-    "compensated+filter" (``order`` sections of coefficient ``a``); ``a`` is ignored otherwise.
-    """
-    theta, p, h = ca.SX.sym("theta", 9), ca.SX.sym("p", _NZP), ca.SX.sym("h")
-    beta0, w0, a = ca.SX.sym("beta0", 3), ca.SX.sym("w0", 3), ca.SX.sym("a")
-    if kind == "classic":
-        m = classic_model(theta, p)
-    elif kind == "classic-static":
-        m = classic_static_model(theta, p, beta0, w0)
-    elif kind in ("compensated", "compensated+filter"):
-        m = compensated_model(theta, p, h, beta0, w0, method)
-        if order:
-            m = append_filter(m, a, order)
-    else:
-        raise InvalidParameterError(f"kind must be one of {LINEAR_ESTIMATORS[:4]}, got {kind!r}")
-    return ca.Function(f"linear_{kind.replace('-', '_')}_{method}_{order}", [theta, p, h, beta0, w0, a], [m.Phi, m.Gamma, m.C],
-                       ["theta", "p", "h", "beta0", "w0", "a"], ["Phi", "Gamma", "C"])
-
-
-def linear_model(kind: str, theta: Any, p: Any, h: float, beta0: Any = None, w0: Any = None, *,
-                 method: str = "backward_euler", order: int = 0, a: float = 0.0) -> LinearModel:
-    """Numeric (Phi, Gamma, C) of a non-Kalman linear estimator (numpy arrays); at rest by default."""
-    b0 = np.zeros(3) if beta0 is None else np.asarray(beta0, float)
-    ww = np.zeros(3) if w0 is None else np.asarray(w0, float)
-    out = linear_model_function(kind, method, int(order))(theta, p, h, b0, ww, a)
-    return LinearModel(*(np.asarray(v.full()) for v in out))

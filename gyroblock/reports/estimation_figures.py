@@ -16,12 +16,19 @@ import numpy as np
 from matplotlib.ticker import FuncFormatter
 
 from ..errors import InvalidParameterError
+from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
 
 __all__ = ["angles_text", "budget_caption", "plot_kalman_orientation", "plot_noise_pareto", "plot_responses", "plot_tradeoff"]
 
-_MARKERS = {"classic": "*", "classic-static": "D", "compensated": "s", "compensated+filter": "o", "kalman": "^"}
-_COLORS = {"classic": "0.35", "classic-static": "tab:purple", "compensated": "tab:red",
-           "compensated+filter": "tab:blue", "kalman": "tab:green"}
+_MARKERS = {Classic.name: "*", ClassicStatic.name: "D", Compensated.name: "s", CompensatedFilter.name: "o",
+            Kalman.name: "^"}
+_COLORS = {Classic.name: "0.35", ClassicStatic.name: "tab:purple", Compensated.name: "tab:red",
+           CompensatedFilter.name: "tab:blue", Kalman.name: "tab:green"}
+
+
+def _tuning_text(family: str, tuning: float) -> str:
+    """A point's label: the family's own words for its tuning (``20 Hz``, ``q=1e-06``)."""
+    return ESTIMATORS[family].tuned(tuning).tuning_label if family in ESTIMATORS else f"{tuning:g}"
 
 
 def angles_text(theta_deg: Any, digits: int = 2) -> str:
@@ -53,7 +60,7 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
         :func:`gyroblock.compare_estimators` (or :func:`~gyroblock.robustness.tradeoff`).
     title : str
     static_floor_pct : float, optional
-        :func:`gyroblock.estimation.noise.static_error_floor_pct` of the block and budget.
+        :func:`gyroblock.estimation.static_error.static_error_floor_pct` of the block and budget.
     """
     need = {"estimator", "tuning", "settling_time_s", "total_error_p95_pct", "gyro_settling_time_s"}
     if not need <= set(getattr(df, "columns", ())):
@@ -66,11 +73,10 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
         ok = np.isfinite(x) & np.isfinite(y)
         style = "-" if len(g) > 1 else ""
         ax.plot(1e3 * x[ok], y[ok], style, marker=_MARKERS.get(fam, "o"), color=_COLORS.get(fam), label=fam,
-                ms=11 if fam == "classic" else 6)
+                ms=11 if fam == Classic.name else 6)
         if len(g) > 1:
             for xi, yi, t in zip(x[ok], y[ok], g["tuning"].to_numpy(float)[ok]):
-                lab = f"{t:g} Hz" if fam == "compensated+filter" else f"q={t:.0e}"
-                ax.annotate(lab, (1e3 * xi, yi), fontsize=6.5, xytext=(3, 3), textcoords="offset points",
+                ax.annotate(_tuning_text(fam, t), (1e3 * xi, yi), fontsize=6.5, xytext=(3, 3), textcoords="offset points",
                             color=_COLORS.get(fam))
         n_bad = int((~ok).sum())
         if n_bad:
@@ -78,7 +84,7 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
     g_ts = float(np.nanmedian(df["gyro_settling_time_s"].to_numpy(float)))
     ax.axvline(1e3 * g_ts, color="grey", ls="--", lw=0.9, label=f"gyros' settling time {1e3 * g_ts:.1f} ms")
     ax.axvline(1e3 * g_ts / 3, color="grey", ls=":", lw=0.9, label="a third of it")
-    cl = df[df["estimator"] == "classic"]
+    cl = df[df["estimator"] == Classic.name]
     e = float("nan")
     if len(cl):
         e = float(cl["total_error_p95_pct"].iloc[0])
@@ -142,10 +148,10 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.4))
     d = table[table["name"] == ""]
     nm = table[table["name"] != ""]
-    axes[0].scatter(d["sigma_min_input"], d["kalman_rate_rms_rad_s"], s=10, alpha=0.6, color=_COLORS["kalman"],
+    axes[0].scatter(d["sigma_min_input"], d["kalman_rate_rms_rad_s"], s=10, alpha=0.6, color=_COLORS[Kalman.name],
                     label="Kalman filter: steady rate error RMS")
     axes[0].scatter(d["sigma_min_input"], d["compensated_noise_rms_rad_s"], s=10, alpha=0.6,
-                    color=_COLORS["compensated"], label="compensated (2): noise RMS (where (2) is stable)")
+                    color=_COLORS[Compensated.name], label="compensated (2): noise RMS (where (2) is stable)")
     axes[1].scatter(d["sigma_min_input"], d["static_rms_rad_s"], s=10, alpha=0.6, label="random gyro-3 orientations")
     for _, r in nm.iterrows():
         pts = [(axes[0], r["kalman_rate_rms_rad_s"]), (axes[0], r["compensated_noise_rms_rad_s"]),

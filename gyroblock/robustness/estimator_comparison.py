@@ -55,7 +55,7 @@ import pandas as pd
 
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
-from ..estimation.estimators import TUNING_NAMES, Estimator, Measurements, Onboard, as_estimators
+from ..estimation import Classic, Measurements, Onboard, as_estimators
 from ..estimation.sensors import measure
 from ..execution import check_executor, run_chunks, worker_count
 from ..model import check_input_axes, check_output_axes, param_vector, resolve_orientation, theta_rad
@@ -71,22 +71,12 @@ from .perturbations import ARCMIN, draws, misalign, perturb_params
 from .trials import LOWER, STARTS, STEADY_FRACTION
 
 __all__ = ["COLUMNS", "ComparisonSpec", "compare_estimators", "comparison_chunk", "comparison_run",
-           "estimator_label", "estimator_responses", "goals", "recommend", "run_measurements", "steady_beta", "tradeoff"]
+           "estimator_responses", "goals", "recommend", "run_measurements", "steady_beta", "tradeoff"]
 
 #: the columns of :func:`compare_estimators`, in order
 COLUMNS = ("estimator", "tuning", "tuning_name", "label", "bias_p95_pct", "noise_rms_rad_s", "noise_rms_lyapunov_rad_s",
            "total_error_p95_pct", "settling_time_s", "settling_time_p95_s", "gyro_settling_time_s", "settling_ratio",
            "bandwidth_hz", "runs", "diverged_frac", "status")
-
-
-def estimator_label(e: Estimator) -> str:
-    """A short label: the family and its tuning (``compensated+filter 20 Hz``, ``kalman q=1e-06``)."""
-    tn = TUNING_NAMES.get(e.name)
-    if tn is None:
-        return e.name
-    if tn == "cutoff_hz":
-        return f"{e.name} {e.tuning:g} Hz"
-    return f"{e.name} q={e.tuning:.0e}"
 
 
 @dataclass(frozen=True)
@@ -109,6 +99,11 @@ class ComparisonSpec:
         """Samples of a sampled run (0: continuous, the simulation's default output grid)."""
         r = self.budget.rate_hz
         return 0 if r is None else round(self.t_end * r) + 1
+
+    @property
+    def onboard(self) -> Onboard:
+        """The onboard computer: the nominal block with the budget's rate and noise."""
+        return Onboard(self.orientation, self.params, self.budget.rate_hz, self.budget.noise)
 
 
 def run_measurements(spec: ComparisonSpec, i: int) -> tuple[Any, Measurements, Measurements]:
@@ -136,11 +131,11 @@ def run_measurements(spec: ComparisonSpec, i: int) -> tuple[Any, Measurements, M
     t = np.asarray(sim.t, float)
     beta, Q = np.asarray(sim.beta, float), np.asarray(sim.Q, float)
     d0 = np.asarray(sim.dbeta[0], float) if (sampled and spec.start == "after_step") else None
-    clean = Measurements(t, beta, Q, sampled, d0, None if sampled else np.asarray(sim.x, float))
+    clean = Measurements(t, beta, Q, d0, None if sampled else np.asarray(sim.x, float))
     noisy = clean
     if sampled and not b.noise.is_zero:
         bm, qm = measure(beta, Q, b.noise, nb, nq)
-        noisy = Measurements(t, bm, qm, True, d0, None)
+        noisy = Measurements(t, bm, qm, d0, None)
     return sim, clean, noisy
 
 
@@ -179,11 +174,10 @@ def _failed_estimate(why: str) -> dict[str, Any]:
 
 
 def _estimates(spec: ComparisonSpec, i: int, sim: Any, clean: Measurements, noisy: Measurements) -> dict[str, Any]:
-    b = spec.budget
     t = clean.t
     w = np.asarray(sim.omega, float)
     wf = w[-1]
-    onboard = Onboard(spec.orientation, spec.params)
+    onboard = spec.onboard
     steady = t >= (1.0 - STEADY_FRACTION) * t[-1]
     scale = np.abs(wf)
     bound = BLOWUP_FACTOR * max(float(np.max(np.abs(w))), 1e-12)
@@ -191,8 +185,8 @@ def _estimates(spec: ComparisonSpec, i: int, sim: Any, clean: Measurements, nois
                            "per": []}
     for e in spec.estimators:
         try:
-            xc = e.estimate(clean, onboard, b)
-            xn = xc if noisy is clean else e.estimate(noisy, onboard, b)
+            xc = e.estimate(clean, onboard)
+            xn = xc if noisy is clean else e.estimate(noisy, onboard)
         except Exception as exc:  # is_run_failure decides; the rest propagates
             if not is_run_failure(exc):
                 raise
@@ -248,13 +242,13 @@ def estimator_responses(
     spec = ComparisonSpec(o, gy, b, tuple(ests), vector3(amplitude, "amplitude"), positive_scalar(t_end, "t_end"),
                           integer(seed, "seed", minimum=0), start)
     sim, clean, noisy = run_measurements(spec, integer(run, "run", minimum=0))
-    onboard = Onboard(o, gy)
+    onboard = spec.onboard
     out = {"t": clean.t, "w": np.asarray(sim.omega, float), "gyro_reading": np.asarray(sim.x_classic, float),
            "estimates": {}}
     for e in ests:
-        xc = e.estimate(clean, onboard, b)
-        xn = xc if noisy is clean else e.estimate(noisy, onboard, b)
-        out["estimates"][estimator_label(e)] = {"clean": xc, "noisy": xn}
+        xc = e.estimate(clean, onboard)
+        xn = xc if noisy is clean else e.estimate(noisy, onboard)
+        out["estimates"][e.label] = {"clean": xc, "noisy": xn}
     return out
 
 
@@ -323,11 +317,11 @@ def compare_estimators(
         Default :meth:`ErrorBudget.reference`. A continuous budget (rate_hz None) runs the exact
         simulation; "kalman" needs a sampled one.
     estimators : sequence, optional
-        Names of :data:`gyroblock.estimation.estimators.ESTIMATOR_NAMES` and/or estimator objects;
-        default every family ("kalman" only when sampled). A tuned family given by name is swept.
+        Names of :data:`gyroblock.estimation.ESTIMATORS` and/or estimator objects; default every
+        family (the sampled-only ones when sampled). A tuned family given by name is swept.
     tunings : mapping, optional
-        ``{"compensated+filter": cutoffs_hz, "kalman": q_values}``; default
-        :data:`gyroblock.estimation.estimators.DEFAULT_TUNINGS`.
+        Family name -> its tunings (cutoffs in Hz, q in rad^2/s^3); default
+        :data:`gyroblock.estimation.DEFAULT_TUNINGS`.
     runs : int
         Monte Carlo runs (>= 1); run i draws its errors as run i of :func:`gyroblock.monte_carlo`.
     seed : int
@@ -381,18 +375,19 @@ def compare_estimators(
     elif size is None:
         size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
     workers = 1 if ex is None else min(worker_count(ex, nw), math.ceil(n_runs / size))
-    total, per_worker = comparison_bytes(n_runs, n_samples, {e.name for e in ests}, len(ests), STEADY_FRACTION, workers,
+    total, per_worker = comparison_bytes(n_runs, n_samples, {type(e) for e in ests}, len(ests), STEADY_FRACTION, workers,
                                          own_processes=ex == "process")
     memory_budget(total, f"compare_estimators(runs={n_runs}, {len(ests)} estimators, rate_hz={b.rate_hz!r}, t_end={T!r}: "
                   f"{n_samples} samples a run, {workers} worker{'s' if workers > 1 else ''})", per_process=per_worker,
                   lower=f"{LOWER}, or the estimators and tunings")
-    if b.rate_hz is None and any(e.name == "kalman" for e in ests):
+    late = [e.label for e in ests if e.sampled_only and b.rate_hz is None]
+    if late:
         raise InvalidParameterError(
-            "estimator 'kalman' is a sampled-data filter: it needs budget.rate_hz > 0, got a continuous budget; "
-            "expected a sampled budget (e.g. ErrorBudget.reference()) or estimators without 'kalman'"
+            f"estimator {late[0]!r} is a sampled-data filter: it needs budget.rate_hz > 0, got a continuous budget; "
+            "expected a sampled budget (e.g. ErrorBudget.reference()) or estimators without it"
         )
     o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
-    if any(e.name.startswith("compensated") for e in ests):
+    if any(e.integrates_inverse_problem for e in ests):
         check_output_axes(o)  # (2) is solved for x' with M
     check_input_axes(o)  # no estimator resolves the body rate without it
     gy = as_gyro_triple(params)
@@ -403,7 +398,7 @@ def compare_estimators(
     res = run_chunks(comparison_chunk, [(spec, c) for c in chunks], executor=ex, n_workers=nw,
                      progress=flag(progress, "progress"), desc="compare estimators", sizes=[len(c) for c in chunks])
     res.sort(key=lambda r: r["run"])
-    onboard = Onboard(o, gy)
+    onboard = spec.onboard
     beta0 = steady_beta(o, gy, amp)
     gyro_ts = np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None])
     rows = []
@@ -417,14 +412,13 @@ def compare_estimators(
         failed = np.array([p["failed"] is not None for p in per])
         div = np.array([p["diverged"] for p in per]) | failed  # no usable estimate
         lyap, bw = float("nan"), float("nan")
-        if b.rate_hz is not None or e.name in ("classic", "classic-static"):
+        if b.rate_hz is not None or not e.discrete:
             try:
-                V = e.noise_covariance(onboard, b, beta0=beta0, w0=np.asarray(amp))
-                lyap = float(math.sqrt(max(np.trace(V), 0.0) / 3.0))
+                lyap = e.noise_rms_rad_s(onboard, beta0, np.asarray(amp))
             except (ValueError, ArithmeticError):  # an unstable scheme has no stationary noise; an
                 pass  # ill-conditioned Riccati equation (LinAlgError) no solution: NaN
         try:
-            bw = e.bandwidth_hz(onboard, b)
+            bw = e.bandwidth_hz(onboard)
         except (ValueError, ArithmeticError):  # a sampled filter under a continuous budget, a failed Riccati
             pass
         ok = ~div
@@ -442,8 +436,8 @@ def compare_estimators(
         gts = _median_or_nan(gyro_ts)
         settle = _median_or_nan(ts[ok]) if ok.any() else float("nan")
         rows.append({
-            "estimator": e.name, "tuning": e.tuning, "tuning_name": TUNING_NAMES.get(e.name) or "",
-            "label": estimator_label(e),
+            "estimator": e.name, "tuning": e.tuning, "tuning_name": e.tuning_name or "",
+            "label": e.label,
             "bias_p95_pct": _p95_or_nan(bias[ok]) if ok.any() else float("nan"),
             "noise_rms_rad_s": float(math.sqrt(ss / cnt)) if cnt else float("nan"),
             "noise_rms_lyapunov_rad_s": lyap,
@@ -491,7 +485,7 @@ def tradeoff(df: pd.DataFrame) -> pd.DataFrame:
 def goals(df: pd.DataFrame, error_ratio: float = 10.0, speed_ratio: float = 3.0) -> dict[str, Any]:
     """The two goals of a block designer, checked on a :func:`compare_estimators` table.
 
-    * ``accurate``: some estimator other than "classic" settles no slower than the gyros
+    * ``accurate``: some estimator other than the classic reading settles no slower than the gyros
       (``settling_time_s <= gyro_settling_time_s``) with ``total_error_p95_pct`` at most
       ``1 / error_ratio`` of the classic reading's;
     * ``fast``: some estimator settles at least ``speed_ratio`` times faster than the gyros with a
@@ -505,12 +499,12 @@ def goals(df: pd.DataFrame, error_ratio: float = 10.0, speed_ratio: float = 3.0)
         fastest; or of the closest row when not met), its ``total_error_p95_pct`` and
         ``settling_time_s``, and ``threshold``.
     """
-    cl = df[df["estimator"] == "classic"]
+    cl = df[df["estimator"] == Classic.name]
     if cl.empty:
-        raise InvalidParameterError("df must contain the 'classic' estimator (the reference of the goals)")
+        raise InvalidParameterError(f"df must contain the {Classic.name!r} estimator (the reference of the goals)")
     e_cl = float(cl["total_error_p95_pct"].iloc[0])
     g_ts = float(np.nanmedian(df["gyro_settling_time_s"].to_numpy(float)))
-    others = df[(df["estimator"] != "classic") & np.isfinite(df["settling_time_s"].to_numpy(float))
+    others = df[(df["estimator"] != Classic.name) & np.isfinite(df["settling_time_s"].to_numpy(float))
                 & np.isfinite(df["total_error_p95_pct"].to_numpy(float))]
     out: dict[str, Any] = {"classic_total_error_p95_pct": e_cl, "gyro_settling_time_s": g_ts}
 
@@ -537,9 +531,9 @@ def recommend(df: pd.DataFrame) -> dict[str, Any]:
     among those that settle no slower than the gyros (else the smallest total error overall), with
     its numbers against the classic reading's.
     """
-    cl = df[df["estimator"] == "classic"]
+    cl = df[df["estimator"] == Classic.name]
     if cl.empty:
-        raise InvalidParameterError("df must contain the 'classic' estimator (the reference of the recommendation)")
+        raise InvalidParameterError(f"df must contain the {Classic.name!r} estimator (the reference of the recommendation)")
     e_cl = float(cl["total_error_p95_pct"].iloc[0])
     g_ts = float(np.nanmedian(df["gyro_settling_time_s"].to_numpy(float)))
     ok = df[np.isfinite(df["settling_time_s"].to_numpy(float)) & np.isfinite(df["total_error_p95_pct"].to_numpy(float))]

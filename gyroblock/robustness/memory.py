@@ -63,6 +63,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
 from ..errors import GyroblockError, OutOfMemoryError, allocation_cause
+from ..estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
 from ..simulation.simulator import DEFAULT_N_POINTS
 
 __all__ = [
@@ -70,10 +71,12 @@ __all__ = [
     "COMPARISON_WORK_DOUBLES",
     "CONTINUOUS_POINTS",
     "KALMAN_CHAIN_BYTES",
+    "KALMAN_CHAIN_FAMILIES",
     "KEPT_BYTES_PER_POINT",
     "MC_WORK_DOUBLES",
     "NOISE_AMPLIFICATION_WORK_DOUBLES",
     "ONBOARD_CHAIN_BYTES",
+    "ONBOARD_CHAIN_FAMILIES",
     "PROCESS_BYTES",
     "ROW_BYTES",
     "RUN_ERRORS",
@@ -93,8 +96,10 @@ KEPT_BYTES_PER_POINT = 0.9e3
 #: numpy doubles a sample alive at once in a sampled Monte Carlo run (the module's table)
 MC_WORK_DOUBLES = 81
 #: numpy doubles a sample of a compare_estimators run, by estimator family (tracemalloc peak)
-COMPARISON_WORK_DOUBLES = {"classic": 60, "classic-static": 60, "compensated": 80, "compensated+filter": 86,
-                           "kalman": 66}
+COMPARISON_WORK_DOUBLES = {Classic: 60, ClassicStatic: 60, Compensated: 80, CompensatedFilter: 86, Kalman: 66}
+#: the families that run the chunked chains of the discrete onboard algorithm, and of the Kalman filter
+ONBOARD_CHAIN_FAMILIES = frozenset({Compensated, CompensatedFilter})
+KALMAN_CHAIN_FAMILIES = frozenset({Kalman})
 #: numpy doubles a sample of noise_amplification: draws 6, measured 6, differences 6 + 6,
 #: S and the pairs 36, outputs 8, errors 6 (no simulation)
 NOISE_AMPLIFICATION_WORK_DOUBLES = 74
@@ -142,18 +147,19 @@ def monte_carlo_bytes(n_runs: int, n_samples: int, workers: int = 1, own_process
     return workers * per_worker + _pool(workers, own_processes) + n_runs * ROW_BYTES, per_worker
 
 
-def comparison_bytes(n_runs: int, n_samples: int, families: Iterable[str], n_estimators: int, steady_fraction: float,
+def comparison_bytes(n_runs: int, n_samples: int, families: Iterable[type], n_estimators: int, steady_fraction: float,
                      workers: int = 1, own_processes: bool = False) -> tuple[float, float]:
     """The estimate of :func:`gyroblock.compare_estimators`: ``(total, per worker)`` bytes.
 
-    ``families``: the estimator families used (:data:`COMPARISON_WORK_DOUBLES`);
+    ``families``: the estimator families (classes) used (:data:`COMPARISON_WORK_DOUBLES`; another
+    family counts as the largest);
     ``n_estimators``: estimators and tunings (each keeps its steady-window errors per run).
     """
     fam = set(families)
     work = max((COMPARISON_WORK_DOUBLES.get(f, max(COMPARISON_WORK_DOUBLES.values())) for f in fam), default=60)
     n = n_samples or CONTINUOUS_POINTS
-    chains = (ONBOARD_CHAIN_BYTES if fam & {"compensated", "compensated+filter"} else 0.0) + \
-        (KALMAN_CHAIN_BYTES if "kalman" in fam else 0.0)
+    chains = (ONBOARD_CHAIN_BYTES if fam & ONBOARD_CHAIN_FAMILIES else 0.0) + \
+        (KALMAN_CHAIN_BYTES if fam & KALMAN_CHAIN_FAMILIES else 0.0)
     per_worker = run_bytes(n, work, chains if n_samples else 0.0)
     kept_per_run = n_estimators * (8.0 * steady_fraction * n + 500.0)  # its errors, and a small dict
     # the caller concatenates one estimator's errors over the runs (and np.percentile sorts a copy)

@@ -8,7 +8,7 @@ static error the budget leaves, which a noise-only design may worsen: it trades 
 conditioning for the output axes').
 
 :func:`kalman_orientation_study` evaluates the steady Kalman filter of the block
-(:func:`gyroblock.estimation.noise.kalman_steady_state`) over gyro 3's orientations at a fixed theta^2_1
+(:meth:`gyroblock.estimation.estimators.Kalman.steady_state`) over gyro 3's orientations at a fixed theta^2_1
 (seeded uniform draws of its Euler angles, plus the named designs) and compares the spread of
 its error with the spread of the compensated estimator's noise and of the static error floor over
 the same orientations: the measure of how much the orientation still matters when the estimator
@@ -28,9 +28,10 @@ from ..direct_design import DesignOptions, DesignProblem
 from ..direct_design.noise_criterion import REFERENCE_RATE_NORM, design_kalman, design_transient_noise
 from ..error_budget import ErrorBudget, as_budget, rate_equivalent_noise
 from ..errors import InvalidParameterError, SingularOrientationError
+from ..estimation import Compensated, Kalman, Onboard, as_estimator
+from ..estimation.static_error import isotropic_static_variance
 from ..execution import run_chunks
 from ..model import cost_matrix, linearized_F
-from ..estimation.noise import isotropic_static_variance, kalman_steady_state, noise_rms_rad_s
 from ..orientation import BlockOrientation
 from ..params import as_gyro_triple
 from ..validation import angle_deg, finite_array, integer, positive_scalar
@@ -59,9 +60,7 @@ def noise_pareto_point(args: tuple) -> dict[str, Any]:
     s_in = rate_equivalent_noise(b.noise, as_gyro_triple(kw.get("params")))
     row: dict[str, Any] = {"noise_weight": wgt, "success": d.success, "status": d.status, "J": d.J}
     if d.success:
-        tun = kw.get("cutoff_hz") if kw.get("estimator") == "compensated+filter" else None
-        nr = noise_rms_rad_s(d.orientation, b, kw.get("estimator", "compensated"), tun, kw.get("params"),
-                             method=kw.get("method", "backward_euler"), order=kw.get("order", 2))
+        nr = as_estimator(kw.get("estimator")).noise_rms_rad_s(Onboard.of(d.orientation, kw.get("params"), b))
         row.update(noise_rms_rad_s=nr, noise_amplification=nr / s_in, static_rms_rad_s=_static_rms(d.orientation, b),
                    sigma_min_output=d.sigma_min_output, sigma_min_input=d.sigma_min_input,
                    **{f"theta3_{k + 1}_deg": float(d.theta3_deg[k]) for k in range(3)})
@@ -82,9 +81,7 @@ def noise_pareto(
     noise_weights: Sequence[float] = (0.0, 1e-5, 1e-4, 1e-3, 1e-2),
     budget: ErrorBudget | None = None,
     *,
-    estimator: str = "compensated",
-    cutoff_hz: float | None = None,
-    order: int = 2,
+    estimator: Any = None,
     include_static: bool = False,
     n_starts: int = 4,
     params: Any = None,
@@ -100,7 +97,7 @@ def noise_pareto(
         >= 0; 0 is the transient-only optimum.
     budget : ErrorBudget, optional
         Default :meth:`ErrorBudget.reference`.
-    estimator, cutoff_hz, order, include_static, n_starts, params :
+    estimator, include_static, n_starts, params :
         As :func:`gyroblock.direct_design.noise_criterion.design_transient_noise`.
     executor :
         As :func:`gyroblock.monte_carlo` (each point independent: the rows do not depend on it).
@@ -117,7 +114,8 @@ def noise_pareto(
     ws = [positive_scalar(w, "noise_weights", allow_zero=True) for w in np.atleast_1d(np.asarray(noise_weights, float))]
     if not ws:
         raise InvalidParameterError("noise_weights must hold at least one weight >= 0")
-    kw = {"estimator": estimator, "cutoff_hz": cutoff_hz, "order": order, "include_static": bool(include_static),
+    est = as_estimator(estimator)
+    kw = {"estimator": est, "include_static": bool(include_static),
           "params": params, "n_starts": integer(n_starts, "n_starts", minimum=1)}
     args = [(float(theta21_deg), w, b, tuple(kw.items())) for w in ws]
     rows = run_chunks(noise_pareto_points, [[a] for a in args], executor=executor, desc="noise pareto")
@@ -126,16 +124,16 @@ def noise_pareto(
     A = df["noise_rms_rad_s"].to_numpy(float)
     fin = np.isfinite(J) & np.isfinite(A)
     df["pareto"] = [bool(fin[i] and not np.any(fin & (J < J[i]) & (A < A[i]))) for i in range(len(df))]
-    df.attrs.update(theta21_deg=float(theta21_deg), budget=b.as_dict(), estimator=estimator, cutoff_hz=cutoff_hz,
+    df.attrs.update(theta21_deg=float(theta21_deg), budget=b.as_dict(), estimator=est.label,
                     include_static=bool(include_static))
     return df
 
 
 def orientation_row(o: BlockOrientation, b: ErrorBudget, q: float, params: Any = None) -> dict[str, Any]:
     """The numbers of one orientation in :func:`kalman_orientation_study`."""
-    ks = kalman_steady_state(o, b, q, params)
-    row = {"kalman_rate_rms_rad_s": ks.rate_rms_rad_s,
-           "kalman_noise_rms_rad_s": noise_rms_rad_s(o, b, "kalman", q, params),
+    onboard, kalman = Onboard.of(o, params, b), Kalman(q)
+    row = {"kalman_rate_rms_rad_s": kalman.rate_rms_rad_s(onboard),
+           "kalman_noise_rms_rad_s": kalman.noise_rms_rad_s(onboard),
            "static_rms_rad_s": _static_rms(o, b),
            "sigma_min_output": float(np.linalg.svd(o.output_axes, compute_uv=False)[-1]),
            "sigma_min_input": float(np.linalg.svd(o.input_axes, compute_uv=False)[-1])}
@@ -144,7 +142,7 @@ def orientation_row(o: BlockOrientation, b: ErrorBudget, q: float, params: Any =
         F = linearized_F(orientation=o)
         if np.all(np.linalg.eigvals(F).real < 0):
             J = float(np.trace(cost_matrix(F)))
-            comp = noise_rms_rad_s(o, b, "compensated", None, params)
+            comp = Compensated().noise_rms_rad_s(onboard)
     except SingularOrientationError:
         pass
     row.update(J=J, compensated_noise_rms_rad_s=comp)
@@ -217,7 +215,7 @@ def kalman_orientation_study(
     kd = None
     if design:
         starts = [np.concatenate([[0.0, 0.0, 0.0, t21, 0.0, 90.0], np.asarray(th, float)]) for th in (named or {}).values()]
-        kd = design_kalman(paper_problem(t21), DesignOptions(n_starts=n_starts), b, qq, include_static=include_static,
+        kd = design_kalman(paper_problem(t21), DesignOptions(n_starts=n_starts), b, Kalman(qq), include_static=include_static,
                            params=params, extra_starts=starts or None)
         th = np.asarray(kd.orientation.theta3_deg, float)
         rows.append({"name": "kalman-optimal", **{f"theta3_{k + 1}_deg": float(th[k]) for k in range(3)},
