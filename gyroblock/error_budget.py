@@ -9,8 +9,9 @@ quantization step. Its rate-equivalent size, the noise a gyro's static scale tur
 
 (a steady beta_i reads ``-kappa_i beta_i / H_i`` rad/s, a steady Q_i reads ``-Q_i / H_i``).
 
-:class:`ErrorBudget` gathers every error the onboard computer does not know, with the meanings
-of :func:`gyroblock.monte_carlo`'s arguments: the standard deviation of the mounting
+:class:`ErrorBudget` gathers every error the onboard computer does not know (the ``budget`` of
+:func:`gyroblock.monte_carlo`, :func:`gyroblock.compare_estimators` and the noise-aware design):
+the standard deviation of the mounting
 misalignment (arc-minutes, each of the 9 small rotation angles of the three gyros about their
 case axes), the relative spread of the gyro parameters (H, A, B, c, kappa), the sensor noise, and
 the sampling rate of the onboard computer (None: continuous, exact signals).
@@ -247,11 +248,6 @@ class ErrorBudget:
         """Plain values (JSON-ready): the spreads, the noise fields and the rate."""
         return {"misalignment_arcmin": self.misalignment_arcmin, "param_spread": self.param_spread,
                 "noise": asdict(self.noise), "rate_hz": self.rate_hz}
-
-    def monte_carlo_kwargs(self) -> dict[str, Any]:
-        """The keyword arguments of :func:`gyroblock.monte_carlo` with the same meaning."""
-        return {"misalignment_arcmin": self.misalignment_arcmin, "param_spread": self.param_spread,
-                "noise": None if self.noise.is_zero else self.noise, "rate_hz": self.rate_hz}
 
 
 def as_budget(budget: Any, name: str = "budget") -> ErrorBudget:

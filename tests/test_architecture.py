@@ -209,3 +209,19 @@ def test_the_name_check_can_fail():
     assert [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
             and id(n) not in docs] == ["kalman"]
 
+
+#: the parts of the package held to the size rules (the others join as they are split)
+SIZED = ("gyroblock.estimation", "gyroblock.robustness", "gyroblock.execution", "gyroblock.error_budget",
+         "gyroblock.direct_design.noise_criterion", "gyroblock.reports.estimation_figures")
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 100
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if m.startswith(SIZED)])
+def test_modules_and_functions_are_short(name):
+    """No module over 600 lines, no function over 100 (its docstring included)."""
+    source = _path(name).read_text()
+    assert len(source.splitlines()) <= MAX_MODULE_LINES, f"{name}: {len(source.splitlines())} lines"
+    long = [(f.name, f.end_lineno - f.lineno + 1) for f in ast.walk(ast.parse(source))
+            if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef)) and f.end_lineno - f.lineno + 1 > MAX_FUNCTION_LINES]
+    assert not long, f"{name}: functions over {MAX_FUNCTION_LINES} lines: {long}"

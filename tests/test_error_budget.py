@@ -26,10 +26,6 @@ def test_reference_and_exact_budgets():
     assert r.as_dict() == {"misalignment_arcmin": 1.0, "param_spread": 3e-4,
                            "noise": {"beta_rad": 1e-6, "Q": 1e-6, "beta_quant_rad": 0.0, "Q_quant": 0.0},
                            "rate_hz": 2000.0}
-    # the same meanings as monte_carlo's arguments
-    assert r.monte_carlo_kwargs() == {"misalignment_arcmin": 1.0, "param_spread": 3e-4, "noise": r.noise,
-                                      "rate_hz": 2000.0}
-    assert x.monte_carlo_kwargs()["noise"] is None
     assert r.without_noise().noise.is_zero and r.without_noise().rate_hz == 2000.0
     assert r.replace(rate_hz=1000.0).h == 1e-3 and r == gb.ErrorBudget.reference()  # frozen, comparable
     # a dict of noise fields is accepted

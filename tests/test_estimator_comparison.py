@@ -76,8 +76,8 @@ def test_exact_budget_gives_the_exact_simulation_numbers(j_optimal_40):
 
 def test_seeded_and_executor_invariant(j_optimal_40, reference_budget):
     kw = dict(theta21_deg=T21, theta3_deg=j_optimal_40.theta3_deg, budget=reference_budget,
-              estimators=["classic", "compensated", gb.estimation.make_estimator("kalman", 1e-4)], runs=2, seed=5)
-    serial = gb.compare_estimators(**kw)
+              estimators=["classic", "compensated", gb.estimation.Kalman(q=1e-4)], runs=2)
+    serial = gb.compare_estimators(**kw, seed=5)
     ex = PicklingExecutor()
 
     def later():
@@ -87,10 +87,10 @@ def test_seeded_and_executor_invariant(j_optimal_40, reference_budget):
 
     th = threading.Thread(target=later)
     th.start()
-    pooled = gb.compare_estimators(executor=ex, chunk_size=1, **kw)
+    pooled = gb.compare_estimators(**kw, options=gb.RunOptions(executor=ex, chunk_size=1, seed=5))
     th.join()
     pd.testing.assert_frame_equal(serial, pooled)
-    other = gb.compare_estimators(**{**kw, "seed": 6})
+    other = gb.compare_estimators(**kw, seed=6)
     assert not np.allclose(other["bias_p95_pct"], serial["bias_p95_pct"])
 
 
@@ -105,6 +105,8 @@ def test_seeded_and_executor_invariant(j_optimal_40, reference_budget):
         (dict(runs=0), "runs must be an integer >= 1"),
         (dict(t_end=1e-3), "must be >= 10 samples"),
         (dict(executor="threads"), "executor must be"),
+        (dict(rate_hz=2000.0), "no longer takes rate_hz"),
+        (dict(chunk_size=2), "no longer takes chunk_size"),
     ],
 )
 def test_bad_input_is_named(j_optimal_40, kw, match):
@@ -176,3 +178,36 @@ def test_a_run_that_cannot_be_computed_is_counted_and_named(j_optimal_40, monkey
     t2 = gb.compare_estimators(T21, j_optimal_40.theta3_deg, **kw)
     assert t2.loc[0, "status"].startswith("failed in 3 of 3 runs (run 0: failed: FloatingPointError: overflow)")
     assert t2.loc[1, "status"] == "ok" and t2.loc[1, "diverged_frac"] == 0.0
+
+
+def test_monte_carlo_and_compare_estimators_run_the_same_trials(j_optimal_40, reference_budget):
+    """One engine behind both calls: run i is the same drawn block and the same samples, so the unfiltered
+    algorithm (2) of compare_estimators, on the clean samples, settles and errs as monte_carlo's run i."""
+    th3, b = j_optimal_40.theta3_deg, reference_budget.without_noise()
+    for seed in (0, 3):
+        mc = gb.monte_carlo(T21, th3, b, runs=1, seed=seed).iloc[0]
+        ce = gb.compare_estimators(T21, th3, b, estimators=[gb.estimation.Compensated()], runs=1, seed=seed).iloc[0]
+        assert ce["settling_time_s"] == max(mc[f"settling_time_s_{j}"] for j in (1, 2, 3))
+        assert ce["bias_p95_pct"] == pytest.approx(max(abs(mc[f"static_error_pct_{j}"]) for j in (1, 2, 3)),
+                                                   rel=1e-12)
+        assert ce["gyro_settling_time_s"] == max(mc[f"gyro_settling_time_s_{j}"] for j in (1, 2, 3))
+
+
+def test_keywords_and_run_options_are_one_setting(j_optimal_40, reference_budget):
+    """seed= and executor= are shorthands of RunOptions: the same rows; both at once is refused."""
+    kw = dict(theta21_deg=T21, theta3_deg=j_optimal_40.theta3_deg, budget=reference_budget, runs=2,
+              estimators=["classic", "compensated+filter"], tunings={"compensated+filter": [100.0]})
+    a = gb.compare_estimators(**kw, seed=4, executor="serial")
+    b = gb.compare_estimators(**kw, options=gb.RunOptions(seed=4, chunk_size=5, progress=False))
+    cols = [c for c in a.columns if c != "wall_time_s"]
+    pd.testing.assert_frame_equal(a[cols], b[cols])
+    with pytest.raises(InvalidParameterError, match="not both"):
+        gb.compare_estimators(**kw, seed=4, options=gb.RunOptions(seed=4))
+
+
+def test_one_sample_period_the_budget_rate(j_optimal_40):
+    """The samples are t_k = k / rate_hz: the span is rounded to whole samples, never a second period."""
+    b = gb.ErrorBudget.reference().replace(rate_hz=1500.0)
+    r = ec.estimator_responses(T21, j_optimal_40.theta3_deg, b, estimators=["classic"], t_end=0.1003)
+    n = round(0.1003 * 1500.0) + 1
+    np.testing.assert_allclose(r["t"], np.arange(n) / 1500.0, rtol=0, atol=1e-15)

@@ -109,8 +109,8 @@ def test_an_interrupt_stops_a_process_pool_at_once(tmp_path):
 MC_IN_A_SCRIPT = textwrap.dedent('''
     import gyroblock as gb
     # far more work than the test waits for: the pool is busy when the signal comes
-    gb.monte_carlo(40.0, [30.0, 60.0, 90.0], runs=2000, misalignment_arcmin=1.0, executor="process",
-                   n_workers=2, chunk_size=1)
+    gb.monte_carlo(40.0, [30.0, 60.0, 90.0], gb.ErrorBudget(misalignment_arcmin=1.0), runs=2000,
+                   options=gb.RunOptions(executor="process", n_workers=2, chunk_size=1))
     print("not reached", flush=True)
 ''')
 

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import gyroblock as gb
+from gyroblock import execution
 from gyroblock import validation as v
 from gyroblock.robustness import estimator_comparison as ec
 from gyroblock.robustness import trials
@@ -96,12 +97,12 @@ def samples(rate):
 
 out = {{}}
 noise = dict(beta_rad=1e-6, Q=1e-6)
-mc = lambda r, **kw: gb.monte_carlo(40.0, TH3, runs=1, rate_hz=r, noise=noise, misalignment_arcmin=1.0, **kw)
+mc = lambda r, **kw: gb.monte_carlo(40.0, TH3, gb.ErrorBudget(misalignment_arcmin=1.0, noise=noise, rate_hz=r), runs=1, **kw)
 # 3e4 samples (about 90 MB): the worker of a pool first (forked from this process while it is
 # small), then this process; compare_estimators at another size (the simulation's functions of
 # 3e4 points are cached by now)
 out["pool"] = (monte_carlo_bytes(1, samples(3e5), 1, True)[1],
-               peak_of_a_worker(lambda r: mc(r, executor="process", n_workers=1), 3e5))
+               peak_of_a_worker(lambda r: mc(r, options=gb.RunOptions(executor="process", n_workers=1)), 3e5))
 out["serial"] = (monte_carlo_bytes(1, samples(3e5))[0], peak_here(mc, 3e5))
 ests, tunings = ["classic", "compensated", "compensated+filter"], {{"compensated+filter": [20.0, 100.0]}}
 e = as_estimators(ests, tunings, True)
@@ -114,9 +115,9 @@ print(json.dumps(out))
 _ADDRESS_SPACE = """
 import json, resource, sys
 import gyroblock as gb
-from gyroblock.robustness import trials
+from gyroblock.robustness import engine
 TH3 = {th3!r}
-gb.monte_carlo(40.0, TH3, runs=1, rate_hz=2000.0)  # warm-up: compiled code loaded
+gb.monte_carlo(40.0, TH3, gb.ErrorBudget(rate_hz=2000.0), runs=1)  # warm-up: compiled code loaded
 with open("/proc/self/statm") as f:
     vm = int(f.read().split()[0]) * resource.getpagesize()
 resource.setrlimit(resource.RLIMIT_AS, (vm + 250 * 2**20, resource.RLIM_INFINITY))  # 250 MiB more, ulimit -v
@@ -124,14 +125,14 @@ resource.setrlimit(resource.RLIMIT_AS, (vm + 250 * 2**20, resource.RLIM_INFINITY
 
 def outcome():
     try:
-        gb.monte_carlo(40.0, TH3, runs=1, rate_hz=2e6)  # 200001 samples: about 620 MB
+        gb.monte_carlo(40.0, TH3, gb.ErrorBudget(rate_hz=2e6), runs=1)  # 200001 samples: about 620 MB
         return "no error"
     except MemoryError as e:
         return " | ".join([type(e).__name__, str(isinstance(e, gb.GyroblockError)), type(e.__cause__).__name__, str(e)])
 
 
 limit = outcome()
-trials.memory_budget = lambda *a, **k: None  # the estimates out of the way: the allocation itself must fail
+engine.memory_budget = lambda *a, **k: None  # the estimates out of the way: the allocation itself must fail
 from gyroblock.simulation import simulator
 simulator.memory_budget = lambda *a, **k: None
 print(json.dumps({{"limit": limit, "backstop": outcome()}}))
@@ -176,12 +177,11 @@ def test_a_request_too_large_is_refused_by_name_before_any_work(monkeypatch):
     def no_work(*args, **kwargs):
         raise AssertionError("the work started")
 
-    monkeypatch.setattr(trials, "run_chunks", no_work)
-    monkeypatch.setattr(ec, "run_chunks", no_work)
+    monkeypatch.setattr(execution, "run_chunks", no_work)
     # 400001 samples a run need about 1.2 GiB (the old estimate said 0.4 GiB and went on)
     with pytest.raises(gb.ResourceLimitError, match=r"monte_carlo\(runs=1, rate_hz=4000000.0.*400001 samples a run"
                        r".*lower rate_hz or t_end") as info:
-        gb.monte_carlo(40.0, TH3_40, runs=1, rate_hz=4e6)
+        gb.monte_carlo(40.0, TH3_40, gb.ErrorBudget(rate_hz=4e6), runs=1)
     assert isinstance(info.value, MemoryError) and isinstance(info.value, gb.GyroblockError)
     with pytest.raises(gb.ResourceLimitError, match=r"compare_estimators\(runs=1, 9 estimators, rate_hz=4000000.0"):
         gb.compare_estimators(40.0, TH3_40, budget=gb.ErrorBudget.reference().replace(rate_hz=4e6), runs=1,
@@ -190,7 +190,8 @@ def test_a_request_too_large_is_refused_by_name_before_any_work(monkeypatch):
     monkeypatch.setenv(v.MEMORY_ENV, "1.2G")
     v.memory_budget(monte_carlo_bytes(2, 200001, 1)[0], "one worker")  # fits serially
     with pytest.raises(gb.ResourceLimitError, match="2 workers"):
-        gb.monte_carlo(40.0, TH3_40, runs=2, rate_hz=2e6, executor="process", n_workers=2)
+        gb.monte_carlo(40.0, TH3_40, gb.ErrorBudget(rate_hz=2e6), runs=2,
+                       options=gb.RunOptions(executor="process", n_workers=2))
 
 
 def test_numpy_and_casadi_allocation_failures_in_a_run_are_translated(monkeypatch):
@@ -199,7 +200,7 @@ def test_numpy_and_casadi_allocation_failures_in_a_run_are_translated(monkeypatc
 
     monkeypatch.setattr(trials, "sampled_metrics", numpy_fails)
     with pytest.raises(gb.OutOfMemoryError, match=r"monte_carlo run 0 \(2001 samples a run.*numpy") as info:
-        gb.monte_carlo(40.0, TH3_40, runs=1, rate_hz=2e4)
+        gb.monte_carlo(40.0, TH3_40, gb.ErrorBudget(rate_hz=2e4), runs=1)
     assert isinstance(info.value.__cause__, MemoryError)
 
     def casadi_fails(spec, i):

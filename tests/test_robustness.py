@@ -58,7 +58,7 @@ def test_zero_spreads_equal_simulate_step_row_for_row(th3):
 
 def test_high_rate_reproduces_the_exact_metrics(th3):
     ref = gb.simulate_step(T21, th3)
-    mc = monte_carlo(T21, th3, runs=1, rate_hz=1e5, method="trapezoidal")
+    mc = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1e5), runs=1, method="trapezoidal")
     r = mc.iloc[0]
     assert r["status"] == "ok"
     # trapezoidal integration, first-order differences: measured 0.12 % relative on the overshoot
@@ -68,7 +68,7 @@ def test_high_rate_reproduces_the_exact_metrics(th3):
     # static error limited by the differentiation delay on the gyros' slow tail: O(h), ~6e-5 % here
     assert np.max(np.abs([r[f"static_error_pct_{j}"] for j in (1, 2, 3)])) < 1e-3
     # a low rate does not reproduce them: the test can fail
-    lo = monte_carlo(T21, th3, runs=1, rate_hz=1000.0, method="trapezoidal").iloc[0]
+    lo = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1000.0), runs=1, method="trapezoidal").iloc[0]
     assert abs(lo["settling_time_s_1"] / ref.settling_time_s[0] - 1) > 0.2
 
 
@@ -76,7 +76,7 @@ def test_a_sampled_row_describes_the_discrete_estimate(th3):
     """Every metric of x in a sampled row is the discrete algorithm's: its peak, its settling, its outcome."""
     noise = SensorNoise(beta_rad=1e-6, Q=1e-6)
     cont = monte_carlo(T21, th3, runs=1)
-    mc = monte_carlo(T21, th3, runs=4, rate_hz=2000.0, noise=noise, misalignment_arcmin=2.0, seed=5)
+    mc = monte_carlo(T21, th3, gb.ErrorBudget(misalignment_arcmin=2.0, noise=noise, rate_hz=2000.0), runs=4, seed=5)
     assert list(mc.columns) == list(cont.columns)  # one schema for both modes
     for _, r in mc.iterrows():
         peak = np.array([r[f"peak_deviation_pct_{j}"] for j in (1, 2, 3)])
@@ -89,7 +89,7 @@ def test_a_sampled_row_describes_the_discrete_estimate(th3):
     # the sampled peak is not the continuous one: noise and sampling move it
     assert not np.allclose(mc["peak_deviation_pct_1"], cont["peak_deviation_pct_1"].iloc[0], rtol=1e-6)
     # a diverging discrete algorithm says so in outcome, status and metrics
-    bad = monte_carlo(T21, th3, runs=1, rate_hz=1000.0, method="forward_euler").iloc[0]
+    bad = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1000.0), runs=1, method="forward_euler").iloc[0]
     assert bad["outcome"] == "diverged" and np.isnan(bad["peak_deviation_pct_1"])
 
 
@@ -97,38 +97,38 @@ def test_backward_euler_converges_at_first_order(th3):
     ref = gb.simulate_step(T21, th3).overshoot_pct
     e = []
     for rate in (1e4, 4e4):
-        r = monte_carlo(T21, th3, runs=1, rate_hz=rate).iloc[0]
+        r = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=rate), runs=1).iloc[0]
         e.append(np.max(np.abs(np.array([r[f"sigma_{j}_pct"] for j in (1, 2, 3)]) - ref)))
     # error ratio ~ 4 for a first-order method when h is divided by 4 (measured 3.9)
     assert 2.5 < e[0] / e[1] < 6
 
 
 def test_explicit_euler_is_unstable_at_1khz_and_stable_when_fast(th3):
-    bad = monte_carlo(T21, th3, runs=1, rate_hz=1000.0, method="forward_euler").iloc[0]
+    bad = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1000.0), runs=1, method="forward_euler").iloc[0]
     assert bad["diverged"] and bad["status"].startswith("diverged")
     assert np.isnan(bad["sigma_1_pct"])
     # |1 + h lambda| < 1 for every eigenvalue of (H/A) F needs h < 2 |Re l| / |l|^2 ~ 0.94 ms for
     # the complex pair -469 +- 883j 1/s: fine at 4 kHz
     ev = gb.simulate_step(T21, th3).eigenvalues
     assert np.all(np.abs(1 + ev / 4000.0) < 1) and np.any(np.abs(1 + ev / 1000.0) > 1)
-    good = monte_carlo(T21, th3, runs=1, rate_hz=4000.0, method="forward_euler").iloc[0]
+    good = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=4000.0), runs=1, method="forward_euler").iloc[0]
     assert not good["diverged"]
-    be = monte_carlo(T21, th3, runs=1, rate_hz=1000.0).iloc[0]  # implicit: stable at any rate
+    be = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1000.0), runs=1).iloc[0]  # implicit: stable at any rate
     assert not be["diverged"]
 
 
 def test_static_error_follows_first_order_theory(orient, th3):
     S = static_error_sensitivity(orient)
     for arcmin in (1.0,):
-        mc = monte_carlo(T21, th3, runs=6, misalignment_arcmin=arcmin, seed=3)
+        mc = monte_carlo(T21, th3, gb.ErrorBudget(misalignment_arcmin=arcmin), runs=6, seed=3)
         d = mc[[f"mis_{i}_{a}_arcmin" for i in (1, 2, 3) for a in ("out", "in", "spin")]].to_numpy() * ARCMIN
         act = mc[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
         pred = d @ S.misalignment.T
         # second-order remainder ~ delta ~ 3e-4 rad relative: measured 2e-4 at 0.5 arcmin
         assert np.max(np.abs(act - pred)) <= 2e-3 * np.max(np.abs(act)) + 1e-12
     # common random numbers: the errors scale linearly with the spread, and so does the static error
-    a = monte_carlo(T21, th3, runs=3, misalignment_arcmin=0.5, seed=1)
-    b = monte_carlo(T21, th3, runs=3, misalignment_arcmin=1.0, seed=1)
+    a = monte_carlo(T21, th3, gb.ErrorBudget(misalignment_arcmin=0.5), runs=3, seed=1)
+    b = monte_carlo(T21, th3, gb.ErrorBudget(misalignment_arcmin=1.0), runs=3, seed=1)
     np.testing.assert_allclose(b.filter(like="mis_").to_numpy(), 2 * a.filter(like="mis_").to_numpy(), rtol=1e-12)
     ea = a[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
     eb = b[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
@@ -139,7 +139,7 @@ def test_static_error_follows_first_order_theory(orient, th3):
 
 def test_parameter_sensitivity_H_dominates(orient, th3):
     S = static_error_sensitivity(orient)
-    mc = monte_carlo(T21, th3, runs=4, param_spread=1e-3, seed=2)
+    mc = monte_carlo(T21, th3, gb.ErrorBudget(param_spread=1e-3), runs=4, seed=2)
     d = mc[[f"d{n}_{i}" for i in (1, 2, 3) for n in PARAM_NAMES]].to_numpy()
     act = mc[[f"static_error_pct_{j}" for j in (1, 2, 3)]].to_numpy()
     # d = exp(s z) - 1 is first order in s; remainder measured 2.4e-3 relative
@@ -151,15 +151,14 @@ def test_parameter_sensitivity_H_dominates(orient, th3):
 
 
 def test_serial_and_process_pool_identical(th3):
-    kw = dict(runs=5, misalignment_arcmin=2.0, param_spread=0.01, noise={"beta_rad": 1e-6, "Q": 1e-6},
-              rate_hz=2000.0, seed=7)
-    serial = monte_carlo(T21, th3, **kw)
+    budget = gb.ErrorBudget(misalignment_arcmin=2.0, param_spread=0.01, noise={"beta_rad": 1e-6, "Q": 1e-6}, rate_hz=2000.0)
+    serial = monte_carlo(T21, th3, budget, runs=5, seed=7)
     with ProcessPoolExecutor(2) as ex:
-        pooled = monte_carlo(T21, th3, executor=ex, chunk_size=2, **kw)
+        pooled = monte_carlo(T21, th3, budget, runs=5, options=gb.RunOptions(executor=ex, chunk_size=2, seed=7))
     cols = [c for c in serial.columns if c != "wall_time_s"]
     pd.testing.assert_frame_equal(serial[cols], pooled[cols])
     # another seed gives other numbers
-    other = monte_carlo(T21, th3, **{**kw, "seed": 8})
+    other = monte_carlo(T21, th3, budget, runs=5, seed=8)
     assert not np.allclose(other["static_error_pct_1"], serial["static_error_pct_1"])
 
 
@@ -176,7 +175,7 @@ def test_noise_amplification_definitions(orient, th3):
     q = noise_amplification(orient, 2000.0, SensorNoise(Q=1e-6), n_samples=4000)
     assert q["noise_amplification"] < 5
     # Monte Carlo rows carry the same definition (steady window of a transient run)
-    mc = monte_carlo(T21, th3, runs=2, noise=nz, rate_hz=2000.0)
+    mc = monte_carlo(T21, th3, gb.ErrorBudget(noise=nz, rate_hz=2000.0), runs=2)
     np.testing.assert_allclose(mc["noise_amplification"], na["noise_amplification"], rtol=0.25)
     np.testing.assert_allclose(mc["classic_noise_amplification"], 1 / np.sqrt(101), rtol=0.25)
 
@@ -226,8 +225,8 @@ def test_candidates_and_summary(orient):
     assert [c.name for c in cs] == ["paper", "J-optimal", "free6"]
     for c in cs:
         assert np.all(np.linalg.eigvals(gb.linearized_F(orientation=c.orientation)).real < 0)
-    mc = robust.compare_candidates(cs, runs=2, misalignment_arcmin=2.0, param_spread=0.01,
-                                   noise=SensorNoise(1e-6, 1e-6), rate_hz=2000.0)
+    mc = robust.compare_candidates(cs, gb.ErrorBudget(misalignment_arcmin=2.0, param_spread=0.01, noise=SensorNoise(1e-6, 1e-6),
+                                                   rate_hz=2000.0), runs=2)
     s = robust.summarize(mc)
     assert list(s["candidate"]) == ["paper", "J-optimal", "free6"]
     t = robust.recommendation_table(s)
@@ -248,17 +247,17 @@ def test_candidates_and_summary(orient):
     [
         (dict(runs=0), "runs must be an integer >= 1"),
         (dict(runs=2.5), "runs must be an integer >= 1"),
-        (dict(misalignment_arcmin=-1.0), "misalignment_arcmin must be >= 0"),
-        (dict(param_spread=-0.01), "param_spread must be >= 0"),
-        (dict(rate_hz=-10.0), "rate_hz must be > 0"),
-        (dict(rate_hz=0.0), "rate_hz must be > 0"),
-        (dict(noise={"beta_rad": 1e-6}), "noise needs rate_hz"),
-        (dict(noise={"beta": 1e-6}, rate_hz=2000.0), "unknown keys"),
-        (dict(noise={"beta_rad": -1.0}, rate_hz=2000.0), "noise.beta_rad must be >= 0"),
-        (dict(method="rk4", rate_hz=2000.0), "method must be one of"),
+        (dict(budget={"rate_hz": 2000.0}), "budget must be a gyroblock.ErrorBudget"),
+        (dict(method="rk4"), "method must be one of"),
         (dict(executor="threads"), "executor must be"),
         (dict(seed=-1), "seed must be an integer >= 0"),
-        (dict(rate_hz=10.0), "rate_hz \\* t_end must be >= 10"),
+        (dict(options=gb.RunOptions(), seed=3), "give seed in options=RunOptions"),
+        (dict(options={"seed": 3}), "options must be a gyroblock.RunOptions"),
+        (dict(budget=gb.ErrorBudget(rate_hz=10.0)), "rate_hz \\* t_end must be >= 10"),
+        # the loose budget and run arguments are refused by name, saying where their meaning went
+        (dict(misalignment_arcmin=1.0), "no longer takes misalignment_arcmin: the error budget is one argument"),
+        (dict(rate_hz=2000.0, noise={"beta_rad": 1e-6}), "no longer takes noise, rate_hz: .*budget=gb.ErrorBudget"),
+        (dict(n_workers=2), "no longer takes n_workers: the run settings are one argument: options=gb.RunOptions"),
     ],
 )
 def test_bad_input(th3, kw, match):
@@ -277,6 +276,8 @@ def test_bad_input_other_functions(orient):
         pareto_front((1.5,))
     with pytest.raises(InvalidParameterError, match="theta21_deg and theta3_deg are required"):
         monte_carlo(runs=1)
+    with pytest.raises(TypeError, match=r"monte_carlo\(\) got an unexpected keyword argument 'bogus'"):
+        monte_carlo(40.0, orient.theta3_deg, runs=1, bogus=1.0)
 
 
 def test_steady_static_errors_are_the_simulated_static_errors_run_by_run():
@@ -289,7 +290,7 @@ def test_steady_static_errors_are_the_simulated_static_errors_run_by_run():
 
     o = gb.design(40.0).orientation
     st = steady_static_errors(o, 3, misalignment_arcmin=2.0, param_spread=0.01, seed=5)
-    mc = monte_carlo(orientation=o, runs=3, misalignment_arcmin=2.0, param_spread=0.01, seed=5, t_end=1.0)
+    mc = monte_carlo(orientation=o, budget=gb.ErrorBudget(misalignment_arcmin=2.0, param_spread=0.01), runs=3, seed=5, t_end=1.0)
     for j in (1, 2, 3):
         np.testing.assert_allclose(st[f"static_error_pct_{j}"], mc[f"static_error_pct_{j}"], rtol=0, atol=2e-6)
     assert st.newton_residual.max() < 1e-8
@@ -316,7 +317,7 @@ def test_a_singular_input_axis_matrix_is_refused_once_by_name():
 
 @pytest.mark.parametrize("rate_hz", [None, 4000.0])
 def test_a_run_that_cannot_be_computed_is_a_row_with_a_status(th3, monkeypatch, rate_hz):
-    kw = dict(runs=3, misalignment_arcmin=1.0, rate_hz=rate_hz, seed=3)
+    kw = dict(budget=gb.ErrorBudget(misalignment_arcmin=1.0, rate_hz=rate_hz), runs=3, seed=3)
     good = monte_carlo(T21, th3, **kw)
     real = robust.trials.classic_body_error
 

@@ -181,7 +181,7 @@ def test_requests_that_cannot_fit_are_refused_before_any_work(monkeypatch):
     with pytest.raises(ResourceLimitError, match=r"monte_carlo\(runs=1000000000000"):
         gb.monte_carlo(40.0, th3, runs=10**12)
     with pytest.raises(ResourceLimitError, match=r"rate_hz=1000000000000.0"):
-        gb.monte_carlo(40.0, th3, runs=1, rate_hz=1e12)
+        gb.monte_carlo(40.0, th3, gb.ErrorBudget(rate_hz=1e12), runs=1)
     with pytest.raises(ResourceLimitError, match="grid_step_deg=1e-06"):
         gb.design(47.0, grid_step_deg=1e-6)
     with pytest.raises(ResourceLimitError, match="grid_step_deg=0.01"):

@@ -52,9 +52,9 @@ def main() -> dict:
     d = design(40.0)
     kw = {"orientation": d.orientation, "budget": b, "seed": 0}
     compare_estimators(runs=1, **kw)  # build (and load the compiled) CasADi functions
-    monte_carlo(runs=1, orientation=d.orientation, **b.monte_carlo_kwargs())
+    monte_carlo(orientation=d.orientation, budget=b, runs=1)
     df, t_cmp = _timed(compare_estimators, runs=RUNS, **kw)
-    _, t_mc = _timed(monte_carlo, runs=RUNS, orientation=d.orientation, **b.monte_carlo_kwargs())
+    _, t_mc = _timed(monte_carlo, orientation=d.orientation, budget=b, runs=RUNS)
     r_cmp, r_mc = RUNS / t_cmp, RUNS / t_mc
     print(f"compare_estimators, {len(df)} estimator rows per run, reference budget: {r_cmp:6.2f} runs/s")
     print(f"monte_carlo (one estimator), same block and budget       : {r_mc:6.2f} runs/s")

@@ -15,6 +15,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from ..direct_design import design
+from ..error_budget import ErrorBudget
+from ..execution import RunOptions
 from ..robustness import monte_carlo
 
 RUNS = 240
@@ -22,8 +24,8 @@ RUNS = 240
 
 def _kw() -> dict:
     d = design(40.0)
-    return dict(theta21_deg=40.0, theta3_deg=d.theta3_deg, misalignment_arcmin=2.0, param_spread=0.01,
-                noise={"beta_rad": 1e-6, "Q": 1e-6}, rate_hz=2000.0, seed=0)
+    budget = ErrorBudget(misalignment_arcmin=2.0, param_spread=0.01, noise={"beta_rad": 1e-6, "Q": 1e-6}, rate_hz=2000.0)
+    return dict(theta21_deg=40.0, theta3_deg=d.theta3_deg, budget=budget, seed=0)
 
 
 def main() -> dict:
@@ -33,7 +35,8 @@ def main() -> dict:
     serial = monte_carlo(runs=RUNS, **kw)
     t1 = time.perf_counter() - t
     with ProcessPoolExecutor(2) as ex:
-        monte_carlo(runs=4, executor=ex, chunk_size=1, **kw)  # warm up both workers
+        warm = {k: v for k, v in kw.items() if k != "seed"}
+        monte_carlo(runs=4, options=RunOptions(executor=ex, chunk_size=1), **warm)  # warm up both workers
         t = time.perf_counter()
         par = monte_carlo(runs=RUNS, executor=ex, **kw)
         t2 = time.perf_counter() - t

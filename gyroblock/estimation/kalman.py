@@ -15,7 +15,7 @@ estimate (extended: the gimbal angle turns the input axis, ``d_2(beta) = cos(bet
 sin(beta) n_3``, and the B term couples the axes). The whole run is one CasADi ``mapaccum``.
 
 Start: ``xi_0 = (beta_m,0, beta'_0, x0)`` with beta'_0 the differentiator history of the sampled
-computer (:data:`gyroblock.robustness.trials.STARTS`) and ``P_0`` the filter's steady covariance at
+computer (:data:`gyroblock.robustness.engine.STARTS`) and ``P_0`` the filter's steady covariance at
 rest (:func:`gyroblock.estimation.noise.kalman_steady_state`): the filter was running, in its steady
 state, before the computer's first sample, so the step response shows the steady filter's
 dynamics, not the decay of an arbitrary prior.

@@ -4,6 +4,8 @@ Modules, in the order of the data flow:
 
 * :mod:`~gyroblock.robustness.perturbations` — mounting misalignment and parameter mismatch,
   drawn with a seeded generator;
+* :mod:`~gyroblock.robustness.engine` — the chunked-trials engine: the paper's step on blocks
+  drawn from a budget, run after run on any executor;
 * :mod:`~gyroblock.robustness.trials` — :func:`monte_carlo` of the paper's step over those
   errors, sensor noise and a sampled onboard computer;
 * :mod:`~gyroblock.robustness.sensitivity` — first-order theory: static-error sensitivity,
@@ -22,11 +24,12 @@ from .comparison import Candidate, candidates, compare_candidates, make_candidat
 from .perturbations import ARCMIN, PARAM_NAMES, misalign, perturb_params
 from .scenario import RobustDesign, pareto_front, robust_design
 from .sensitivity import Sensitivity, noise_amplification, static_error_sensitivity, steady_static_errors
-from .trials import STARTS, STEADY_FRACTION, MonteCarloSpec, monte_carlo, run_one
+from .engine import STARTS, StepExperiment
+from .trials import STEADY_FRACTION, MonteCarloTrial, monte_carlo, run_one
 
 __all__ = [
     "ARCMIN", "PARAM_NAMES", "compare_estimators", "goals", "kalman_orientation_study", "noise_pareto", "recommend",
-    "tradeoff", "STARTS", "STEADY_FRACTION", "Candidate", "MonteCarloSpec", "RobustDesign", "Sensitivity",
+    "tradeoff", "STARTS", "STEADY_FRACTION", "Candidate", "MonteCarloTrial", "RobustDesign", "Sensitivity", "StepExperiment",
     "candidates", "compare_candidates", "make_candidate", "misalign", "monte_carlo", "noise_amplification",
     "pareto_front", "perturb_params", "recommendation_table", "robust_design", "run_one", "static_error_sensitivity",
     "steady_static_errors", "summarize",

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..direct_design import design
+from ..error_budget import ErrorBudget, as_budget
 from ..model import cost_matrix, linearized_F
 from ..orientation import PAPER_PRINTED_GYRO1_DEG, BlockOrientation
 from ..paper_data import STEP_RAD_S
@@ -25,7 +26,7 @@ from ..paper_method import paper_route
 from ..validation import angle_deg, flag
 from .trials import monte_carlo
 
-__all__ = ["Candidate", "candidates", "compare_candidates", "make_candidate", "recommendation_table", "summarize"]
+__all__ = ["CANDIDATES_BUDGET", "Candidate", "candidates", "compare_candidates", "make_candidate", "recommendation_table", "summarize"]
 
 
 @dataclass(frozen=True)
@@ -98,26 +99,29 @@ def candidates(theta21_deg: float = 40.0, include_joint: bool = True) -> list[Ca
     return list(_candidates_cached(angle_deg(theta21_deg, "theta21_deg"), flag(include_joint, "include_joint")))
 
 
+#: the budget of :func:`compare_candidates`: an uncalibrated block's misalignment and spread, sampled at 2 kHz
+CANDIDATES_BUDGET = ErrorBudget(misalignment_arcmin=2.0, param_spread=0.01, rate_hz=2000.0)
+
+
 def compare_candidates(
     cands: Sequence[Candidate] | None = None,
+    budget: ErrorBudget | None = None,
     runs: int = 200,
-    misalignment_arcmin: float = 2.0,
-    param_spread: float = 0.01,
-    noise: Any = None,
-    rate_hz: float | None = 2000.0,
-    seed: int = 0,
+    seed: int | None = None,
     executor: Any = None,
     **kwargs: Any,
 ):
     """:func:`monte_carlo` for each candidate with the same seed (common random numbers).
 
-    Returns one DataFrame: the runs of every candidate with a ``candidate`` column.
+    ``budget`` default :data:`CANDIDATES_BUDGET`; ``seed``, ``executor`` and ``kwargs`` as
+    :func:`gyroblock.monte_carlo`. Returns one DataFrame: the runs of every candidate with a
+    ``candidate`` column.
     """
     cands = candidates() if cands is None else list(cands)
+    b = CANDIDATES_BUDGET if budget is None else as_budget(budget)
     parts = []
     for c in cands:
-        df = monte_carlo(runs=runs, misalignment_arcmin=misalignment_arcmin, param_spread=param_spread, noise=noise,
-                         rate_hz=rate_hz, seed=seed, executor=executor, orientation=c.orientation, **kwargs)
+        df = monte_carlo(budget=b, runs=runs, seed=seed, executor=executor, orientation=c.orientation, **kwargs)
         df.insert(0, "candidate", c.name)
         df.insert(1, "J", c.J)
         parts.append(df)

@@ -2,7 +2,8 @@
 
 :func:`compare_estimators` runs the paper's step on ``runs`` copies of the block drawn from an
 :class:`~gyroblock.error_budget.ErrorBudget` (misalignment, parameter spread: as
-:func:`gyroblock.monte_carlo`, same draws for the same seed) and feeds every estimator
+:func:`gyroblock.monte_carlo`, same draws for the same seed: both are trials of one engine,
+:mod:`gyroblock.robustness.engine`) and feeds every estimator
 (:mod:`gyroblock.estimation.estimators`) with the same measured samples (common random numbers):
 one simulation per run, every estimator and tuning on it, once with the sensor noise and once
 without. :func:`tradeoff` reduces the table to each family's frontier (total error against
@@ -25,7 +26,8 @@ steady window
     the estimate, exactly (the same run with and without sensor noise).
 ``noise_rms_lyapunov_rad_s``
     The prediction of the linearized estimator at the step's steady state
-    (:meth:`~gyroblock.estimation.estimators.Estimator.noise_covariance`).
+    (:meth:`~gyroblock.estimation.estimators.Estimator.noise_covariance`; NaN for a sampled-data
+    estimator on the continuous computer).
 ``diverged_frac``, ``status``
     The fraction of runs without a usable estimate (diverged, or failed: the run could not be
     computed), and what went wrong, if anything ("ok", "diverged in k of N runs", "failed in k of
@@ -45,7 +47,6 @@ steady window
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -55,23 +56,20 @@ import pandas as pd
 
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
-from ..estimation import Classic, Measurements, Onboard, as_estimators
+from ..estimation import Classic, Estimator, Measurements, Onboard, as_estimators
 from ..estimation.sensors import measure
-from ..execution import check_executor, run_chunks, worker_count
-from ..model import check_input_axes, check_output_axes, param_vector, resolve_orientation, theta_rad
+from ..execution import RunOptions
+from ..model import param_vector, theta_rad
 from ..orientation import BlockOrientation
-from ..paper_data import STEP_RAD_S
-from ..params import GyroParams, as_gyro_triple
-from ..simulation import simulate, simulate_gyros, step_profile
 from ..simulation.integrators import steady_state_solver
 from ..simulation.metrics import BAND_5PCT, BLOWUP_FACTOR, max_defined, max_or_nan, settling_times
-from ..validation import choice, flag, integer, memory_budget, positive_scalar, vector3
-from .memory import allocation_guard, comparison_bytes, failure_status, is_run_failure
-from .perturbations import ARCMIN, draws, misalign, perturb_params
-from .trials import LOWER, STARTS, STEADY_FRACTION
+from ..validation import integer
+from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run_trials, step_experiment
+from .memory import comparison_bytes
+from .trials import STEADY_FRACTION
 
-__all__ = ["COLUMNS", "ComparisonSpec", "compare_estimators", "comparison_chunk", "comparison_run",
-           "estimator_responses", "goals", "recommend", "run_measurements", "steady_beta", "tradeoff"]
+__all__ = ["COLUMNS", "ComparisonTrial", "compare_estimators", "comparison_run", "estimator_responses", "goals",
+           "recommend", "run_measurements", "steady_beta", "tradeoff"]
 
 #: the columns of :func:`compare_estimators`, in order
 COLUMNS = ("estimator", "tuning", "tuning_name", "label", "bias_p95_pct", "noise_rms_rad_s", "noise_rms_lyapunov_rad_s",
@@ -80,70 +78,47 @@ COLUMNS = ("estimator", "tuning", "tuning_name", "label", "bias_p95_pct", "noise
 
 
 @dataclass(frozen=True)
-class ComparisonSpec:
-    """Everything one run of :func:`compare_estimators` needs (picklable, sent to the workers)."""
+class ComparisonTrial:
+    """The runs of one :func:`compare_estimators` call (picklable, sent to the workers): the experiment
+    and the estimators compared on it."""
 
-    orientation: BlockOrientation
-    params: tuple[GyroParams, GyroParams, GyroParams]
-    budget: ErrorBudget
-    estimators: tuple[Any, ...]
-    amplitude: tuple[float, float, float] = (STEP_RAD_S, STEP_RAD_S, STEP_RAD_S)
-    t_end: float = 0.1
-    seed: int = 0
-    start: str = "after_step"
-    rtol: float = 1e-10
-    atol: float = 1e-12
+    experiment: StepExperiment
+    estimators: tuple[Estimator, ...]
 
-    @property
-    def n_samples(self) -> int:
-        """Samples of a sampled run (0: continuous, the simulation's default output grid)."""
-        r = self.budget.rate_hz
-        return 0 if r is None else round(self.t_end * r) + 1
-
-    @property
-    def onboard(self) -> Onboard:
-        """The onboard computer: the nominal block with the budget's rate and noise."""
-        return Onboard(self.orientation, self.params, self.budget.rate_hz, self.budget.noise)
+    def run(self, i: int) -> dict[str, Any]:
+        """Run i (:func:`comparison_run`)."""
+        return comparison_run(self, i)
 
 
-def run_measurements(spec: ComparisonSpec, i: int) -> tuple[Any, Measurements, Measurements]:
-    """Run ``i`` of ``spec``: the simulation of its true block and what the computer reads.
+def run_measurements(trial: ComparisonTrial, i: int) -> tuple[Any, Measurements, Measurements]:
+    """Run ``i`` of ``trial``: the simulation of its true block and what the computer reads.
 
     Returns ``(sim, clean, noisy)``: the simulation of the block drawn for run i (misalignment,
     parameter spread: the draws of :func:`gyroblock.monte_carlo`'s run i; a sampled budget: the
     gyros alone, :class:`gyroblock.simulation.GyroResponse`; a continuous one: with the nominal
     block's algorithm (2), :class:`gyroblock.Simulation`), and the
-    :class:`~gyroblock.estimation.estimators.Measurements` without and with the sensor noise (the
+    :class:`~gyroblock.estimation.computer.Measurements` without and with the sensor noise (the
     same object when the budget has no noise or is continuous).
     """
-    b = spec.budget
-    n = spec.n_samples
-    delta, factors, nb, nq = draws(spec.seed, i, b.misalignment_arcmin * ARCMIN, b.param_spread, n)
-    o_true = misalign(spec.orientation, delta)
-    p_true = spec.params if b.param_spread == 0.0 else perturb_params(spec.params, factors)
-    sampled = b.rate_hz is not None
-    kw: dict[str, Any] = {"rtol": spec.rtol, "atol": spec.atol, "onboard_params": spec.params}
-    if sampled:  # the estimators run on samples of beta and Q: the gyros alone
-        sim = simulate_gyros(o_true, p_true, step_profile(spec.amplitude), spec.t_end, n_points=n, **kw)
-    else:  # the continuous algorithm (2) of the nominal block, integrated with the gyros
-        sim = simulate(o_true, p_true, step_profile(spec.amplitude), spec.t_end, onboard_orientation=spec.orientation,
-                       **kw)
+    exp = trial.experiment
+    block = exp.draw(i)
+    sim = exp.simulate(block)
     t = np.asarray(sim.t, float)
     beta, Q = np.asarray(sim.beta, float), np.asarray(sim.Q, float)
-    d0 = np.asarray(sim.dbeta[0], float) if (sampled and spec.start == "after_step") else None
-    clean = Measurements(t, beta, Q, d0, None if sampled else np.asarray(sim.x, float))
+    d0 = exp.dbeta0(sim)
+    clean = Measurements(t, beta, Q, d0, None if exp.sampled else np.asarray(sim.x, float))
     noisy = clean
-    if sampled and not b.noise.is_zero:
-        bm, qm = measure(beta, Q, b.noise, nb, nq)
+    if exp.sampled and not exp.budget.noise.is_zero:
+        bm, qm = measure(beta, Q, exp.budget.noise, block.nb, block.nq)
         noisy = Measurements(t, bm, qm, d0, None)
     return sim, clean, noisy
 
 
-def comparison_run(spec: ComparisonSpec, i: int) -> dict[str, Any]:
+def comparison_run(trial: ComparisonTrial, i: int) -> dict[str, Any]:
     """Run ``i``: one simulation of the true block, every estimator with and without noise.
 
     Returns a dict with ``run``, ``gyro_settling_time_s`` and, per estimator (list in the order
-    of ``spec.estimators``): the worst-axis relative errors of the steady window (noisy run),
+    of ``trial.estimators``): the worst-axis relative errors of the steady window (noisy run),
     the worst-axis bias, the sum of squared noise and its count, the settling time, whether
     the estimate diverged, and ``failed``: None, or why the estimate could not be computed
     (:func:`gyroblock.robustness.memory.failure_status`; a failed simulation fails every
@@ -154,18 +129,14 @@ def comparison_run(spec: ComparisonSpec, i: int) -> dict[str, Any]:
     OutOfMemoryError
         An allocation failed (numpy's MemoryError, CasADi's std::bad_alloc).
     """
-    n = spec.n_samples
-    size = f"{n} samples a run at rate_hz={spec.budget.rate_hz:g}, t_end={spec.t_end:g}" if n else "continuous"
-    with allocation_guard(f"compare_estimators run {i} ({size}, {len(spec.estimators)} estimators)", LOWER):
-        try:
-            sim, clean, noisy = run_measurements(spec, i)
-        except Exception as exc:  # is_run_failure decides; the rest propagates
-            if not is_run_failure(exc):
-                raise
-            why = failure_status(exc)
-            return {"run": i, "gyro_settling_time_s": float("nan"), "failed": why,
-                    "per": [_failed_estimate(why) for _ in spec.estimators]}
-        return _estimates(spec, i, sim, clean, noisy)
+    exp = trial.experiment
+
+    def failed(why: str) -> dict[str, Any]:
+        return {"run": i, "gyro_settling_time_s": float("nan"), "failed": why,
+                "per": [_failed_estimate(why) for _ in trial.estimators]}
+
+    return guarded_run(f"compare_estimators run {i} ({exp.size_text()}, {len(trial.estimators)} estimators)",
+                       lambda: _estimates(trial, i, *run_measurements(trial, i)), failed)
 
 
 def _failed_estimate(why: str) -> dict[str, Any]:
@@ -173,81 +144,75 @@ def _failed_estimate(why: str) -> dict[str, Any]:
             "diverged": False, "failed": why}
 
 
-def _estimates(spec: ComparisonSpec, i: int, sim: Any, clean: Measurements, noisy: Measurements) -> dict[str, Any]:
+def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboard: Onboard
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    xc = e.estimate(clean, onboard)
+    return xc, xc if noisy is clean else e.estimate(noisy, onboard)
+
+
+def _one_estimate(e: Estimator, sim: Any, clean: Measurements, noisy: Measurements, onboard: Onboard) -> dict[str, Any]:
+    """Estimator ``e``'s part of a run: the steady window's errors, bias, noise, settling."""
     t = clean.t
     w = np.asarray(sim.omega, float)
     wf = w[-1]
-    onboard = spec.onboard
     steady = t >= (1.0 - STEADY_FRACTION) * t[-1]
     scale = np.abs(wf)
     bound = BLOWUP_FACTOR * max(float(np.max(np.abs(w))), 1e-12)
-    out: dict[str, Any] = {"run": i, "gyro_settling_time_s": max_defined(sim.gyro_settling_time_s), "failed": None,
-                           "per": []}
-    for e in spec.estimators:
-        try:
-            xc = e.estimate(clean, onboard)
-            xn = xc if noisy is clean else e.estimate(noisy, onboard)
-        except Exception as exc:  # is_run_failure decides; the rest propagates
-            if not is_run_failure(exc):
-                raise
-            out["per"].append(_failed_estimate(failure_status(exc)))
-            continue
-        ok = bool(np.all(np.isfinite(xc)) and np.all(np.isfinite(xn)) and np.max(np.abs(xn)) <= bound
-                  and np.max(np.abs(xc)) <= bound)
-        if ok:
-            rel = np.max(np.abs(xn[steady] - w[steady]) / scale * 100.0, axis=1)
-            bias = float(np.max(np.abs(np.mean(xc[steady] - w[steady], axis=0)) / scale * 100.0))
-            dn = xn[steady] - xc[steady]
-            ss, cnt = float(np.sum(dn**2)), int(dn.size)
-            ts = max_or_nan(settling_times(t, np.abs(xc - w), wf, BAND_5PCT))
-        else:
-            rel, bias, ss, cnt, ts = np.full(int(steady.sum()), np.nan), float("nan"), float("nan"), 0, float("nan")
-        out["per"].append({"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "diverged": not ok,
-                           "failed": None})
-    return out
+    xc, xn = _estimate_pair(e, clean, noisy, onboard)
+    ok = bool(np.all(np.isfinite(xc)) and np.all(np.isfinite(xn)) and np.max(np.abs(xn)) <= bound
+              and np.max(np.abs(xc)) <= bound)
+    if ok:
+        rel = np.max(np.abs(xn[steady] - w[steady]) / scale * 100.0, axis=1)
+        bias = float(np.max(np.abs(np.mean(xc[steady] - w[steady], axis=0)) / scale * 100.0))
+        dn = xn[steady] - xc[steady]
+        ss, cnt = float(np.sum(dn**2)), int(dn.size)
+        ts = max_or_nan(settling_times(t, np.abs(xc - w), wf, BAND_5PCT))
+    else:
+        rel, bias, ss, cnt, ts = np.full(int(steady.sum()), np.nan), float("nan"), float("nan"), 0, float("nan")
+    return {"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "diverged": not ok, "failed": None}
 
 
-def comparison_chunk(args: tuple[ComparisonSpec, Sequence[int]]) -> list[dict[str, Any]]:
-    """The runs ``indices`` of ``spec`` (top-level, so executors can pickle it)."""
-    spec, indices = args
-    return [comparison_run(spec, int(i)) for i in indices]
+def _estimates(trial: ComparisonTrial, i: int, sim: Any, clean: Measurements, noisy: Measurements) -> dict[str, Any]:
+    onboard = trial.experiment.onboard
+    per = [guarded_run(f"compare_estimators run {i} ({e.label})", lambda: _one_estimate(e, sim, clean, noisy, onboard),
+                       _failed_estimate) for e in trial.estimators]
+    return {"run": i, "gyro_settling_time_s": max_defined(sim.gyro_settling_time_s), "failed": None, "per": per}
 
 
-def estimator_responses(
-    theta21_deg: float | None = None,
-    theta3_deg: Any = None,
-    budget: ErrorBudget | None = None,
-    estimators: Sequence[Any] | None = None,
-    run: int = 0,
-    seed: int = 0,
-    *,
-    orientation: BlockOrientation | None = None,
-    params: GyroParams | Sequence[GyroParams] | None = None,
-    amplitude: Any = STEP_RAD_S,
-    t_end: float = 0.1,
-    start: str = "after_step",
-) -> dict[str, Any]:
+def _experiment(theta21_deg: Any, theta3_deg: Any, budget: Any, estimators: Any, tunings: Any, seed: int, **kw: Any
+                ) -> ComparisonTrial:
+    """The checked trial of :func:`compare_estimators` (``kw``: the experiment's other arguments)."""
+    b = as_budget(budget)
+    ests = as_estimators(estimators, tunings, b.sampled)
+    late = [e.label for e in ests if e.sampled_only and not b.sampled]
+    if late:
+        raise InvalidParameterError(
+            f"estimator {late[0]!r} is a sampled-data filter: it needs budget.rate_hz > 0, got a continuous budget; "
+            "expected a sampled budget (e.g. ErrorBudget.reference()) or estimators without it"
+        )
+    exp = step_experiment(theta21_deg, theta3_deg, b, seed=seed,
+                          output_axes=any(e.integrates_inverse_problem for e in ests), **kw)
+    return ComparisonTrial(exp, tuple(ests))
+
+
+def estimator_responses(theta21_deg: float | None = None, theta3_deg: Any = None, budget: ErrorBudget | None = None,
+                        estimators: Sequence[Any] | None = None, run: int = 0, seed: int = 0, **experiment: Any
+                        ) -> dict[str, Any]:
     """The sampled simulation of one run: every estimator's output over time, with and without noise.
 
     Run ``run`` of :func:`compare_estimators` with the same arguments (the same block, draws and
-    samples). Returns a dict: ``t`` (n,) s, ``w`` (n, 3) the true rate, ``gyro_reading`` (n, 3)
-    the classic readings -Q_i/H_i of the gyros, and ``estimates``: label -> ``{"noisy": (n, 3),
-    "clean": (n, 3)}`` rad/s.
+    samples; ``experiment`` its keywords). Returns a dict: ``t`` (n,) s, ``w`` (n, 3) the true
+    rate, ``gyro_reading`` (n, 3) the classic readings -Q_i/H_i of the gyros, and ``estimates``:
+    label -> ``{"noisy": (n, 3), "clean": (n, 3)}`` rad/s.
     """
-    b = as_budget(budget)
-    ests = as_estimators(estimators, None, b.rate_hz is not None)
-    o = resolve_orientation(theta21_deg, theta3_deg, orientation, (0.0, 0.0, 0.0))
-    gy = as_gyro_triple(params)
-    choice(start, "start", STARTS)
-    spec = ComparisonSpec(o, gy, b, tuple(ests), vector3(amplitude, "amplitude"), positive_scalar(t_end, "t_end"),
-                          integer(seed, "seed", minimum=0), start)
-    sim, clean, noisy = run_measurements(spec, integer(run, "run", minimum=0))
-    onboard = spec.onboard
+    kw = experiment_keywords("estimator_responses", experiment)
+    trial = _experiment(theta21_deg, theta3_deg, budget, estimators, None, integer(seed, "seed", minimum=0), **kw)
+    sim, clean, noisy = run_measurements(trial, integer(run, "run", minimum=0))
+    onboard = trial.experiment.onboard
     out = {"t": clean.t, "w": np.asarray(sim.omega, float), "gyro_reading": np.asarray(sim.x_classic, float),
            "estimates": {}}
-    for e in ests:
-        xc = e.estimate(clean, onboard)
-        xn = xc if noisy is clean else e.estimate(noisy, onboard)
+    for e in trial.estimators:
+        xc, xn = _estimate_pair(e, clean, noisy, onboard)
         out["estimates"][e.label] = {"clean": xc, "noisy": xn}
     return out
 
@@ -285,6 +250,63 @@ def _p95_or_nan(v: np.ndarray) -> float:
     return m if np.isfinite(m) else float("nan")
 
 
+def _theory(e: Estimator, onboard: Onboard, beta0: np.ndarray, w0: np.ndarray) -> tuple[float, float]:
+    """(the Lyapunov noise RMS at the step's steady state, the bandwidth), NaN where they do not exist."""
+    lyap, bw = float("nan"), float("nan")
+    if onboard.h is not None or not e.discrete:
+        try:
+            lyap = e.noise_rms_rad_s(onboard, beta0, w0)
+        except (ValueError, ArithmeticError):  # an unstable scheme has no stationary noise; an
+            pass  # ill-conditioned Riccati equation (LinAlgError) no solution: NaN
+    try:
+        bw = e.bandwidth_hz(onboard)
+    except (ValueError, ArithmeticError):  # a sampled filter on the continuous computer, a failed Riccati
+        pass
+    return lyap, bw
+
+
+def _status(per: list[dict[str, Any]], res: list[dict[str, Any]], ts: np.ndarray) -> tuple[str, np.ndarray]:
+    """A row's status and its runs without a usable estimate (diverged or failed)."""
+    failed = np.array([p["failed"] is not None for p in per])
+    div = np.array([p["diverged"] for p in per]) | failed  # no usable estimate
+    status = "ok"
+    if failed.any():
+        first = int(np.flatnonzero(failed)[0])
+        status = (f"failed in {int(failed.sum())} of {len(div)} runs (run {res[first]['run']}: "
+                  f"{per[first]['failed']}); the other runs' statistics are given")
+        if (div & ~failed).any():
+            status += f"; diverged in {int((div & ~failed).sum())} of {len(div)} runs"
+    elif div.any():
+        status = f"diverged in {int(div.sum())} of {len(div)} runs"
+    elif not np.isfinite(_median_or_nan(ts)):
+        status = "not settled within the 5 % band at t_end in most runs"
+    return status, div
+
+
+def _estimator_row(e: Estimator, per: list[dict[str, Any]], res: list[dict[str, Any]], theory: tuple[float, float],
+                   gts: float) -> dict[str, Any]:
+    """The row of estimator ``e`` from its part of every run (module docstring)."""
+    rel = np.concatenate([p["rel"] for p in per])
+    bias = np.array([p["bias"] for p in per])
+    cnt = sum(p["count"] for p in per)
+    ss = sum(p["ss"] for p in per if p["count"])
+    ts = np.array([p["settling"] for p in per])
+    status, div = _status(per, res, ts)
+    ok = ~div
+    settle = _median_or_nan(ts[ok]) if ok.any() else float("nan")
+    return {
+        "estimator": e.name, "tuning": e.tuning, "tuning_name": e.tuning_name or "", "label": e.label,
+        "bias_p95_pct": _p95_or_nan(bias[ok]) if ok.any() else float("nan"),
+        "noise_rms_rad_s": float(math.sqrt(ss / cnt)) if cnt else float("nan"),
+        "noise_rms_lyapunov_rad_s": theory[0],
+        "total_error_p95_pct": float(np.percentile(rel[np.isfinite(rel)], 95)) if np.isfinite(rel).any() else float("nan"),
+        "settling_time_s": settle, "settling_time_p95_s": _p95_or_nan(ts[ok]) if ok.any() else float("nan"),
+        "gyro_settling_time_s": gts,
+        "settling_ratio": gts / settle if np.isfinite(settle) and settle > 0 and np.isfinite(gts) else float("nan"),
+        "bandwidth_hz": theory[1], "runs": len(per), "diverged_frac": float(div.mean()), "status": status,
+    }
+
+
 def compare_estimators(
     theta21_deg: float | None = None,
     theta3_deg: Any = None,
@@ -292,30 +314,23 @@ def compare_estimators(
     estimators: Sequence[Any] | None = None,
     tunings: Any = None,
     runs: int = 50,
-    seed: int = 0,
+    seed: int | None = None,
     executor: Any = None,
     *,
-    orientation: BlockOrientation | None = None,
-    gyro1_deg: Any = (0.0, 0.0, 0.0),
-    params: GyroParams | Sequence[GyroParams] | None = None,
-    amplitude: Any = STEP_RAD_S,
-    t_end: float = 0.1,
-    start: str = "after_step",
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
-    n_workers: int | None = None,
-    chunk_size: int | None = None,
-    progress: bool = False,
+    options: RunOptions | None = None,
+    **experiment: Any,
 ) -> pd.DataFrame:
     """Monte Carlo of the paper's step for every onboard estimator under an error budget.
 
     Parameters
     ----------
-    theta21_deg, theta3_deg :
-        The paper's placement (degrees), or ``orientation``: the nominal block (known on board).
+    theta21_deg, theta3_deg, **experiment :
+        The nominal block and the step, as :func:`gyroblock.monte_carlo` (``orientation``,
+        ``gyro1_deg``, ``params``, ``amplitude``, ``t_end``, ``start``, ``rtol``, ``atol``); the
+        steady window is the span's last quarter.
     budget : ErrorBudget, optional
         Default :meth:`ErrorBudget.reference`. A continuous budget (rate_hz None) runs the exact
-        simulation; "kalman" needs a sampled one.
+        simulation; a sampled-data filter ("kalman") needs a sampled one.
     estimators : sequence, optional
         Names of :data:`gyroblock.estimation.ESTIMATORS` and/or estimator objects; default every
         family (the sampled-only ones when sampled). A tuned family given by name is swept.
@@ -324,15 +339,8 @@ def compare_estimators(
         :data:`gyroblock.estimation.DEFAULT_TUNINGS`.
     runs : int
         Monte Carlo runs (>= 1); run i draws its errors as run i of :func:`gyroblock.monte_carlo`.
-    seed : int
-    executor : None, "serial", "process" or concurrent.futures.Executor
-        As :func:`gyroblock.monte_carlo`; the rows do not depend on it.
-    amplitude : float or (3,)
-        The step, rad/s (default the paper's 0.10472 rad/s per axis).
-    t_end : float
-        Span, s (the steady window is its last quarter).
-    start : {"after_step", "at_rest"}
-        When the sampled computer starts (:data:`gyroblock.robustness.trials.STARTS`).
+    seed, executor, options :
+        As :func:`gyroblock.monte_carlo`; the rows do not depend on the executor or the chunking.
 
     Returns
     -------
@@ -348,108 +356,36 @@ def compare_estimators(
     Raises
     ------
     InvalidParameterError
-        An unknown estimator name, a bad tuning, a budget that is not an ErrorBudget, "kalman"
-        with a continuous budget, runs < 1, a bad executor, a span with fewer than 10 samples.
+        An unknown estimator name, a bad tuning, a budget that is not an ErrorBudget, a
+        sampled-data filter with a continuous budget, runs < 1, a bad executor, a span with fewer
+        than 10 samples, an argument given twice or no longer taken (as :func:`gyroblock.monte_carlo`).
     SingularOrientationError
         The nominal block's input-axis matrix N_in is singular (no estimator resolves the body
-        rate), or its output-axis matrix M with a compensated estimator.
+        rate), or its output-axis matrix M with an estimator that integrates (2).
     ResourceLimitError
         Before any work: the estimated memory exceeds the limit (the estimate is derived in
         :mod:`gyroblock.robustness.memory`).
     OutOfMemoryError
         An allocation failed all the same while the runs ran; the message says what to lower.
     """
-    b = as_budget(budget)
+    kw = experiment_keywords("compare_estimators", experiment)
+    opts = RunOptions.resolve(options, seed=seed, executor=executor)
     n_runs = integer(runs, "runs", minimum=1)
-    seed = integer(seed, "seed", minimum=0)
-    ex, nw = check_executor(executor, n_workers)
-    size = None if chunk_size is None else integer(chunk_size, "chunk_size", minimum=1)
-    choice(start, "start", STARTS)
-    T = positive_scalar(t_end, "t_end")
-    if b.rate_hz is not None and b.rate_hz * T < 10:
-        raise InvalidParameterError(f"budget.rate_hz * t_end must be >= 10 samples, got rate_hz={b.rate_hz!r}, t_end={T!r}")
-    ests = as_estimators(estimators, tunings, b.rate_hz is not None)
-    n_samples = 0 if b.rate_hz is None else round(T * b.rate_hz) + 1
-    if ex is None:
-        size = 1
-    elif size is None:
-        size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
-    workers = 1 if ex is None else min(worker_count(ex, nw), math.ceil(n_runs / size))
-    total, per_worker = comparison_bytes(n_runs, n_samples, {type(e) for e in ests}, len(ests), STEADY_FRACTION, workers,
-                                         own_processes=ex == "process")
-    memory_budget(total, f"compare_estimators(runs={n_runs}, {len(ests)} estimators, rate_hz={b.rate_hz!r}, t_end={T!r}: "
-                  f"{n_samples} samples a run, {workers} worker{'s' if workers > 1 else ''})", per_process=per_worker,
-                  lower=f"{LOWER}, or the estimators and tunings")
-    late = [e.label for e in ests if e.sampled_only and b.rate_hz is None]
-    if late:
-        raise InvalidParameterError(
-            f"estimator {late[0]!r} is a sampled-data filter: it needs budget.rate_hz > 0, got a continuous budget; "
-            "expected a sampled budget (e.g. ErrorBudget.reference()) or estimators without it"
-        )
-    o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
-    if any(e.integrates_inverse_problem for e in ests):
-        check_output_axes(o)  # (2) is solved for x' with M
-    check_input_axes(o)  # no estimator resolves the body rate without it
-    gy = as_gyro_triple(params)
-    amp = vector3(amplitude, "amplitude")
-    spec = ComparisonSpec(o, gy, b, tuple(ests), amp, T, seed, start, float(rtol), float(atol))
-    tic = time.perf_counter()
-    chunks = [range(k, min(k + size, n_runs)) for k in range(0, n_runs, size)]
-    res = run_chunks(comparison_chunk, [(spec, c) for c in chunks], executor=ex, n_workers=nw,
-                     progress=flag(progress, "progress"), desc="compare estimators", sizes=[len(c) for c in chunks])
-    res.sort(key=lambda r: r["run"])
-    onboard = spec.onboard
-    beta0 = steady_beta(o, gy, amp)
-    gyro_ts = np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None])
-    rows = []
-    for k, e in enumerate(ests):
-        per = [r["per"][k] for r in res]
-        rel = np.concatenate([p["rel"] for p in per])
-        bias = np.array([p["bias"] for p in per])
-        cnt = sum(p["count"] for p in per)
-        ss = sum(p["ss"] for p in per if p["count"])
-        ts = np.array([p["settling"] for p in per])
-        failed = np.array([p["failed"] is not None for p in per])
-        div = np.array([p["diverged"] for p in per]) | failed  # no usable estimate
-        lyap, bw = float("nan"), float("nan")
-        if b.rate_hz is not None or not e.discrete:
-            try:
-                lyap = e.noise_rms_rad_s(onboard, beta0, np.asarray(amp))
-            except (ValueError, ArithmeticError):  # an unstable scheme has no stationary noise; an
-                pass  # ill-conditioned Riccati equation (LinAlgError) no solution: NaN
-        try:
-            bw = e.bandwidth_hz(onboard)
-        except (ValueError, ArithmeticError):  # a sampled filter under a continuous budget, a failed Riccati
-            pass
-        ok = ~div
-        status = "ok"
-        if failed.any():
-            first = int(np.flatnonzero(failed)[0])
-            status = (f"failed in {int(failed.sum())} of {len(div)} runs (run {res[first]['run']}: "
-                      f"{per[first]['failed']}); the other runs' statistics are given")
-            if (div & ~failed).any():
-                status += f"; diverged in {int((div & ~failed).sum())} of {len(div)} runs"
-        elif div.any():
-            status = f"diverged in {int(div.sum())} of {len(div)} runs"
-        elif not np.isfinite(_median_or_nan(ts)):
-            status = "not settled within the 5 % band at t_end in most runs"
-        gts = _median_or_nan(gyro_ts)
-        settle = _median_or_nan(ts[ok]) if ok.any() else float("nan")
-        rows.append({
-            "estimator": e.name, "tuning": e.tuning, "tuning_name": e.tuning_name or "",
-            "label": e.label,
-            "bias_p95_pct": _p95_or_nan(bias[ok]) if ok.any() else float("nan"),
-            "noise_rms_rad_s": float(math.sqrt(ss / cnt)) if cnt else float("nan"),
-            "noise_rms_lyapunov_rad_s": lyap,
-            "total_error_p95_pct": float(np.percentile(rel[np.isfinite(rel)], 95)) if np.isfinite(rel).any() else float("nan"),
-            "settling_time_s": settle, "settling_time_p95_s": _p95_or_nan(ts[ok]) if ok.any() else float("nan"),
-            "gyro_settling_time_s": gts,
-            "settling_ratio": gts / settle if np.isfinite(settle) and settle > 0 and np.isfinite(gts) else float("nan"),
-            "bandwidth_hz": bw, "runs": n_runs, "diverged_frac": float(div.mean()), "status": status,
-        })
+    trial = _experiment(theta21_deg, theta3_deg, budget, estimators, tunings, opts.seed, **kw)
+    exp, ests = trial.experiment, trial.estimators
+    res, wall = run_trials(trial, n_runs, opts, call="compare_estimators", desc="compare estimators",
+                           memory=lambda w, own: comparison_bytes(n_runs, exp.n_samples, {type(e) for e in ests},
+                                                                  len(ests), STEADY_FRACTION, w, own),
+                           what=f"runs={n_runs}, {len(ests)} estimators, rate_hz={exp.budget.rate_hz!r}, "
+                                f"t_end={exp.t_end!r}", lower=f"{LOWER}, or the estimators and tunings")
+    onboard = exp.onboard
+    beta0 = steady_beta(exp.orientation, exp.params, exp.amplitude)
+    gts = _median_or_nan(np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None]))
+    rows = [_estimator_row(e, [r["per"][k] for r in res], res, _theory(e, onboard, beta0, np.asarray(exp.amplitude)),
+                           gts) for k, e in enumerate(ests)]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
-    df.attrs.update(budget=b.as_dict(), angles_deg=o.angles_deg.tolist(), runs=n_runs, seed=seed, t_end=T, start=start,
-                    amplitude=list(amp), wall_time_s=time.perf_counter() - tic)
+    df.attrs.update(budget=exp.budget.as_dict(), angles_deg=exp.orientation.angles_deg.tolist(), runs=n_runs,
+                    seed=opts.seed, t_end=exp.t_end, start=exp.start, amplitude=list(exp.amplitude), wall_time_s=wall)
     return df
 
 

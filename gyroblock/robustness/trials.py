@@ -35,37 +35,36 @@ means the onboard estimate is 300 times noisier than the sensors' static rate-eq
 
 Scale-out
 ---------
-``executor=None`` runs serially (in this process, no start-up cost; the same convention as
-:func:`gyroblock.sweep`, :mod:`gyroblock.execution`); ``executor="process"`` makes a
+The runs are independent trials of the engine (:mod:`gyroblock.robustness.engine`, shared with
+:func:`gyroblock.compare_estimators`): ``options`` (:class:`gyroblock.RunOptions`: executor,
+n_workers, chunk_size, progress, seed; or the shorthands ``seed=`` and ``executor=``) says where
+they run. ``executor=None`` runs serially (in this process, no start-up cost; the same convention
+as :func:`gyroblock.sweep`, :mod:`gyroblock.execution`); ``"process"`` makes a
 :class:`~concurrent.futures.ProcessPoolExecutor` (``n_workers`` processes, default
-``os.cpu_count()``) for the call and shuts it down after; any
-:class:`concurrent.futures.Executor` (a Dask ``Client.get_executor()``, a pool of one's own) is
-used as given. Run i draws everything from ``SeedSequence(seed, spawn_key=(i,))``, in a fixed
-order, whatever the spreads (a zero spread multiplies its draws by zero), so results are
-identical run for run whatever the executor and the chunking, and a run's errors scale linearly
-with the spreads (common random numbers).
+``os.cpu_count()``) for the call and shuts it down after; any :class:`concurrent.futures.Executor`
+(a Dask ``Client.get_executor()``, a pool of one's own) is used as given. Run i draws everything
+from ``SeedSequence(seed, spawn_key=(i,))``, in a fixed order, whatever the spreads (a zero spread
+multiplies its draws by zero), so results are identical run for run whatever the executor and the
+chunking, and a run's errors scale linearly with the spreads (common random numbers).
 """
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from ..estimation.discrete import METHODS, check_rate, sampled_onboard
-from ..estimation.sensors import SensorNoise, as_noise, measure, rate_equivalent_noise
-from ..errors import InvalidParameterError
-from ..execution import check_executor, run_chunks, worker_count
-from ..model import check_input_axes, check_output_axes, linearized_F_t, resolve_orientation
+from ..error_budget import ErrorBudget, as_budget
+from ..estimation.discrete import METHODS, sampled_onboard
+from ..estimation.sensors import measure, rate_equivalent_noise
+from ..execution import RunOptions
+from ..model import linearized_F_t
 from ..orientation import BlockOrientation
-from ..paper_data import STEP_RAD_S
-from ..params import GyroParams, as_gyro_triple
-from ..simulation import METRIC_KEYS, GyroResponse, Simulation, simulate, simulate_gyros, step_profile
+from ..params import GyroParams
+from ..simulation import METRIC_KEYS, GyroResponse
 from ..simulation import OUTCOMES as SIMULATION_OUTCOMES
 from ..simulation.metrics import (
     BAND_2PCT,
@@ -78,73 +77,39 @@ from ..simulation.metrics import (
     settling_ratio,
     settling_times,
 )
-from ..validation import choice, flag, integer, memory_budget, positive_scalar, vector3
-from .memory import allocation_guard, failure_status, is_run_failure, monte_carlo_bytes
-from .perturbations import ARCMIN, draws, drawn_columns, misalign, perturb_params
+from ..validation import choice, integer
+from .engine import DrawnBlock, StepExperiment, experiment_keywords, guarded_run, run_trials, step_experiment
+from .memory import monte_carlo_bytes
+from .perturbations import drawn_columns
 
-__all__ = ["LOWER", "OUTCOMES", "STARTS", "STEADY_FRACTION", "MonteCarloSpec", "classic_body_error", "failed_row",
-           "monte_carlo", "run_chunk", "run_one", "sampled_metrics"]
+__all__ = ["OUTCOMES", "STEADY_FRACTION", "MonteCarloTrial", "classic_body_error", "failed_row", "monte_carlo",
+           "run_one", "sampled_metrics"]
 
-#: when the sampled onboard computer starts: "after_step" = at t = 0+ with x = 0 and a
-#: differentiator history consistent with the gyros' state at 0+ (the paper's and
-#: :func:`gyroblock.simulate`'s experiment: the jump of beta' at t = 0 is not seen);
-#: "at_rest" = running before the step (beta = 0 before t = 0): the differentiated beta then
-#: carries the jump of beta' (the impulse in beta''), and x jumps close to w within a sample
-STARTS = ("after_step", "at_rest")
 #: the steady window of a sampled run: the last quarter of the span
 STEADY_FRACTION = 0.25
 #: the outcomes of a Monte Carlo row: a sampled run's (:func:`sampled_metrics`), a continuous run's
 #: (:data:`gyroblock.simulation.OUTCOMES`), and "failed": the run could not be computed (:func:`run_one`)
 OUTCOMES = (*SIMULATION_OUTCOMES, "failed")
-#: what to lower when a Monte Carlo needs too much memory
-LOWER = "rate_hz or t_end (the samples a run), runs, or n_workers"
 
 
 @dataclass(frozen=True)
-class MonteCarloSpec:
-    """Everything a Monte Carlo run needs (picklable, sent to the workers).
+class MonteCarloTrial:
+    """The Monte Carlo of one call (picklable, sent to the workers): the experiment and the discrete scheme.
 
     Attributes
     ----------
-    orientation : BlockOrientation
-        Nominal mounting (known on board).
-    params : tuple of 3 GyroParams
-        Nominal gyros (known on board).
-    amplitude : tuple of 3 float
-        Step of w, rad/s.
-    t_end : float
-        s.
-    misalignment_arcmin, param_spread : float
-        Standard deviations (arc-minutes; relative).
-    noise : SensorNoise or None
-    rate_hz : float or None
-        None: continuous onboard algorithm with exact signals (:func:`gyroblock.simulate`).
-    seed : int
+    experiment : StepExperiment
+        The block, the budget, the step and the seed (:mod:`gyroblock.robustness.engine`).
     method : str
-        Discrete scheme (sampled runs).
-    rtol, atol : float
-        CVODES tolerances of the gyro simulation.
-    start : {"after_step", "at_rest"}
-        When the sampled onboard computer starts (see :data:`STARTS`).
+        Discrete scheme of (2) on a sampled computer (:data:`gyroblock.estimation.METHODS`).
     """
 
-    orientation: BlockOrientation
-    params: tuple[GyroParams, GyroParams, GyroParams]
-    amplitude: tuple[float, float, float] = (STEP_RAD_S, STEP_RAD_S, STEP_RAD_S)
-    t_end: float = 0.1
-    misalignment_arcmin: float = 0.0
-    param_spread: float = 0.0
-    noise: SensorNoise | None = None
-    rate_hz: float | None = None
-    seed: int = 0
+    experiment: StepExperiment
     method: str = "backward_euler"
-    rtol: float = 1e-10
-    atol: float = 1e-12
-    start: str = "after_step"
 
-    @property
-    def n_samples(self) -> int:
-        return 0 if self.rate_hz is None else int(round(self.t_end * self.rate_hz)) + 1
+    def run(self, i: int) -> dict[str, Any]:
+        """Run i's row (:func:`run_one`)."""
+        return run_one(self, i)
 
 
 def classic_body_error(sim: Any, o_nom: BlockOrientation) -> np.ndarray:
@@ -158,8 +123,8 @@ def classic_body_error(sim: Any, o_nom: BlockOrientation) -> np.ndarray:
         return np.where(w != 0, (xb - w) / w * 100.0, np.nan)
 
 
-def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
-    """Monte Carlo run ``i`` of ``spec``: one row (the metrics and the drawn errors).
+def run_one(trial: MonteCarloTrial, i: int) -> dict[str, Any]:
+    """Monte Carlo run ``i`` of ``trial``: one row (the metrics and the drawn errors).
 
     A continuous run simulates the true gyros with the onboard algorithm (2) of the nominal
     block (:func:`gyroblock.simulate`); a sampled run simulates the true gyros alone
@@ -178,57 +143,42 @@ def run_one(spec: MonteCarloSpec, i: int) -> dict[str, Any]:
         what to lower.
     """
     tic = time.perf_counter()
-    n = spec.n_samples
-    size = f"{n} samples a run at rate_hz={spec.rate_hz:g}, t_end={spec.t_end:g}" if n else "continuous"
-    with allocation_guard(f"monte_carlo run {i} ({size})", LOWER):
-        delta, factors, nb, nq = draws(spec.seed, i, spec.misalignment_arcmin * ARCMIN, spec.param_spread, n)
-        try:
-            row = _computed_row(spec, i, delta, factors, nb, nq)
-        except Exception as exc:  # is_run_failure decides; the rest propagates
-            if not is_run_failure(exc):
-                raise
-            row = failed_row(spec, i, failure_status(exc))
-    row.update(drawn_columns(delta, factors))
+    exp = trial.experiment
+    block = exp.draw(i)
+    row = guarded_run(f"monte_carlo run {i} ({exp.size_text()})", lambda: _computed_row(trial, i, block),
+                      lambda status: failed_row(trial, i, status))
+    row.update(drawn_columns(block.delta, block.factors))
     row["wall_time_s"] = time.perf_counter() - tic
     return row
 
 
-def _computed_row(spec: MonteCarloSpec, i: int, delta: np.ndarray, factors: np.ndarray, nb: Any, nq: Any
-                  ) -> dict[str, Any]:
+def _computed_row(trial: MonteCarloTrial, i: int, block: DrawnBlock) -> dict[str, Any]:
     """The row of run i up to its mode (the drawn columns and the wall time are added by :func:`run_one`)."""
-    n = spec.n_samples
-    o_true = misalign(spec.orientation, delta)
-    p_true = spec.params if spec.param_spread == 0.0 else perturb_params(spec.params, factors)
-    kw: dict[str, Any] = {"rtol": spec.rtol, "atol": spec.atol}
-    if p_true is not spec.params:
-        kw["onboard_params"] = spec.params
-    sim: Simulation | GyroResponse
-    if n:
-        sim = simulate_gyros(o_true, p_true, step_profile(spec.amplitude), spec.t_end, n_points=n, **kw)
-        metrics, sampled = sampled_metrics(spec, sim, nb, nq)
+    exp = trial.experiment
+    sim = exp.simulate(block)
+    if exp.sampled:
+        metrics, sampled = sampled_metrics(trial, sim, block.nb, block.nq)
     else:
-        if o_true is not spec.orientation:
-            kw["onboard_orientation"] = spec.orientation
-        sim = simulate(o_true, p_true, step_profile(spec.amplitude), spec.t_end, **kw)
         metrics, sampled = sim.metrics(), {}
     row: dict[str, Any] = {"run": i, **metrics}
-    cb = classic_body_error(sim, spec.orientation)
+    cb = classic_body_error(sim, exp.orientation)
     for j in range(3):
         row[f"classic_body_error_pct_{j + 1}"] = cb[j]
-    _own_columns(row, spec, sampled)
+    _own_columns(row, trial, sampled)
     return row
 
 
-def _own_columns(row: dict[str, Any], spec: MonteCarloSpec, sampled: Mapping[str, Any]) -> None:
+def _own_columns(row: dict[str, Any], trial: MonteCarloTrial, sampled: dict[str, Any]) -> None:
     nan = float("nan")
+    rate = trial.experiment.budget.rate_hz
     row.update(noise_rms_rad_s=nan, classic_noise_rms_rad_s=nan, noise_amplification=nan,
                classic_noise_amplification=nan, max_newton_residual=nan)
     row.update(sampled)
-    row["rate_hz"] = nan if spec.rate_hz is None else spec.rate_hz
-    row["mode"] = "continuous" if spec.rate_hz is None else f"sampled {spec.method}"
+    row["rate_hz"] = nan if rate is None else rate
+    row["mode"] = "continuous" if rate is None else f"sampled {trial.method}"
 
 
-def failed_row(spec: MonteCarloSpec, i: int, status: str) -> dict[str, Any]:
+def failed_row(trial: MonteCarloTrial, i: int, status: str) -> dict[str, Any]:
     """The row of a run that could not be computed, up to its mode: NaN metrics and ``status``.
 
     ``outcome`` is "failed" and ``diverged`` True (the run gives no usable estimate);
@@ -237,7 +187,7 @@ def failed_row(spec: MonteCarloSpec, i: int, status: str) -> dict[str, Any]:
     nan = float("nan")
     row: dict[str, Any] = {"run": i, **{k: nan for k in METRIC_KEYS}}
     try:
-        ev = _nominal_F_eigenvalues(spec.orientation, spec.params)
+        ev = _nominal_F_eigenvalues(trial.experiment.orientation, trial.experiment.params)
         row["slowest_decay_rate_1_s"] = float(-np.max(ev.real))
         row["stable"] = bool(np.all(ev.real < 0))
     except (ArithmeticError, ValueError, RuntimeError):
@@ -245,11 +195,11 @@ def failed_row(spec: MonteCarloSpec, i: int, status: str) -> dict[str, Any]:
     row.update(diverged=True, outcome="failed", status=status)
     for j in range(3):
         row[f"classic_body_error_pct_{j + 1}"] = nan
-    _own_columns(row, spec, {})
+    _own_columns(row, trial, {})
     return row
 
 
-def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, nq: np.ndarray
+def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, nb: np.ndarray, nq: np.ndarray
                     ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The metric columns of a sampled run, and its own columns: the discrete onboard estimate fed with the samples.
 
@@ -261,11 +211,11 @@ def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, n
     band at t_end) or ``diverged``. The second dict: the columns that only a sampled run fills
     (Newton residual; noise RMS and amplification when there is noise).
     """
-    noise = spec.noise
+    exp = trial.experiment
+    noise, rate = exp.budget.noise, exp.budget.rate_hz
     beta, Q = np.asarray(gyros.beta, float), np.asarray(gyros.Q, float)
     bm, qm = measure(beta, Q, noise, nb, nq)
-    d0 = np.asarray(gyros.dbeta[0], float) if spec.start == "after_step" else None
-    x, res = sampled_onboard(spec.orientation, spec.params, spec.rate_hz, bm, qm, method=spec.method, dbeta0=d0)
+    x, res = sampled_onboard(exp.orientation, exp.params, rate, bm, qm, method=trial.method, dbeta0=exp.dbeta0(gyros))
     extra: dict[str, Any] = {"max_newton_residual": res}
     t = np.asarray(gyros.t, float)
     w = np.asarray(gyros.omega, float)
@@ -293,10 +243,10 @@ def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, n
         noise_rms = float("nan")
         outcome = "diverged"
         why = "blow-up or non-finite values" if not grew else "|x - w| grew"
-        status = f"diverged: the discrete onboard algorithm ({spec.method} at {spec.rate_hz:g} Hz): {why}"
+        status = f"diverged: the discrete onboard algorithm ({trial.method} at {rate:g} Hz): {why}"
         if not np.all(np.isfinite(beta)):  # nothing to estimate from: say why
             status = f"diverged: no measurements ({gyros.status})"
-    ev = _nominal_F_eigenvalues(spec.orientation, spec.params)
+    ev = _nominal_F_eigenvalues(exp.orientation, exp.params)
     per_axis = {"peak_deviation_pct": peak, "settling_time_s": ts5, "settling_time_2pct_s": ts2,
                 "gyro_settling_time_s": gyros.gyro_settling_time_s,
                 "gyro_settling_time_2pct_s": gyros.gyro_settling_time_2pct_s, "static_error_pct": static,
@@ -313,9 +263,9 @@ def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, n
     out["diverged"] = not ok
     out["outcome"] = outcome
     out["status"] = status
-    if noise is not None and not noise.is_zero:
-        H = np.array([g.H for g in spec.params])
-        sig_in = rate_equivalent_noise(noise, spec.params)
+    if not noise.is_zero:
+        H = np.array([g.H for g in exp.params])
+        sig_in = rate_equivalent_noise(noise, exp.params)
         cn = -(qm - Q)[steady] / H[None, :]
         cl_rms = float(np.sqrt(np.mean(cn.std(axis=0) ** 2)))
         extra["noise_rms_rad_s"] = noise_rms
@@ -325,112 +275,75 @@ def sampled_metrics(spec: MonteCarloSpec, gyros: GyroResponse, nb: np.ndarray, n
     return {k: out[k] for k in METRIC_KEYS}, extra
 
 
-def _nominal_F_eigenvalues(orientation: BlockOrientation, params: Sequence[GyroParams]) -> np.ndarray:
+def _nominal_F_eigenvalues(orientation: BlockOrientation, params: tuple[GyroParams, ...]) -> np.ndarray:
     """Eigenvalues of F of the onboard (nominal) block, 1/s (as :attr:`gyroblock.Simulation.eigenvalues`)."""
     return np.linalg.eigvals(linearized_F_t(orientation, params))
-
-
-def run_chunk(args: tuple[MonteCarloSpec, Sequence[int]]) -> list[dict[str, Any]]:
-    """The runs ``indices`` of ``spec`` (``args = (spec, indices)``; top-level, so executors can pickle it)."""
-    spec, indices = args
-    return [run_one(spec, int(i)) for i in indices]
 
 
 def monte_carlo(
     theta21_deg: float | None = None,
     theta3_deg: Any = None,
+    budget: ErrorBudget | None = None,
     runs: int = 1000,
-    misalignment_arcmin: float = 0.0,
-    param_spread: float = 0.0,
-    noise: SensorNoise | Mapping[str, float] | None = None,
-    rate_hz: float | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     executor: Any = None,
     *,
-    orientation: BlockOrientation | None = None,
-    gyro1_deg: Any = (0.0, 0.0, 0.0),
-    params: GyroParams | Sequence[GyroParams] | None = None,
-    amplitude: Any = STEP_RAD_S,
-    t_end: float = 0.1,
     method: str = "backward_euler",
-    start: str = "after_step",
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
-    n_workers: int | None = None,
-    chunk_size: int | None = None,
-    progress: bool = False,
-):
-    """Monte Carlo of the paper's step experiment over the real-block errors (module docstring).
+    options: RunOptions | None = None,
+    **experiment: Any,
+) -> pd.DataFrame:
+    """Monte Carlo of the paper's step experiment over the real-block errors of ``budget`` (module docstring).
 
     Parameters
     ----------
-    theta21_deg : float
-        theta^2_1 of the paper's placement, degrees.
-    theta3_deg : (3,) array_like or DesignResult
-        Gyro 3's angles, degrees, or a design (a design made at another theta^2_1 gives a
-        :class:`~gyroblock.errors.DesignAngleWarning`).
+    theta21_deg, theta3_deg : float, (3,) array_like or DesignResult
+        The paper's placement: theta^2_1 and gyro 3's angles, degrees, or a design (one made at
+        another theta^2_1 gives a :class:`~gyroblock.errors.DesignAngleWarning`).
+    budget : ErrorBudget, optional
+        The errors the onboard computer does not know (misalignment, parameter spread) and its
+        rate and sensor noise; default :meth:`ErrorBudget.exact` (the paper's exact computer).
     runs : int
         Number of runs (>= 1).
-    misalignment_arcmin : float
-        Standard deviation of each of the 9 mounting-rotation angles, arc-minutes (>= 0).
-    param_spread : float
-        Relative standard deviation of H, A, B, c, kappa of each gyro (>= 0).
-    noise : SensorNoise or dict, optional
-        Sensor noise and quantization; needs ``rate_hz``.
-    rate_hz : float, optional
-        Sampling rate of the discrete onboard algorithm, Hz (> 0); None: continuous, exact signals.
-    seed : int
-        Run i uses ``SeedSequence(seed, spawn_key=(i,))``.
-    executor : None, "serial", "process" or concurrent.futures.Executor
-        None/"serial": in this process; "process": a process pool for this call; an Executor
-        (e.g. Dask ``Client.get_executor()``) as given (:mod:`gyroblock.execution`).
-    orientation : BlockOrientation, optional
-        Any nominal mounting instead of ``theta21_deg``/``theta3_deg`` (e.g. a free six-angle design).
-    gyro1_deg : (3,)
-        Gyro 1 of the paper's placement ((180, 0, 0) for the paper-printed convention).
-    params : GyroParams or 3 of them, optional
-        Nominal gyros (default the paper's).
-    amplitude : float or (3,)
-        Step of w, rad/s.
-    t_end : float
-        Span, s.
+    seed, executor :
+        Shorthands of ``options=RunOptions(seed=..., executor=...)`` (not both with ``options``):
+        run i uses ``SeedSequence(seed, spawn_key=(i,))`` (default seed 0); None/"serial": in this
+        process, "process": a pool for this call, an Executor as given (:mod:`gyroblock.execution`).
+    options : RunOptions, optional
+        Executor, n_workers, chunk_size, progress and seed (the rows depend on the seed only).
     method : {"backward_euler", "trapezoidal", "forward_euler"}
         Discrete scheme of sampled runs.
-    start : {"after_step", "at_rest"}
-        When the sampled computer starts (:data:`STARTS`); "after_step" is the paper's experiment.
-    rtol, atol : float
-        CVODES tolerances (as in :func:`gyroblock.simulate`).
-    n_workers, chunk_size : int, optional
-        Pool size for "process"; runs per submitted task (results do not depend on either).
-    progress : bool
-        tqdm progress bar.
+    **experiment :
+        The nominal block and the step (:data:`gyroblock.robustness.engine.EXPERIMENT_ARGUMENTS`):
+        ``orientation`` (any nominal mounting instead of the paper's placement), ``gyro1_deg`` (gyro
+        1 of the placement; (180, 0, 0) for the paper-printed convention), ``params`` (the nominal
+        gyros, default the paper's), ``amplitude`` (the step of w, rad/s, default the paper's),
+        ``t_end`` (the span, s, default 0.1; a sampled run's: whole samples of the budget's rate),
+        ``start`` ("after_step", the paper's, or "at_rest": :data:`~gyroblock.robustness.engine.STARTS`),
+        ``rtol``, ``atol`` (CVODES tolerances, as in :func:`gyroblock.simulate`).
 
     Returns
     -------
     pandas.DataFrame
-        One row per run, sorted by ``run``: the :meth:`gyroblock.Simulation.metrics`
-        columns, ``classic_body_error_pct_j``, the noise columns, ``rate_hz``, ``mode``, the drawn
-        errors ``mis_<gyro>_<out|in|spin>_arcmin`` and ``d<H|A|B|c|kappa>_<gyro>`` (relative
-        deviation of the true value), and ``wall_time_s``. ``df.attrs`` records the settings and
-        the total wall time. A run that could not be computed is a row with NaN metrics,
-        ``outcome`` "failed" and a ``status`` saying why (:func:`run_one`); the others are
-        unaffected.
+        One row per run, sorted by ``run``: the :meth:`gyroblock.Simulation.metrics` columns,
+        ``classic_body_error_pct_j``, the noise columns, ``rate_hz``, ``mode``, the drawn errors
+        ``mis_<gyro>_<out|in|spin>_arcmin`` and ``d<H|A|B|c|kappa>_<gyro>`` (relative deviation
+        of the true value), ``wall_time_s``; ``df.attrs`` the settings and the wall time. A run
+        that could not be computed is a row with NaN metrics, ``outcome`` "failed" and a
+        ``status`` saying why (:func:`run_one`); the others are unaffected.
 
     Raises
     ------
     InvalidParameterError
-        runs < 1 or not an integer, negative spreads, rate_hz <= 0, noise without rate_hz,
-        unknown method or executor.
+        Bad runs, budget, method, executor or span (< 10 samples); seed or executor given twice;
+        an argument no longer taken (``misalignment_arcmin``, ``param_spread``, ``noise``,
+        ``rate_hz``: ``budget=``; ``n_workers``, ``chunk_size``, ``progress``: ``options=``).
     SingularOrientationError
-        The nominal block's output-axis matrix M or input-axis matrix N_in is singular: no run
-        could estimate the body rate (:func:`gyroblock.model.check_input_axes`).
+        The nominal block's M or N_in is singular (:func:`gyroblock.model.check_input_axes`).
     ResourceLimitError
-        Before any work: the estimated memory exceeds the limit
-        (:func:`gyroblock.validation.memory_budget`; the estimate, about 3.1 kB a sample per
-        worker plus 10 kB a row, is derived in :mod:`gyroblock.robustness.memory`).
+        Before any work: the estimated memory (about 3.1 kB a sample per worker plus 10 kB a row,
+        :mod:`gyroblock.robustness.memory`) exceeds the limit (:func:`gyroblock.validation.memory_budget`).
     OutOfMemoryError
-        An allocation failed all the same while the runs ran (numpy's MemoryError, CasADi's
-        std::bad_alloc); the message says what to lower.
+        An allocation failed all the same while the runs ran; the message says what to lower.
 
     Examples
     --------
@@ -439,50 +352,20 @@ def monte_carlo(
 
     >>> import gyroblock as gb
     >>> d = gb.design(40.0)
-    >>> mc = gb.monte_carlo(40.0, d.theta3_deg, runs=3, misalignment_arcmin=1.0, seed=0)
+    >>> mc = gb.monte_carlo(40.0, d.theta3_deg, gb.ErrorBudget(misalignment_arcmin=1.0), runs=3, seed=0)
     >>> len(mc), bool(mc["diverged"].any()), round(float(mc["static_error_pct_1"].abs().max()), 2)
     (3, False, 0.12)
     """
+    kw = experiment_keywords("monte_carlo", experiment)
+    opts = RunOptions.resolve(options, seed=seed, executor=executor)
     n_runs = integer(runs, "runs", minimum=1)
-    seed = integer(seed, "seed", minimum=0)
-    ex, nw = check_executor(executor, n_workers)
-    size = None if chunk_size is None else integer(chunk_size, "chunk_size", minimum=1)
-    mis = positive_scalar(misalignment_arcmin, "misalignment_arcmin", allow_zero=True)
-    ps = positive_scalar(param_spread, "param_spread", allow_zero=True)
-    rate = check_rate(rate_hz)
-    nz = as_noise(noise)
-    if nz is not None and not nz.is_zero and rate is None:
-        raise InvalidParameterError(
-            "noise needs rate_hz: sensor noise is defined per sample of the discrete onboard algorithm; "
-            "expected rate_hz > 0 (e.g. 2000.0) or noise=None"
-        )
     choice(method, "method", METHODS)
-    choice(start, "start", STARTS)
-    T = positive_scalar(t_end, "t_end")
-    if rate is not None and rate * T < 10:
-        raise InvalidParameterError(f"rate_hz * t_end must be >= 10 samples, got rate_hz={rate!r}, t_end={T!r}")
-    n_samples = 0 if rate is None else round(T * rate) + 1
-    if ex is None:
-        size = 1
-    elif size is None:
-        size = max(1, math.ceil(n_runs / (4 * worker_count(ex, nw))))
-    n_chunks = math.ceil(n_runs / size)
-    workers = 1 if ex is None else min(worker_count(ex, nw), n_chunks)
-    total, per_worker = monte_carlo_bytes(n_runs, n_samples, workers, own_processes=ex == "process")
-    memory_budget(total, f"monte_carlo(runs={n_runs}, rate_hz={rate!r}, t_end={T!r}: {n_samples} samples a run, "
-                  f"{workers} worker{'s' if workers > 1 else ''})", per_process=per_worker, lower=LOWER)
-    o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
-    check_output_axes(o)
-    check_input_axes(o)
-    spec = MonteCarloSpec(o, as_gyro_triple(params), vector3(amplitude, "amplitude"), T, mis, ps, nz, rate, seed,
-                          method, float(rtol), float(atol), start)
-    tic = time.perf_counter()
-    chunks = [range(k, min(k + size, n_runs)) for k in range(0, n_runs, size)]
-    rows = run_chunks(run_chunk, [(spec, c) for c in chunks], executor=ex, n_workers=nw,
-                      progress=flag(progress, "progress"), desc="monte carlo", sizes=[len(c) for c in chunks])
-    rows.sort(key=lambda r: r["run"])
+    b = ErrorBudget.exact() if budget is None else as_budget(budget)
+    exp = step_experiment(theta21_deg, theta3_deg, b, seed=opts.seed, **kw)
+    rows, wall = run_trials(MonteCarloTrial(exp, method), n_runs, opts, call="monte_carlo", desc="monte carlo",
+                            memory=lambda w, own: monte_carlo_bytes(n_runs, exp.n_samples, w, own),
+                            what=f"runs={n_runs}, rate_hz={b.rate_hz!r}, t_end={exp.t_end!r}")
     df = pd.DataFrame(rows)
-    df.attrs.update(runs=int(runs), misalignment_arcmin=mis, param_spread=ps, noise=None if nz is None else asdict(nz),
-                    rate_hz=rate, seed=int(seed), method=method, start=start, angles_deg=o.angles_deg.tolist(),
-                    wall_time_s=time.perf_counter() - tic)
+    df.attrs.update(runs=n_runs, budget=b.as_dict(), seed=opts.seed, method=method, start=exp.start, t_end=exp.t_end,
+                    angles_deg=exp.orientation.angles_deg.tolist(), wall_time_s=wall)
     return df
