@@ -131,10 +131,10 @@ LAYERS = [
     {"errors", "validation", "version", "interrupts", "solver_options", "casadi_io", "codegen", "execution", "layout",
      "paper_data"},
     {"orientation", "params", "block", "matrix_equations", "error_budget"},
-    {"model", "conventions", "step_response", "estimator_models", "noise_model", "symmetry", "mounting"},
+    {"model", "conventions", "step_response", "symmetry", "mounting"},
+    {"estimation"},
     {"paper_method", "direct_design", "simulation"},
     {"experiments"},
-    {"estimation"},
     {"robustness"},
     {"reports"},
     {"notebooks", "cli", "bench", "__main__"},
@@ -244,3 +244,58 @@ def test_the_size_checks_can_fail():
 
     assert _long_functions(ast.parse(source(101)), MAX_FUNCTION_LINES) == [("f", 101)]
     assert _long_functions(ast.parse(source(100)), MAX_FUNCTION_LINES) == []
+
+
+#: the one module that spells the estimators' names (the registry); everything else reads it
+REGISTRY_MODULE = "gyroblock.estimation.estimators"
+#: string constants that equal an estimator's name but mean something else, with the reason
+NOT_AN_ESTIMATOR = {
+    ("gyroblock.simulation.simulator", "classic"): "the key of the gyros' classic-reading settling metrics",
+}
+
+
+def _docstring_nodes(tree: ast.AST) -> set[int]:
+    out = set()
+    for n in ast.walk(tree):
+        if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and n.body:
+            first = n.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+                out.add(id(first.value))
+    return out
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if m != REGISTRY_MODULE])
+def test_no_module_but_the_registry_spells_an_estimator_name(name):
+    """An estimator is chosen by its class or by the registry's name of it, never by a string spelled
+    again elsewhere (CLI choices, tables and notebooks read ``gyroblock.estimation.ESTIMATORS``)."""
+    from gyroblock.estimation import ESTIMATOR_NAMES
+
+    tree = ast.parse(_path(name).read_text())
+    docs = _docstring_nodes(tree)
+    bad = sorted({n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+                  and n.value in ESTIMATOR_NAMES and id(n) not in docs and (name, n.value) not in NOT_AN_ESTIMATOR})
+    assert not bad, f"{name} spells estimator names {bad}: use the classes of {REGISTRY_MODULE} or its ESTIMATORS"
+
+
+def test_the_name_check_can_fail():
+    tree = ast.parse('"""kalman in a docstring is prose"""\nx = {"kalman": 1}\n')
+    docs = _docstring_nodes(tree)
+    assert [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+            and id(n) not in docs] == ["kalman"]
+
+
+#: the parts of the package held to the size rules (the others join as they are split)
+SIZED = ("gyroblock.estimation", "gyroblock.robustness", "gyroblock.execution", "gyroblock.error_budget",
+         "gyroblock.direct_design.noise_criterion", "gyroblock.reports.estimation_figures")
+MAX_MODULE_LINES = 600
+MAX_FUNCTION_LINES = 100
+
+
+@pytest.mark.parametrize("name", [m for m in MODULES if m.startswith(SIZED)])
+def test_modules_and_functions_are_short(name):
+    """No module over 600 lines, no function over 100 (its docstring included)."""
+    source = _path(name).read_text()
+    assert len(source.splitlines()) <= MAX_MODULE_LINES, f"{name}: {len(source.splitlines())} lines"
+    long = [(f.name, f.end_lineno - f.lineno + 1) for f in ast.walk(ast.parse(source))
+            if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef)) and f.end_lineno - f.lineno + 1 > MAX_FUNCTION_LINES]
+    assert not long, f"{name}: functions over {MAX_FUNCTION_LINES} lines: {long}"

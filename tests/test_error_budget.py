@@ -11,7 +11,7 @@ from gyroblock import estimation
 from gyroblock.error_budget import SensorNoise, rate_equivalent_noise
 from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation import sensors
-from gyroblock.noise_model import noise_covariance
+from gyroblock.estimation import Compensated, Onboard
 from gyroblock.params import as_gyro_triple
 
 TH3_40 = (283.5124756509727, 23.905055982026134, 190.12661292138444)  # the J-optimal gyro 3 at 40 deg
@@ -26,10 +26,6 @@ def test_reference_and_exact_budgets():
     assert r.as_dict() == {"misalignment_arcmin": 1.0, "param_spread": 3e-4,
                            "noise": {"beta_rad": 1e-6, "Q": 1e-6, "beta_quant_rad": 0.0, "Q_quant": 0.0},
                            "rate_hz": 2000.0}
-    # the same meanings as monte_carlo's arguments
-    assert r.monte_carlo_kwargs() == {"misalignment_arcmin": 1.0, "param_spread": 3e-4, "noise": r.noise,
-                                      "rate_hz": 2000.0}
-    assert x.monte_carlo_kwargs()["noise"] is None
     assert r.without_noise().noise.is_zero and r.without_noise().rate_hz == 2000.0
     assert r.replace(rate_hz=1000.0).h == 1e-3 and r == gb.ErrorBudget.reference()  # frozen, comparable
     # a dict of noise fields is accepted
@@ -94,5 +90,5 @@ def test_noise_at_its_limits_is_finite_everywhere():
     assert math.isfinite(nz.beta_total) and math.isfinite(nz.Q_total)
     assert math.isfinite(rate_equivalent_noise(nz, as_gyro_triple(None)))
     b = gb.ErrorBudget(noise=nz, rate_hz=2000.0)
-    V = noise_covariance(gb.BlockOrientation.paper(40.0, TH3_40), b, "compensated")
+    V = Compensated().noise_covariance(Onboard.of(gb.BlockOrientation.paper(40.0, TH3_40), None, b))
     assert np.all(np.isfinite(V))

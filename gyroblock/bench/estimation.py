@@ -21,6 +21,7 @@ import time
 from ..direct_design import DesignOptions, design
 from ..direct_design.noise_criterion import design_kalman, design_transient_noise
 from ..error_budget import ErrorBudget
+from ..estimation import Kalman
 from ..robustness import compare_estimators, goals, monte_carlo
 from ..robustness.noise_design import paper_problem
 
@@ -51,9 +52,9 @@ def main() -> dict:
     d = design(40.0)
     kw = {"orientation": d.orientation, "budget": b, "seed": 0}
     compare_estimators(runs=1, **kw)  # build (and load the compiled) CasADi functions
-    monte_carlo(runs=1, orientation=d.orientation, **b.monte_carlo_kwargs())
+    monte_carlo(orientation=d.orientation, budget=b, runs=1)
     df, t_cmp = _timed(compare_estimators, runs=RUNS, **kw)
-    _, t_mc = _timed(monte_carlo, runs=RUNS, orientation=d.orientation, **b.monte_carlo_kwargs())
+    _, t_mc = _timed(monte_carlo, orientation=d.orientation, budget=b, runs=RUNS)
     r_cmp, r_mc = RUNS / t_cmp, RUNS / t_mc
     print(f"compare_estimators, {len(df)} estimator rows per run, reference budget: {r_cmp:6.2f} runs/s")
     print(f"monte_carlo (one estimator), same block and budget       : {r_mc:6.2f} runs/s")
@@ -71,7 +72,7 @@ def main() -> dict:
     print(f"transient+noise NLP, noise_weight 1e-3       : {t1:6.3f} s (J {dn.J:.4g})")
     print(f"noise-aware design against the transient-only design: {t1 / t_d:.1f}x (same NLP, weight 0: {t1 / t0:.1f}x)")
 
-    kd = design_kalman(prob, DesignOptions(n_starts=2), b, 1e-6, include_static=True)
+    kd = design_kalman(prob, DesignOptions(n_starts=2), b, Kalman(q=1e-6), include_static=True)
     dk = compare_estimators(orientation=kd.orientation, budget=b, runs=RUNS, seed=0)
     def angles(th):
         return "(" + ", ".join(f"{float(v):.2f}" for v in th) + ") deg"

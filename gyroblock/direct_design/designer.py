@@ -17,7 +17,7 @@ from ..block import Block, UnsupportedBlockError, require_gyros
 from ..errors import InvalidParameterError, UncontrollableError
 from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
-from ..noise_model import noise_rms_rad_s
+from ..estimation import Onboard, as_estimator
 from ..params import criterion_weights
 from ..symmetry import mirror_applies
 from ..validation import angle_array_deg, angle_deg, choice, flag, positive_scalar
@@ -74,7 +74,7 @@ def design(
     criterion: str = "transient",
     noise_weight: float = 0.0,
     budget: Any = None,
-    estimator: str = "compensated",
+    estimator: Any = None,
     cutoff_hz: float | None = None,
     include_static: bool = False,
 ) -> DesignResult:
@@ -110,10 +110,14 @@ def design(
     noise_weight : float
         >= 0, the weight of E.
     budget : ErrorBudget, optional
-        Needed by "transient+noise"; with any criterion the result reports ``noise_rms_rad_s``.
-    estimator : {"compensated", "compensated+filter"}
-        Whose noise: algorithm (2), or (2) with a low-pass filter of ``cutoff_hz`` Hz.
+        Needed by "transient+noise"; with any criterion the result reports ``noise_rms_rad_s``
+        of ``estimator`` for the designed orientation.
+    estimator : Estimator or str, optional
+        Whose noise (:mod:`gyroblock.estimation.estimators`): an estimator object, or a name of
+        the registry with ``cutoff_hz`` as its tuning; default the paper's algorithm (2).
+        "transient+noise" takes one that integrates (2), e.g. ``CompensatedFilter(cutoff_hz=50.0)``.
     cutoff_hz : float, optional
+        The tuning of an estimator given by name (the filter's cutoff, Hz).
     include_static : bool
         "transient+noise": add the budget's first-order static error to E.
 
@@ -150,15 +154,15 @@ def design(
     if progress is not None:
         progress = flag(progress, "progress")
     extra = None if x0_deg is None else angle_array_deg(x0_deg, "x0_deg", shape=(3,))
+    est = as_estimator(estimator, cutoff_hz)
     if criterion == "transient+noise":
         starts = None if extra is None else [np.concatenate([problem.theta1, problem.theta2, extra])]
-        return design_transient_noise(problem, options, noise_weight, bud, estimator=estimator, cutoff_hz=cutoff_hz,
-                                      include_static=include_static, extra_starts=starts).replace(template=template)
+        return design_transient_noise(problem, options, noise_weight, bud, est, include_static=include_static,
+                                      extra_starts=starts).replace(template=template)
     result = _transient_design(problem, options, extra, progress).replace(template=template)
     if bud is None or not result.success:
         return result
-    tuning = cutoff_hz if estimator == "compensated+filter" else None
-    return result.replace(noise_rms_rad_s=noise_rms_rad_s(result.orientation, bud, estimator, tuning))
+    return result.replace(noise_rms_rad_s=est.noise_rms_rad_s(Onboard.of(result.orientation, None, bud)))
 
 
 def design_problem(block: Any, free: str | None, weights: Any, min_singular_value: Any, objective: Any
