@@ -250,7 +250,8 @@ def test_the_size_checks_can_fail():
 REGISTRY_MODULE = "gyroblock.estimation.estimators"
 #: string constants that equal an estimator's name but mean something else, with the reason
 NOT_AN_ESTIMATOR = {
-    ("gyroblock.simulation.simulator", "classic"): "the key of the gyros' classic-reading settling metrics",
+    (m, "classic"): "the key of the gyros' classic-reading error metrics"
+    for m in ("gyroblock.simulation.simulator", "gyroblock.simulation.gyros", "gyroblock.simulation.measurement")
 }
 
 
