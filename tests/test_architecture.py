@@ -209,11 +209,7 @@ MAX_FUNCTION_LINES = 100
 #: modules and functions over the limits that are still to be split (owned by other work in
 #: progress); nothing may join these lists, and an entry goes once its module or function is split
 OVERSIZED_MODULES = {"gyroblock.cli"}
-OVERSIZED_FUNCTIONS = {
-    "gyroblock.direct_design.designer.design", "gyroblock.direct_design.noise_criterion.design_transient_noise",
-    "gyroblock.direct_design.noise_criterion.design_kalman",
-    "gyroblock.robustness.estimator_comparison.compare_estimators", "gyroblock.robustness.trials.monte_carlo",
-}
+OVERSIZED_FUNCTIONS: set[str] = set()
 
 
 def _long_functions(tree: ast.Module, limit: int) -> list[tuple[str, int]]:

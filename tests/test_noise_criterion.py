@@ -121,8 +121,8 @@ def test_the_design_asks_the_estimator_object(problem, reference_budget):
     d = design_transient_noise(problem, DesignOptions(n_starts=1), 1e-3, reference_budget, f)
     assert d.success and d.noise_rms_rad_s == pytest.approx(_noise(d, reference_budget, f), rel=1e-12)
     assert d.noise_rms_rad_s < _noise(d, reference_budget)
-    g = gb.design(40.0, criterion="transient+noise", noise_weight=1e-3, budget=reference_budget, n_starts=1,
-                  estimator="compensated+filter", cutoff_hz=100.0)
+    g = gb.design(40.0, criterion="transient+noise", noise_weight=1e-3, budget=reference_budget,
+                  options=gb.DesignOptions(n_starts=1), estimator="compensated+filter", cutoff_hz=100.0)
     assert g.J == pytest.approx(d.J, rel=1e-10) and g.noise_rms_rad_s == pytest.approx(d.noise_rms_rad_s, rel=1e-10)
     with pytest.raises(InvalidParameterError, match="has no tuning"):
         gb.design(40.0, budget=reference_budget, cutoff_hz=100.0)  # the unfiltered algorithm has no cutoff

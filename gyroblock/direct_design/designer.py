@@ -142,15 +142,7 @@ def design(
     """
     problem, template = design_problem(block, free, weights, min_singular_value, objective)
     options = DesignOptions() if options is None else as_design_options(options)
-    choice(criterion, "criterion", CRITERIA)
-    include_static = flag(include_static, "include_static")
-    bud = None if budget is None else as_budget(budget)
-    if criterion == "transient+noise":
-        if bud is None:
-            raise InvalidParameterError('criterion="transient+noise" needs budget=gb.ErrorBudget(...) (its rate and noise)')
-        noise_weight = positive_scalar(noise_weight, "noise_weight", allow_zero=True)
-    elif noise_weight != 0.0 or include_static:
-        raise InvalidParameterError('noise_weight and include_static apply to criterion="transient+noise" only')
+    bud, noise_weight, include_static = _criterion_args(criterion, budget, noise_weight, include_static)
     if progress is not None:
         progress = flag(progress, "progress")
     extra = None if x0_deg is None else angle_array_deg(x0_deg, "x0_deg", shape=(3,))
@@ -163,6 +155,21 @@ def design(
     if bud is None or not result.success:
         return result
     return result.replace(noise_rms_rad_s=est.noise_rms_rad_s(Onboard.of(result.orientation, None, bud)))
+
+
+def _criterion_args(criterion: str, budget: Any, noise_weight: Any, include_static: Any
+                    ) -> tuple[Any, float, bool]:
+    """(budget, noise weight, include_static) of :func:`design`'s criterion, checked together."""
+    choice(criterion, "criterion", CRITERIA)
+    include_static = flag(include_static, "include_static")
+    bud = None if budget is None else as_budget(budget)
+    if criterion == "transient+noise":
+        if bud is None:
+            raise InvalidParameterError('criterion="transient+noise" needs budget=gb.ErrorBudget(...) (its rate and noise)')
+        return bud, positive_scalar(noise_weight, "noise_weight", allow_zero=True), include_static
+    if noise_weight != 0.0 or include_static:
+        raise InvalidParameterError('noise_weight and include_static apply to criterion="transient+noise" only')
+    return bud, 0.0, include_static
 
 
 def design_problem(block: Any, free: str | None, weights: Any, min_singular_value: Any, objective: Any
