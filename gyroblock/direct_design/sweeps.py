@@ -28,12 +28,12 @@ import pandas as pd
 
 from ..block import Block, UnsupportedBlockError, as_block, require_gyros
 from ..errors import ConvergenceError, InvalidParameterError, UncontrollableError
-from ..execution import check_executor, run_chunks
+from ..execution import RunOptions, run_chunks
 from ..model import controllability_rank, reduced_system
 from ..mounting import ILL_CONDITIONED_SIGMA, mounting_margins, verdict_words
 from ..paper_method import LqrPoint, lqr_point
 from ..params import criterion_weights
-from ..validation import angle_array_deg, choice, flag, memory_budget
+from ..validation import angle_array_deg, choice, memory_budget
 from .continuation import PointResult, Walker
 from .designer import design, point_result
 from .problem import DesignOptions, DesignProblem, as_design_options, conditioning_bounds
@@ -213,6 +213,7 @@ def sweep(
     executor: Any = None,
     progress: bool | None = None,
     block: Block | None = None,
+    run: RunOptions | None = None,
 ) -> pd.DataFrame:
     """Optimal gyro-3 orientation at each theta^2_1: the design of :func:`gyroblock.design` at each point.
 
@@ -232,6 +233,10 @@ def sweep(
         See :mod:`gyroblock.execution`; the rows do not depend on it.
     progress : bool, optional
         Progress report (default: a bar on a terminal for more than 50 points).
+    run : RunOptions, optional
+        ``executor``, ``n_workers``, ``chunk_size`` (canonical points a chunk, default
+        :data:`SWEEP_CHUNK`) and ``progress`` in one object (:class:`gyroblock.RunOptions`),
+        instead of the two keywords above.
     block : Block, optional
         The block swept: the paper's placement with gyro 3 free (:meth:`gyroblock.Block.paper`;
         its gyro 1 and convention are used, gyro 2 goes to each theta^2_1). Default: the
@@ -270,21 +275,21 @@ def sweep(
         raise InvalidParameterError(f"theta21_deg must be a non-empty 1-D array, got shape {t.shape}")
     memory_budget(BYTES_PER_POINT * t.size, f"a sweep of {t.size} points (theta21_deg)")
     w = criterion_weights(weights).a
-    if progress is not None:
-        progress = flag(progress, "progress")
+    settings = RunOptions.resolve(run, executor=executor, progress=progress)
     options = DesignOptions() if options is None else as_design_options(options)
     b_out, b_in = conditioning_bounds("theta3", min_singular_value)
-    check_executor(executor)
     template = Block.paper(0.0) if block is None else _sweep_block(block)
     problem = DesignProblem(theta1=np.array(template.angles_deg[0]), theta2=np.array([0.0, 0.0, 90.0]), free="theta3",
                             weights=w, objective=np.eye(3), min_sv_output=b_out, min_sv_input=b_in)
     reduced = [math.fmod(float(x), 360.0) % 360.0 for x in t]  # exact remainders in [0, 360)
     canon = [canonical_point(problem, r) for r in reduced]
     todo = sorted(set(canon))
-    cuts = [np.array(todo[k : k + SWEEP_CHUNK]) for k in range(0, len(todo), SWEEP_CHUNK)]
-    show = (None if t.size > 50 else False) if progress is None else progress
-    results = run_chunks(sweep_chunk, [(c, problem, options) for c in cuts], executor=executor, progress=show,
-                         desc="sweep theta21", sizes=[len(c) for c in cuts])
+    size = settings.chunk_size or SWEEP_CHUNK
+    cuts = [np.array(todo[k : k + size]) for k in range(0, len(todo), size)]
+    given = run is not None or progress is not None
+    show = settings.progress if given else (None if t.size > 50 else False)
+    results = run_chunks(sweep_chunk, [(c, problem, options) for c in cuts], executor=settings.executor,
+                         n_workers=settings.n_workers, progress=show, desc="sweep theta21", sizes=[len(c) for c in cuts])
     df = pd.DataFrame(_rows(problem, options, reduced, canon, dict(zip(todo, results))), columns=SWEEP_COLUMNS)
     df.attrs["block"] = template.to_dict()
     return df

@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from ..casadi_io import is_out_of_memory
+from ..block import Block, require_gyros
 from ..errors import InvalidParameterError, OutOfMemoryError, ResourceLimitError, allocation_cause
 from ..orientation import BlockOrientation
 from ..validation import format_bytes, integer, memory_budget, positive_scalar, tolerance
@@ -33,10 +34,18 @@ MAX_POINTS = 2_000_001
 
 
 def check_orientation(o: Any, name: str) -> BlockOrientation:
-    """``o``, checked to be a :class:`~gyroblock.orientation.BlockOrientation`."""
+    """``o``, checked to be a :class:`~gyroblock.orientation.BlockOrientation` or a
+    :class:`~gyroblock.block.Block` of three gyros with every angle given (its orientation)."""
+    if isinstance(o, Block):
+        return require_gyros(o, 3, f"the simulation's {name}", allow_free=False).orientation
     if not isinstance(o, BlockOrientation):
-        raise InvalidParameterError(f"{name} must be a BlockOrientation, got {type(o).__name__}")
+        raise InvalidParameterError(f"{name} must be a gb.Block or a BlockOrientation, got {type(o).__name__}")
     return o
+
+
+def block_params(o: Any, params: Any) -> Any:
+    """``params``, or a :class:`~gyroblock.block.Block`'s own gyro parameters when ``params`` is None."""
+    return o.params if params is None and isinstance(o, Block) else params
 
 
 def time_points(t_end: float, dt: Any, n_points: Any) -> int:

@@ -21,7 +21,7 @@ from ..model import param_vector, theta_rad, zero_order_vector
 from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
-from .arguments import check_memory, check_orientation, memory_backstop, run_arguments
+from .arguments import block_params, check_memory, check_orientation, memory_backstop, run_arguments
 from .integrators import beta_index, gyro_steady_state, pack_parameters, rates_jacobian, signals, state_scale, trajectory
 from .measurement import Solver, classic_metrics, on_metric_grid
 from .metrics import metric_segments, resolves
@@ -131,7 +131,7 @@ def simulate_gyros(
     """
     tic = time.perf_counter()
     o = check_orientation(orientation, "orientation")
-    gyros = as_gyro_triple(params)
+    gyros = as_gyro_triple(block_params(orientation, params))
     gyros_ob = gyros if onboard_params is None else as_gyro_triple(onboard_params)
     prof, T, rtol, atol, steps, n = run_arguments(omega, t_end, dt, n_points, rtol, atol, max_num_steps)
     p, orders = param_vector(gyros)

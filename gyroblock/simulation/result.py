@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..block import Block
 from ..orientation import PAPER_GYRO1_DEG, PAPER_PRINTED_GYRO1_DEG, BlockOrientation
 from ..params import GyroParams
 from .profiles import Profile
@@ -322,6 +323,12 @@ class Simulation:
     def params(self) -> tuple[GyroParams, GyroParams, GyroParams]:
         """``setup.params``."""
         return self.setup.params
+
+    @property
+    def block(self) -> Block:
+        """The simulated block (:class:`gyroblock.Block`): the true orientation and gyro parameters."""
+        o = self.orientation
+        return Block((o.theta1_deg, o.theta2_deg, o.theta3_deg), self.params)
 
     @property
     def onboard_orientation(self) -> BlockOrientation:

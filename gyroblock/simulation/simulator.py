@@ -56,7 +56,7 @@ from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
 from ..validation import finite_array
-from .arguments import check_memory, check_orientation, memory_backstop, run_arguments
+from .arguments import block_params, check_memory, check_orientation, memory_backstop, run_arguments
 from .integrators import pack_parameters, state_scale
 from .measurement import Solver, gyro_metrics, x_metrics
 from .metrics import clip_overshoot, mean_or_nan, settling_ratio
@@ -132,7 +132,7 @@ def simulate(
         An allocation failed during the run all the same; it says how much and to lower n_points.
     """
     o = check_orientation(orientation, "orientation")
-    gyros = as_gyro_triple(params)
+    gyros = as_gyro_triple(block_params(orientation, params))
     o_ob = o if onboard_orientation is None else check_orientation(onboard_orientation, "onboard_orientation")
     gyros_ob = gyros if onboard_params is None else as_gyro_triple(onboard_params)
     check_output_axes(o_ob, "onboard_orientation" if onboard_orientation is not None else "orientation")

@@ -21,7 +21,7 @@ from ..orientation import BlockOrientation
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams, as_gyro_triple
 from ..validation import choice
-from .arguments import check_orientation
+from .arguments import block_params, check_orientation
 from .integrators import beta_index, gyro_steady_state, onboard_equilibrium, pack_parameters, rates_jacobian
 from .profiles import Profile, as_profile
 from .run import Run
@@ -89,7 +89,7 @@ def steady_state_modes(orientation: BlockOrientation, params: GyroParams | Seque
     """
     choice(which, "which", ("x", "all"))
     o = check_orientation(orientation, "orientation")
-    gyros = as_gyro_triple(params)
+    gyros = as_gyro_triple(block_params(orientation, params))
     prof = as_profile(amplitude) if not isinstance(amplitude, Profile) else amplitude
     if not prof.is_step:
         raise InvalidParameterError("amplitude must be a step (scalar or (3,) rad/s)")
