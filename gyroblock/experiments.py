@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .block import Block
 from .direct_design import design as direct_design
 from .errors import GyroblockError, InvalidParameterError, ShapeError
 from .execution import progress_bar
@@ -90,8 +91,9 @@ def simulate_step(
 
     Parameters
     ----------
-    theta21_deg : float
-        theta^2_1, degrees.
+    theta21_deg : float or Block
+        theta^2_1, degrees; or a :class:`gyroblock.Block` of three gyros with every angle given
+        (its orientation; its gyros' parameters unless ``params`` is given; no ``theta3_deg``).
     theta3_deg : (3,) array_like or DesignResult, optional
         Gyro 3's angles, degrees, or a design (its ``theta3_deg``; a design made at another
         theta^2_1 gives a :class:`~gyroblock.errors.DesignAngleWarning`); default the J-optimal
@@ -122,6 +124,14 @@ def simulate_step(
     >>> s.outcome, np.round(s.overshoot_pct, 1).tolist(), round(s.settling_ratio, 1)
     ('converged', [36.0, 20.1, 23.6], 5.1)
     """
+    if isinstance(theta21_deg, Block):
+        extra = ["theta3_deg"] if theta3_deg is not None else []
+        if np.any(np.asarray(gyro1_deg, dtype=object) != 0):
+            extra.append("gyro1_deg")
+        if extra:
+            raise InvalidParameterError(f"a gb.Block carries its own angles; got it with {', '.join(extra)}: expected "
+                                        "the Block alone, or theta21_deg and theta3_deg without one")
+        return simulate(theta21_deg, params, step_profile(amplitude), t_end, **kwargs)
     t21 = angle_deg(theta21_deg, "theta21_deg")
     if theta3_deg is None:
         d, why = _call_design(design or direct_design, t21)

@@ -98,3 +98,33 @@ def test_functions_that_need_three_gyros_refuse_others_by_name():
         gb.design(gb.Block.from_euler([[0, 0, 0], [40, 0, 90], [math.nan, 10, 20]]))
     six = gb.design(gb.Block.free(3), progress=False)  # gyros 2 and 3 free: the six-angle design
     assert six.free == "gyro2+gyro3" and six.success
+
+
+def test_the_experiments_take_a_designed_block_as_its_angles():
+    """simulate_step and monte_carlo of ``d.block`` are the runs of its angles: the same block, the same numbers."""
+    d = gb.design(40.0)
+    s_block, s_angles = gb.simulate_step(d.block, n_points=201), gb.simulate_step(40.0, d.theta3_deg, n_points=201)
+    np.testing.assert_array_equal(s_block.x, s_angles.x)
+    budget = gb.ErrorBudget(misalignment_arcmin=3.0, param_spread=0.02)
+    m_block = gb.monte_carlo(d.block, budget=budget, runs=2, seed=5)
+    m_angles = gb.monte_carlo(40.0, d.theta3_deg, budget=budget, runs=2, seed=5)
+    cols = [c for c in m_angles.select_dtypes("number") if not c.startswith("wall")]
+    np.testing.assert_array_equal(m_block[cols].to_numpy(), m_angles[cols].to_numpy())
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda b: gb.simulate_step(b), "simulation's orientation supports blocks of 3 gyros, got a block of 4"),
+    (lambda b: gb.monte_carlo(b, runs=2), "Monte Carlo's block supports blocks of 3 gyros, got a block of 4"),
+    (lambda b: gb.compare_estimators(b, runs=2), "Monte Carlo's block supports blocks of 3 gyros, got a block of 4"),
+])
+def test_the_experiments_refuse_a_block_of_four_by_name(call, words):
+    with pytest.raises(gb.UnsupportedBlockError, match=words):
+        call(gb.Block.from_euler(np.zeros((4, 3))))
+
+
+def test_a_block_given_with_angles_of_its_own_is_refused():
+    b = gb.Block.paper(40.0, (10.0, 20.0, 30.0))
+    with pytest.raises(gb.InvalidParameterError, match="carries its own angles; got it with theta3_deg"):
+        gb.simulate_step(b, (1.0, 2.0, 3.0))
+    with pytest.raises(gb.InvalidParameterError, match="got it with gyro1_deg"):
+        gb.monte_carlo(b, gyro1_deg=(180.0, 0.0, 0.0), runs=2)

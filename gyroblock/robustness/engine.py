@@ -29,6 +29,7 @@ from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
+from ..block import Block, require_gyros
 from ..error_budget import ErrorBudget
 from ..errors import InvalidParameterError
 from ..estimation import Onboard
@@ -199,6 +200,9 @@ def step_experiment(theta21_deg: Any, theta3_deg: Any, budget: ErrorBudget, *, s
                     ) -> StepExperiment:
     """The checked experiment of a trials call (the arguments' meanings: :func:`gyroblock.monte_carlo`).
 
+    ``theta21_deg`` may be a :class:`gyroblock.Block` of three gyros with every angle given: its
+    orientation and (unless ``params`` is given) its gyros' parameters are the nominal block.
+
     ``budget`` the call's budget (built once, by the call); ``output_axes``: the call needs M invertible.
 
     Raises
@@ -217,7 +221,17 @@ def step_experiment(theta21_deg: Any, theta3_deg: Any, budget: ErrorBudget, *, s
                                         f"t_end={T!r}")
         T = round(T * b.rate_hz) / b.rate_hz  # whole samples: one sample period
     amp = vector3(amplitude, "amplitude")
-    o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
+    if isinstance(theta21_deg, Block):
+        extra = [k for k, v in (("theta3_deg", theta3_deg), ("orientation", orientation)) if v is not None]
+        if np.any(np.asarray(gyro1_deg, dtype=object) != 0):
+            extra.append("gyro1_deg")
+        if extra:
+            raise InvalidParameterError(f"a gb.Block carries its own angles; got it with {', '.join(extra)}: expected "
+                                        "the Block alone, or theta21_deg/theta3_deg/orientation without one")
+        blk = require_gyros(theta21_deg, 3, "the Monte Carlo's block", allow_free=False)
+        o, params = blk.orientation, blk.params if params is None else params
+    else:
+        o = resolve_orientation(theta21_deg, theta3_deg, orientation, gyro1_deg)
     if output_axes:
         check_output_axes(o)  # (2) is solved for x' with M
     check_input_axes(o)  # no estimator resolves the body rate without it

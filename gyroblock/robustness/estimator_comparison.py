@@ -325,7 +325,8 @@ def compare_estimators(
     Parameters
     ----------
     theta21_deg, theta3_deg, **experiment :
-        The nominal block and the step, as :func:`gyroblock.monte_carlo` (``orientation``,
+        The nominal block and the step, as :func:`gyroblock.monte_carlo` (``theta21_deg`` a
+        :class:`gyroblock.Block` of three gyros, or the placement's angles; ``orientation``,
         ``gyro1_deg``, ``params``, ``amplitude``, ``t_end``, ``start``, ``rtol``, ``atol``); the
         steady window is the span's last quarter.
     budget : ErrorBudget, optional

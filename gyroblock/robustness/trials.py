@@ -298,7 +298,9 @@ def monte_carlo(
     ----------
     theta21_deg, theta3_deg : float, (3,) array_like or DesignResult
         The paper's placement: theta^2_1 and gyro 3's angles, degrees, or a design (one made at
-        another theta^2_1 gives a :class:`~gyroblock.errors.DesignAngleWarning`).
+        another theta^2_1 gives a :class:`~gyroblock.errors.DesignAngleWarning`). Or
+        ``theta21_deg`` a :class:`gyroblock.Block` of three gyros (``gb.design(...).block``, or
+        any with every angle given) and no ``theta3_deg``: its orientation and its gyros.
     budget : ErrorBudget, optional
         The errors the onboard computer does not know (misalignment, parameter spread) and its
         rate and sensor noise; default :meth:`ErrorBudget.exact` (the paper's exact computer).
