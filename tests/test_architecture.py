@@ -208,7 +208,7 @@ MAX_FUNCTION_LINES = 100
 
 #: modules and functions over the limits that are still to be split (owned by other work in
 #: progress); nothing may join these lists, and an entry goes once its module or function is split
-OVERSIZED_MODULES = {"gyroblock.cli"}
+OVERSIZED_MODULES: set[str] = set()
 OVERSIZED_FUNCTIONS: set[str] = set()
 
 

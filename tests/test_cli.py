@@ -202,7 +202,7 @@ def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, mo
     # tables when notebook 04 is not run, papermill's progress bar off when stderr is no terminal
     import shutil
 
-    from gyroblock import cli
+    from gyroblock.cli import output_commands
     from gyroblock.reports import schema as sc, table_io as tio
 
     calls = []
@@ -213,7 +213,7 @@ def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, mo
         shutil.copytree(src, out, dirs_exist_ok=True)
         return Path(out) / "notebooks" / f"{name}.ipynb"
 
-    real_write_tables = cli.write_tables
+    real_write_tables = output_commands.write_tables  # what `run` calls
     export_calls = []
 
     def write_tables(*a, **k):
@@ -223,7 +223,7 @@ def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, mo
         return real_write_tables(*a, **{**k, "designs": ["printed_N3_140"], "simulate": False})
 
     monkeypatch.setattr(nbs, "run_notebook", run_notebook)
-    monkeypatch.setattr(cli, "write_tables", write_tables)
+    monkeypatch.setattr(output_commands, "write_tables", write_tables)
     monkeypatch.setitem(nbs.NOTEBOOKS, "99_not_written", nbs.NotebookSpec(file="99_not_written.ipynb"))
     monkeypatch.setattr(nbs, "unregistered_notebooks", lambda: [nbs.notebooks_dir() / "98_stray.ipynb"])
     out_dir = tmp_path / "results"
@@ -556,18 +556,18 @@ def test_an_error_caused_by_an_interrupt_is_the_interrupt(capsys, monkeypatch, s
 
 def test_a_ctrl_c_during_a_command_is_delivered_at_a_checkpoint(capsys, monkeypatch, tmp_path):
     # the command goes on to its next checkpoint (here: before its file is committed) and stops
-    import gyroblock.cli as cli
+    from gyroblock.cli import design_commands
 
     target = tmp_path / "a.csv"
     target.write_text("old\n")
-    real = cli.sweep
+    real = design_commands.sweep  # what `sweep` calls
 
     def sweep_then_ctrl_c(*args, **kwargs):
         df = real(*args, **kwargs)
         os.kill(os.getpid(), signal.SIGINT)  # recorded by the command's deferral, not raised here
         return df
 
-    monkeypatch.setattr(cli, "sweep", sweep_then_ctrl_c)
+    monkeypatch.setattr(design_commands, "sweep", sweep_then_ctrl_c)
     rc, out, err = run_cli(capsys, "sweep", "--start", "40", "--stop", "41", "--out", str(target), "--no-progress")
     assert (rc, err) == STOPPED["SIGINT"] and out == ""
     assert target.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
@@ -576,8 +576,9 @@ def test_a_ctrl_c_during_a_command_is_delivered_at_a_checkpoint(capsys, monkeypa
 SWEEP_THEN_SIGTERM = r'''
 import os, signal, sys
 import gyroblock.cli as cli
+from gyroblock.cli import design_commands
 
-real = cli.sweep
+real = design_commands.sweep  # what `sweep` calls
 
 
 def sweep_then_sigterm(*args, **kwargs):
@@ -586,7 +587,7 @@ def sweep_then_sigterm(*args, **kwargs):
     return df
 
 
-cli.sweep = sweep_then_sigterm
+design_commands.sweep = sweep_then_sigterm
 sys.exit(cli.main(["sweep", "--start", "40", "--stop", "41", "--out", sys.argv[1], "--no-progress"]))
 '''
 
