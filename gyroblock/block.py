@@ -344,9 +344,10 @@ def as_block(value: Any, name: str = "block") -> Block:
     raise InvalidParameterError(f"{name} must be a gb.Block (e.g. gb.Block.paper(theta21_deg)), got {type(value).__name__}")
 
 
-def require_gyros(block: Block, n: int | Sequence[int], what: str, allow_free: bool = True) -> Block:
+def require_gyros(block: Block, n: int | Sequence[int], what: str, allow_free: bool = True,
+                  identical: bool = False) -> Block:
     """``block``, refused with :class:`UnsupportedBlockError` unless it has ``n`` gyros (and, with
-    ``allow_free`` False, no free angle).
+    ``allow_free`` False, no free angle; with ``identical``, the same GyroParams for every gyro).
 
     Parameters
     ----------
@@ -356,6 +357,9 @@ def require_gyros(block: Block, n: int | Sequence[int], what: str, allow_free: b
     what : str
         The function, for the message ("gb.monte_carlo").
     allow_free : bool
+    identical : bool
+        ``what`` is written in the time tau = (H/A) t common to all gyros: criterion (8) and the
+        reduced system (7) hold for identical gyros only.
     """
     ns = (n,) if isinstance(n, int) else tuple(n)
     if block.n not in ns:
@@ -364,5 +368,10 @@ def require_gyros(block: Block, n: int | Sequence[int], what: str, allow_free: b
     if not allow_free and block.is_free:
         raise UnsupportedBlockError(f"{what} needs every angle of the block given, got free angles: "
                                     + "; ".join(r for r in block._rows() if "free" in r))
+    if identical and any(p != block.params[0] for p in block.params):
+        raise UnsupportedBlockError(
+            f"{what} works in tau = (H/A) t, common to identical gyros: it needs the same GyroParams for every gyro, "
+            f"got {len(set(block.params))} different ones; expected Block(..., params=one GyroParams). "
+            "gb.simulate and gb.monte_carlo take a block of different gyros")
     return block
 

@@ -1,5 +1,6 @@
 """Tests of gyroblock.block: a block of n >= 3 gyros, its constructors, JSON, and refusals by name."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -7,6 +8,7 @@ import pytest
 
 import gyroblock as gb
 from gyroblock.block import MAX_GYROS, require_gyros
+from gyroblock.params import PAPER_GYRO
 
 # the regular tetrahedron's four input axes (the four-gyro cone at 54.7356 deg) and the six
 # normals of a dodecahedron's faces: classic redundant geometries, as input axes of gyros
@@ -128,3 +130,14 @@ def test_a_block_given_with_angles_of_its_own_is_refused():
         gb.simulate_step(b, (1.0, 2.0, 3.0))
     with pytest.raises(gb.InvalidParameterError, match="got it with gyro1_deg"):
         gb.monte_carlo(b, gyro1_deg=(180.0, 0.0, 0.0), runs=2)
+
+
+def test_the_design_refuses_a_block_of_different_gyros_by_name():
+    """Criterion (8) is in tau = (H/A) t of identical gyros: a block of different ones is refused, not mis-designed."""
+    other = dataclasses.replace(PAPER_GYRO, H=1.1 * PAPER_GYRO.H)
+    blk = gb.Block.paper(40.0, params=[PAPER_GYRO, other, PAPER_GYRO])
+    for call, what in ((gb.design, "gb.design"), (gb.sweep, "gb.sweep"), (gb.paper_route, "gb.paper_route")):
+        with pytest.raises(gb.UnsupportedBlockError, match=f"{what} works in tau = \\(H/A\\) t.*2 different ones"):
+            call(blk) if call is not gb.sweep else call([40.0], block=gb.Block.paper(0.0, params=blk.params))
+    s = gb.simulate(gb.Block.paper(40.0, (10.0, 20.0, 30.0), params=blk.params), None, 0.1, 0.05, n_points=51)
+    assert s.block.params == blk.params  # the simulation takes them

@@ -20,6 +20,7 @@ from gyroblock.paper_method import realizable_bands
 from gyroblock.reports import schema as sc
 from gyroblock.reports import table_io as tio
 from gyroblock.reports import tables as tb
+from gyroblock.simulation import step_profile
 from tests.conftest import compile_latex
 
 REPO = Path(__file__).resolve().parent.parent
@@ -123,6 +124,25 @@ def test_orientation_without_simulation():
     df = tb.orientation_table([30.0], simulate=False)
     assert df.sim_status[0] == "not simulated: simulate=False" and math.isnan(df.overshoot_mean_pct[0])
     assert df.attrs["parameters"]["simulate"] is False
+
+
+def test_the_orientation_table_of_the_paper_printed_block_is_that_blocks_design_and_run():
+    """Every column of a row is the block's: its design (J, mounting margin with gyro 1 turned 180 deg),
+    the paper's step on it, and a caption that names its convention."""
+    blk = gb.Block.paper(0.0, convention="paper-printed")
+    df = tb.orientation_table([140.0], block=blk, sim=tb.SimulationSettings(n_points=801))
+    row = df.iloc[0]
+    d = gb.design(gb.Block.paper(140.0, convention="paper-printed"))
+    assert row.success and row.J == pytest.approx(d.J, rel=1e-10)
+    assert row.mounting_margin_deg == pytest.approx(d.mounting.margin_deg, rel=1e-9)
+    s = gb.simulate(d.block, None, step_profile(pdat.STEP_RAD_S), float(row.sim_t_end_s), n_points=801, rtol=1e-8,
+                    atol=1e-11)
+    np.testing.assert_allclose([row.overshoot_1_pct, row.overshoot_2_pct, row.overshoot_3_pct], s.overshoot_pct,
+                               rtol=1e-9)
+    assert df.attrs["parameters"]["block"]["convention"] == "paper-printed"
+    assert "(paper-printed convention, gyro 1 N1 = diag(1, -1, -1)" in tb.table_caption("orientation", df)
+    assert "(physical convention, gyro 1 N1 = I" in tb.table_caption("orientation", tb.orientation_table([30.0],
+                                                                                                    simulate=False))
 
 
 # --------------------------------------------------------------------------------------------

@@ -201,7 +201,7 @@ def block_problem(block: Block, free: str | None) -> tuple[float, str, tuple[flo
         Not three gyros, gyro 1 free, another pattern of free angles, or a ``free`` that says
         otherwise than the block.
     """
-    require_gyros(block, 3, "gb.design")
+    require_gyros(block, 3, "gb.design", identical=True)
     mask = block.free_mask
     g2 = block.angles_deg[1]
     pattern = {(False, False, False): "theta3", (True, False, False): "theta21+theta3", (True, True, True): "gyro2+gyro3"}

@@ -135,10 +135,11 @@ def _row(t21: float, d: DesignResult, realizable: bool) -> dict[str, Any]:
     )
 
 
-def _add_mounting(rows: list[dict[str, Any]]) -> None:
-    """The mounting margin and verdict of every row with a design, computed for all of them at once."""
+def _add_mounting(rows: list[dict[str, Any]], gyro1_deg: np.ndarray) -> None:
+    """The mounting margin and verdict of every row with a design (gyro 1 at ``gyro1_deg``), computed for all at once."""
     ok = [k for k, r in enumerate(rows) if r["success"]]
-    blocks = [np.array([0.0, 0.0, 0.0, rows[k]["theta21_deg"], 0.0, 90.0, rows[k]["theta3_1_deg"],
+    g1 = [float(v) for v in gyro1_deg]
+    blocks = [np.array([*g1, rows[k]["theta21_deg"], 0.0, 90.0, rows[k]["theta3_1_deg"],
                         rows[k]["theta3_2_deg"], rows[k]["theta3_3_deg"]]) for k in ok]
     for k, m in zip(ok, mounting_margins(blocks)):
         rows[k].update(mounting_margin_deg=m.margin_deg, mountable=m.mountable, mounting=verdict_words(m))
@@ -314,14 +315,14 @@ def _rows(problem: DesignProblem, options: DesignOptions, reduced: Sequence[floa
         rows.append(_row(r, d, s.realizable))
         points.append(p)
         chosen.append(cand)
-    _add_mounting(rows)
+    _add_mounting(rows, problem.theta1)
     for row, b in zip(rows, _branches(problem, options, points, chosen, canon)):
         row["branch"] = b
     return rows
 
 
 def _sweep_block(block: Any) -> Block:
-    b = require_gyros(as_block(block), 3, "gb.sweep")
+    b = require_gyros(as_block(block), 3, "gb.sweep", identical=True)
     if not b.is_paper_placement or not b.free_mask[2].all():
         raise UnsupportedBlockError("gb.sweep sweeps theta^2_1 of the paper's placement with gyro 3 free "
                                     f"(gb.Block.paper(theta21_deg)), got {b!r}")

@@ -133,7 +133,7 @@ def _block_route(block: Any, convention: str | None) -> tuple[Any, str]:
     """(theta21, convention) of the paper's route asked for as a float or as a :class:`~gyroblock.block.Block`."""
     if not isinstance(block, Block):
         return block, "physical" if convention is None else convention
-    require_gyros(block, 3, "gb.paper_route")
+    require_gyros(block, 3, "gb.paper_route", identical=True)
     if not block.is_paper_placement or not block.free_mask[2].all():
         raise UnsupportedBlockError("gb.paper_route takes a block of the paper's placement with gyro 3 free "
                                     f"(gb.Block.paper(theta21_deg)), got {block!r}")

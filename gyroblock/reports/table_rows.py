@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..block import Block
 from ..errors import GyroblockError, InvalidParameterError
 from ..orientation import dcm
 from ..experiments import direction_columns
@@ -90,20 +91,25 @@ def _maxf(v: Any) -> float:
 def simulate_row(orientation: Any, settings: SimulationSettings = SimulationSettings()) -> dict[str, Any]:
     """The simulation columns (:data:`SIM_COLUMNS`) of one orientation: the paper's step response.
 
+    ``orientation`` a :class:`~gyroblock.orientation.BlockOrientation` (the paper's gyros) or a
+    :class:`gyroblock.Block` of three gyros (its orientation and its gyros).
+
     Uses :func:`gyroblock.simulation.simulate` (the paper's step along (1, 1, 1)) and
     :func:`gyroblock.simulation.direction_columns` (linearized overshoot over the 26 step
     directions); a simulation without metrics gives its outcome and status and NaN metrics.
     """
+    params = orientation.params if isinstance(orientation, Block) else None
+    orientation = orientation.orientation if isinstance(orientation, Block) else orientation
     capped = ""
     if settings.t_end == "auto":
-        T = auto_t_end(orientation, amplitude=settings.amplitude)
+        T = auto_t_end(orientation, params, amplitude=settings.amplitude)
         if T > settings.max_auto_t_end:
             capped = f" (span capped at {settings.max_auto_t_end:g} s; auto: {T:.3g} s)"
             T = settings.max_auto_t_end
     else:
         T = float(settings.t_end)
     try:
-        s = simulate(orientation, None, step_profile(settings.amplitude), T, n_points=int(settings.n_points),
+        s = simulate(orientation, params, step_profile(settings.amplitude), T, n_points=int(settings.n_points),
                      rtol=settings.rtol, atol=settings.atol)
     except GyroblockError as exc:
         return unsimulated_row(f"not simulated: {type(exc).__name__}: {exc}") | {"sim_t_end_s": T}

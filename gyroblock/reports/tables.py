@@ -37,10 +37,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..block import Block
 from ..direct_design import DesignOptions, sweep
 from ..errors import InvalidParameterError
 from ..execution import progress_bar
-from ..orientation import BlockOrientation
 from ..params import as_weights
 from ..validation import finite_scalar, flag, positive_scalar
 from .commit import atomic_write_texts, check_writable
@@ -85,11 +85,12 @@ def orientation_table(
     theta21_deg: Any = None,
     *,
     weights: Any = (1.0, 1.0, 1.0),
-    n_starts: int = 4,
+    options: DesignOptions | None = None,
     simulate: bool = True,
     sim: SimulationSettings = SimulationSettings(),
     progress: bool | None = None,
     executor: Any = None,
+    block: Block | None = None,
 ) -> pd.DataFrame:
     """The optimal orientation of gyro 3 over theta^2_1 (physical convention), one row per angle.
 
@@ -99,10 +100,14 @@ def orientation_table(
         The angles, degrees (default ``np.arange(0, 360, 1.0)``).
     weights : sequence of 3 float
         a_j of criterion (8).
-    n_starts : int
-        Starts of :func:`gyroblock.sweep`.
+    options : DesignOptions, optional
+        The search of :func:`gyroblock.sweep` (default ``DesignOptions()``).
     simulate : bool
-        Simulate each row with the paper's step (about 20 ms a row).
+        Simulate each row with the paper's step (about 20 ms a row), on the row's block (the
+        block's gyro 1 and gyros).
+    block : Block, optional
+        The block swept, as in :func:`gyroblock.sweep` (default the physical convention's
+        ``gb.Block.paper(0.0)``; ``convention="paper-printed"`` for the printed one).
     sim : SimulationSettings
     progress : bool, optional
         tqdm progress bars (default: more than 50 points).
@@ -120,7 +125,9 @@ def orientation_table(
     grid = np.arange(0.0, 360.0, 1.0) if theta21_deg is None else np.atleast_1d(np.asarray(theta21_deg, float))
     show = (None if grid.size > 50 else False) if progress is None else flag(progress, "progress")
     tic = time.perf_counter()
-    sw = sweep(grid, weights=w, options=DesignOptions(n_starts=n_starts), progress=show, executor=executor)
+    opts = DesignOptions() if options is None else options
+    sw = sweep(grid, weights=w, options=opts, progress=show, executor=executor, block=block)
+    template = Block.from_dict(sw.attrs["block"])
     present = [c for c in SWEEP_COLUMNS if c in sw.columns]
     rows = []
     bar = progress_bar(len(sw), "simulate rows", show if simulate else False)
@@ -139,7 +146,8 @@ def orientation_table(
         if not ok:
             row.update(unsimulated_row("not simulated: no design"))
         elif simulate:
-            row.update(simulate_row(BlockOrientation.paper(float(r.theta21_deg), th3), sim))
+            row.update(simulate_row(Block.paper(float(r.theta21_deg), th3, convention=template.convention,
+                                                params=template.params), sim))
         else:
             row.update(unsimulated_row("not simulated: simulate=False"))
         row["success"] = ok
@@ -152,7 +160,8 @@ def orientation_table(
     fix_dtypes(df)
     df.attrs["parameters"] = {
         "theta21_deg": _grid_description(grid), **{k: v for k, v in sw.attrs.get("parameters", {}).items()
-                                                   if k in ("ill_conditioned_threshold", "equal_J_rtol")}, "weights": list(w), "n_starts": int(n_starts),
+                                                   if k in ("ill_conditioned_threshold", "equal_J_rtol")}, "weights": list(w), "n_starts": int(opts.n_starts),
+        "block": sw.attrs["block"],
         "design": "gyroblock.sweep (free='theta3', continuation in theta21)", "simulate": bool(simulate),
         "simulation": sim.as_dict() if simulate else None, "wall_time_s": round(time.perf_counter() - tic, 3),
     }
@@ -200,7 +209,9 @@ def table_caption(table: str, df: pd.DataFrame, weights: Any = (1.0, 1.0, 1.0)) 
            f"rtol {simp.get('rtol', 1e-8):g}" if simp else "not simulated")
     if table == "orientation":
         a = ", ".join(f"{float(v):g}" for v in as_weights(weights).a)
-        return (f"J-optimal orientation of gyro 3 against theta21 (physical convention, gyro 1 N1 = I, a = ({a}); "
+        conv = (p.get("block") or {}).get("convention", "physical")
+        gyro1 = "gyro 1 N1 = I" if conv == "physical" else "gyro 1 N1 = diag(1, -1, -1)"
+        return (f"J-optimal orientation of gyro 3 against theta21 ({conv} convention, {gyro1}, a = ({a}); "
                 f"gyroblock.sweep; {how}); every 10 deg shown, the full table in CSV and JSON")
     return f"Named designs (convention per row; {how})"
 
@@ -218,6 +229,7 @@ def write_tables(
     date: Any = None,
     progress: bool | None = None,
     tables: Iterable[str] = ("orientation", "designs"),
+    block: Block | None = None,
 ) -> ExportResult:
     """Compute the export tables and write them to ``folder`` (``orientation_table.*``, ``named_designs.*``).
 
@@ -243,6 +255,8 @@ def write_tables(
         Date recorded in the JSON metadata (default now, UTC).
     progress : bool, optional
     tables : iterable of {"orientation", "designs"}
+    block : Block, optional
+        The block of the orientation table (:func:`orientation_table`).
 
     Returns
     -------
@@ -262,7 +276,7 @@ def write_tables(
     computed: dict[str, pd.DataFrame] = {}
     for t in which:
         if t == "orientation":
-            computed[t] = orientation_table(grid, weights=w, simulate=simulate, sim=sim, progress=progress)
+            computed[t] = orientation_table(grid, weights=w, simulate=simulate, sim=sim, progress=progress, block=block)
         else:
             computed[t] = designs_table(designs, simulate=simulate, sim=sim, progress=bool(progress))
     return export_tables(computed, out, fs, date=date, weights=w)
