@@ -341,6 +341,43 @@ def test_design_json_matches_the_api(capsys):
     assert len(d["eigenvalues"]) == 3 and all(len(p) == 2 for p in d["eigenvalues"])
 
 
+def test_design_json_carries_its_block_and_simulate_block_runs_it(capsys, tmp_path):
+    """design --json's "block" is the gb.Block of the design; simulate --block of that record is
+    simulate THETA21 --theta3 of its angles, number for number."""
+    rc, out, _ = run_cli(capsys, "design", "47", "--json")
+    rec = json.loads(out)
+    assert rc == 0 and gb.Block.from_dict(rec["block"]) == gb.design(47.0).block
+    (tmp_path / "d.json").write_text(out)
+    rc_b, out_b, _ = run_cli(capsys, "simulate", "--block", str(tmp_path / "d.json"), "--n-points", "201", "--json")
+    rc_a, out_a, _ = run_cli(capsys, "simulate", "47", "--theta3", *map(repr, rec["theta3_deg"]), "--n-points", "201",
+                             "--json")
+    b, a = json.loads(out_b), json.loads(out_a)
+    assert rc_b == rc_a == 0
+    assert b.pop("block") == rec["block"] and [a.pop(k) for k in ("theta21_deg", "theta3_deg")]
+    del a["wall_time_s"], b["wall_time_s"]
+    assert b == a  # every metric, the angles, the eigenvalues and the verdict
+    (tmp_path / "free.json").write_text(gb.Block.paper(47.0).to_json())  # gyro 3 free: the design of THETA21 47
+    rc, out, _ = run_cli(capsys, "design", "--block", str(tmp_path / "free.json"), "--json")
+    assert rc == 0 and json.loads(out)["J"] == pytest.approx(rec["J"], rel=1e-12)
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["design", "--block", "d.json"], "every angle given: nothing to design"),
+    (["design", "40", "--block", "free.json"], "expected no THETA21 and no --free"),
+    (["simulate", "--block", "free.json"], "needs every angle of the block given"),
+    (["simulate", "40", "--block", "d.json"], "expected no THETA21 and no --theta3"),
+    (["simulate", "--block", "missing.json"], "--block: cannot read"),
+    (["design", "--block", "bad.json"], "must be an object with schema"),
+])
+def test_a_bad_block_file_is_refused_by_name(capsys, tmp_path, monkeypatch, argv, words):
+    monkeypatch.chdir(tmp_path)
+    Path("d.json").write_text(json.dumps({"block": gb.Block.paper(40.0, (10.0, 20.0, 30.0)).to_dict()}))
+    Path("free.json").write_text(gb.Block.paper(40.0).to_json())
+    Path("bad.json").write_text('{"a": 1}')
+    rc, _out, err = run_cli(capsys, *argv)
+    assert rc != 0 and words in err and "Traceback" not in err
+
+
 def test_design_text_and_free_sets(capsys):
     rc, out, _ = run_cli(capsys, "design", "40")
     assert rc == 0 and "J = " in out and "status: " in out and "no design" not in out

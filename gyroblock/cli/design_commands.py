@@ -11,9 +11,11 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from ..block import Block, require_gyros
 from ..direct_design import DesignOptions, design, sweep
 from ..errors import InvalidParameterError
 from ..experiments import simulate_step
@@ -65,10 +67,10 @@ def cmd_paper_route(args: argparse.Namespace) -> int:
 @subcommand(
     "design",
     "direct NLP design: the orientation minimizing J at theta^2_1 (physical convention)",
-    arg("theta21", type=float, nargs="?", default=40.0, metavar="THETA21",
+    arg("theta21", type=float, nargs="?", default=None, metavar="THETA21",
         help="theta^2_1 in degrees, not a multiple of 180 (default 40; the start for --free gyro2+gyro3, ignored "
              "for theta21+theta3)"),
-    arg("--free", choices=("theta3", "theta21+theta3", "gyro2+gyro3"), default="theta3",
+    arg("--free", choices=("theta3", "theta21+theta3", "gyro2+gyro3"), default=None,
         help="free angles (default theta3: gyro 3 only)"),
     arg("--weights", type=float, nargs=3, default=(1.0, 1.0, 1.0), metavar=("A1", "A2", "A3"),
         help="weights a_j of criterion (8) (default 1 1 1)"),
@@ -76,11 +78,22 @@ def cmd_paper_route(args: argparse.Namespace) -> int:
         help="lower bound in (0, 1) on the smallest singular values of the output- and input-axis matrices "
              "(default: 0.3 for gyro2+gyro3, off otherwise)"),
     arg("--n-starts", type=int, default=4, metavar="N", help="starts of the NLP (default 4)"),
-    arg("--json", action="store_true", help="print the result as JSON"),
+    arg("--block", metavar="FILE", help="design this block instead (a gb.Block's JSON, e.g. the \"block\" of "
+                                         "design --json; its null angles are the free ones); no THETA21 or --free"),
+    arg("--json", action="store_true", help="print the result as JSON (its \"block\": the designed gb.Block)"),
 )
 def cmd_design(args: argparse.Namespace) -> int:
-    """``gyroblock design [THETA21] [--free F] [--weights a1 a2 a3] [--min-singular-value S] [--json]``."""
-    d = design(args.theta21, free=args.free, weights=tuple(args.weights),
+    """``gyroblock design [THETA21 | --block FILE] [--free F] [--weights a1 a2 a3] [--min-singular-value S] [--json]``."""
+    what: float | Block = args.theta21
+    free: str | None = args.free
+    if args.block is not None:
+        if args.theta21 is not None or args.free is not None:
+            raise InvalidParameterError("--block FILE gives the block and its free angles: expected no THETA21 and no "
+                                        "--free with it")
+        what, free = read_block(args.block), None
+    elif what is None:
+        what = 40.0
+    d = design(what, free=free, weights=tuple(args.weights),
                min_singular_value=args.min_singular_value, options=DesignOptions(n_starts=args.n_starts))
     rec = design_record(d)
     if args.json:
@@ -154,10 +167,12 @@ def _t_end(text: str) -> float | str:
 @subcommand(
     "simulate",
     "the paper's step response (Sec. 3): gyros (1) + onboard algorithm (2) at theta^2_1",
-    arg("theta21", type=float, nargs="?", default=40.0, metavar="THETA21",
+    arg("theta21", type=float, nargs="?", default=None, metavar="THETA21",
         help="theta^2_1 in degrees (default 40)"),
     arg("--theta3", type=float, nargs=3, metavar=("T1", "T2", "T3"),
         help="gyro 3's Euler angles, degrees (default: the J-optimal design at THETA21)"),
+    arg("--block", metavar="FILE", help="simulate this block instead (a gb.Block's JSON with every angle given, e.g. "
+                                         "the \"block\" of design --json); no THETA21 or --theta3"),
     arg("--step", type=float, default=0.10472, metavar="W", help="step of w on each axis, rad/s (default 0.10472)"),
     arg("--t-end", type=_t_end, default=0.1, metavar="T",
         help="simulated span in s, or 'auto' (12 time constants of the slowest eigenvalue; default 0.1)"),
@@ -168,7 +183,13 @@ def _t_end(text: str) -> float | str:
     arg("--json", action="store_true", help="print the metrics as JSON"),
 )
 def cmd_simulate(args: argparse.Namespace) -> int:
-    """``gyroblock simulate [THETA21] [--theta3 t1 t2 t3] [--t-end T|auto] [--json]``."""
+    """``gyroblock simulate [THETA21 [--theta3 t1 t2 t3] | --block FILE] [--t-end T|auto] [--json]``."""
+    if args.block is not None:
+        if args.theta21 is not None or args.theta3 is not None:
+            raise InvalidParameterError("--block FILE gives every angle: expected no THETA21 and no --theta3 with it")
+        return _simulate_block(args, read_block(args.block))
+    if args.theta21 is None:
+        args.theta21 = 40.0
     if args.theta3 is None:
         d = design(args.theta21)
         if not d.success:
@@ -189,7 +210,46 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         rec["theta3_deg"] = theta3.tolist()
         print(json.dumps(rec, indent=2, allow_nan=False))
         return 0
-    print(f"theta21 = {args.theta21:g} deg, theta3 = {angles_text(theta3)}, step {args.step:g} rad/s, t_end = {T:g} s")
+    _print_simulation(s, f"theta21 = {args.theta21:g} deg, theta3 = {angles_text(theta3)}", args.step, T)
+    return 0
+
+
+def read_block(path: str) -> Block:
+    """The :class:`~gyroblock.block.Block` in the JSON file ``path`` (``--block``): a bare block or a
+    record holding one under ``"block"`` (``design --json``)."""
+    p = Path(path).expanduser()
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise InvalidParameterError(f"--block: cannot read {str(p)!r}: {exc.strerror or exc}") from None
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise InvalidParameterError(f"--block: {str(p)!r} is not JSON: {exc}") from None
+    if isinstance(data, dict) and isinstance(data.get("block"), dict):
+        data = data["block"]
+    try:
+        return Block.from_dict(data)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"--block {str(p)!r}: {exc}") from None
+
+
+def _simulate_block(args: argparse.Namespace, block: Block) -> int:
+    o = require_gyros(block, 3, "gyroblock simulate", allow_free=False).orientation
+    T = auto_t_end(o, block.params) if args.t_end == "auto" else args.t_end
+    s = simulate_step(block, amplitude=args.step, t_end=T, n_points=args.n_points, rtol=args.rtol, atol=args.atol)
+    if args.json:
+        rec = simulation_record(s)
+        rec["block"] = block.to_dict()
+        print(json.dumps(rec, indent=2, allow_nan=False))
+        return 0
+    _print_simulation(s, "block " + "; ".join(f"gyro {i + 1} {angles_text(a)}" for i, a in enumerate(block.angles_deg)),
+                      args.step, T)
+    return 0
+
+
+def _print_simulation(s: Any, what: str, step: float, T: float) -> None:
+    print(f"{what}, step {step:g} rad/s, t_end = {T:g} s")
     print("eigenvalues of the linearized inverse problem (1/s): "
           + "  ".join(f"{z:.2f}" for z in np.asarray(s.eigenvalues, complex)))
     print(f"status: {s.status}")
@@ -200,4 +260,3 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     for label, v, k in rows:
         print(f"  {label:<26}" + "".join(f"{x * k:>14.6g}" for x in np.asarray(v, float)))
     print(f"  settling ratio gyros / x: {s.settling_ratio:.3f} (5 %), {s.settling_ratio_2pct:.3f} (2 %)")
-    return 0

@@ -85,7 +85,7 @@ DESIGN_FIELDS = (
     "theta21_deg", "theta1_deg", "theta2_deg", "theta3_deg", "N3", "free", "weights", "J", "J_lqr",
     "closed_form_gap", "P", "F", "eigenvalues", "success", "status", "sigma_min_output", "sigma_min_input",
     "min_singular_value", "mounting_margin_deg", "mountable", "verdict", "mounting_text", "n_starts", "n_distinct",
-    "iterations", "solve_time_s",
+    "iterations", "solve_time_s", "block",
 )
 
 
@@ -102,6 +102,8 @@ def _field(d: Any, name: str) -> Any:
             return None
     if name == "weights" and v is not None:
         return list(v)
+    if name == "block" and v is not None:
+        return v.to_dict()  # the JSON of gb.Block: `gyroblock simulate --block` reads it back
     return v
 
 

@@ -202,6 +202,10 @@ def block_problem(block: Block, free: str | None) -> tuple[float, str, tuple[flo
         otherwise than the block.
     """
     require_gyros(block, 3, "gb.design", identical=True)
+    if not block.is_free:
+        raise UnsupportedBlockError("gb.design chooses a block's free angles (NaN, or null in its JSON), got a block "
+                                    "with every angle given: nothing to design; expected e.g. "
+                                    "gb.Block.paper(theta21_deg) (gyro 3 free)")
     mask = block.free_mask
     g2 = block.angles_deg[1]
     pattern = {(False, False, False): "theta3", (True, False, False): "theta21+theta3", (True, True, True): "gyro2+gyro3"}
