@@ -375,3 +375,12 @@ def require_gyros(block: Block, n: int | Sequence[int], what: str, allow_free: b
             "gb.simulate and gb.monte_carlo take a block of different gyros")
     return block
 
+
+def refuse_angles_beside(block_name: str, **given: Any) -> None:
+    """Refuse angles given beside a :class:`Block` (it carries its own): ``given`` maps an argument's
+    name to its value, None (or all-zero ``gyro1_deg``, its default) meaning not given."""
+    extra = [k for k, v in given.items()
+             if v is not None and (k != "gyro1_deg" or np.any(np.asarray(v, dtype=object) != 0))]
+    if extra:
+        raise InvalidParameterError(f"a gb.Block carries its own angles; got it with {', '.join(extra)}: expected "
+                                    f"the Block alone, or {block_name} without one")

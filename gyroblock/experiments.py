@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .block import Block
+from .block import Block, refuse_angles_beside
 from .direct_design import design as direct_design
 from .errors import GyroblockError, InvalidParameterError, ShapeError
 from .execution import progress_bar
@@ -125,12 +125,7 @@ def simulate_step(
     ('converged', [36.0, 20.1, 23.6], 5.1)
     """
     if isinstance(theta21_deg, Block):
-        extra = ["theta3_deg"] if theta3_deg is not None else []
-        if np.any(np.asarray(gyro1_deg, dtype=object) != 0):
-            extra.append("gyro1_deg")
-        if extra:
-            raise InvalidParameterError(f"a gb.Block carries its own angles; got it with {', '.join(extra)}: expected "
-                                        "the Block alone, or theta21_deg and theta3_deg without one")
+        refuse_angles_beside("theta21_deg and theta3_deg", theta3_deg=theta3_deg, gyro1_deg=gyro1_deg)
         return simulate(theta21_deg, params, step_profile(amplitude), t_end, **kwargs)
     t21 = angle_deg(theta21_deg, "theta21_deg")
     if theta3_deg is None:

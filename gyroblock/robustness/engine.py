@@ -29,7 +29,7 @@ from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
-from ..block import Block, require_gyros
+from ..block import Block, refuse_angles_beside, require_gyros
 from ..error_budget import ErrorBudget
 from ..errors import InvalidParameterError
 from ..estimation import Onboard
@@ -222,12 +222,8 @@ def step_experiment(theta21_deg: Any, theta3_deg: Any, budget: ErrorBudget, *, s
         T = round(T * b.rate_hz) / b.rate_hz  # whole samples: one sample period
     amp = vector3(amplitude, "amplitude")
     if isinstance(theta21_deg, Block):
-        extra = [k for k, v in (("theta3_deg", theta3_deg), ("orientation", orientation)) if v is not None]
-        if np.any(np.asarray(gyro1_deg, dtype=object) != 0):
-            extra.append("gyro1_deg")
-        if extra:
-            raise InvalidParameterError(f"a gb.Block carries its own angles; got it with {', '.join(extra)}: expected "
-                                        "the Block alone, or theta21_deg/theta3_deg/orientation without one")
+        refuse_angles_beside("theta21_deg/theta3_deg/orientation", theta3_deg=theta3_deg, orientation=orientation,
+                             gyro1_deg=gyro1_deg)
         blk = require_gyros(theta21_deg, 3, "the Monte Carlo's block", allow_free=False)
         o, params = blk.orientation, blk.params if params is None else params
     else:
