@@ -7,6 +7,7 @@ the unit tests run); design (direct_design results shared by several test files)
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -143,12 +144,15 @@ def write_sleeper_notebook(path):
 # notebooks
 
 
-# Executing a notebook is mostly a separate kernel process working: when a session collects
-# notebook tests, every notebook run they need is queued at the end of collection on one
-# background worker process (not a thread: papermill's message loop would compete with the tests
-# for the GIL), the notebook tests are moved to the end of the run, and the unit tests use the
-# other core meanwhile. Results do not depend on this: each run still executes alone, with its
-# parameters, into its own folder.
+# Executing a notebook is mostly a separate kernel process working. Results do not depend on how
+# the runs are scheduled: each run executes alone, with its parameters, into its own folder.
+# - `make test` (pytest-xdist, two workers): the notebook tests come first, ordered by the run
+#   they need; each run is executed once for the whole session, by the first worker that needs
+#   it, into a folder the workers share (see `shared_result`); the other worker meanwhile runs
+#   unit tests.
+# - a single process (plain `pytest`): the runs the session needs are queued at the end of the
+#   collection on one background worker process (not a thread: papermill's message loop would
+#   compete with the tests for the GIL) and the notebook tests are moved to the end.
 #: name -> (registered notebook, parameters or None for its small set): every run the tests use
 NOTEBOOK_RUNS = {name: (name, None) for name in nbs.available_notebooks()}
 NOTEBOOK_RUNS.update({
@@ -162,8 +166,12 @@ NOTEBOOK_RUNS.update({
 })
 #: longest a notebook cell may run in the tests, s (the slowest small cell takes ~3 s)
 CELL_TIMEOUT_S = 120.0
+#: environment variable naming the folder that the session's processes share (set by the
+#: controller, or the single process, before any worker starts; inherited by the workers)
+SHARED_ENV = "GYROBLOCK_TEST_SHARED"
 _QUEUE: dict = {}
 _POOL: list = []
+_MEMO: dict = {}
 
 
 def run_notebook_job(key, out):
@@ -177,12 +185,50 @@ def run_notebook_job(key, out):
         return exc, out
 
 
+def shared_root() -> Path:
+    """The folder the session's processes share (created by :func:`pytest_configure`)."""
+    return Path(os.environ[SHARED_ENV])
+
+
+def shared_result(key, compute):
+    """``compute()`` once for the whole session, whichever process asks first: the others wait
+    on a lock and read the pickled result from :func:`shared_root` (a worker that asks twice
+    reads its memo)."""
+    import fcntl
+    import pickle
+
+    if key in _MEMO:
+        return _MEMO[key]
+    root = shared_root()
+    result_path = root / f"{key}.pkl"
+    with open(root / f"{key}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if result_path.is_file():
+            value = pickle.loads(result_path.read_bytes())
+        else:
+            value = compute()
+            tmp = result_path.with_suffix(".tmp")
+            tmp.write_bytes(pickle.dumps(value))
+            os.replace(tmp, result_path)
+    _MEMO[key] = value
+    return value
+
+
 def _start_notebook_runs():
     root = Path(tempfile.mkdtemp(prefix="gyroblock-notebooks-"))
     pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
     _POOL.extend([pool, root])
     for key in NOTEBOOK_RUNS:  # the registered runs first: most notebook tests need one of them
         _QUEUE[key] = pool.submit(run_notebook_job, key, root / key)
+
+
+def _worker() -> bool:
+    return bool(os.environ.get("PYTEST_XDIST_WORKER"))
+
+
+def _distributed(config) -> bool:
+    """The session runs under pytest-xdist (``make test``: ``-n 2``), as its controller or a worker."""
+    return _worker() or bool(getattr(config.option, "numprocesses", None))
 
 
 def _whole_suite(config) -> bool:
@@ -194,24 +240,69 @@ def _whole_suite(config) -> bool:
         (root / a).resolve() in whole for a in (config.args or ["."]))
 
 
+def notebook_keys(item) -> list:
+    """The keys of :data:`NOTEBOOK_RUNS` a notebook test needs: the ``notebook`` marker's arguments,
+    or the registered notebook of a test parametrized by ``name``. A test that uses a notebook run
+    without saying which, or names an unknown one, is a usage error."""
+    marker = item.get_closest_marker("notebook")
+    keys = [] if marker is None else list(marker.args)
+    if marker is not None and not keys and hasattr(item, "callspec") and "name" in item.callspec.params:
+        keys = [item.callspec.params["name"]]
+    uses_run = {"executed", "notebook_run"} & set(getattr(item, "fixturenames", ()))
+    if (marker is not None or uses_run) and (not keys or any(k not in NOTEBOOK_RUNS for k in keys)):
+        raise pytest.UsageError(f"{item.nodeid}: mark it @pytest.mark.notebook(KEY, ...) with the runs it uses, "
+                                f"each one of {sorted(NOTEBOOK_RUNS)} (got {keys})")
+    return keys
+
+
+def pytest_configure(config):
+    # a suite started as a background job (`make test &` in a script) inherits SIGINT ignored, and
+    # so would every process it starts: the interrupt tests need Ctrl-C as a terminal delivers it
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if not _worker():  # the controller or the single process: the folder its workers will share
+        os.environ[SHARED_ENV] = tempfile.mkdtemp(prefix="gyroblock-tests-")
+        if not _distributed(config):
+            config.pluginmanager.register(_NotebookQueue(), "gyroblock-notebook-queue")
+
+
+def pytest_unconfigure(config):
+    if not _worker() and SHARED_ENV in os.environ:
+        shutil.rmtree(os.environ.pop(SHARED_ENV), ignore_errors=True)
+
+
 def pytest_sessionstart(session):
-    # the whole suite: start the notebooks now, so that they also run during the collection (~5 s)
-    if _whole_suite(session.config):
+    # the whole suite in one process: start the notebooks now, so that they also run during the
+    # collection (~5 s)
+    if _whole_suite(session.config) and not _distributed(session.config):
         _start_notebook_runs()
 
 
-@pytest.hookimpl(trylast=True)  # after -k / -m deselection: only the runs this session needs
 def pytest_collection_modifyitems(session, config, items):
-    is_nb = [item.get_closest_marker("notebook") is not None for item in items]
-    if config.option.collectonly:
-        return
-    if not any(is_nb):
-        for fut in _QUEUE.values():
-            fut.cancel()
-        return
-    items[:] = [it for it, nb in zip(items, is_nb) if not nb] + [it for it, nb in zip(items, is_nb) if nb]
-    if not _POOL:
-        _start_notebook_runs()
+    keys = {it.nodeid: notebook_keys(it) for it in items}
+    if _distributed(config):
+        # the notebook tests first, those of one run together: the first worker's first batch
+        # holds them, and the other worker starts on unit tests
+        order = {k: i for i, k in enumerate(NOTEBOOK_RUNS)}
+        nb = sorted((it for it in items if keys[it.nodeid]), key=lambda it: order[keys[it.nodeid][0]])
+        items[:] = nb + [it for it in items if not keys[it.nodeid]]
+
+
+class _NotebookQueue:
+    """A single process: the notebook tests last, their runs queued in the background (or cancelled)."""
+
+    @pytest.hookimpl(trylast=True)  # after -k / -m deselection: only the runs this session needs
+    def pytest_collection_modifyitems(self, session, config, items):
+        is_nb = [it.get_closest_marker("notebook") is not None for it in items]
+        if config.option.collectonly:
+            return
+        if not any(is_nb):
+            for fut in _QUEUE.values():
+                fut.cancel()
+            return
+        items[:] = [it for it, nb in zip(items, is_nb) if not nb] + [it for it, nb in zip(items, is_nb) if nb]
+        if not _POOL:
+            _start_notebook_runs()
 
 
 def pytest_sessionfinish(session, exitstatus):
@@ -222,16 +313,15 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 @pytest.fixture(scope="session")
-def notebook_run(tmp_path_factory):
+def notebook_run():
     """key of :data:`NOTEBOOK_RUNS` -> (executed path or the NotebookError it raised, out_dir), each run
-    once per session (queued in the background at collection when possible)."""
-    cache = {}
+    once per session (queued in the background when the session is one process)."""
 
     def get(key):
-        if key not in cache:
-            fut = _QUEUE.get(key)
-            cache[key] = fut.result() if fut is not None else run_notebook_job(key, tmp_path_factory.mktemp(key))
-        return cache[key]
+        fut = _QUEUE.get(key)
+        if fut is not None:
+            return _MEMO.setdefault("notebook-" + key, fut.result())
+        return shared_result("notebook-" + key, lambda: run_notebook_job(key, shared_root() / "notebooks" / key))
 
     return get
 
@@ -275,10 +365,10 @@ def compile_latex(folder, body):
 
 @pytest.fixture(scope="session")
 def full_sweep():
-    """gb.sweep over the 1 deg grid 0..359 deg (physical convention, default options), once."""
+    """gb.sweep over the 1 deg grid 0..359 deg (physical convention, default options), once per session."""
     import gyroblock as gb
 
-    return gb.sweep(np.arange(0.0, 360.0, 1.0), progress=False)
+    return shared_result("full_sweep", lambda: gb.sweep(np.arange(0.0, 360.0, 1.0), progress=False))
 
 
 def assert_figure_file(path):

@@ -196,6 +196,7 @@ def test_help_and_version(capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.notebook(NB01)
 def test_run_executes_the_notebooks_into_the_results_folder(capsys, tmp_path, monkeypatch, executed):
     # the notebook itself is executed once per session (the `executed` fixture, shared with
     # tests/test_notebooks.py); here, what `run` does around it: folders, messages, the export

@@ -32,7 +32,7 @@ def test_notebook_07_is_clean_with_its_parameters():
     assert float(params["param_spread"]) == ref.param_spread and float(params["rate_hz"]) == ref.rate_hz
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook(NAME)
 def test_notebook_07_records_the_comparison(executed):
     _, out = executed(NAME)
     s = json.loads((out / "07_summary.json").read_text())

@@ -53,7 +53,7 @@ def test_notebook_01_exists_with_the_documented_parameters():
     assert params["interactive"] == "False"
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook(NB01)
 def test_notebook_01_records_what_gyroblock_computes(executed):
     path, out = executed(NB01)
     assert_executed_without_errors(path)
@@ -90,7 +90,7 @@ def test_notebook_01_records_what_gyroblock_computes(executed):
     assert "in: ['paper-printed']" in text
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook(NB01, "01_custom")
 def test_notebook_01_honours_its_parameters(notebook_run, executed):
     # the registered runs are non-interactive: no widget in the executed notebook
     plain = nbformat.read(executed(NB01)[0], as_version=4)
@@ -132,7 +132,7 @@ def test_interactive_cells_are_guarded_and_compile(name):
     assert found, f"{name}: no interactive controls at all"
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook(NB03)
 def test_notebook_03_records_the_simulation(executed):
     from gyroblock.experiments import overshoot_sweep, simulate_step
     from gyroblock.paper_method import closed_form_design
@@ -162,7 +162,7 @@ def test_notebook_03_records_the_simulation(executed):
         {f"{t:g}": v for t, v in zip(ok.theta21_deg, ok.overshoot_mean_pct)}, rel=1e-9)
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook(NB04)
 def test_notebook_04_writes_the_export_tables(executed):
     path, out = executed(NB04)
     assert_executed_without_errors(path)
@@ -194,7 +194,7 @@ def test_notebook_04_writes_the_export_tables(executed):
     assert "Notes:" in md and "| θ²₁ (deg) |" in md
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook(NB05)
 def test_notebook_05_records_the_audit(executed):
     path, out = executed(NB05)
     assert_executed_without_errors(path)

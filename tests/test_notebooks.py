@@ -246,7 +246,7 @@ def test_registered_notebook_runs_with_small_parameters(name, executed):
     assert_executed_without_errors(path)
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook("01_failing")
 def test_a_failing_cell_is_reported_with_notebook_and_cell(notebook_run):
     # theta21 = 180 deg: the reduced system is not controllable, paper_route raises in a cell
     exc, out = notebook_run("01_failing")
@@ -288,7 +288,7 @@ def test_registry_has_the_documented_parameter_sets():
 # values recorded by notebooks 02, 03 and 06 (each notebook is executed once, by `executed`)
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook("02_direct_design")
 def test_notebook_02_records_the_design(executed):
     _, out = executed("02_direct_design")
     s = json.loads((out / "02_summary.json").read_text())
@@ -302,7 +302,7 @@ def test_notebook_02_records_the_design(executed):
     assert (out / "tables" / "02_sweep.csv").exists()
 
 
-@pytest.mark.notebook
+@pytest.mark.notebook("06_robustness")
 def test_notebook_06_records_the_monte_carlo(executed):
     _, out = executed("06_robustness")
     summary = json.loads((out / "06_summary.json").read_text())
