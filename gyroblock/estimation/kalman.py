@@ -40,11 +40,12 @@ __all__ = ["ekf_run", "ekf_step_function", "ekf_trajectory_function", "steady_fi
 
 
 @lru_cache(maxsize=8)
-def ekf_step_function(n_sub: int) -> ca.Function:
+def ekf_step_function(n_sub: int, compiled: bool = True) -> ca.Function:
     """One EKF step (module docstring): ``(xi, P (81), beta_next, Q, theta, p, h, q, r2, sq2) -> (xi, P)``.
 
     Compiled C when possible (:mod:`gyroblock.codegen`: about 6 times faster than the virtual
-    machine); the chained runs call it.
+    machine); the chained runs call it. ``compiled=False``: the symbolic (SX) function itself, the
+    same expressions (for a caller that builds on them: the onboard code, :mod:`gyroblock.onboard`).
     """
     xi, Pv = ca.SX.sym("xi", 9), ca.SX.sym("P", 81)
     bn, Q = ca.SX.sym("beta_next", 3), ca.SX.sym("Q", 3)
@@ -62,7 +63,7 @@ def ekf_step_function(n_sub: int) -> ca.Function:
     Pn = 0.5 * (Pn + Pn.T)
     f = ca.Function(f"ekf_step_{n_sub}", [xi, Pv, bn, Q, theta, p, h, q, r2, sq2], [xn, ca.vec(Pn)],
                     ["xi", "P", "beta_next", "Q", "theta", "p", "h", "q", "r2", "sq2"], ["xi_next", "P_next"])
-    return compile_function(f) or f
+    return (compile_function(f) or f) if compiled else f
 
 
 @lru_cache(maxsize=32)

@@ -1,0 +1,211 @@
+"""The onboard code of a block: :func:`onboard_code` (the files as text) and :func:`write_onboard_code` (into a folder).
+
+What is exported: the estimator (a name of :data:`gyroblock.estimation.ESTIMATORS` with its tuning,
+an Estimator object, the dict of :func:`gyroblock.robustness.estimator_comparison.recommend`, or
+``"recommended"``: that dict computed here from a :func:`gyroblock.compare_estimators` run of the
+block under the budget), on the computer of the budget (default :meth:`gyroblock.ErrorBudget.reference`,
+its rate replaced by ``options.rate_hz``) that believes in the block: theta^2_1 (the J-optimal
+gyro 3 there, :func:`gyroblock.design`), a :class:`gyroblock.Block` (designed first if it has free
+angles) or a design result. The files (:data:`OUTPUT_FILES`): the C of
+:mod:`gyroblock.onboard.csource` and ``reference_run.csv`` (:mod:`gyroblock.onboard.reference`),
+written as one atomic commit into the folder (:func:`gyroblock.reports.commit.atomic_write_texts`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..block import Block, require_gyros
+from ..direct_design import design
+from ..direct_design.result import DesignResult
+from ..error_budget import ErrorBudget, as_budget, check_rate
+from ..errors import InvalidParameterError
+from ..estimation import Estimator, Onboard, as_estimator, make_estimator
+from ..reports.commit import atomic_write_texts, check_writable
+from ..robustness.estimator_comparison import compare_estimators, recommend
+from ..validation import integer, positive_scalar
+from .csource import FILE_NAMES, MATCH_TOLERANCE_RAD_S, c_files
+from .reference import ReferenceRun, reference_run
+from .steps import OnboardStep, onboard_step
+
+__all__ = ["OUTPUT_FILES", "RECOMMENDED", "OnboardCode", "OnboardOptions", "onboard_block", "onboard_code",
+           "onboard_estimator", "write_onboard_code"]
+
+#: every file written, in order
+OUTPUT_FILES = (*FILE_NAMES, "reference_run.csv")
+#: the estimator argument that picks :func:`recommend`'s choice of a comparison run
+RECOMMENDED = "recommended"
+#: what the onboard code supports
+WHAT = "the onboard code"
+
+
+@dataclass(frozen=True)
+class OnboardOptions:
+    """How the onboard code is made.
+
+    Attributes
+    ----------
+    rate_hz : float
+        The computer's rate, Hz (> 0, finite): the step's period h = 1 / rate_hz.
+    budget : ErrorBudget or None
+        The errors of the reference run and the noise the filters are designed for (default
+        :meth:`ErrorBudget.reference`); its rate is replaced by ``rate_hz``.
+    t_end : float
+        The reference run's span, s.
+    seed, run : int
+        The reference run is run ``run`` of the Monte Carlo of this seed.
+    recommend_runs : int
+        Runs of the comparison behind ``estimator="recommended"``.
+    """
+
+    rate_hz: float = 2000.0
+    budget: ErrorBudget | None = None
+    t_end: float = 0.1
+    seed: int = 0
+    run: int = 0
+    recommend_runs: int = 20
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rate_hz", check_rate(self.rate_hz, allow_none=False, name="rate_hz"))
+        object.__setattr__(self, "t_end", positive_scalar(self.t_end, "t_end"))
+        for name in ("seed", "run"):
+            object.__setattr__(self, name, integer(getattr(self, name), name, minimum=0))
+        object.__setattr__(self, "recommend_runs", integer(self.recommend_runs, "recommend_runs", minimum=1))
+
+    @property
+    def resolved_budget(self) -> ErrorBudget:
+        """The budget at ``rate_hz``."""
+        b = ErrorBudget.reference() if self.budget is None else as_budget(self.budget)
+        return b.replace(rate_hz=self.rate_hz)
+
+
+@dataclass(frozen=True, eq=False)
+class OnboardCode:
+    """The onboard code of one block and estimator.
+
+    Attributes
+    ----------
+    block : Block
+    step : OnboardStep
+        The CasADi step the C is generated from.
+    reference : ReferenceRun
+    files : mapping
+        File name -> text (:data:`OUTPUT_FILES`).
+    """
+
+    block: Block
+    step: OnboardStep
+    reference: ReferenceRun
+    files: Mapping[str, str] = field(repr=False)
+
+    @property
+    def state_bytes(self) -> int:
+        """The memory of the estimator: ``sizeof(gyroblock_onboard_state)``, bytes (doubles of 8)."""
+        return 8 * self.step.state_size
+
+    @property
+    def matches(self) -> bool:
+        """The CasADi step equals the Python estimator on every sample of the reference run (to
+        :data:`~gyroblock.onboard.csource.MATCH_TOLERANCE_RAD_S`)."""
+        return self.reference.step_deviation_rad_s <= MATCH_TOLERANCE_RAD_S
+
+    @property
+    def verdict(self) -> str:
+        """What is true of the code, in words."""
+        d = self.reference.step_deviation_rad_s
+        if self.matches:
+            return f"ok: the step equals the Python estimator to {d:.1e} rad/s on all {self.reference.t.size} samples"
+        return (f"MISMATCH: the step differs from the Python estimator by {d:.3g} rad/s (more than "
+                f"{MATCH_TOLERANCE_RAD_S:g}) on the reference run")
+
+
+def onboard_block(what: Any) -> Block:
+    """The block the onboard computer believes in: theta^2_1 (deg; gyro 3 designed), a Block (designed if
+    it has free angles) or a :class:`~gyroblock.direct_design.result.DesignResult`; three gyros.
+
+    Raises
+    ------
+    UnsupportedBlockError
+        A block of other than three gyros.
+    InvalidParameterError
+        A bad angle, a failed design, another type.
+    """
+    if isinstance(what, DesignResult):
+        if not what.success:
+            raise InvalidParameterError(f"the design has no verified orientation ({what.status}); expected a "
+                                        "successful gb.design result")
+        return require_gyros(what.block, 3, WHAT, allow_free=False)
+    if isinstance(what, Block):
+        require_gyros(what, 3, WHAT)
+        if not what.is_free:
+            return what
+    elif isinstance(what, bool) or not isinstance(what, (int, float)):
+        raise InvalidParameterError(f"block must be theta21 in degrees, a gb.Block or a gb.design result, got {what!r}")
+    d = design(what)
+    return onboard_block(d)
+
+
+def onboard_estimator(estimator: Any, tuning: Any, block: Block, options: OnboardOptions) -> Estimator:
+    """The estimator exported (module docstring)."""
+    if isinstance(estimator, str) and estimator == RECOMMENDED:
+        if tuning is not None:
+            raise InvalidParameterError(f"estimator={RECOMMENDED!r} picks its tuning: expected no tuning, got {tuning!r}")
+        df = compare_estimators(block, budget=options.resolved_budget, runs=options.recommend_runs, seed=options.seed)
+        estimator = recommend(df)
+    if isinstance(estimator, Mapping):
+        if tuning is not None or "estimator" not in estimator:
+            raise InvalidParameterError("a recommendation must be recommend()'s dict (with 'estimator' and 'tuning') "
+                                        f"and carries its tuning, got {dict(estimator)!r} with tuning={tuning!r}")
+        t = estimator.get("tuning")
+        return make_estimator(estimator["estimator"], None if t is None or math.isnan(float(t)) else float(t))
+    return as_estimator(estimator, tuning)
+
+
+def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
+                 options: OnboardOptions | None = None) -> OnboardCode:
+    """The onboard code (C files and reference run) of ``estimator`` on the block ``what``.
+
+    Parameters
+    ----------
+    what : float, Block or DesignResult
+        The block (:func:`onboard_block`).
+    estimator : str, Estimator, mapping or None
+        A family name (with ``tuning``), an Estimator, :func:`recommend`'s dict, ``"recommended"``, or
+        None (the paper's algorithm (2)).
+    tuning : float, optional
+        The tuning of a named family (cutoff in Hz, q in rad^2/s^3).
+    options : OnboardOptions, optional
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown estimator or bad tuning, a bad rate or span, a family without a step.
+    UnsupportedBlockError
+        A block of other than three gyros.
+    """
+    opts = OnboardOptions() if options is None else options
+    if not isinstance(opts, OnboardOptions):
+        raise InvalidParameterError(f"options must be an OnboardOptions, got {opts!r}")
+    block = onboard_block(what)
+    e = onboard_estimator(estimator, tuning, block, opts)
+    budget = opts.resolved_budget
+    step = onboard_step(e, Onboard(block.orientation, block.params, budget.rate_hz, budget.noise))
+    ref = reference_run(step, budget, t_end=opts.t_end, seed=opts.seed, run=opts.run)
+    return OnboardCode(block, step, ref, {**c_files(step), OUTPUT_FILES[-1]: ref.csv_text()})
+
+
+def write_onboard_code(what: Any, out_dir: str | Path, estimator: Any = None, tuning: Any = None,
+                       options: OnboardOptions | None = None) -> OnboardCode:
+    """:func:`onboard_code`, its files written into ``out_dir`` as one atomic commit.
+
+    The folder is checked (created, writable) before any work; the files are written only when
+    everything is computed.
+    """
+    folder = check_writable(out_dir, argument="out_dir")
+    code = onboard_code(what, estimator, tuning, options)
+    atomic_write_texts({folder / name: text for name, text in code.files.items()})
+    return code
