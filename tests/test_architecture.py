@@ -137,6 +137,7 @@ LAYERS = [
     {"experiments"},
     {"robustness"},
     {"reports"},
+    {"onboard"},
     {"notebooks", "cli", "bench", "__main__"},
 ]
 
