@@ -69,7 +69,8 @@ def c_runs(codes, tmp_path_factory):
         folder = tmp_path_factory.mktemp(re.sub(r"\W", "_", name))
         for fname, text in code.files.items():
             (folder / fname).write_text(text)
-        _compile(folder, ["example.c", "gyroblock_onboard.c"], folder / "example", ["-lm"])
+        _compile(folder, ["-c", "gyroblock_onboard.c"], folder / "gyroblock_onboard.o", [])  # once: scanned below
+        _compile(folder, ["example.c", "gyroblock_onboard.o"], folder / "example", ["-lm"])
         r = subprocess.run([str(folder / "example"), str(folder / "reference_run.csv")], capture_output=True,
                            text=True, timeout=60)
         rows = np.loadtxt(r.stdout.splitlines()[1:], delimiter=",", ndmin=2)
@@ -168,20 +169,19 @@ def test_the_state_is_the_memory_stated(codes, c_runs):
 @needs_cc
 @pytest.mark.skipif(shutil.which("make") is None, reason="no make on this machine")
 def test_the_makefile_builds_and_runs_the_example(codes, tmp_path):
-    for fname, text in codes["kalman"].files.items():
+    for fname, text in codes["compensated"].files.items():
         (tmp_path / fname).write_text(text)
     r = subprocess.run(["make", "-C", str(tmp_path), "run"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "example_output.csv").read_text().count("\n") == codes["kalman"].reference.t.size + 1
+    assert (tmp_path / "example_output.csv").read_text().count("\n") == codes["compensated"].reference.t.size + 1
 
 
 # --- what the generated code may use ---------------------------------------------------------------
 
 
-def _object_symbols(folder: Path, source: str) -> tuple[set[str], set[str]]:
-    """(written data symbols, undefined symbols) of ``source`` compiled to an object file."""
-    _compile(folder, ["-c", source], folder / "scan.o", [])
-    nm = subprocess.run(["nm", str(folder / "scan.o")], capture_output=True, text=True, check=True).stdout
+def _object_symbols(obj: Path) -> tuple[set[str], set[str]]:
+    """(written data symbols, undefined symbols) of the object file ``obj``."""
+    nm = subprocess.run(["nm", str(obj)], capture_output=True, text=True, check=True).stdout
     written, undefined = set(), set()
     for line in nm.splitlines():
         parts = line.split()
@@ -205,7 +205,7 @@ def test_the_code_has_no_heap_no_written_global_and_only_math_h(codes, c_runs, n
     files = codes[name].files
     for fname in ("gyroblock_onboard.h", "gyroblock_onboard.c"):
         assert _source_violations(files[fname]) == [], fname
-    written, undefined = _object_symbols(c_runs[name]["folder"], "gyroblock_onboard.c")
+    written, undefined = _object_symbols(c_runs[name]["folder"] / "gyroblock_onboard.o")
     assert written == set()
     assert undefined <= LIBM | COMPILER_MEMORY, undefined - LIBM - COMPILER_MEMORY
 
@@ -216,7 +216,8 @@ def test_the_scans_can_fail(tmp_path):
     src = '#include <stdlib.h>\nstatic double counter;\ndouble bump(void) { counter += 1.0; return counter; }\n' \
           'void *grab(void) { return malloc(8); }\n'
     (tmp_path / "bad.c").write_text(src)
-    written, undefined = _object_symbols(tmp_path, "bad.c")
+    _compile(tmp_path, ["-c", "bad.c"], tmp_path / "bad.o", [])
+    written, undefined = _object_symbols(tmp_path / "bad.o")
     assert written == {"counter"} and "malloc" in undefined
     assert _source_violations(src) == ["#include <stdlib.h>", "calls malloc"]
 

@@ -1,9 +1,9 @@
-"""Run every benchmark: ``python -m gyroblock.bench [design simulate robust]``."""
+"""Run every benchmark: ``python -m gyroblock.bench [design simulate robust riccati estimation onboard]``."""
 
 import importlib
 import sys
 
-BENCHES = ("design", "simulate", "robust", "riccati", "estimation")
+BENCHES = ("design", "simulate", "robust", "riccati", "estimation", "onboard")
 
 
 def main(argv: list[str] | None = None) -> int:
