@@ -20,16 +20,19 @@ import gyroblock as gb
 from gyroblock.block import UnsupportedBlockError
 from gyroblock.cli import main
 from gyroblock.errors import InvalidParameterError
-from gyroblock.estimation import ESTIMATORS, Estimator, Kalman, Onboard, make_estimator
+from gyroblock.estimation import ESTIMATORS, Compensated, Estimator, Kalman, Onboard, make_estimator
 from gyroblock.onboard import (
     COMPILE_FLAGS,
     MATCH_TOLERANCE_RAD_S,
     OUTPUT_FILES,
+    OnboardMismatchError,
     OnboardOptions,
+    ReferenceRun,
     csv_columns,
     onboard_code,
     onboard_estimator,
     onboard_step,
+    require_match,
     write_onboard_code,
 )
 from gyroblock.onboard.reference import START
@@ -98,7 +101,7 @@ def test_the_casadi_step_equals_the_python_estimator_on_every_sample(codes, name
     assert ref.t.size == round(T_END * 2000) + 1
     assert np.all(np.isfinite(ref.omega))
     assert np.max(np.abs(ref.omega_step - ref.omega)) <= MATCH_TOLERANCE_RAD_S
-    assert codes[name].matches and codes[name].verdict.startswith("ok")
+    assert codes[name].verdict.startswith("ok")
 
 
 def test_a_tuned_and_another_scheme_step_equal_their_estimators(block):
@@ -309,6 +312,31 @@ def test_a_family_without_a_step_is_refused_by_name(block):
     b = gb.ErrorBudget.reference()
     with pytest.raises(InvalidParameterError, match="no onboard step"):
         onboard_step(Unknown(), Onboard(block.orientation, block.params, b.rate_hz, b.noise))
+
+
+def test_a_subclass_of_a_family_needs_its_own_entry(block):
+    """A subclass may estimate otherwise than its parent: its parent's step is not given for it."""
+    class Shifted(Compensated):
+        def estimate(self, data, onboard):
+            return super().estimate(data, onboard) + 1e-9
+
+    b = gb.ErrorBudget.reference()
+    with pytest.raises(InvalidParameterError, match="Shifted"):
+        onboard_step(Shifted(), Onboard(block.orientation, block.params, b.rate_hz, b.noise))
+
+
+def test_a_step_that_differs_from_its_estimator_is_refused(codes):
+    code = codes["compensated"]
+    r = code.reference
+    require_match(code.step, r)  # the real one passes
+    off = r.omega_step.copy()
+    off[40, 1] += 10 * MATCH_TOLERANCE_RAD_S
+    with pytest.raises(OnboardMismatchError, match=r"t = 0\.02 s"):
+        require_match(code.step, ReferenceRun(r.t, r.beta, r.Q, r.omega, r.omega_true, off))
+    nan = r.omega_step.copy()
+    nan[3, 0] = math.nan
+    with pytest.raises(OnboardMismatchError, match="no code written"):
+        require_match(code.step, ReferenceRun(r.t, r.beta, r.Q, r.omega, r.omega_true, nan))
 
 
 def test_the_continuous_computer_is_refused_by_name(block):

@@ -5,7 +5,7 @@ writes the C of the estimator on the J-optimal block at THETA21 (default 40 deg)
 FILE, an example, a Makefile and the reference run into DIR
 (:func:`gyroblock.onboard.write_onboard_code`: the folder checked before any work, the files one
 atomic commit), then prints what it wrote and the verdict of the check of the CasADi step against
-the Python estimator; exit status 1 if they differ.
+the Python estimator (when they differ nothing is written: exit status 1).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 from ..errors import InvalidParameterError
 from ..estimation import ESTIMATOR_NAMES
 from ..onboard import RECOMMENDED, OnboardOptions, write_onboard_code
-from .app import EXIT_FAILURE, arg, fail, subcommand
+from .app import arg, subcommand
 from .design_commands import read_block
 
 __all__ = ["cmd_onboard_c"]
@@ -50,17 +50,11 @@ def cmd_onboard_c(args: argparse.Namespace) -> int:
     code = write_onboard_code(what, args.out, args.estimator, args.tuning, options)
     folder = Path(args.out).expanduser().resolve()
     ob = code.step.onboard
-    print(f"{code.step.estimator.label} on the block {'; '.join(_angles(r) for r in ob.orientation.angles_deg)} deg "
-          f"at {ob.rate_hz:g} Hz")
+    angles = "; ".join("(" + ", ".join(f"{v:.6g}" for v in row) + ")" for row in ob.orientation.angles_deg.tolist())
+    print(f"{code.step.estimator.label} on the block {angles} deg at {ob.rate_hz:g} Hz")
     print(f"state: {code.step.state_size} doubles ({code.state_bytes} bytes)")
     for name in code.files:
         print(f"  {folder / name}")
     print(code.verdict)
     print(f"build and check: make -C {folder} run")
-    if not code.matches:
-        return fail(code.verdict, EXIT_FAILURE)
     return 0
-
-
-def _angles(row: object) -> str:
-    return "(" + ", ".join(f"{float(v):.6g}" for v in row) + ")"  # type: ignore[union-attr]

@@ -15,10 +15,12 @@ from .export import (
     OUTPUT_FILES,
     RECOMMENDED,
     OnboardCode,
+    OnboardMismatchError,
     OnboardOptions,
     onboard_block,
     onboard_code,
     onboard_estimator,
+    require_match,
     write_onboard_code,
 )
 from .reference import ReferenceRun, csv_columns, reference_run
@@ -26,7 +28,7 @@ from .steps import STEP_BUILDERS, OnboardStep, StatePart, onboard_step, supporte
 
 __all__ = [
     "COMPILE_FLAGS", "FILE_NAMES", "MATCH_TOLERANCE_RAD_S", "OUTPUT_FILES", "RECOMMENDED", "STEP_BUILDERS",
-    "OnboardCode", "OnboardOptions", "OnboardStep", "ReferenceRun", "StatePart", "c_files", "casadi_code",
+    "OnboardCode", "OnboardMismatchError", "OnboardOptions", "OnboardStep", "ReferenceRun", "StatePart", "c_files", "casadi_code",
     "csv_columns", "onboard_block", "onboard_code", "onboard_estimator", "onboard_step", "reference_run",
-    "supported_families", "write_onboard_code",
+    "require_match", "supported_families", "write_onboard_code",
 ]

@@ -19,11 +19,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..block import Block, require_gyros
 from ..direct_design import design
 from ..direct_design.result import DesignResult
 from ..error_budget import ErrorBudget, as_budget, check_rate
-from ..errors import InvalidParameterError
+from ..errors import GyroblockError, InvalidParameterError
 from ..estimation import Estimator, Onboard, as_estimator, make_estimator
 from ..reports.commit import atomic_write_texts, check_writable
 from ..robustness.estimator_comparison import compare_estimators, recommend
@@ -32,8 +34,8 @@ from .csource import FILE_NAMES, MATCH_TOLERANCE_RAD_S, c_files
 from .reference import ReferenceRun, reference_run
 from .steps import OnboardStep, onboard_step
 
-__all__ = ["OUTPUT_FILES", "RECOMMENDED", "OnboardCode", "OnboardOptions", "onboard_block", "onboard_code",
-           "onboard_estimator", "write_onboard_code"]
+__all__ = ["OUTPUT_FILES", "RECOMMENDED", "OnboardCode", "OnboardMismatchError", "OnboardOptions", "onboard_block",
+           "onboard_code", "onboard_estimator", "require_match", "write_onboard_code"]
 
 #: every file written, in order
 OUTPUT_FILES = (*FILE_NAMES, "reference_run.csv")
@@ -41,6 +43,11 @@ OUTPUT_FILES = (*FILE_NAMES, "reference_run.csv")
 RECOMMENDED = "recommended"
 #: what the onboard code supports
 WHAT = "the onboard code"
+
+
+class OnboardMismatchError(GyroblockError, RuntimeError):
+    """The CasADi step of an estimator differs from its Python ``estimate`` on the reference run: no code is
+    given for it (it would compute something else than the estimator it is named after)."""
 
 
 @dataclass(frozen=True)
@@ -108,19 +115,23 @@ class OnboardCode:
         return 8 * self.step.state_size
 
     @property
-    def matches(self) -> bool:
-        """The CasADi step equals the Python estimator on every sample of the reference run (to
-        :data:`~gyroblock.onboard.csource.MATCH_TOLERANCE_RAD_S`)."""
-        return self.reference.step_deviation_rad_s <= MATCH_TOLERANCE_RAD_S
-
-    @property
     def verdict(self) -> str:
-        """What is true of the code, in words."""
+        """What is true of the code, in words (an OnboardCode exists only when its step matches:
+        :func:`require_match`)."""
         d = self.reference.step_deviation_rad_s
-        if self.matches:
-            return f"ok: the step equals the Python estimator to {d:.1e} rad/s on all {self.reference.t.size} samples"
-        return (f"MISMATCH: the step differs from the Python estimator by {d:.3g} rad/s (more than "
-                f"{MATCH_TOLERANCE_RAD_S:g}) on the reference run")
+        return (f"ok: the step equals the Python estimator to {d:.1e} rad/s (at most {MATCH_TOLERANCE_RAD_S:g}) on all "
+                f"{self.reference.t.size} samples")
+
+
+def require_match(step: OnboardStep, ref: ReferenceRun) -> None:
+    """Refuse a step that differs from its estimator on the reference run by more than
+    :data:`~gyroblock.onboard.csource.MATCH_TOLERANCE_RAD_S` (:class:`OnboardMismatchError`)."""
+    d = ref.step_deviation_rad_s
+    if not d <= MATCH_TOLERANCE_RAD_S:
+        k = int(np.argmax(np.nan_to_num(np.max(np.abs(ref.omega_step - ref.omega), axis=1), nan=np.inf)))
+        raise OnboardMismatchError(
+            f"the onboard step of {step.estimator.label!r} differs from its Python estimate by {d:.3g} rad/s on the "
+            f"reference run (first worst at t = {ref.t[k]:g} s), more than {MATCH_TOLERANCE_RAD_S:g}: no code written")
 
 
 def onboard_block(what: Any) -> Block:
@@ -186,6 +197,8 @@ def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
         An unknown estimator or bad tuning, a bad rate or span, a family without a step.
     UnsupportedBlockError
         A block of other than three gyros.
+    OnboardMismatchError
+        The step differs from the estimator on the reference run (:func:`require_match`).
     """
     opts = OnboardOptions() if options is None else options
     if not isinstance(opts, OnboardOptions):
@@ -195,6 +208,7 @@ def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
     budget = opts.resolved_budget
     step = onboard_step(e, Onboard(block.orientation, block.params, budget.rate_hz, budget.noise))
     ref = reference_run(step, budget, t_end=opts.t_end, seed=opts.seed, run=opts.run)
+    require_match(step, ref)
     return OnboardCode(block, step, ref, {**c_files(step), OUTPUT_FILES[-1]: ref.csv_text()})
 
 

@@ -34,7 +34,8 @@ family                 the step                                                 
 =====================  =================================================================  ==========
 
 A family is added with one entry of :data:`STEP_BUILDERS` (its class -> a builder of its
-:class:`StepModel`); a subclass uses its parent's builder. :meth:`OnboardStep.run` evaluates the
+:class:`StepModel`); the class must be listed itself (a subclass may estimate otherwise than its
+parent: it is refused until it has its entry). :meth:`OnboardStep.run` evaluates the
 step over samples in Python (CasADi ``mapaccum``): it equals the estimator's ``estimate`` on every
 sample to rounding (:mod:`gyroblock.onboard.reference` checks it).
 """
@@ -236,7 +237,7 @@ def _kalman(e: Estimator, onboard: Onboard) -> StepModel:
     return StepModel(parts, np.concatenate([np.zeros(9), P0, np.zeros(3)]), expression)
 
 
-#: family class -> builder of its :class:`StepModel` (one entry per family; subclasses use their parent's)
+#: family class -> builder of its :class:`StepModel` (one entry per family, looked up by the exact class)
 STEP_BUILDERS: Mapping[type, Callable[[Any, Onboard], StepModel]] = MappingProxyType({
     Classic: _classic, ClassicStatic: _classic_static, Compensated: _compensated,
     CompensatedFilter: _compensated_filter, Kalman: _kalman})
@@ -248,14 +249,14 @@ def supported_families() -> tuple[str, ...]:
 
 
 def step_model(e: Estimator, onboard: Onboard) -> StepModel:
-    """The :class:`StepModel` of ``e`` on ``onboard``, from the builder of its class (or of the nearest parent)."""
+    """The :class:`StepModel` of ``e`` on ``onboard``, from the builder of its class."""
     if not isinstance(e, Estimator):
         raise InvalidParameterError(f"estimator must be an Estimator, got {e!r}")
-    for cls in type(e).__mro__:
-        if cls in STEP_BUILDERS:
-            return STEP_BUILDERS[cls](e, onboard)
-    raise InvalidParameterError(f"estimator {e.label!r} has no onboard step; expected one of the families "
-                                f"{supported_families()}")
+    build = STEP_BUILDERS.get(type(e))
+    if build is None:
+        raise InvalidParameterError(f"estimator {e.label!r} ({type(e).__name__}) has no onboard step; expected one of "
+                                    f"the families {supported_families()}")
+    return build(e, onboard)
 
 
 def onboard_step(estimator: Estimator, onboard: Onboard) -> OnboardStep:
