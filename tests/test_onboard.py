@@ -8,9 +8,11 @@ The reference runs are short (0.05 s at 2 kHz: 101 samples) so that the file run
 from __future__ import annotations
 
 import math
+import os
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -250,6 +252,17 @@ def test_the_files_are_deterministic(block, codes):
         assert list(again.files) == list(OUTPUT_FILES)
         for fname in OUTPUT_FILES:
             assert again.files[fname].encode() == codes[name].files[fname].encode(), fname
+
+
+def test_another_process_writes_the_same_bytes(codes, tmp_path):
+    """Nothing depends on the process (caches, the order functions were built in): the command in a fresh
+    interpreter writes the files of this process's onboard_code byte for byte."""
+    r = subprocess.run([sys.executable, "-m", "gyroblock", "onboard-c", "40", "--estimator", "kalman", "--t-end",
+                        str(T_END), "--out", str(tmp_path)], capture_output=True, text=True, timeout=300,
+                       env={**os.environ, "PYTHONPATH": str(Path(gb.__file__).parent.parent)})
+    assert r.returncode == 0, r.stderr
+    for fname in OUTPUT_FILES:
+        assert (tmp_path / fname).read_bytes() == codes["kalman"].files[fname].encode(), fname
 
 
 def test_the_csv_reads_back_bit_for_bit(codes):
