@@ -76,7 +76,7 @@ def c_runs(codes, tmp_path_factory):
             (folder / fname).write_text(text)
         _compile(folder, ["-c", "gyroblock_onboard.c"], folder / "gyroblock_onboard.o", [])  # once: scanned below
         _compile(folder, ["example.c", "gyroblock_onboard.o"], folder / "example", ["-lm"])
-        r = subprocess.run([str(folder / "example"), str(folder / "reference_run.csv")], capture_output=True,
+        r = subprocess.run([str(folder / "example"), str(folder / "reference_run.csv")], check=False, capture_output=True,
                            text=True, timeout=60)
         rows = np.loadtxt(r.stdout.splitlines()[1:], delimiter=",", ndmin=2)
         out[name] = {"folder": folder, "returncode": r.returncode, "t": rows[:, 0], "omega": rows[:, 1:4]}
@@ -84,7 +84,7 @@ def c_runs(codes, tmp_path_factory):
 
 
 def _compile(folder: Path, sources: list[str], target: Path, extra: list[str]) -> None:
-    r = subprocess.run([CC, *COMPILE_FLAGS, "-o", str(target), *sources, *extra], cwd=folder, capture_output=True,
+    r = subprocess.run([CC, *COMPILE_FLAGS, "-o", str(target), *sources, *extra], cwd=folder, check=False, capture_output=True,
                        text=True, timeout=120)
     assert r.returncode == 0 and not r.stderr.strip(), f"cc failed or warned:\n{r.stderr}"
 
@@ -166,7 +166,7 @@ def test_the_state_is_the_memory_stated(codes, c_runs):
     for name, code in codes.items():
         folder = c_runs[name]["folder"]
         r = subprocess.run([str(folder / "example"), str(folder / "reference_run.csv"), "--bench", "1"],
-                           capture_output=True, text=True, timeout=60)
+                           check=False, capture_output=True, text=True, timeout=60)
         m = re.search(r"state (\d+) bytes", r.stdout)
         assert r.returncode == 0 and m and int(m.group(1)) == code.state_bytes == 8 * code.step.state_size
 
@@ -176,7 +176,7 @@ def test_the_state_is_the_memory_stated(codes, c_runs):
 def test_the_makefile_builds_and_runs_the_example(codes, tmp_path):
     for fname, text in codes["compensated"].files.items():
         (tmp_path / fname).write_text(text)
-    r = subprocess.run(["make", "-C", str(tmp_path), "run"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(["make", "-C", str(tmp_path), "run"], check=False, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "example_output.csv").read_text().count("\n") == codes["compensated"].reference.t.size + 1
 
@@ -258,7 +258,7 @@ def test_another_process_writes_the_same_bytes(codes, tmp_path):
     """Nothing depends on the process (caches, the order functions were built in): the command in a fresh
     interpreter writes the files of this process's onboard_code byte for byte."""
     r = subprocess.run([sys.executable, "-m", "gyroblock", "onboard-c", "40", "--estimator", "kalman", "--t-end",
-                        str(T_END), "--out", str(tmp_path)], capture_output=True, text=True, timeout=300,
+                        str(T_END), "--out", str(tmp_path)], check=False, capture_output=True, text=True, timeout=300,
                        env={**os.environ, "PYTHONPATH": str(Path(gb.__file__).parent.parent)})
     assert r.returncode == 0, r.stderr
     for fname in OUTPUT_FILES:

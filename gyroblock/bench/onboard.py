@@ -25,7 +25,6 @@ import tempfile
 import time
 from pathlib import Path
 
-
 from ..direct_design import design
 from ..estimation import ESTIMATORS, Kalman, Measurements, make_estimator
 from ..onboard import COMPILE_FLAGS, OnboardOptions, onboard_code

@@ -21,7 +21,7 @@ A design that fails still prints its record (``--json``: ``"success": false`` an
 exits with status 1. Progress bars are drawn on a terminal only; elsewhere long commands report
 one line per step.
 
-Commands: ``paper-route``, ``design``, ``sweep``, ``simulate``, ``tables``, ``run``, ``onboard-c``.
+Commands: ``paper-route``, ``design``, ``sweep``, ``simulate``, ``onboard-c``, ``tables``, ``run``.
 
 The package:
 
@@ -30,15 +30,15 @@ The package:
 * :mod:`~gyroblock.cli.records`: the results as JSON records and as text (:func:`design_record`,
   :data:`DESIGN_FIELDS`, :func:`paper_route_record`, :func:`simulation_record`);
 * :mod:`~gyroblock.cli.design_commands`: ``paper-route``, ``design``, ``sweep``, ``simulate``;
-* :mod:`~gyroblock.cli.output_commands`: ``tables``, ``run``;
-* :mod:`~gyroblock.cli.onboard_commands`: ``onboard-c`` (the onboard computer's code).
+* :mod:`~gyroblock.cli.onboard_commands`: ``onboard-c`` (the onboard computer's code);
+* :mod:`~gyroblock.cli.output_commands`: ``tables``, ``run``.
 
 Importing the package registers every command, in the order above (that of ``--help``).
 """
 
 from __future__ import annotations
 
-# importing design_commands, then output_commands, registers their commands in that order (that of --help)
+# importing design_commands, onboard_commands, then output_commands registers their commands in that order (--help's)
 from .app import (
     COMMANDS,
     EXIT_BROKEN_PIPE,
@@ -53,8 +53,8 @@ from .app import (
     subcommand,
 )
 from .design_commands import cmd_design, cmd_paper_route, cmd_simulate, cmd_sweep
+from .onboard_commands import cmd_onboard_c  # registers onboard-c (before the output commands in --help)
 from .output_commands import TABLES_NOTEBOOK, cmd_run, cmd_tables
-from .onboard_commands import cmd_onboard_c  # registers onboard-c (after the output commands in --help)
 from .records import DESIGN_FIELDS, design_record, paper_route_record, simulation_record
 
 __all__ = [
