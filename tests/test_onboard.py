@@ -111,6 +111,9 @@ def test_a_tuned_and_another_scheme_step_equal_their_estimators(block):
               Kalman(q=1e-4)):
         ref = onboard_code(block, e, options=OPTIONS).reference
         assert ref.step_deviation_rad_s <= MATCH_TOLERANCE_RAD_S, e.label
+    code = onboard_code(block, "compensated+filter", options=OnboardOptions(rate_hz=1000.0, t_end=T_END))
+    assert code.reference.step_deviation_rad_s <= MATCH_TOLERANCE_RAD_S
+    assert code.reference.t.size == 51 and "#define GYROBLOCK_ONBOARD_PERIOD_S 0.001\n" in code.files["gyroblock_onboard.h"]
 
 
 def test_the_reference_run_is_the_comparison_run(codes, block):
