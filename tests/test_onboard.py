@@ -319,6 +319,10 @@ def test_bad_input_is_refused_by_name(block):
         onboard_code(block, "classic", options={"rate_hz": 2000.0})
     with pytest.raises(InvalidParameterError, match="no tuning"):
         onboard_estimator("recommended", 5.0, block, OPTIONS)
+    with pytest.raises(InvalidParameterError, match=r"t_end \* rate_hz"):
+        OnboardOptions(t_end=1e300)
+    with pytest.raises(InvalidParameterError, match="q=1e.300"):
+        onboard_code(block, Kalman(q=1e300), options=OPTIONS)
 
 
 def test_a_family_without_a_step_is_refused_by_name(block):
@@ -376,6 +380,7 @@ def test_the_command_writes_the_files(tmp_path, capsys):
 def test_the_command_refuses_bad_input(tmp_path, capsys):
     assert main(["onboard-c", "40", "--estimator", "nope", "--out", str(tmp_path / "x")]) == 2
     assert main(["onboard-c", "40", "--rate-hz", "nan", "--out", str(tmp_path / "y")]) == 1
+    assert main(["onboard-c", "40", "--out", "/dev/null/x"]) == 1
     err = capsys.readouterr().err
-    assert "invalid choice" in err and "rate_hz" in err
+    assert "invalid choice" in err and "rate_hz" in err and "--out" in err
     assert not (tmp_path / "y").exists() or not any((tmp_path / "y").iterdir())

@@ -16,6 +16,7 @@ from pathlib import Path
 from ..errors import InvalidParameterError
 from ..estimation import ESTIMATOR_NAMES
 from ..onboard import RECOMMENDED, OnboardOptions, write_onboard_code
+from ..reports.commit import check_writable
 from .app import arg, subcommand
 from .design_commands import read_block
 
@@ -47,6 +48,7 @@ def cmd_onboard_c(args: argparse.Namespace) -> int:
         if args.theta21 is not None:
             raise InvalidParameterError("--block FILE gives the block: expected no THETA21 with it")
         what = read_block(args.block)
+    check_writable(args.out, argument="--out")  # before any work, named as on the command line
     code = write_onboard_code(what, args.out, args.estimator, args.tuning, options)
     folder = Path(args.out).expanduser().resolve()
     ob = code.step.onboard

@@ -34,7 +34,7 @@ from .csource import FILE_NAMES, MATCH_TOLERANCE_RAD_S, c_files
 from .reference import ReferenceRun, reference_run
 from .steps import OnboardStep, onboard_step
 
-__all__ = ["OUTPUT_FILES", "RECOMMENDED", "OnboardCode", "OnboardMismatchError", "OnboardOptions", "onboard_block",
+__all__ = ["MAX_SAMPLES", "OUTPUT_FILES", "RECOMMENDED", "OnboardCode", "OnboardMismatchError", "OnboardOptions", "onboard_block",
            "onboard_code", "onboard_estimator", "require_match", "write_onboard_code"]
 
 #: every file written, in order
@@ -43,6 +43,8 @@ OUTPUT_FILES = (*FILE_NAMES, "reference_run.csv")
 RECOMMENDED = "recommended"
 #: what the onboard code supports
 WHAT = "the onboard code"
+#: the most samples of a reference run (the example reads at most as many)
+MAX_SAMPLES = 1_000_000
 
 
 class OnboardMismatchError(GyroblockError, RuntimeError):
@@ -62,7 +64,7 @@ class OnboardOptions:
         The errors of the reference run and the noise the filters are designed for (default
         :meth:`ErrorBudget.reference`); its rate is replaced by ``rate_hz``.
     t_end : float
-        The reference run's span, s.
+        The reference run's span, s (at least 10 and at most :data:`MAX_SAMPLES` samples).
     seed, run : int
         The reference run is run ``run`` of the Monte Carlo of this seed.
     recommend_runs : int
@@ -82,6 +84,10 @@ class OnboardOptions:
         for name in ("seed", "run"):
             object.__setattr__(self, name, integer(getattr(self, name), name, minimum=0))
         object.__setattr__(self, "recommend_runs", integer(self.recommend_runs, "recommend_runs", minimum=1))
+        n = self.t_end * self.rate_hz
+        if not n <= MAX_SAMPLES - 1:
+            raise InvalidParameterError(f"t_end * rate_hz must be at most {MAX_SAMPLES - 1} (the reference run's samples), "
+                                        f"got t_end={self.t_end!r} s, rate_hz={self.rate_hz!r} Hz")
 
     @property
     def resolved_budget(self) -> ErrorBudget:

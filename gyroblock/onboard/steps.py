@@ -221,7 +221,13 @@ def _compensated_filter(e: Estimator, onboard: Onboard) -> StepModel:
 def _kalman(e: Estimator, onboard: Onboard) -> StepModel:
     theta, p, h = _block_constants(onboard)
     f = ekf_step_function(e.substeps(onboard), compiled=False)
-    P0 = steady_filter(onboard, float(e.q)).P_filt.reshape(-1, order="F")  # the steady filter at rest
+    try:
+        with np.errstate(invalid="ignore", over="ignore"):  # a DARE that fails says so below, once
+            P0 = steady_filter(onboard, float(e.q)).P_filt.reshape(-1, order="F")  # the steady filter at rest
+    except (ValueError, ArithmeticError) as exc:  # scipy's DARE without a finite solution (LinAlgError)
+        raise InvalidParameterError(f"q={e.q!r} rad^2/s^3: the Kalman filter has no steady state on this computer "
+                                    f"({exc}); expected a q of the order of the default tunings {type(e).default_tunings}"
+                                    ) from None
     r2, sq2 = kalman_design_noise(onboard.noise)
     parts = (StatePart("xi", 9, "the filter's state (beta rad, beta' rad/s, w rad/s) after the previous sample"),
              StatePart("P", 81, "its error covariance, column-major 9x9"),
