@@ -38,6 +38,7 @@ from gyroblock.onboard import (
     write_onboard_code,
 )
 from gyroblock.onboard.reference import START
+from gyroblock.robustness import recommend
 from gyroblock.robustness.trials import STEADY_FRACTION
 
 CC = shutil.which("cc")
@@ -297,6 +298,14 @@ def test_a_recommendation_gives_its_estimator(block):
     rec = {"estimator": "kalman", "tuning": 1e-8, "label": "kalman q=1e-08"}
     assert onboard_estimator(rec, None, block, OPTIONS) == Kalman(q=1e-8)
     assert onboard_estimator({"estimator": "classic", "tuning": math.nan}, None, block, OPTIONS) == make_estimator("classic")
+
+
+def test_recommended_is_the_comparison_s_choice(block):
+    """"recommended" exports the row recommend() picks from compare_estimators of the block under the budget."""
+    opts = OnboardOptions(t_end=T_END, recommend_runs=1)
+    r = recommend(gb.compare_estimators(block, budget=opts.resolved_budget, runs=1, seed=0))
+    e = onboard_estimator("recommended", None, block, opts)
+    assert e.label == r["label"] and e.name in ESTIMATORS
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -2000.0, 0.0, "fast"])
