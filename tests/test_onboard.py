@@ -85,8 +85,9 @@ def c_runs(codes, tmp_path_factory):
 
 
 def _compile(folder: Path, sources: list[str], target: Path, extra: list[str]) -> None:
-    r = subprocess.run([CC, *COMPILE_FLAGS, "-o", str(target), *sources, *extra], cwd=folder, check=False, capture_output=True,
-                       text=True, timeout=120)
+    # the documented flags, and -pedantic: strict ISO C99
+    r = subprocess.run([CC, *COMPILE_FLAGS, "-pedantic", "-o", str(target), *sources, *extra], cwd=folder, check=False,
+                       capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and not r.stderr.strip(), f"cc failed or warned:\n{r.stderr}"
 
 
