@@ -133,6 +133,7 @@ LAYERS = [
     {"orientation", "params", "block", "matrix_equations", "error_budget"},
     {"model", "conventions", "step_response", "symmetry", "mounting"},
     {"estimation"},
+    {"redundancy"},
     {"paper_method", "direct_design", "simulation"},
     {"experiments"},
     {"robustness"},

@@ -1,0 +1,22 @@
+"""Redundant blocks of n = 3..12 gyros: the model, the static floor and noise, the design, FDI.
+
+* :mod:`.model` — the inverse problem (2) of n gyros combined into three equations by least
+  squares, its linearization F and criterion (8) J (exactly the three-gyro ones for n = 3);
+* :mod:`.floor` — the first-order static error floor and the per-sample noise of the estimate;
+* :mod:`.geometry` — the classical geometries (cones at 54.7356 deg, the dodecahedron's normals),
+  gyro frames about given input axes, invariants that recognize equivalent geometries;
+* :mod:`.nlp` -> :mod:`.design` — every free Euler angle by IPOPT for the criteria "floor",
+  "transient" and "one-failure".
+"""
+
+from . import design, floor, geometry, model, nlp
+from .design import RedundantDesign, RedundantDesignOptions, design_redundant, failure_factor, floor_factor, static_optimum
+from .floor import noise_covariance_n, static_error_covariance_n, static_error_floor_pct_n, without_gyro
+from .geometry import MAGIC_ANGLE_DEG, block_from_axes, cone_axes, dodecahedron_axes, geometry_invariants, same_geometry
+from .model import InverseOptions, inverse_problem_n_function, linearized_F_n, linearized_F_n_function, n_gyro_cost, n_gyro_J
+
+__all__ = ["InverseOptions", "MAGIC_ANGLE_DEG", "RedundantDesign", "RedundantDesignOptions", "block_from_axes",
+           "cone_axes", "design", "design_redundant", "dodecahedron_axes", "failure_factor", "floor", "floor_factor",
+           "geometry", "geometry_invariants", "inverse_problem_n_function", "linearized_F_n", "linearized_F_n_function",
+           "model", "n_gyro_J", "n_gyro_cost", "nlp", "noise_covariance_n", "same_geometry", "static_error_covariance_n",
+           "static_error_floor_pct_n", "static_optimum", "without_gyro"]
