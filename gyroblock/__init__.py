@@ -30,6 +30,7 @@ from .model import cost_matrix, criterion_matrix, linearized_F, linearized_F_t, 
 from .mounting import MountingMargin, mounting_margin, mounting_margins
 from .orientation import BlockOrientation, dcm, euler_from_dcm, gimbal_matrix, is_orthonormal, is_proper_rotation
 from .paper_method import evaluate_orientation, paper_route
+from .redundancy import RedundantDesign, RedundantDesignOptions, design_redundant, fdi
 from .params import PAPER_GYRO, GyroParams, Weights
 from .robustness import (
     candidates,
@@ -51,4 +52,5 @@ __all__ = [
     "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",
     "linearized_F_t", "monte_carlo", "mounting_margin", "mounting_margins", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
     "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",
+    "RedundantDesign", "RedundantDesignOptions", "design_redundant", "fdi",
 ]
