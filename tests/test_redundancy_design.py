@@ -20,7 +20,7 @@ def statics():
 @pytest.fixture(scope="module")
 def four():
     b = gb.Block.free(4)
-    return {c: ds.design_redundant(b, c) for c in ("transient", "floor", "one-failure")}
+    return {c: ds.design_redundant(b, c, ds.RedundantDesignOptions(n_starts=3)) for c in ("transient", "floor", "one-failure")}
 
 
 @pytest.mark.parametrize("n", [4, 5, 6])
@@ -79,3 +79,14 @@ def test_refusals():
         ds.design_redundant(geo.block_from_axes(geo.cone_axes(4)))
     with pytest.raises(InvalidParameterError, match="J_cap_factor"):
         ds.RedundantDesignOptions(J_cap_factor=1.0)
+
+
+def test_separated_axes_keep_every_pair_apart():
+    """min_axis_angle_deg: |h_i . h_j| <= cos(bound) for every pair, at a floor no better than the tight frame's."""
+    d = ds.design_redundant(gb.Block.free(5), "floor", ds.RedundantDesignOptions(J_cap=100.0, n_starts=3,
+                                                                                  min_axis_angle_deg=45.0))
+    assert d.success
+    cos = geo.geometry_invariants(d.block.input_axes)["abs_cosines"]
+    assert cos.max() <= math.cos(math.radians(45.0)) + 1e-7 and d.floor_factor >= 9.0 / 5 - 1e-9
+    with pytest.raises(InvalidParameterError, match="min_axis_angle_deg"):
+        ds.RedundantDesignOptions(min_axis_angle_deg=90.0)

@@ -7,18 +7,20 @@
   gyro frames about given input axes, invariants that recognize equivalent geometries;
 * :mod:`.nlp` -> :mod:`.design` — every free Euler angle by IPOPT for the criteria "floor",
   "transient" and "one-failure";
+* :mod:`.comparison` — the n = 3..6 table of floors, noise, J and failure tolerance;
 * :mod:`.parity` -> :mod:`.fault_simulation` — parity residuals, thresholds for a stated false-alarm rate,
   isolation, and the seeded fault simulation behind ``gb.fdi``.
 """
 
-from . import design, fault_simulation, floor, geometry, model, nlp, parity
+from . import comparison, design, fault_simulation, floor, geometry, model, nlp, parity
+from .comparison import floor_comparison
 from .design import RedundantDesign, RedundantDesignOptions, design_redundant, failure_factor, floor_factor, static_optimum
 from .fault_simulation import FAULTS, FDI_COLUMNS, FDIOptions, fdi
 from .floor import noise_covariance_n, static_error_covariance_n, static_error_floor_pct_n, without_gyro
 from .geometry import MAGIC_ANGLE_DEG, block_from_axes, cone_axes, dodecahedron_axes, geometry_invariants, same_geometry
 from .model import InverseOptions, inverse_problem_n_function, linearized_F_n, linearized_F_n_function, n_gyro_cost, n_gyro_J
 
-__all__ = ["FAULTS", "FDIOptions", "FDI_COLUMNS", "fault_simulation", "fdi", "parity", "InverseOptions", "MAGIC_ANGLE_DEG", "RedundantDesign", "RedundantDesignOptions", "block_from_axes",
+__all__ = ["comparison", "floor_comparison", "FAULTS", "FDIOptions", "FDI_COLUMNS", "fault_simulation", "fdi", "parity", "InverseOptions", "MAGIC_ANGLE_DEG", "RedundantDesign", "RedundantDesignOptions", "block_from_axes",
            "cone_axes", "design", "design_redundant", "dodecahedron_axes", "failure_factor", "floor", "floor_factor",
            "geometry", "geometry_invariants", "inverse_problem_n_function", "linearized_F_n", "linearized_F_n_function",
            "model", "n_gyro_J", "n_gyro_cost", "nlp", "noise_covariance_n", "same_geometry", "static_error_covariance_n",

@@ -50,8 +50,6 @@ class RedundantDesignOptions:
     ----------
     n_starts : int
         Seeded random starts of the main NLP (>= 1).
-    roll_starts : int
-        Seeded random starts of the roll problem (>= 1).
     seed : int
     min_singular_value : float or None
         The transient criterion's bound s on sigma_min(M) and sigma_min(N_in); None:
@@ -64,23 +62,29 @@ class RedundantDesignOptions:
     J_cap : float or None
         An absolute cap on J instead (> the transient optimum; the same cap compares blocks of
         different n at equal transients).
+    min_axis_angle_deg : float or None
+        Every two input axes at least this far from parallel (and antiparallel), degrees, in
+        (0, 90); None: no bound. The floor criteria are degenerate for n >= 5 (a family of tight
+        frames, some with nearly parallel axes, which parity cannot tell apart): the bound keeps
+        the designs that can isolate a failed gyro.
     """
 
     n_starts: int = 6
-    roll_starts: int = 8
     seed: int = 0
     min_singular_value: float | None = None
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     inverse: InverseOptions = InverseOptions()
     J_cap_factor: float = 1.5
     J_cap: float | None = None
+    min_axis_angle_deg: float | None = None
 
     def __post_init__(self) -> None:
         integer(self.n_starts, "n_starts", minimum=1)
-        integer(self.roll_starts, "roll_starts", minimum=1)
         integer(self.seed, "seed", minimum=0)
         if not (isinstance(self.J_cap_factor, (int, float)) and self.J_cap_factor > 1.0):
             raise InvalidParameterError(f"J_cap_factor must be a number > 1, got {self.J_cap_factor!r}")
+        if self.min_axis_angle_deg is not None and not 0.0 < float(self.min_axis_angle_deg) < 90.0:
+            raise InvalidParameterError(f"min_axis_angle_deg must be in (0, 90) degrees or None, got {self.min_axis_angle_deg!r}")
         if not isinstance(self.inverse, InverseOptions):
             raise InvalidParameterError(f"inverse must be an InverseOptions, got {self.inverse!r}")
 
@@ -152,15 +156,16 @@ def failure_factor(block: Block, inverse: InverseOptions | None = None) -> float
 
 def _params(b: Block, opts: RedundantDesignOptions, s_bound: float = 0.0, J_cap: float = 1.0) -> np.ndarray:
     theta = np.nan_to_num(np.radians(b.euler_deg.ravel()))
+    c_max = 1.0 if opts.min_axis_angle_deg is None else math.cos(math.radians(opts.min_axis_angle_deg))
     return nlp_layout(b.n).pack(theta=theta, gw=opts.inverse.weights(b.n), a=np.diag(as_weights(opts.weights).diag),
-                                s=s_bound, mu=BARRIER_MU, J_cap=J_cap)
+                                s=s_bound, mu=BARRIER_MU, J_cap=J_cap, c_max=c_max)
 
 
 def _solve_main(b: Block, criterion: str, opts: RedundantDesignOptions, x0s: list[np.ndarray], p: np.ndarray,
                 capped: bool) -> list[tuple[float, np.ndarray, str]]:
     """(f, free angles rad, status) of every converged start, best first."""
     free = tuple(bool(v) for v in b.free_mask.ravel())
-    S = design_solver(b.n, free, criterion, opts.inverse.combination, capped)
+    S = design_solver(b.n, free, criterion, opts.inverse.combination, capped, opts.min_axis_angle_deg is not None)
     ng = S.size1_out("g")
     out = []
     for x0 in x0s:

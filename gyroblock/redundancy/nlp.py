@@ -51,8 +51,9 @@ BARRIER_MU = 1e-10
 
 def nlp_layout(n: int) -> Layout:
     """The parameter vector ``p``: every angle (rad; the free ones are overwritten by x), W's diagonal,
-    the weights a of (8), the conditioning bound s, the barrier weight mu and the cap on J."""
-    return Layout(theta=3 * n, gw=n, a=3, s=1, mu=1, J_cap=1)
+    the weights a of (8), the conditioning bound s, the barrier weight mu, the cap on J and the
+    largest |cos| allowed between two input axes."""
+    return Layout(theta=3 * n, gw=n, a=3, s=1, mu=1, J_cap=1, c_max=1)
 
 
 def gain_trace(N_in: Any, M: Any, gw: Any, combination: str) -> Any:
@@ -77,7 +78,7 @@ def _J_and_barrier(M: Any, N_in: Any, S: Any, gw: Any, a: Any, mu: Any, combinat
 
 @cache
 def design_nlp(n: int, free: tuple[bool, ...], criterion: str, combination: str = "rate",
-               capped: bool = False) -> dict[str, Any]:
+               capped: bool = False, separated: bool = False) -> dict[str, Any]:
     """The NLP over the free angles (``free``: (3n,) mask) as expressions: x, p, f, g.
 
     For ``"one-failure"`` the last entry of x is the epigraph variable t. ``capped`` (the floor
@@ -108,17 +109,20 @@ def design_nlp(n: int, free: tuple[bool, ...], criterion: str, combination: str 
     if capped and criterion != "transient":
         f = f + barrier
         g = ca.vertcat(g, (par["J_cap"] - J) / par["J_cap"])
+    if separated:
+        pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+        g = ca.vertcat(g, *[par["c_max"] ** 2 - ca.dot(N_in[i, :], N_in[j, :]) ** 2 for i, j in pairs])
     return {"x": x, "p": p, "f": f, "g": g, "J": J}
 
 
 @cache
 def design_solver(n: int, free: tuple[bool, ...], criterion: str, combination: str = "rate",
-                  capped: bool = False) -> ca.Function:
+                  capped: bool = False, separated: bool = False) -> ca.Function:
     """IPOPT on :func:`design_nlp` (``g >= 0``)."""
-    parts = design_nlp(n, free, criterion, combination, capped)
+    parts = design_nlp(n, free, criterion, combination, capped, separated)
     nlp = {k: parts[k] for k in ("x", "p", "f", "g")}
     opts = IPOPT_OPTIONS if criterion != "transient" and not capped else ROLL_OPTIONS
-    name = f"gyroblock_redundant_{criterion.replace('-', '_')}_{n}{'_capped' if capped else ''}"
+    name = f"gyroblock_redundant_{criterion.replace('-', '_')}_{n}{'_capped' if capped else ''}{'_sep' if separated else ''}"
     return ca.nlpsol(name, "ipopt", nlp, dict(opts))
 
 
