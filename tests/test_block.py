@@ -90,8 +90,8 @@ def test_bad_input_is_refused_by_name(make, words):
 
 def test_functions_that_need_three_gyros_refuse_others_by_name():
     b4 = gb.Block.free(4)
-    with pytest.raises(gb.UnsupportedBlockError, match="gb.design supports blocks of 3 gyros, got a block of 4"):
-        gb.design(b4)
+    with pytest.raises(gb.UnsupportedBlockError, match="gb.design of a block of 4 gyros supports criteria"):
+        gb.design(b4, criterion="transient+noise")  # the three-gyro criteria; n != 3 goes to gb.design_redundant
     with pytest.raises(gb.UnsupportedBlockError, match="supports blocks of 3 gyros"):
         b4.orientation
     with pytest.raises(gb.UnsupportedBlockError, match="free angles"):

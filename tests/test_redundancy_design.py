@@ -90,3 +90,14 @@ def test_separated_axes_keep_every_pair_apart():
     assert cos.max() <= math.cos(math.radians(45.0)) + 1e-7 and d.floor_factor >= 9.0 / 5 - 1e-9
     with pytest.raises(InvalidParameterError, match="min_axis_angle_deg"):
         ds.RedundantDesignOptions(min_axis_angle_deg=90.0)
+
+
+def test_gb_design_routes_other_blocks_to_the_redundant_design():
+    """gb.design(block of n != 3, criterion=...) is design_redundant's; its result's block carries H."""
+    opts = ds.RedundantDesignOptions(n_starts=2)
+    d = gb.design(gb.Block.free(4), criterion="transient", options=opts)
+    ref = ds.design_redundant(gb.Block.free(4), "transient", opts)
+    assert isinstance(d, ds.RedundantDesign) and d.block == ref.block and d.J == ref.J
+    assert d.block.input_axes.shape == (4, 3)
+    with pytest.raises(gb.UnsupportedBlockError, match="budget"):
+        gb.design(gb.Block.free(4), budget=gb.ErrorBudget.reference())

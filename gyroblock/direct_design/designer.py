@@ -19,6 +19,8 @@ from ..execution import progress_bar
 from ..model import controllability_rank, reduced_system
 from ..estimation import Onboard, as_estimator
 from ..params import criterion_weights
+from ..redundancy import RedundantDesign, RedundantDesignOptions, design_redundant
+from ..redundancy.nlp import CRITERIA as REDUNDANT_CRITERIA
 from ..symmetry import mirror_applies
 from ..validation import angle_array_deg, angle_deg, choice, flag, positive_scalar
 from .continuation import PointResult, Walker
@@ -32,7 +34,7 @@ from .starts import grid_starts
 from .tiebreak import choose
 
 __all__ = ["CRITERIA", "JOINT_COARSE_STEP_DEG", "JOINT_POLISH", "block_problem", "design", "design_free", "design_joint",
-           "design_problem", "point_result"]
+           "design_problem", "point_result", "redundant_block_design"]
 
 #: step of the coarse theta21 continuation that starts the joint design, degrees
 JOINT_COARSE_STEP_DEG = 3.0
@@ -77,7 +79,7 @@ def design(
     estimator: Any = None,
     cutoff_hz: float | None = None,
     include_static: bool = False,
-) -> DesignResult:
+) -> DesignResult | RedundantDesign:
     """Minimize the transient cost J over the orientation (direct NLP), optionally plus noise.
 
     J = trace(W P) with ``F^T P + P F + (I + F^T diag(a) F) = 0`` for the linearized inverse
@@ -88,7 +90,8 @@ def design(
     block : float or Block
         theta^2_1 in degrees (the paper's placement, physical convention; the start of
         free="gyro2+gyro3", ignored by free="theta21+theta3"), or a :class:`gyroblock.Block` of
-        three gyros whose free angles say what to design (:func:`block_problem`).
+        three gyros whose free angles say what to design (:func:`block_problem`). A block of
+        n != 3 gyros goes to :func:`redundant_block_design`.
     free : {"theta3", "theta21+theta3", "gyro2+gyro3"}, optional
         Which angles are free (default "theta3", or the block's). Gyro 1 is the reference.
     weights : sequence of 3 float
@@ -140,6 +143,11 @@ def design(
     >>> d.success, round(d.J, 4), abs(d.closed_form_gap) < 1e-9
     (True, 12.3522, True)
     """
+    if isinstance(block, Block) and block.n != 3:
+        return redundant_block_design(block, criterion, weights, options, free=free, x0_deg=x0_deg,
+                                      min_singular_value=min_singular_value, objective=objective, budget=budget,
+                                      estimator=estimator, cutoff_hz=cutoff_hz, noise_weight=noise_weight,
+                                      include_static=include_static)
     problem, template = design_problem(block, free, weights, min_singular_value, objective)
     options = DesignOptions() if options is None else as_design_options(options)
     bud, noise_weight, include_static = _criterion_args(criterion, budget, noise_weight, include_static)
@@ -155,6 +163,30 @@ def design(
     if bud is None or not result.success:
         return result
     return result.replace(noise_rms_rad_s=est.noise_rms_rad_s(Onboard.of(result.orientation, None, bud)))
+
+
+def redundant_block_design(block: Block, criterion: str, weights: Any, options: Any, **others: Any) -> RedundantDesign:
+    """:func:`design` of a block of n != 3 gyros: :func:`gyroblock.redundancy.design_redundant`.
+
+    ``criterion`` one of :data:`gyroblock.redundancy.nlp.CRITERIA` ("transient" J, "floor" the
+    static floor and noise, "one-failure"), ``options`` None or a
+    :class:`~gyroblock.redundancy.RedundantDesignOptions` (its weights replaced by ``weights``);
+    the arguments of the three-gyro design (``others``) must keep their defaults.
+    """
+    defaults = {"free": None, "x0_deg": None, "min_singular_value": None, "objective": None, "budget": None,
+                "estimator": None, "cutoff_hz": None, "noise_weight": 0.0, "include_static": False}
+    given = sorted(k for k, v in others.items() if v is not defaults[k] and v != defaults[k])
+    if given:
+        raise UnsupportedBlockError(f"gb.design of a block of {block.n} gyros takes criterion, weights and options "
+                                    f"(a RedundantDesignOptions) only, got {', '.join(given)}")
+    if criterion not in REDUNDANT_CRITERIA:
+        raise UnsupportedBlockError(f"gb.design of a block of {block.n} gyros supports criteria "
+                                    f"{', '.join(REDUNDANT_CRITERIA)}, got {criterion!r}")
+    if options is not None and not isinstance(options, RedundantDesignOptions):
+        raise UnsupportedBlockError(f"gb.design of a block of {block.n} gyros takes options=RedundantDesignOptions(...), "
+                                    f"got {type(options).__name__}")
+    opts = replace(options or RedundantDesignOptions(), weights=tuple(float(v) for v in criterion_weights(weights).a))
+    return design_redundant(block, criterion, opts)
 
 
 def _criterion_args(criterion: str, budget: Any, noise_weight: Any, include_static: Any
