@@ -16,7 +16,8 @@ O(beta)). At sample k_f one gyro, drawn per run, fails:
 
 f is ``size_sigma`` units of :func:`.parity.fault_sigma`. The detector (:mod:`.parity`) runs
 on every sample; the first alarm at or after k_f is the detection, its delay the time from
-the fault's first sample; the gyro it isolates (n >= 5) is checked against the failed one, and
+the fault's first sample; the gyro isolated (n >= 5) from the mean parity of ``isolation_samples``
+samples from the alarm on is checked against the failed one, and
 the rate re-estimated by least squares on the n - 1 others (reconfiguration) over the samples
 after it. False alarms are counted on the samples before k_f and on ``fa_seconds`` of fault-free
 samples spread over the runs.
@@ -71,6 +72,9 @@ class FDIOptions:
         Fault-free operation over which false alarms are counted (split over the runs), s.
     burst_s : float
         Duration of a noise burst, s.
+    isolation_samples : int
+        The isolation reads the mean parity vector of this many samples from the alarm on (a
+        scale-factor fault is still growing through the gimbal's transient at its first alarm).
     w : (3,) rad/s
         The constant rate.
     """
@@ -83,6 +87,7 @@ class FDIOptions:
     post_samples: int = 80
     fa_seconds: float = 100.0
     burst_s: float = 0.02
+    isolation_samples: int = 8
     w: tuple[float, float, float] = REFERENCE_RATE
 
     def __post_init__(self) -> None:
@@ -93,6 +98,7 @@ class FDIOptions:
             raise InvalidParameterError(f"sizes must be positive numbers of sigmas, got {self.sizes!r}")
         integer(self.pre_samples, "pre_samples", minimum=1)
         integer(self.post_samples, "post_samples", minimum=2)
+        integer(self.isolation_samples, "isolation_samples", minimum=1, maximum=self.post_samples)
         for name in ("window_s", "fa_seconds", "burst_s"):
             if not getattr(self, name) > 0:
                 raise InvalidParameterError(f"{name} must be > 0 s, got {getattr(self, name)!r}")
@@ -177,7 +183,7 @@ def _run(st: _Setup, fault: str, size: float, seed: Any) -> tuple[int, int, floa
     k = int(after[0])
     delay = k * st.h
     if n >= 5:
-        j = int(isolate(p[o.pre_samples + k], st.V, st.S))
+        j = int(isolate(p[o.pre_samples + k: o.pre_samples + k + o.isolation_samples].mean(axis=0), st.V, st.S))
         correct = int(j == i)
     else:
         j, correct = i, -1
