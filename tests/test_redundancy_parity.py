@@ -71,3 +71,15 @@ def test_refusals():
         pa.detection_threshold(2, 1.5)
     with pytest.raises(InvalidParameterError, match="span"):
         pa.parity_matrix(np.array([[1.0, 0, 0]] * 4))
+
+
+def test_window_isolation_finds_a_noise_burst():
+    """A zero-mean burst on one gyro: the mean parity says nothing, the summed likelihoods name it."""
+    b = geo.block_from_axes(geo.dodecahedron_axes())
+    V, S = pa.parity_matrix(b.input_axes), pa.parity_covariance(b, BUDGET, W)
+    sf = pa.fault_sigma(V, S)
+    L = np.linalg.cholesky(S)
+    for i in range(6):
+        P = np.outer(RNG.choice([-1.0, 1.0], 16) * 10 * sf[i], V[:, i]) + (L @ RNG.normal(size=(3, 16))).T
+        assert pa.isolate_window(P, V, S) == i
+    assert pa.isolate_window(V[:, 2] * sf[2], V, S) == pa.isolate(V[:, 2] * sf[2], V, S) == 2

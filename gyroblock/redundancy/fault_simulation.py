@@ -16,7 +16,7 @@ O(beta)). At sample k_f one gyro, drawn per run, fails:
 
 f is ``size_sigma`` units of :func:`.parity.fault_sigma`. The detector (:mod:`.parity`) runs
 on every sample; the first alarm at or after k_f is the detection, its delay the time from
-the fault's first sample; the gyro isolated (n >= 5) from the mean parity of ``isolation_samples``
+the fault's first sample; the gyro isolated (n >= 5) from the likelihoods of ``isolation_samples``
 samples from the alarm on is checked against the failed one, and
 the rate re-estimated by least squares on the n - 1 others (reconfiguration) over the samples
 after it. False alarms are counted on the samples before k_f and on ``fa_seconds`` of fault-free
@@ -39,7 +39,7 @@ from ..errors import InvalidParameterError
 from ..validation import choice, integer
 from .floor import static_error_floor_pct_n, without_gyro
 from .model import require_designed
-from .parity import detection_threshold, fault_sigma, isolate, parity_covariance, parity_matrix, reading_noise, statistic
+from .parity import detection_threshold, fault_sigma, isolate_window, parity_covariance, parity_matrix, reading_noise, statistic
 
 __all__ = ["FAULTS", "FDI_COLUMNS", "FDIOptions", "REFERENCE_RATE", "fdi", "step_response"]
 
@@ -73,8 +73,9 @@ class FDIOptions:
     burst_s : float
         Duration of a noise burst, s.
     isolation_samples : int
-        The isolation reads the mean parity vector of this many samples from the alarm on (a
-        scale-factor fault is still growing through the gimbal's transient at its first alarm).
+        The isolation sums the per-sample likelihoods of this many samples from the alarm on
+        (:func:`.parity.isolate_window`; a scale-factor fault still grows through the gimbal's
+        transient at its first alarm, a noise burst changes sign).
     w : (3,) rad/s
         The constant rate.
     """
@@ -183,7 +184,7 @@ def _run(st: _Setup, fault: str, size: float, seed: Any) -> tuple[int, int, floa
     k = int(after[0])
     delay = k * st.h
     if n >= 5:
-        j = int(isolate(p[o.pre_samples + k: o.pre_samples + k + o.isolation_samples].mean(axis=0), st.V, st.S))
+        j = isolate_window(p[o.pre_samples + k: o.pre_samples + k + o.isolation_samples], st.V, st.S)
         correct = int(j == i)
     else:
         j, correct = i, -1

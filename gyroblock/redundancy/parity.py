@@ -36,7 +36,7 @@ from ..errors import InvalidParameterError
 from ..validation import finite_array
 from .model import require_designed
 
-__all__ = ["detection_threshold", "fault_sigma", "isolate", "parity_covariance", "parity_matrix", "reading_noise",
+__all__ = ["detection_threshold", "fault_sigma", "isolate", "isolate_window", "parity_covariance", "parity_matrix", "reading_noise",
            "statistic"]
 
 
@@ -99,3 +99,15 @@ def isolate(p: np.ndarray, V: np.ndarray, S: np.ndarray) -> np.ndarray:
     num = (p @ Si @ V) ** 2
     den = np.einsum("ji,jk,ki->i", V, Si, V)
     return np.argmax(num / den, axis=-1)
+
+
+def isolate_window(P: np.ndarray, V: np.ndarray, S: np.ndarray) -> int:
+    """The gyro (0-based) of largest summed ``(v_i^T S^{-1} p_k)^2 / (v_i^T S^{-1} v_i)`` over parity vectors P (k, n - 3).
+
+    The generalized likelihood of a fault of unknown size on each sample (a noise burst as well
+    as a step); for one sample it is :func:`isolate`.
+    """
+    Si = np.linalg.inv(S)
+    num = (np.atleast_2d(P) @ Si @ V) ** 2
+    den = np.einsum("ji,jk,ki->i", V, Si, V)
+    return int(np.argmax((num / den).sum(axis=0)))
