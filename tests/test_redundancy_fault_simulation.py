@@ -71,3 +71,14 @@ def test_refusals(six):
         fd.FDIOptions(faults=("meltdown",))
     with pytest.raises(InvalidParameterError, match="sizes"):
         fd.FDIOptions(sizes=(-1.0,))
+
+
+def test_without_misalignment_the_false_alarm_rate_is_the_stated_one(six):
+    """Noise alone (no misalignment, no spread): the per-sample rate is alpha = 1e-2 within 4 binomial
+    sigmas of the 20000 fault-free samples (and most runs see one)."""
+    budget = gb.ErrorBudget(noise=gb.SensorNoise(beta_rad=1e-6, Q=1e-6), rate_hz=2000.0)
+    opts = fd.FDIOptions(false_alarm=1e-2, faults=("q-bias",), sizes=(10.0,), fa_seconds=10.0, pre_samples=1)
+    row = fd.fdi(six, budget=budget, runs=40, seed=2, options=opts).iloc[0]
+    n = 20000 + 40
+    assert abs(row["false_alarm_per_sample"] - 1e-2) < 4 * math.sqrt(1e-2 * 0.99 / n)
+    assert row["runs_with_false_alarm"] > 0.9

@@ -47,7 +47,7 @@ __all__ = ["FAULTS", "FDI_COLUMNS", "FDIOptions", "REFERENCE_RATE", "fdi", "step
 FAULTS = ("q-bias", "scale-factor", "stuck-gimbal", "noise-burst")
 #: the columns of :func:`fdi`'s table
 FDI_COLUMNS = ("fault", "size_sigma", "detection_prob", "isolation_prob", "false_alarm_per_sample", "delay_s",
-               "reconfigured_p95_pct", "floor_n_minus_1_pct")
+               "reconfigured_p95_pct", "floor_n_minus_1_pct", "runs_with_false_alarm")
 #: the reference step rates, rad/s (the paper's step on each axis)
 REFERENCE_RATE = (0.10472, 0.10472, 0.10472)
 
@@ -217,7 +217,10 @@ def fdi(block: Any, budget: ErrorBudget | None = None, runs: int = 200, seed: in
         ``window_s``), ``isolation_prob`` (the failed gyro named at the alarm; NaN for n = 4),
         ``false_alarm_per_sample``, ``delay_s`` (mean over the detections), ``reconfigured_p95_pct``
         (p95 over runs of the worst axis' error of the n - 1 gyros' least-squares rate) and
-        ``floor_n_minus_1_pct`` (the worst over the lost gyro of the n - 1 block's first-order floor).
+        ``floor_n_minus_1_pct`` (the worst over the lost gyro of the n - 1 block's first-order floor),
+        ``runs_with_false_alarm`` (the fraction of runs, i.e. of the budget's blocks, with any false
+        alarm: where the misalignment bias dominates S, a block's statistic is nearly constant, so
+        the false alarms of the stated rate fall on few blocks rather than spread over all).
     """
     b = require_designed(block, "gb.fdi")
     if b.n < 4:
@@ -255,4 +258,5 @@ def _row(fault: str, res: list[tuple[int, int, float, int, float, float]], opts:
         "delay_s": float(np.nanmean(delays)) if np.any(np.isfinite(delays)) else math.nan,
         "reconfigured_p95_pct": float(np.percentile(errs, 95)) if errs.size else math.nan,
         "floor_n_minus_1_pct": floor,
+        "runs_with_false_alarm": float(np.mean([r[0] > 0 for r in res])),
     }
