@@ -1,5 +1,6 @@
 """Redundant blocks of n = 3..12 gyros: the model, the static floor and noise, the design, FDI.
 
+* :mod:`.gyros` — the gyros' equations (1) for n gyros and the block's step (the gyros and (2) together);
 * :mod:`.model` — the inverse problem (2) of n gyros combined into three equations by least
   squares, its linearization F and criterion (8) J (exactly the three-gyro ones for n = 3);
 * :mod:`.floor` — the first-order static error floor and the per-sample noise of the estimate;
@@ -12,15 +13,16 @@
   isolation, and the seeded fault simulation behind ``gb.fdi``.
 """
 
-from . import comparison, design, fault_simulation, floor, geometry, model, nlp, parity
+from . import comparison, design, fault_simulation, floor, geometry, gyros, model, nlp, parity
 from .comparison import floor_comparison
 from .design import RedundantDesign, RedundantDesignOptions, design_redundant, failure_factor, floor_factor, static_optimum
 from .fault_simulation import FAULTS, FDI_COLUMNS, FDIOptions, fdi
 from .floor import noise_covariance_n, static_error_covariance_n, static_error_floor_pct_n, without_gyro
+from .gyros import StepN, gyro_dynamics_n_function, step_n
 from .geometry import MAGIC_ANGLE_DEG, block_from_axes, cone_axes, dodecahedron_axes, geometry_invariants, same_geometry
 from .model import InverseOptions, inverse_problem_n_function, linearized_F_n, linearized_F_n_function, n_gyro_cost, n_gyro_J
 
-__all__ = ["comparison", "floor_comparison", "FAULTS", "FDIOptions", "FDI_COLUMNS", "fault_simulation", "fdi", "parity", "InverseOptions", "MAGIC_ANGLE_DEG", "RedundantDesign", "RedundantDesignOptions", "block_from_axes",
+__all__ = ["StepN", "gyro_dynamics_n_function", "gyros", "step_n", "comparison", "floor_comparison", "FAULTS", "FDIOptions", "FDI_COLUMNS", "fault_simulation", "fdi", "parity", "InverseOptions", "MAGIC_ANGLE_DEG", "RedundantDesign", "RedundantDesignOptions", "block_from_axes",
            "cone_axes", "design", "design_redundant", "dodecahedron_axes", "failure_factor", "floor", "floor_factor",
            "geometry", "geometry_invariants", "inverse_problem_n_function", "linearized_F_n", "linearized_F_n_function",
            "model", "n_gyro_J", "n_gyro_cost", "nlp", "noise_covariance_n", "same_geometry", "static_error_covariance_n",
