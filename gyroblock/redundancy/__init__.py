@@ -15,15 +15,65 @@
 
 from . import comparison, design, fault_simulation, floor, geometry, gyros, model, nlp, parity
 from .comparison import floor_comparison
-from .design import RedundantDesign, RedundantDesignOptions, design_redundant, failure_factor, floor_factor, static_optimum
+from .design import (
+           RedundantDesign,
+           RedundantDesignOptions,
+           design_redundant,
+           failure_factor,
+           floor_factor,
+           static_optimum,
+)
 from .fault_simulation import FAULTS, FDI_COLUMNS, FDIOptions, fdi
 from .floor import noise_covariance_n, static_error_covariance_n, static_error_floor_pct_n, without_gyro
-from .gyros import StepN, gyro_dynamics_n_function, step_n
 from .geometry import MAGIC_ANGLE_DEG, block_from_axes, cone_axes, dodecahedron_axes, geometry_invariants, same_geometry
-from .model import InverseOptions, inverse_problem_n_function, linearized_F_n, linearized_F_n_function, n_gyro_cost, n_gyro_J
+from .gyros import StepN, gyro_dynamics_n_function, step_n
+from .model import (
+           InverseOptions,
+           inverse_problem_n_function,
+           linearized_F_n,
+           linearized_F_n_function,
+           n_gyro_cost,
+           n_gyro_J,
+)
 
-__all__ = ["StepN", "gyro_dynamics_n_function", "gyros", "step_n", "comparison", "floor_comparison", "FAULTS", "FDIOptions", "FDI_COLUMNS", "fault_simulation", "fdi", "parity", "InverseOptions", "MAGIC_ANGLE_DEG", "RedundantDesign", "RedundantDesignOptions", "block_from_axes",
-           "cone_axes", "design", "design_redundant", "dodecahedron_axes", "failure_factor", "floor", "floor_factor",
-           "geometry", "geometry_invariants", "inverse_problem_n_function", "linearized_F_n", "linearized_F_n_function",
-           "model", "n_gyro_J", "n_gyro_cost", "nlp", "noise_covariance_n", "same_geometry", "static_error_covariance_n",
-           "static_error_floor_pct_n", "static_optimum", "without_gyro"]
+__all__ = [
+           "FAULTS",
+           "FDI_COLUMNS",
+           "MAGIC_ANGLE_DEG",
+           "FDIOptions",
+           "InverseOptions",
+           "RedundantDesign",
+           "RedundantDesignOptions",
+           "StepN",
+           "block_from_axes",
+           "comparison",
+           "cone_axes",
+           "design",
+           "design_redundant",
+           "dodecahedron_axes",
+           "failure_factor",
+           "fault_simulation",
+           "fdi",
+           "floor",
+           "floor_comparison",
+           "floor_factor",
+           "geometry",
+           "geometry_invariants",
+           "gyro_dynamics_n_function",
+           "gyros",
+           "inverse_problem_n_function",
+           "linearized_F_n",
+           "linearized_F_n_function",
+           "model",
+           "n_gyro_J",
+           "n_gyro_cost",
+           "nlp",
+           "noise_covariance_n",
+           "parity",
+           "same_geometry",
+           "static_error_covariance_n",
+           "static_error_floor_pct_n",
+           "static_optimum",
+           "step_n",
+           "without_gyro",
+]

@@ -22,7 +22,7 @@ Optima of the starts that are one geometry (rotated, relabelled, axes reversed:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -34,12 +34,17 @@ from ..solver_options import solve, succeeded
 from ..validation import choice, integer
 from .floor import estimate_gain, without_gyro
 from .geometry import geometry_invariants, same_geometry
-from .model import InverseOptions, n_gyro_J
-from .model import linearized_F_n_function
+from .model import InverseOptions, linearized_F_n_function, n_gyro_J
 from .nlp import BARRIER_MU, CRITERIA, cost_function, design_solver, nlp_layout
 
-__all__ = ["RedundantDesign", "RedundantDesignOptions", "design_redundant", "floor_factor", "failure_factor",
-           "static_optimum"]
+__all__ = [
+    "RedundantDesign",
+    "RedundantDesignOptions",
+    "design_redundant",
+    "failure_factor",
+    "floor_factor",
+    "static_optimum",
+]
 
 
 @dataclass(frozen=True)
@@ -73,7 +78,7 @@ class RedundantDesignOptions:
     seed: int = 0
     min_singular_value: float | None = None
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    inverse: InverseOptions = InverseOptions()
+    inverse: InverseOptions = field(default_factory=InverseOptions)
     J_cap_factor: float = 1.5
     J_cap: float | None = None
     min_axis_angle_deg: float | None = None
@@ -150,8 +155,9 @@ def failure_factor(block: Block, inverse: InverseOptions | None = None) -> float
     if block.n == 3:
         return float("nan")
     inv = inverse or InverseOptions()
-    sub = InverseOptions(inv.combination)
-    return max(floor_factor(without_gyro(block, k), sub) for k in range(block.n))
+    gw = inv.weights(block.n)
+    return max(floor_factor(without_gyro(block, k), InverseOptions(inv.combination, tuple(np.delete(gw, k))))
+               for k in range(block.n))
 
 
 def _params(b: Block, opts: RedundantDesignOptions, s_bound: float = 0.0, J_cap: float = 1.0) -> np.ndarray:
@@ -216,7 +222,7 @@ def _stable_starts(b: Block, opts: RedundantDesignOptions) -> list[np.ndarray]:
     for x in xs:
         th = theta.copy()
         th[free] = x
-        F, _, N_in, LM = (v.full() for v in Fn(th, gw))
+        F, _, N_in, _ = (v.full() for v in Fn(th, gw))
         if np.max(np.linalg.eigvals(F).real) < 0 and np.linalg.svd(N_in, compute_uv=False)[-1] > 0.3:
             scored.append((float(Jf(x, p)), x))
     scored.sort(key=lambda r: r[0])

@@ -39,9 +39,17 @@ from ..errors import InvalidParameterError
 from ..validation import choice, integer
 from .floor import static_error_floor_pct_n, without_gyro
 from .model import require_designed
-from .parity import detection_threshold, fault_sigma, isolate_window, parity_covariance, parity_matrix, reading_noise, statistic
+from .parity import (
+    detection_threshold,
+    fault_sigma,
+    isolate_window,
+    parity_covariance,
+    parity_matrix,
+    reading_noise,
+    statistic,
+)
 
-__all__ = ["FAULTS", "FDI_COLUMNS", "FDIOptions", "REFERENCE_RATE", "fdi", "step_response"]
+__all__ = ["FAULTS", "FDI_COLUMNS", "REFERENCE_RATE", "FDIOptions", "fdi", "step_response"]
 
 #: the fault models
 FAULTS = ("q-bias", "scale-factor", "stuck-gimbal", "noise-burst")
@@ -157,7 +165,7 @@ def _deviation(st: _Setup, fault: str, size: float, i: int, m_true: np.ndarray, 
         return f * np.sign(m_true[i]) * step_response(st.block, i, st.h, k + 1)[1:]
     if fault == "stuck-gimbal":
         return np.full(k, -m_true[i])
-    burst = min(k, max(1, int(round(st.opts.burst_s / st.h))))
+    burst = min(k, max(1, round(st.opts.burst_s / st.h)))
     return np.concatenate([rng.normal(0.0, f, burst), np.zeros(k - burst)])
 
 
@@ -167,7 +175,7 @@ def _run(st: _Setup, fault: str, size: float, seed: Any) -> tuple[int, int, floa
     n, o = st.block.n, st.opts
     m_true = _true_readings(st, rng)
     i = int(rng.integers(n))
-    fa_samples = max(1, int(round(o.fa_seconds / st.h / st.runs)))
+    fa_samples = max(1, round(o.fa_seconds / st.h / st.runs))
     K = o.pre_samples + o.post_samples
     m = m_true[None, :] + rng.normal(0.0, 1.0, (K, n)) * st.noise[None, :]
     dev = _deviation(st, fault, size, i, m_true, rng)

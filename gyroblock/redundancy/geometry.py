@@ -27,8 +27,17 @@ from ..block import Block
 from ..errors import InvalidParameterError
 from ..validation import finite_array, integer
 
-__all__ = ["MAGIC_ANGLE_DEG", "base_frames", "cone_axes", "dodecahedron_axes", "geometry_invariants", "gyro_frames",
-           "block_from_axes", "same_geometry", "unit_axes"]
+__all__ = [
+    "MAGIC_ANGLE_DEG",
+    "base_frames",
+    "block_from_axes",
+    "cone_axes",
+    "dodecahedron_axes",
+    "geometry_invariants",
+    "gyro_frames",
+    "same_geometry",
+    "unit_axes",
+]
 
 #: arccos(1/sqrt(3)): the cone half-angle of the noise-optimal cones, degrees
 MAGIC_ANGLE_DEG = math.degrees(math.acos(1.0 / math.sqrt(3.0)))

@@ -26,8 +26,14 @@ from ..interrupts import interrupt_safe
 from ..model import gyro_param_len, regulator_realization
 from ..orientation import dcm_rad, gimbal_matrix
 from ..validation import finite_array, positive_scalar
-from .model import InverseOptions, as_inverse_options, block_theta, inverse_problem_n_function, n_gyro_param_vector, \
-    require_designed
+from .model import (
+    InverseOptions,
+    as_inverse_options,
+    block_theta,
+    inverse_problem_n_function,
+    n_gyro_param_vector,
+    require_designed,
+)
 
 __all__ = ["StepN", "gyro_dynamics_n_function", "gyro_param_vector_n", "step_n"]
 

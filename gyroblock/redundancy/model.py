@@ -47,10 +47,23 @@ from ..orientation import dcm_rad, gimbal_matrix
 from ..params import as_weights
 from ..validation import choice, finite_array
 
-__all__ = ["COMBINATIONS", "InverseOptions", "as_inverse_options", "axes_F_n_function", "axes_of", "block_theta",
-           "combination_matrix",
-           "inverse_problem_n_function", "linearized_F_n", "linearized_F_n_function", "n_gyro_cost",
-           "n_gyro_cost_function", "n_gyro_param_vector", "n_gyro_J", "require_designed"]
+__all__ = [
+    "COMBINATIONS",
+    "InverseOptions",
+    "as_inverse_options",
+    "axes_F_n_function",
+    "axes_of",
+    "block_theta",
+    "combination_matrix",
+    "inverse_problem_n_function",
+    "linearized_F_n",
+    "linearized_F_n_function",
+    "n_gyro_J",
+    "n_gyro_cost",
+    "n_gyro_cost_function",
+    "n_gyro_param_vector",
+    "require_designed",
+]
 
 #: the ways the n equations (2) are combined into three (module docstring)
 COMBINATIONS = ("rate", "derivative")
@@ -248,7 +261,7 @@ def n_gyro_cost(block: Any, weights: Any = (1.0, 1.0, 1.0), options: InverseOpti
     """
     b = require_gyros(require_designed(block, "n_gyro_cost"), range(3, 13), "n_gyro_cost", identical=True)
     opts = as_inverse_options(options)
-    F, gw = _solvable(b, opts)
+    F, _ = _solvable(b, opts)
     a = as_weights(weights)
     W = a.diag
     P = lyapunov(F, np.eye(3) + F.T @ W @ F)

@@ -35,7 +35,7 @@ from ..matrix_equations import leading_minors_sym, lyapunov_sym, psd_invariants_
 from ..solver_options import ipopt_options
 from .model import axes_F_n_function, axes_of, combination_matrix
 
-__all__ = ["CRITERIA", "IPOPT_OPTIONS", "ROLL_OPTIONS", "design_nlp", "design_solver", "cost_function", "gain_trace", "nlp_layout"]
+__all__ = ["CRITERIA", "IPOPT_OPTIONS", "ROLL_OPTIONS", "cost_function", "design_nlp", "design_solver", "gain_trace", "nlp_layout"]
 
 #: the criteria of the n-gyro design
 CRITERIA = ("floor", "transient", "one-failure")
