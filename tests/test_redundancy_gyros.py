@@ -45,11 +45,15 @@ def test_a_six_gyro_block_computes_the_rate_exactly_and_faster_than_its_gyros():
     r = ds.design_redundant(gb.Block.free(6), "transient", ds.RedundantDesignOptions(n_starts=2))
     s = gy.step_n(r.block, t_end=0.1, n_points=401)
     assert np.max(np.abs(s.x[-1] - s.w)) < 1e-9 * np.max(np.abs(s.w))
-    H = r.block.input_axes
-    classic = np.linalg.lstsq(H, -(s.Q / np.array([g.H for g in r.block.params])).T, rcond=None)[0].T
+    classic = s.classic(r.block)
 
-    def settle(y):
-        bad = np.flatnonzero(np.max(np.abs(y - s.w), axis=1) > 0.02 * np.max(np.abs(s.w)))
-        return s.t[bad[-1] + 1] if bad.size else 0.0
+    assert gy.settling_time(s.t, s.x, s.w) < gy.settling_time(s.t, classic, s.w)
 
-    assert settle(s.x) < settle(classic)
+
+def test_settling_time_is_the_last_exit_from_the_band():
+    t = np.linspace(0, 1, 11)
+    y = np.ones((11, 3))
+    y[:4] = 0.5
+    y[6, 1] = 1.05  # a late excursion outside 2 %
+    assert gy.settling_time(t, y, np.ones(3)) == pytest.approx(0.7)
+    assert np.isnan(gy.settling_time(t, np.zeros((11, 3)), np.ones(3)))

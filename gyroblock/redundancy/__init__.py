@@ -26,7 +26,7 @@ from .design import (
 from .fault_simulation import FAULTS, FDI_COLUMNS, FDIOptions, fdi
 from .floor import noise_covariance_n, static_error_covariance_n, static_error_floor_pct_n, without_gyro
 from .geometry import MAGIC_ANGLE_DEG, block_from_axes, cone_axes, dodecahedron_axes, geometry_invariants, same_geometry
-from .gyros import StepN, gyro_dynamics_n_function, step_n
+from .gyros import StepN, gyro_dynamics_n_function, settling_time, step_n
 from .model import (
            InverseOptions,
            inverse_problem_n_function,
@@ -71,6 +71,7 @@ __all__ = [
            "noise_covariance_n",
            "parity",
            "same_geometry",
+           "settling_time",
            "static_error_covariance_n",
            "static_error_floor_pct_n",
            "static_optimum",

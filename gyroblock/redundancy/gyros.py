@@ -35,7 +35,7 @@ from .model import (
     require_designed,
 )
 
-__all__ = ["StepN", "gyro_dynamics_n_function", "gyro_param_vector_n", "step_n"]
+__all__ = ["StepN", "gyro_dynamics_n_function", "gyro_param_vector_n", "settling_time", "step_n"]
 
 
 def gyro_param_vector_n(block: Block) -> tuple[np.ndarray, tuple[int, ...]]:
@@ -99,6 +99,12 @@ class StepN:
     Q: np.ndarray
     w: np.ndarray
 
+    def classic(self, block: Block) -> np.ndarray:
+        """(k, 3) the gyros' classic reading of ``block`` (the one simulated): each ``-Q_i / H_i``, resolved by
+        least squares with its input axes."""
+        H = np.array([g.H for g in block.params])
+        return np.linalg.lstsq(block.input_axes, -(self.Q / H).T, rcond=None)[0].T
+
 
 def _dae(block: Block, orders: tuple[int, ...], options: InverseOptions) -> tuple[dict[str, Any], int]:
     n = block.n
@@ -151,3 +157,15 @@ def step_n(block: Any, w: Any = (0.10472, 0.10472, 0.10472), t_end: float = 0.06
     pg, _ = gyro_param_vector_n(b)
     Q = np.array([Qf(block_theta(b), pg, row[:nz], ww, np.zeros(3))[1].full().ravel() for row in X])
     return StepN(t=grid, x=X[:, nz:], beta=X[:, idx], Q=Q, w=ww)
+
+
+def settling_time(t: Any, y: Any, w: Any, tol: float = 0.02) -> float:
+    """The first time after which every axis of ``y`` (k, 3) stays within ``tol * max|w|`` of ``w``, s.
+
+    ``t[-1]`` or later is not resolved: NaN when y is still outside the band at the last sample.
+    """
+    tt, yy, ww = np.asarray(t, float), np.asarray(y, float), np.asarray(w, float)
+    bad = np.flatnonzero(np.max(np.abs(yy - ww), axis=1) > tol * np.max(np.abs(ww)))
+    if bad.size == 0:
+        return float(tt[0])
+    return float(tt[bad[-1] + 1]) if bad[-1] + 1 < tt.size else float("nan")
