@@ -199,7 +199,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         cost_s=8.0,
         description="redundant blocks of 3..6 gyros: floors against sqrt(3/n), J, one failure, geometries, FDI",
         full={"runs": 200, "seed": 0},
-        small={"ns": [3, 4], "n_starts": 2, "fdi_n": 5, "min_axis_angle_deg": 55.0, "runs": 10, "fa_seconds": 1.0,
+        small={"ns": [3, 4], "n_starts": 2, "J_caps": [30.0], "fdi_n": 5, "min_axis_angle_deg": 55.0, "runs": 10, "fa_seconds": 1.0,
                "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
 }
