@@ -35,7 +35,7 @@ from ..matrix_equations import leading_minors_sym, lyapunov_sym, psd_invariants_
 from ..solver_options import ipopt_options
 from .model import axes_F_n_function, axes_of, combination_matrix
 
-__all__ = ["CRITERIA", "IPOPT_OPTIONS", "ROLL_OPTIONS", "cost_function", "design_nlp", "design_solver", "gain_trace", "nlp_layout"]
+__all__ = ["CRITERIA", "IPOPT_OPTIONS", "TRANSIENT_OPTIONS", "cost_function", "design_nlp", "design_solver", "gain_trace", "nlp_layout"]
 
 #: the criteria of the n-gyro design
 CRITERIA = ("floor", "transient", "one-failure")
@@ -43,7 +43,7 @@ CRITERIA = ("floor", "transient", "one-failure")
 IPOPT_OPTIONS = ipopt_options(tol=1e-13, max_iter=300, acceptable_tol=1e-9, acceptable_iter=10,
                               constr_viol_tol=1e-10)
 #: IPOPT options of the transient and capped problems (J ~ 10, barrier-bounded; constraints to 1e-9)
-ROLL_OPTIONS = ipopt_options(tol=1e-10, max_iter=200, acceptable_tol=1e-7, acceptable_iter=5, constr_viol_tol=1e-9,
+TRANSIENT_OPTIONS = ipopt_options(tol=1e-10, max_iter=200, acceptable_tol=1e-7, acceptable_iter=5, constr_viol_tol=1e-9,
                              acceptable_constr_viol_tol=1e-9)
 #: weight of the log barrier on P's leading minors
 BARRIER_MU = 1e-10
@@ -121,7 +121,7 @@ def design_solver(n: int, free: tuple[bool, ...], criterion: str, combination: s
     """IPOPT on :func:`design_nlp` (``g >= 0``)."""
     parts = design_nlp(n, free, criterion, combination, capped, separated)
     nlp = {k: parts[k] for k in ("x", "p", "f", "g")}
-    opts = IPOPT_OPTIONS if criterion != "transient" and not capped else ROLL_OPTIONS
+    opts = IPOPT_OPTIONS if criterion != "transient" and not capped else TRANSIENT_OPTIONS
     name = f"gyroblock_redundant_{criterion.replace('-', '_')}_{n}{'_capped' if capped else ''}{'_sep' if separated else ''}"
     return ca.nlpsol(name, "ipopt", nlp, dict(opts))
 
