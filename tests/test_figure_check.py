@@ -145,3 +145,105 @@ def test_the_check_runs_at_the_dpi_asked_and_restores_the_figure():
     dpi = fig.get_dpi()
     assert figure_problems(fig, 72) == figure_problems(fig, 150) == []
     assert fig.get_dpi() == dpi
+
+
+# --------------------------------------------------------------------------------------------
+# every figure the package draws, on small inputs, at the size and dpi save_figure writes
+
+
+@pytest.fixture(scope="module")
+def step():
+    from gyroblock import experiments as exp
+    from gyroblock.paper_method import closed_form_design
+
+    return exp.simulate_step(40.0, design=closed_form_design, n_points=1001)
+
+
+def _sweep_frame():
+    """A sweep over theta^2_1 with a gap near 180 deg, a spike, a 360 -> 0 wrap and a branch change."""
+    import pandas as pd
+
+    th = np.array([t for t in np.arange(2.0, 360.0, 4.0) if abs(t - 180.0) > 20])
+    n = th.size
+    rng = np.random.default_rng(0)
+    os_ = 40 + 30 * np.cos(np.radians(th)) ** 2
+    spike = np.where(np.abs(th - 158) < 3, 1750.0, os_)
+    return pd.DataFrame({
+        "theta21_deg": th, "overshoot_1_pct": os_, "overshoot_2_pct": os_ * 0.8, "overshoot_3_pct": spike,
+        "overshoot_mean_pct": (2 * os_ + spike) / 3, "overshoot_best_pct": os_ * 0.2, "overshoot_worst_pct": os_ * 1.6,
+        "overshoot_rms_pct": os_ * 0.9, "J": 3 + th / 100, "J_lqr": 2.9 + th / 100, "success": np.ones(n, bool),
+        "realizable": (th < 47) | (th > 313), "theta3_1_deg": np.mod(300 + th, 360.0),
+        "theta3_2_deg": 20 + 10 * np.sin(np.radians(th)), "theta3_3_deg": np.mod(190 + 2 * th, 360.0) + rng.normal(0, 0.1, n),
+        "branch": (th > 200).astype(int)})
+
+
+def _figures(step):
+    import pandas as pd
+
+    from gyroblock.estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
+    from gyroblock.reports import estimation_figures as ef
+    from gyroblock.reports import figures as f
+    from gyroblock.reports import robustness_figures as rf
+
+    sw = _sweep_frame()
+    cond = pd.DataFrame({"constrained": True, "success": True, "min_singular_value": [0.1, 0.2, 0.3, 0.4],
+                         "J": [3.0, 4.0, 6.0, 11.0], "sigma_min_output": [0.1, 0.2, 0.3, 0.4],
+                         "sigma_min_input": [0.12, 0.22, 0.31, 0.45]})
+    rows = [("classic", 0.0, 0.030, 1.24), ("classic-static", 0.0, 0.031, 0.3), ("compensated", 0.0, 0.007, 10.9)]
+    rows += [("compensated+filter", hz, ts, e) for hz, ts, e in ((500, 0.0078, 3.0), (200, 0.0081, 1.2),
+                                                                  (100, 0.0085, 0.54), (20, 0.040, 0.28))]
+    rows += [("kalman", q, ts, e) for q, ts, e in ((1.0, 0.008, 14.0), (1e-4, 0.011, 0.6), (1e-6, 0.020, 0.15))]
+    trade = pd.DataFrame(rows, columns=["estimator", "tuning", "settling_time_s", "total_error_p95_pct"])
+    trade["gyro_settling_time_s"] = 0.0349
+    front = pd.DataFrame({"noise_weight": [0.0, 1e-5, 1e-3, 0.1], "J": [3.0, 3.0001, 3.5, 6.0],
+                          "noise_rms_rad_s": [1e-3, 0.99e-3, 5e-4, 1e-4], "static_rms_rad_s": [1e-4, 1e-4, 9e-5, 8e-5],
+                          "success": True})
+    kal = pd.DataFrame({"name": ["", "", "", "J-optimal"], "kalman_rate_rms_rad_s": [1e-5, 1.1e-5, 1.2e-5, 1.05e-5],
+                        "compensated_noise_rms_rad_s": [1e-3, 2e-3, np.nan, 1.5e-3],
+                        "static_rms_rad_s": [1e-4, 3e-4, 2e-4, 1.2e-4], "sigma_min_input": [0.2, 0.4, 0.6, 0.5]})
+    mc = pd.DataFrame({"candidate": np.repeat(["J-optimal", "paper"], 8), "sigma_mean_pct": np.linspace(10, 60, 16),
+                       "noise_amplification": np.geomspace(10, 400, 16),
+                       **{f"static_error_pct_{j}": np.linspace(-0.1, 0.1, 16) * j for j in (1, 2, 3)},
+                       **{f"classic_body_error_pct_{j}": np.linspace(-1, 1, 16) * j for j in (1, 2, 3)}})
+    pareto = pd.DataFrame({"kind": ["min_singular_value"] * 3 + ["penalty"] * 2, "value": [0.1, 0.2, 0.3, 0.01, 0.1],
+                           "success": True, "noise_amplification": [300.0, 200.0, 120.0, 250.0, 150.0],
+                           "J": [3.0, 4.0, 6.0, 3.2, 3.9], "pareto": [True, True, True, False, False]})
+    t = np.linspace(0, 0.06, 200)
+    w = np.full((t.size, 3), 0.10472)
+    resp = {"t": t, "w": w, "estimates": {
+        e.tuned_label if hasattr(e, "tuned_label") else lab: {"noisy": w * (1 - np.exp(-t / tau))[:, None]}
+        for e, lab, tau in ((Classic(), "classic", 0.008), (ClassicStatic(), "classic-static", 0.008),
+                            (Compensated(), "compensated", 0.002), (CompensatedFilter(100.0), "compensated+filter 100 Hz",
+                                                                   0.003), (Kalman(1e-6), "kalman q=1e-06", 0.005))}}
+    title = ("J-optimal gyro 3 = (np.float64(283.51), 23.91, 190.13) deg at theta21 = 40 deg (physical convention), "
+             "misalignment 1 arcmin, parameter spread 0.0003, noise beta 1e-06 rad / Q 1e-06, 2000 Hz, 60 runs")
+    return {
+        "fig2": f.plot_fig2(sw), "fig3": f.plot_fig3(step), "step_response": f.plot_step_response(step, 0.06),
+        "static_errors": f.plot_static_errors(step), "J_landscape": f.plot_J_landscape(sw),
+        "design_angles": f.plot_design_angles(sw), "conditioning": f.plot_conditioning_tradeoff(cond),
+        "distributions": rf.plot_distributions(mc, title=title), "pareto": rf.plot_pareto(pareto, title=title),
+        "misalignment_slope": rf.plot_misalignment_slope([0.5, 1, 2, 4], np.outer([0.5, 1, 2, 4], [0.13, 0.04, 0.1]),
+                                                         np.outer([0.5, 1, 2, 4], [0.134, 0.041, 0.104]), title=title),
+        "tradeoff": ef.plot_tradeoff(trade, title=title, static_floor_pct=0.27),
+        "noise_pareto": ef.plot_noise_pareto(front, title=title),
+        "kalman_orientation": ef.plot_kalman_orientation(kal, title=title),
+        "responses": ef.plot_responses(resp, title=title, window_s=0.06),
+    }
+
+
+def test_every_figure_of_the_package_passes_the_check(step):
+    figs = _figures(step)
+    bad = {name: figure_problems(fig, DEFAULT_DPI) for name, fig in figs.items()}
+    assert {k: v for k, v in bad.items() if v} == {}
+
+
+def test_every_plot_function_is_drawn_above():
+    """A figure function added to the package without a case in _figures fails here."""
+    import inspect
+
+    from gyroblock.reports import estimation_figures, figures, robustness_figures
+
+    names = {n for mod in (figures, robustness_figures, estimation_figures) for n, f in inspect.getmembers(mod)
+             if n.startswith("plot_") and inspect.isfunction(f) and f.__module__ == mod.__name__}
+    src = inspect.getsource(_figures)
+    assert names and all(f"{n}(" in src for n in names), sorted(n for n in names if f"{n}(" not in src)

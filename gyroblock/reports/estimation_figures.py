@@ -13,10 +13,10 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.ticker import FuncFormatter
 
 from ..errors import InvalidParameterError
 from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
+from .figures import annotate_points, legend_below, math_text, plain_log_ticks
 
 __all__ = ["angles_text", "budget_caption", "plot_kalman_orientation", "plot_noise_pareto", "plot_responses", "plot_tradeoff"]
 
@@ -65,7 +65,11 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
     need = {"estimator", "tuning", "settling_time_s", "total_error_p95_pct", "gyro_settling_time_s"}
     if not need <= set(getattr(df, "columns", ())):
         raise InvalidParameterError(f"df must be a compare_estimators table with columns {sorted(need)}")
-    fig, ax = (plt.subplots(figsize=(10.0, 5.2)) if ax is None else (ax.figure, ax))
+    own = ax is None
+    fig, ax = (plt.subplots(figsize=(9.0, 7.0), layout="constrained") if ax is None else (ax.figure, ax))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    pending = []
     for fam in dict.fromkeys(df["estimator"]):
         g = df[df["estimator"] == fam].sort_values("settling_time_s")
         x = g["settling_time_s"].to_numpy(float)
@@ -74,10 +78,9 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
         style = "-" if len(g) > 1 else ""
         ax.plot(1e3 * x[ok], y[ok], style, marker=_MARKERS.get(fam, "o"), color=_COLORS.get(fam), label=fam,
                 ms=11 if fam == Classic.name else 6)
-        if len(g) > 1:
-            for xi, yi, t in zip(x[ok], y[ok], g["tuning"].to_numpy(float)[ok]):
-                ax.annotate(_tuning_text(fam, t), (1e3 * xi, yi), fontsize=6.5, xytext=(3, 3), textcoords="offset points",
-                            color=_COLORS.get(fam))
+        if len(g) > 1:  # labelled once the limits are set, below
+            pending.append((1e3 * x[ok], y[ok], [math_text(_tuning_text(fam, t)) for t in g["tuning"].to_numpy(float)[ok]],
+                            _COLORS.get(fam)))
         n_bad = int((~ok).sum())
         if n_bad:
             ax.plot([], [], " ", label=f"  ({n_bad} {fam} tuning(s) not settled in the span: not drawn)")
@@ -93,23 +96,20 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
     if static_floor_pct is not None and np.isfinite(static_floor_pct):
         ax.axhspan(1e-12, static_floor_pct, color="tab:orange", alpha=0.12,
                    label=f"below the budget's static-error floor {static_floor_pct:.3g} % (first order)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    plain = FuncFormatter(lambda v, _: f"{v:g}")
-    for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_formatter(plain)
-        axis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if str(f"{v:g}")[0] in "25" else ""))
+    plain_log_ticks(ax.xaxis)
+    plain_log_ticks(ax.yaxis)
     ys = df["total_error_p95_pct"].to_numpy(float)
     ys = ys[np.isfinite(ys) & (ys > 0)]
     if ys.size:
         marks = [v for v in (ys.min(), static_floor_pct, e / 10) if v is not None and np.isfinite(v) and v > 0]
         ax.set_ylim(min(marks) / 1.5, ys.max() * 2)
+    for args in pending:
+        annotate_points(ax, *args[:3], color=args[3])
     ax.set_xlabel("settling time (5 % band, run without noise, median over runs), ms")
-    ax.set_ylabel("total error: p95 of worst-axis |x - w| / |w|, %")
-    ax.set_title(title, fontsize=9)
+    ax.set_ylabel("total error: p95 of worst-axis $|x - w| / |w|$, %")
+    ax.set_title(math_text(title), fontsize=9, wrap=True)
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
+    legend_below(fig, ax, ncol=2, own=own)
     return fig
 
 
@@ -120,21 +120,19 @@ def plot_noise_pareto(front: Any, title: str = "") -> Any:
     if not need <= set(getattr(front, "columns", ())):
         raise InvalidParameterError(f"front must be a noise_pareto table with columns {sorted(need)}")
     g = front[front["success"].astype(bool)]
-    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.8), layout="constrained")
     for ax, col, lab in ((axes[0], "noise_rms_rad_s", "noise RMS of the estimate (exact, Lyapunov), rad/s"),
                          (axes[1], "static_rms_rad_s", "static error RMS left by the budget (first order), rad/s")):
-        ax.plot(g[col], g["J"], "o-", color="tab:blue")
-        for _, r in g.iterrows():
-            ax.annotate(f"w={r['noise_weight']:g}", (r[col], r["J"]), fontsize=7, xytext=(3, 3),
-                        textcoords="offset points")
         ax.set_xscale("log")
+        ax.plot(g[col], g["J"], "o-", color="tab:blue")
+        annotate_points(ax, g[col], g["J"], [f"w={v:g}" for v in g["noise_weight"]])
+        ax.margins(x=0.15, y=0.12)
         ax.set_xlabel(lab)
-        ax.set_ylabel("J = trace(P), tau units")
+        ax.set_ylabel(r"$J$ = tr $P$ ($\tau$ units)")
         ax.grid(alpha=0.3, which="both")
     axes[0].set_title("transient J against noise (labels: noise_weight)", fontsize=9)
     axes[1].set_title("the same designs: their static error", fontsize=9)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig.suptitle(math_text(title), fontsize=9, wrap=True)
     return fig
 
 
@@ -145,7 +143,7 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
     need = {"name", "kalman_rate_rms_rad_s", "compensated_noise_rms_rad_s", "static_rms_rad_s", "sigma_min_input"}
     if not need <= set(getattr(table, "columns", ())):
         raise InvalidParameterError(f"table must be a kalman_orientation_study table with columns {sorted(need)}")
-    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.4))
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 5.4), layout="constrained")
     d = table[table["name"] == ""]
     nm = table[table["name"] != ""]
     axes[0].scatter(d["sigma_min_input"], d["kalman_rate_rms_rad_s"], s=10, alpha=0.6, color=_COLORS[Kalman.name],
@@ -166,11 +164,10 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
     axes[1].set_title("what the orientation still sets: the static error", fontsize=9)
     for ax in axes:
         ax.set_yscale("log")
-        ax.set_xlabel("sigma_min(N_in), smallest singular value of the input axes")
+        ax.set_xlabel(r"$\sigma_{\min}(N_{\mathrm{in}})$ of the input axes (dimensionless)")
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
+    fig.suptitle(math_text(title), fontsize=9, wrap=True)
     return fig
 
 
@@ -195,7 +192,7 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
     t = np.asarray(resp["t"], float)
     w = np.asarray(resp["w"], float)
     keep = t <= window_s if window_s else np.ones(t.size, bool)
-    fig, axes = plt.subplots(3, 1, figsize=(8.0, 7.5), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(9.0, 8.0), sharex=True, layout="constrained")
     for j, ax in enumerate(axes):
         wf = w[-1, j]
         ax.plot(1e3 * t[keep], w[keep, j] / wf * 100, "k-", lw=1.4, label="true rate w")
@@ -203,10 +200,9 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
             fam = lab.split(" ")[0]
             ax.plot(1e3 * t[keep], np.asarray(d["noisy"])[keep, j] / wf * 100, lw=0.8,
                     color=_COLORS.get(fam, f"C{k}"), alpha=0.85, label=lab)
-        ax.set_ylabel(f"axis {j + 1}: x / w_final, %")
+        ax.set_ylabel(f"axis {j + 1}: $x_{j + 1} / w_{{{j + 1},\\mathrm{{final}}}}$ (%)")
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel("t, ms")
-    axes[0].legend(fontsize=7, ncol=2)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    axes[-1].set_xlabel("t (ms)")
+    legend_below(fig, axes[-1], ncol=3)
+    fig.suptitle(math_text(title), fontsize=9, wrap=True)
     return fig

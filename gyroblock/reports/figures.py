@@ -9,18 +9,26 @@ tau = (H/A) t units; OS_j is an overshoot, sigma_min a smallest singular value.
 
 from __future__ import annotations
 
+import re
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.ticker import FixedLocator, FuncFormatter
 
 from ..errors import InvalidParameterError
 from ..simulation import describe_orientation
+from .figure_check import FigureCheckWarning, figure_problems
 
 __all__ = [
     "DEFAULT_DPI",
+    "annotate_points",
+    "legend_below",
+    "math_text",
+    "plain_log_ticks",
     "plot_J_landscape",
     "plot_conditioning_tradeoff",
     "plot_design_angles",
@@ -30,6 +38,7 @@ __all__ = [
     "plot_step_response",
     "save_figure",
     "show_figure",
+    "unwrap_deg",
     "with_gaps",
 ]
 
@@ -44,10 +53,74 @@ def _sorted(table: Any, need: set[str], name: str = "sweep") -> Any:
 
 
 def _axes(ax: Any, figsize: tuple[float, float]) -> tuple[Any, Any]:
-    """(figure, axes): a new figure unless ``ax`` is given."""
+    """(figure, axes): a new figure (constrained layout) unless ``ax`` is given."""
     if ax is None:
-        return plt.subplots(figsize=figsize)
+        return plt.subplots(figsize=figsize, layout="constrained")
     return ax.figure, ax
+
+
+def legend_below(fig: Any, ax: Any, ncol: int = 2, own: bool = True, handles: Any = None, labels: Any = None) -> Any:
+    """The legend under the axes, outside the data (a figure of its own, constrained layout), or
+    inside ``ax`` at the best place when the axes belong to the caller's figure (``own`` False)."""
+    h, lab = ax.get_legend_handles_labels() if handles is None else (handles, labels)
+    if own and fig.get_layout_engine() is not None:
+        return fig.legend(h, lab, loc="outside lower center", ncol=ncol, fontsize=8, frameon=False)
+    return ax.legend(h, lab, loc="best", fontsize=8)
+
+
+def plain_log_ticks(axis: Any) -> None:
+    """Tick labels of a log axis as plain numbers (``20``, ``0.5``): the decades and, between
+    them, 2 and 5 times a decade; not ``2x10^1``."""
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    axis.set_minor_formatter(FuncFormatter(lambda v, _pos: f"{v:g}" if f"{v:.0e}"[0] in "25" else ""))
+
+
+#: plain-text symbols of captions and titles and their mathtext (:func:`math_text`)
+_MATH_WORDS = (
+    (re.compile(r"np\.float64\(([^()]*)\)"), r"\1"),
+    (re.compile(r"\btheta\^?(\d)_?(\d)(?=\b|_)"), r"$\\theta^{\1}_{\2}$"),
+    (re.compile(r"\btheta\^?(\d)\b"), r"$\\theta^{\1}$"),
+    (re.compile(r"\bsigma_min\(N_in\)"), r"$\\sigma_{\\min}(N_{\\mathrm{in}})$"),
+    (re.compile(r"\bsigma_min\(M\)"), r"$\\sigma_{\\min}(M)$"),
+    (re.compile(r"\bsigma_min\b"), r"$\\sigma_{\\min}$"),
+    (re.compile(r"\|\|M\^(?:\{)?-1(?:\})?\|\|_F\^2"), r"$\\|M^{-1}\\|_F^2$"),
+    (re.compile(r"\brad\^2/s\^3\b"), r"rad$^2$/s$^3$"),
+    (re.compile(r"\bnoise beta\b"), r"noise $\\beta$"),
+    (re.compile(r"\btau units\b"), r"$\\tau$ units"),
+    (re.compile(r"\bt_end\b"), r"$t_{\\mathrm{end}}$"),
+    (re.compile(r"\bN_in\b"), r"$N_{\\mathrm{in}}$"),
+)
+
+
+def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any = None, min_px: float = 14.0) -> None:
+    """Label data points without overlapping labels: points closer than ``min_px`` pixels (at the
+    figure's dpi) to the previous labelled one share its label (``w=0, 1e-05``)."""
+    fig = ax.figure
+    fig.canvas.draw()
+    pts = ax.transData.transform(np.column_stack([np.asarray(x, float), np.asarray(y, float)]))
+    groups: list[tuple[int, list[str]]] = []
+    for k, lab in enumerate(labels):
+        if not np.isfinite(pts[k]).all():
+            continue
+        if groups and np.hypot(*(pts[k] - pts[groups[-1][0]])) < min_px * fig.dpi / 72.0:
+            groups[-1][1].append(lab)
+        else:
+            groups.append((k, [lab]))
+    for k, (i, labs) in enumerate(groups):
+        text = labs[0] if len(labs) == 1 else f"{labs[0]} .. {labs[-1]}"
+        ax.annotate(text, (np.asarray(x, float)[i], np.asarray(y, float)[i]), fontsize=7, color=color,
+                    xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
+
+
+def math_text(text: str) -> str:
+    """A caption or title with its plain-text symbols typeset as mathtext (``theta21`` -> theta^2_1,
+    ``sigma_min(M)``, ``||M^-1||_F^2``, ``rad^2/s^3``, ``t_end``) and numpy scalars' repr
+    (``np.float64(283.51)``) as their numbers; what is inside ``$...$`` already is kept."""
+    parts = re.split(r"(\$[^$]*\$)", text)
+    for k in range(0, len(parts), 2):
+        for pat, rep in _MATH_WORDS:
+            parts[k] = pat.sub(rep, parts[k])
+    return "".join(parts)
 
 
 #: Resolution of saved figures unless told otherwise, dots per inch.
@@ -58,8 +131,13 @@ def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pd
                 ) -> list[Path]:
     """Save ``fig`` as ``path.<fmt>`` for each format (the suffix of ``path``, if any, is replaced).
 
-    Creates the parent directory. Returns the written paths.
+    Creates the parent directory. Returns the written paths. The figure is checked first, at
+    ``dpi`` (:func:`gyroblock.reports.figure_check.figure_problems`); its problems, if any, are
+    one :class:`~gyroblock.reports.figure_check.FigureCheckWarning` naming the file.
     """
+    problems = figure_problems(fig, dpi)
+    if problems:
+        warnings.warn(FigureCheckWarning(f"{Path(path).name}: " + "; ".join(problems)), stacklevel=2)
     p = Path(path)
     p = p.with_suffix("") if p.suffix.lower() in {".png", ".pdf", ".svg"} else p
     p.parent.mkdir(parents=True, exist_ok=True)
@@ -151,10 +229,23 @@ def _run_text(p: dict[str, Any]) -> str:
         a = np.atleast_1d(np.asarray(amp, float))
         bits.append(f"step {a[0]:.5g} rad/s on each axis" if np.allclose(a, a[0]) else f"step {a.tolist()} rad/s")
     if "t_end" in sim:
-        bits.append(f"t_end {sim['t_end']}")
+        bits.append(rf"$t_{{\mathrm{{end}}}}$ {sim['t_end']}" + (" s" if sim["t_end"] != "auto" else ""))
     if "rtol" in sim:
         bits.append(f"rtol {float(sim['rtol']):g}")
     return ", ".join(bits)
+
+
+def _clip_level(values: list[np.ndarray]) -> float | None:
+    """A y limit that keeps a spike from flattening the rest: 1.5 times the 90th percentile of the
+    drawn values, rounded up to 50 %, when the largest value exceeds 2.5 times that percentile."""
+    v = np.concatenate([np.ravel(x) for x in values])
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return None
+    q = float(np.percentile(v, 90))
+    if q <= 0 or float(v.max()) <= 2.5 * q:
+        return None
+    return float(50.0 * np.ceil(1.5 * q / 50.0))
 
 
 def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[float, float] | None = None,
@@ -174,15 +265,19 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
     title : str, optional
         Default: what is shown, the convention and the run's parameters (``sweep.attrs``).
     ylim : (float, float), optional
-        The paper's axis is 0..120 %.
+        The paper's axis is 0..120 %. Default: from 0 to the largest value, or, where a spike
+        would flatten the rest (near 180 deg the overshoot of a nearly singular block reaches
+        thousands of %), clipped at 1.5 times the 90th percentile: the clipped curves are
+        named in the legend with their largest value and where it is.
     paper_axis : bool
         A second theta^2_1 axis on top in the paper-printed convention (theta^2_1 + 180 deg: the
         physical block at theta equals the paper-printed one at theta + 180 deg), where the
-        paper's Fig. 2 spans about 150..210 deg.
+        paper's Fig. 2 spans about 150..210 deg; ticks every 60 deg, printed modulo 360.
     """
     df = _sorted(_overshoot_columns(sweep), {"theta21_deg", "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct",
                                              "overshoot_mean_pct"})
-    fig, ax = _axes(ax, (7.5, 4.6))
+    own = ax is None
+    fig, ax = _axes(ax, (7.5, 5.6))
     names = ["overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct", "overshoot_mean_pct"]
     extra = [c for c in ("overshoot_best_pct", "overshoot_worst_pct", "overshoot_rms_pct") if c in df.columns]
     th, *cols = with_gaps(df["theta21_deg"].to_numpy(float), *(df[c].to_numpy(float) for c in names + extra))
@@ -195,25 +290,37 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
     for j in range(3):
         ax.plot(th, v[f"overshoot_{j + 1}_pct"], "-", color=_AXIS_COLORS[j], lw=1.3, label=rf"$\mathrm{{OS}}_{j + 1}$")
     ax.plot(th, v["overshoot_mean_pct"], "k--", lw=2.0, label=r"mean OS, step along (1, 1, 1)")
+    cap = _clip_level(list(v.values())) if ylim is None else None
+    if cap is not None:
+        for key, sym in zip(names + extra, [r"$\mathrm{OS}_1$", r"$\mathrm{OS}_2$", r"$\mathrm{OS}_3$", "mean OS",
+                                            "best", "worst", "RMS"]):
+            y = v[key]
+            if np.nanmax(y, initial=-np.inf) > cap:
+                k = int(np.nanargmax(y))
+                ax.plot([], [], " ", label=f"{sym} clipped at {cap:g} %: up to {y[k]:.0f} % at {th[k]:g} deg")
+        ax.set_ylim(min(0.0, float(np.nanmin(np.concatenate(cols)))), cap)
+    elif ylim is not None:
+        ax.set_ylim(*ylim)
     ax.set_xlabel(r"$\theta^2_1$ (deg), physical convention")
     ax.set_ylabel(r"overshoot $\mathrm{OS}_j$ of $x_j$ (%)")
-    if ylim is not None:
-        ax.set_ylim(*ylim)
     if paper_axis:
         top = ax.secondary_xaxis("top", functions=(lambda t: t + 180.0, lambda t: t - 180.0))
-        top.xaxis.set_major_formatter(lambda v, _pos: f"{v % 360.0:g}")
+        lo, hi = ax.get_xlim()
+        top.xaxis.set_major_locator(FixedLocator(np.arange(60.0 * np.floor((lo + 180) / 60), hi + 180 + 1, 60.0)))
+        top.xaxis.set_major_formatter(lambda val, _pos: f"{val % 360.0:g}")
         top.set_xlabel(r"$\theta^2_1$ (deg), paper-printed convention ($\theta^2_1$ + 180 deg)")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    legend_below(fig, ax, ncol=2, own=own)
     run = _run_text(getattr(sweep, "attrs", {}).get("parameters", {}))
-    ax.set_title(title or ("Fig. 2: overshoot of $x_j$ for the paper's step, gyro 3 J-optimal at each "
-                           r"$\theta^2_1$" + (f"\n({run})" if run else "")), fontsize=10)
+    ax.set_title(math_text(title) if title else (
+        "Fig. 2: overshoot of $x_j$ for the paper's step,\ngyro 3 J-optimal at each "
+        r"$\theta^2_1$, physical convention" + (f"\n({run})" if run else "")), fontsize=10)
     return fig
 
 
 def _design_title(sim: Any) -> str:
-    return (f"{describe_orientation(sim.orientation)}\nt_end = {sim.t_end:g} s, rtol {sim.rtol:g}, atol {sim.atol:g}; "
-            f"{sim.outcome}")
+    return math_text(f"{describe_orientation(sim.orientation)}\nt_end = {sim.t_end:g} s, rtol {sim.rtol:g}, "
+                     f"atol {sim.atol:g}; {sim.outcome}")
 
 
 def _true_rates(ax: Any, t_ms: np.ndarray, w: np.ndarray, label: str) -> None:
@@ -242,7 +349,7 @@ def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s
     """
     if isinstance(gyro, bool) or gyro not in (0, 1, 2):
         raise InvalidParameterError(f"gyro must be 0, 1 or 2, got {gyro!r}")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 5.0), layout="constrained")
     t = np.asarray(sim.t)
     k1 = t <= x_window_s * (1 + 1e-12)
     k2 = t <= gyro_window_s * (1 + 1e-12)
@@ -253,7 +360,7 @@ def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s
     a1.set_ylabel(r"$x_j$ (rad/s)")
     a1.set_title("onboard algorithm (2): $x_j(t)$", fontsize=10)
     a1.grid(True, alpha=0.3)
-    a1.legend(fontsize=8)
+    a1.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     a2.plot(t[k2] * 1e3, sim.x_classic[k2, gyro], "k", lw=1.4, label=rf"$x^*_{gyro + 1} = -Q_{gyro + 1}/H$")
     a2.plot(t[k2] * 1e3, sim.omega_input[k2, gyro], "r--", lw=1.0,
             label=rf"$n^{gyro + 1}_2 \cdot \omega$ (rate about its input axis)")
@@ -261,10 +368,9 @@ def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s
     a2.set_ylabel(rf"$x^*_{gyro + 1}$ (rad/s)")
     a2.set_title(f"classic reading of gyro {gyro + 1}", fontsize=10)
     a2.grid(True, alpha=0.3)
-    a2.legend(fontsize=8)
+    a2.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1, frameon=False)
     amp = float(np.max(np.abs(sim.omega[-1])))
     fig.suptitle(f"Fig. 3: step of $\\omega$ = {amp:.5g} rad/s on each axis; {_design_title(sim)}", fontsize=9)
-    fig.tight_layout()
     return fig
 
 
@@ -276,7 +382,7 @@ def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
     """
     t = np.asarray(sim.t)
     k = slice(None) if t_max_s is None else t <= t_max_s
-    fig, axs = plt.subplots(3, 1, figsize=(8, 8.6), sharex=True)
+    fig, axs = plt.subplots(3, 1, figsize=(9, 8.6), sharex=True, layout="constrained")
     for j in range(3):
         c = _AXIS_COLORS[j]
         axs[0].plot(t[k] * 1e3, sim.x[k, j], color=c, label=rf"$x_{j + 1}$")
@@ -294,15 +400,14 @@ def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
     axs[2].set_title("gimbal angles", fontsize=9)
     for a in axs:
         a.grid(True, alpha=0.3)
-        a.legend(fontsize=7, loc="best", ncol=2)
+        a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.suptitle("step response: " + _design_title(sim), fontsize=9)
-    fig.tight_layout()
     return fig
 
 
 def plot_static_errors(sim: Any) -> Any:
     """|static error| (%) of x_j and of the classic readings x*_i, log scale."""
-    fig, ax = plt.subplots(figsize=(6.5, 3.8))
+    fig, ax = plt.subplots(figsize=(6.5, 4.4), layout="constrained")
     xs = np.abs(np.asarray(sim.static_error_pct, float))
     cs = np.abs(np.asarray(sim.classic_error_pct, float))
     floor = 1e-16
@@ -312,11 +417,10 @@ def plot_static_errors(sim: Any) -> Any:
     ax.set_yscale("log")
     ax.set_xticks(idx, ["axis / gyro 1", "axis / gyro 2", "axis / gyro 3"])
     ax.set_ylabel("|static error| (%)")
-    ax.set_title(f"static errors: {describe_orientation(sim.orientation)}\n(t_end {sim.t_end:g} s, rtol {sim.rtol:g}, "
-                 f"atol {sim.atol:g})", fontsize=9)
+    ax.set_title(math_text(f"static errors: {describe_orientation(sim.orientation)}\n(t_end {sim.t_end:g} s, "
+                           f"rtol {sim.rtol:g}, atol {sim.atol:g})"), fontsize=9)
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=9)
-    fig.tight_layout()
+    legend_below(fig, ax, ncol=2)
     return fig
 
 
@@ -340,11 +444,12 @@ def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool =
         The joint optimum (free="theta21+theta3"), drawn as a star.
     """
     df = _sorted(sweep, {"theta21_deg", "J", "J_lqr", "success", "realizable"})
-    fig, ax = _axes(ax, (8, 4.2))
+    own = ax is None
+    fig, ax = _axes(ax, (8, 5.0))
     th = df["theta21_deg"].to_numpy(float)
     J = np.where(df["success"].to_numpy(bool), df["J"].to_numpy(float), np.nan)
     thg, Jlqr_g, J_g = with_gaps(th, df["J_lqr"].to_numpy(float), J)
-    ax.plot(thg, Jlqr_g, "k--", lw=1.2, label=r"LQR bound $J_{lqr}$ = tr $A$")
+    ax.plot(thg, Jlqr_g, "k--", lw=1.2, label=r"LQR bound $J_{\mathrm{lqr}}$ = tr $A$")
     ax.plot(thg, J_g, "-", color="tab:blue", lw=1.8, label=r"NLP optimum $J$ = tr $P$")
     for k, (a, b) in enumerate(_bands(th, df["realizable"].to_numpy(bool))):
         ax.axvspan(a - 0.5, b + 0.5, color="tab:green", alpha=0.12, label="closed form realizable" if k == 0 else None)
@@ -359,28 +464,65 @@ def plot_J_landscape(sweep: Any, joint: Any = None, ax: Any = None, logy: bool =
         ax.set_yscale("log")
     ax.set_xlabel(r"$\theta^2_1$ (deg)")
     ax.set_ylabel(r"$J$ = tr $P$ ($\tau = (H/A)\,t$ units)")
+    if logy:
+        plain_log_ticks(ax.yaxis)
     p = getattr(sweep, "attrs", {}).get("parameters", {})
     a = p.get("weights", (1.0, 1.0, 1.0))
     ax.set_title("Transient cost of the J-optimal gyro 3 against the LQR bound\n"
                  f"(physical convention, a = ({', '.join(f'{float(v):g}' for v in a)}))", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper center")
+    legend_below(fig, ax, ncol=2, own=own)
     return fig
 
 
+def unwrap_deg(theta: np.ndarray, angles: np.ndarray, breaks: np.ndarray | None = None) -> np.ndarray:
+    """Angles (deg) along sorted ``theta`` without their 360 -> 0 wraps: each contiguous run
+    (split at NaN and at the True entries of ``breaks``, e.g. a change of branch) unwrapped with
+    period 360 deg and shifted by a multiple of 360 deg so that its mean lies in [0, 360)."""
+    y = np.asarray(angles, float).copy()
+    cut = ~np.isfinite(y)
+    if breaks is not None:
+        cut = cut | np.asarray(breaks, bool)
+    starts = np.flatnonzero(np.concatenate([[True], cut[1:] | cut[:-1]]))
+    bounds = list(starts) + [y.size]
+    for i, j in zip(bounds[:-1], bounds[1:]):
+        seg = y[i:j]
+        ok = np.isfinite(seg)
+        if ok.sum() > 1:
+            seg[ok] = np.degrees(np.unwrap(np.radians(seg[ok])))
+        if ok.any():
+            seg[ok] -= 360.0 * np.floor(np.mean(seg[ok]) / 360.0)
+    return y
+
+
 def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
-    """The optimal Euler angles theta^3_j (deg) against theta^2_1 (deg)."""
+    """The optimal Euler angles theta^3_j (deg) against theta^2_1 (deg), unwrapped, branch changes marked.
+
+    Each angle is unwrapped along theta^2_1 (:func:`unwrap_deg`: no 360 -> 0 jump); where the
+    sweep's ``branch`` column changes (the optimum moves to another branch of equal-J or
+    locally optimal orientations) the lines break and a dotted vertical line marks the change.
+    """
     df = _sorted(sweep, {"theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg"})
-    fig, ax = _axes(ax, (8, 3.6))
-    th = df["theta21_deg"].to_numpy(float)
-    for j in range(3):
-        ax.plot(th, df[f"theta3_{j + 1}_deg"].to_numpy(float), ".", ms=3, color=_AXIS_COLORS[j],
-                label=rf"$\theta^3_{j + 1}$")
+    own = ax is None
+    fig, ax = _axes(ax, (8, 4.6))
+    cols = [df[f"theta3_{j + 1}_deg"].to_numpy(float) for j in range(3)]
+    br = df["branch"].to_numpy(float) if "branch" in df.columns else np.zeros(len(df))
+    th, br, *cols = with_gaps(df["theta21_deg"].to_numpy(float), br, *cols)
+    change = np.zeros(th.size, bool)
+    fin = np.isfinite(br)
+    idx = np.flatnonzero(fin)
+    change[idx[1:]] = (br[idx[1:]] != br[idx[:-1]]) & (np.diff(idx) == 1)
+    for j, y in enumerate(cols):
+        u = unwrap_deg(th, y, change)
+        xs, ys = np.insert(th, np.flatnonzero(change), np.nan), np.insert(u, np.flatnonzero(change), np.nan)
+        ax.plot(xs, ys, ".-", ms=2.5, lw=1.0, color=_AXIS_COLORS[j], label=rf"$\theta^3_{j + 1}$")
+    for k, x in enumerate(th[change]):
+        ax.axvline(x, color="0.5", ls=":", lw=0.9, label="change of branch" if k == 0 else None)
     ax.set_xlabel(r"$\theta^2_1$ (deg)")
-    ax.set_ylabel("angle (deg)")
+    ax.set_ylabel(r"Euler angle $\theta^3_j$ (deg, unwrapped)")
     ax.set_title("J-optimal orientation of gyro 3 (Euler angles (12), physical convention)", fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=9, ncol=3)
+    legend_below(fig, ax, ncol=4, own=own)
     return fig
 
 
@@ -391,20 +533,22 @@ def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
     values of M and N_in on a second axis.
     """
     df = table[table["constrained"] & table["success"]].sort_values("min_singular_value")
-    fig, ax = _axes(ax, (6.5, 4.0))
+    own = ax is None
+    fig, ax = _axes(ax, (6.5, 4.8))
     s = df["min_singular_value"].to_numpy(float)
     ax.plot(s, df["J"].to_numpy(float), "o-", color="tab:blue", label="J (free gyros 2 and 3)")
-    ax.set_xlabel(r"conditioning bound on $\sigma_{min}(M)$, $\sigma_{min}(N_{in})$")
+    ax.set_xlabel(r"conditioning bound on $\sigma_{\min}(M)$, $\sigma_{\min}(N_{\mathrm{in}})$ (dimensionless)")
     ax.set_ylabel(r"$J$ = tr $P$ ($\tau$ units)")
     ax.set_yscale("log")
+    plain_log_ticks(ax.yaxis)
     ax.grid(True, which="both", alpha=0.3)
     ax2 = ax.twinx()
-    ax2.plot(s, df["sigma_min_output"].to_numpy(float), "s:", color="tab:gray", ms=4, label=r"$\sigma_{min}(M)$")
-    ax2.plot(s, df["sigma_min_input"].to_numpy(float), "^:", color="tab:red", ms=4, label=r"$\sigma_{min}(N_{in})$")
-    ax2.set_ylabel("achieved smallest singular value")
+    ax2.plot(s, df["sigma_min_output"].to_numpy(float), "s:", color="tab:gray", ms=4, label=r"$\sigma_{\min}(M)$")
+    ax2.plot(s, df["sigma_min_input"].to_numpy(float), "^:", color="tab:red", ms=4, label=r"$\sigma_{\min}(N_{\mathrm{in}})$")
+    ax2.set_ylabel("achieved smallest singular value (dimensionless)")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
-    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper left")
+    legend_below(fig, ax, ncol=3, own=own, handles=h1 + h2, labels=l1 + l2)
     ax.set_title("Free gyros 2 and 3: a lower J needs a worse-conditioned block\n(physical convention; "
                  "without a bound the optimum tends to nearly parallel gyros)", fontsize=10)
     return fig
