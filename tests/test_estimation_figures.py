@@ -11,6 +11,7 @@ import pytest
 
 from gyroblock.errors import InvalidParameterError
 from gyroblock.reports import estimation_figures as ef
+from gyroblock.reports import figures
 from gyroblock.reports import robustness_figures as rf
 
 
@@ -18,11 +19,11 @@ def test_tradeoff_figure_draws_every_family_and_the_reference_lines(estimator_ta
     title = "Total error vs settling time, " + ef.budget_caption(reference_budget)
     fig = ef.plot_tradeoff(estimator_table, title=title, static_floor_pct=0.27)
     ax = fig.axes[0]
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]  # the legend below the axes
     assert {"classic", "classic-static", "compensated", "compensated+filter", "kalman"} <= set(labels)
     assert any(lab.startswith("gyros' settling time") for lab in labels)
     assert any("static-error floor 0.27 %" in lab for lab in labels)
-    assert ax.get_xscale() == "log" and ax.get_yscale() == "log" and ax.get_title() == title
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log" and ax.get_title() == figures.math_text(title)
     assert "1 arcmin" in title and "2000 Hz" in title
     plt.close(fig)
     with pytest.raises(InvalidParameterError, match="compare_estimators table"):
@@ -50,8 +51,8 @@ def test_robustness_figures_say_what_noise_amplification_is():
     fig = rf.plot_pareto(front, title="J vs noise")
     ax = fig.axes[0]
     assert ax.get_xlabel() == rf.NOISE_AMPLIFICATION_LABEL and "sensors' rate-equivalent noise" in ax.get_xlabel()
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert any("label = bound on sigma_min(M), sigma_min(N_in)" in lab for lab in labels)
-    assert any("label = weight on ||M^-1||_F^2" in lab for lab in labels)
-    assert ax.get_title() == "J vs noise"
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]  # the legend below the axes, typeset
+    assert any(r"label = bound on $\sigma_{\min}(M)$, $\sigma_{\min}(N_{\mathrm{in}})$" in lab for lab in labels)
+    assert any(r"label = weight on $\|M^{-1}\|_F^2$" in lab for lab in labels)
+    assert fig.get_suptitle() == "J vs noise"
     plt.close(fig)

@@ -85,7 +85,7 @@ def test_fig3_two_time_axes_and_one_line_for_equal_true_rates(step, tmp_path):
     dotted = [ln for ln in a1.get_lines() if ln.get_linestyle() == ":"]
     assert len(dotted) == 1 and "all equal" in dotted[0].get_label()  # w_1 = w_2 = w_3: one line, not three
     title = fig.texts[0].get_text()
-    assert sim.describe_orientation(step.orientation) in title and "rtol" in title
+    assert plots.math_text(sim.describe_orientation(step.orientation)) in title and "rtol" in title
     with pytest.raises(gb.InvalidParameterError, match="gyro"):
         plots.plot_fig3(step, gyro=3)
 
@@ -99,7 +99,7 @@ def test_step_response_labels_projections_as_projections(step):
     np.testing.assert_allclose(fig.axes[2].get_lines()[0].get_ydata(), np.degrees(step.beta[step.t <= 0.06, 0]))
     fig = plots.plot_static_errors(step)
     ax = fig.axes[0]
-    assert ax.get_yscale() == "log" and "%" in ax.get_ylabel() and "theta21 = 40" in ax.get_title()
+    assert ax.get_yscale() == "log" and "%" in ax.get_ylabel() and '$\\theta^{2}_{1}$ = 40' in ax.get_title()
     np.testing.assert_allclose([p.get_height() for p in ax.patches][3:], np.abs(step.classic_error_pct))
 
 

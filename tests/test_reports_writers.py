@@ -81,14 +81,35 @@ def test_orientation_excerpt_every_10_deg_with_numbered_notes(wide):
     assert len(parts) == len(sc.EXCERPTS["orientation"].parts)
     for _title, frame in parts:
         assert list(frame["theta21_deg"]) == [f"{int(v)}" for v in np.arange(0, 180, 10)]  # integers on an integer grid
-    assert notes == ["no stable orientation found (searched 1296 starts)", "Solve_Succeeded"]  # each text once
-    assert set(parts[-1][1]["note"]) == {"1", "2"}
+    # each text once; a bare solver success says nothing: no note
+    assert notes == ["no stable orientation found (searched 1296 starts)"]
+    assert set(parts[-1][1]["note"]) == {"1", ""}
     md = writers.to_markdown_text(wide, sc.EXCERPTS["orientation"], caption="cap")
     assert md.count("| θ²₁ (deg) |") == len(parts)
-    assert "1. no stable orientation found" in md and "2. Solve_Succeeded" in md
-    assert md.count("Solve_Succeeded") == 1  # once, as a note
-    for line in (x for x in md.splitlines() if x.startswith("|")):
-        assert line.endswith("|")
+    assert "1. no stable orientation found" in md and "Solve_Succeeded" not in md
+
+
+def test_only_notes_that_say_something():
+    df = pd.DataFrame({"theta21_deg": [10.0, 20.0, 30.0], "J": [1.0, 2.0, 3.0],
+                       "status": ["Solve_Succeeded", "Solve_Succeeded; mirror image of theta21 = 340 deg",
+                                  "Solved_To_Acceptable_Level"], "sim_status": ["ok", "ok", "not settled"]})
+    ex = sc.Excerpt(parts=(("", ("theta21_deg", "J")),), note_column=("status", "sim_status"))
+    parts, notes = writers.excerpt_frames(df, ex)
+    assert notes == ["mirror image of theta21 = 340 deg", "Solved_To_Acceptable_Level; not settled"]
+    assert list(parts[0][1]["note"]) == ["", "1", "2"]
+    tex = writers.to_latex_text(df, ex)
+    assert r"mirror image of $\theta^2_1$ = 340 deg" in tex and "Solve\\_Succeeded" not in tex
+
+
+def test_latex_numbers_are_typeset():
+    assert writers.latex_number("1.4449e+05") == r"$1.4449 \times 10^{5}$"
+    assert writers.latex_number("3.88e-03") == r"$3.88 \times 10^{-3}$"
+    assert writers.latex_number("-0.5") == "$-0.5$" and writers.latex_number("12.5") == "12.5"
+    assert writers.latex_cell("a_b") == r"a\_b" and writers.latex_cell("") == ""
+    df = pd.DataFrame({"theta21_deg": [10.0], "J": [1.4449e5], "sigma_min_output": [3.88e-4]})
+    tex = writers.to_latex_text(df, caption="J against theta21, gyro 1 N1 = I")
+    assert r"$1.4449 \times 10^{5}$" in tex and r"$3.880 \times 10^{-4}$" in tex and "e+05" not in tex
+    assert r"against $\theta^2_1$, gyro 1 $N^1 = I$" in tex
 
 
 def test_latex_is_booktabs_escaped_and_ascii(wide):

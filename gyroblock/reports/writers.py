@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 import platform
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
@@ -43,7 +44,7 @@ from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Exc
 
 __all__ = [
     "FORMATS", "JSON_INFINITIES", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS",
-    "NOTES_IN_FLOAT_CHARS", "check_formats", "excerpt_frames", "iso_date", "render_table", "table_files",
+    "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "check_formats", "excerpt_frames", "iso_date", "latex_cell", "latex_number", "latex_text", "render_table", "table_files",
     "table_metadata", "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions", "write_table",
 ]
 
@@ -65,6 +66,21 @@ LATEX_PACKAGES = ("booktabs", "longtable", "amsmath")
 
 #: a LaTeX excerpt longer than this many rows is a longtable (breaks across pages)
 LONGTABLE_ROWS = 40
+
+#: parts of a status that say nothing a reader needs (the solver succeeded): no note for them
+QUIET_NOTES = frozenset({"", "ok", "Solve_Succeeded", "converged", "success"})
+
+#: a number in e-notation as :func:`~gyroblock.reports.cells.format_cell` writes it
+_E_NUMBER = re.compile(r"^([+-]?\d+(?:\.\d+)?)e([+-]\d+)$")
+
+#: plain-text symbols of captions and notes, and their LaTeX (escaped text in, LaTeX out)
+_LATEX_SYMBOLS = (
+    (re.compile(r"\btheta21\b"), r"$\\theta^2_1$"), (re.compile(r"\btheta3\b"), r"$\\theta^3$"),
+    (re.compile(r"\bN3\b"), r"$N^3$"), (re.compile(r"\bN1 = I\b"), r"$N^1 = I$"),
+    (re.compile(r"\bN1 = diag\(1, -1, -1\)"), r"$N^1 = \\mathrm{diag}(1, -1, -1)$"),
+    (re.compile(r"\ba = \("), r"$a$ = ("), (re.compile(r"t\\_end\b"), r"$t_{\\mathrm{end}}$"),
+    (re.compile(r"\brank W < 3\b"), r"$\\operatorname{rank} W < 3$"),
+)
 
 
 # --------------------------------------------------------------------------------------------
@@ -249,7 +265,8 @@ def excerpt_frames(df: pd.DataFrame, excerpt: Excerpt) -> tuple[list[tuple[str, 
     note_cols = [c for c in ((nc,) if isinstance(nc, str) else (nc or ())) if c in rows.columns]
     if note_cols:
         for rec in rows[note_cols].itertuples(index=False, name=None):
-            texts = [str(v) for v in rec if not _is_nan(v) and str(v) not in ("", "ok")]
+            texts = [part for v in rec if not _is_nan(v) for part in str(v).split("; ")
+                     if part.strip() not in QUIET_NOTES]
             text = "; ".join(dict.fromkeys(texts))
             if text and text not in notes:
                 notes.append(text)
@@ -277,6 +294,32 @@ def _latex_escape(text: str) -> str:
     repl = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{",
             "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
     return "".join(repl.get(ch, ch) for ch in text)
+
+
+def latex_number(text: str) -> str:
+    """A number cell in LaTeX: e-notation as ``$1.4449 \\times 10^{5}$``, a plain number in math
+    mode (a true minus sign), any other text unchanged."""
+    m = _E_NUMBER.match(text)
+    if m:
+        return rf"${m[1]} \times 10^{{{int(m[2])}}}$"
+    if re.fullmatch(r"[+-]?\d+(?:\.\d+)?", text) and text.startswith("-"):
+        return f"${text}$"
+    return text
+
+
+def latex_text(text: str) -> str:
+    """Plain text (a caption, a note) as LaTeX: escaped, with its symbols typeset
+    (``theta21`` -> $\\theta^2_1$, ``N1 = I``, ``t_end``, ``rank W < 3``)."""
+    out = _latex_escape(text)
+    for pat, rep in _LATEX_SYMBOLS:
+        out = pat.sub(rep, out)
+    return out
+
+
+def latex_cell(text: str) -> str:
+    """One formatted cell as LaTeX: a number typeset (:func:`latex_number`), text escaped."""
+    t = latex_number(text)
+    return t if t != text or not text else _latex_escape(text)
 
 
 def _excerpt_of(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None) -> Excerpt:
@@ -319,9 +362,9 @@ def to_latex_text(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None = No
         numeric = frame.attrs["numeric"]
         long = len(frame) > LONGTABLE_ROWS if longtable is None else bool(longtable)
         fmt = "".join("r" if numeric[c] else f"p{{{widths.get(c, 5.0):g}cm}}" for c in frame.columns)
-        shown = frame.rename(columns={c: LATEX_LABELS.get(c, _latex_escape(c)) for c in frame.columns})
-        sty = shown.style.hide(axis="index").format(escape="latex")
-        cap = _latex_escape(_caption(caption, title, k, len(parts))) or None
+        shown = frame.map(latex_cell).rename(columns={c: LATEX_LABELS.get(c, _latex_escape(c)) for c in frame.columns})
+        sty = shown.style.hide(axis="index")
+        cap = latex_text(_caption(caption, title, k, len(parts))) or None
         last = k == len(parts) - 1
         note_tex = _latex_notes(notes) if last and notes else ""
         if long:
@@ -350,7 +393,7 @@ NOTES_IN_FLOAT_CHARS = 1200
 
 def _latex_notes(notes: list[str]) -> str:
     """The numbered notes as an enumerate list (numbers 1, 2, ... as referenced from the rows)."""
-    items = "\n".join(f"\\item {_latex_escape(n)}" for n in notes)
+    items = "\n".join(f"\\item {latex_text(n)}" for n in notes)
     return ("{\\footnotesize\\noindent Notes:\n"
             f"\\begin{{enumerate}}\\setlength{{\\itemsep}}{{0pt}}\n{items}\n\\end{{enumerate}}}}\n")
 
