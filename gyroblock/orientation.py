@@ -79,12 +79,32 @@ def dcm_rad(t1: Any, t2: Any, t3: Any) -> Any:
 
 
 def dcm(theta_deg: Any) -> np.ndarray:
-    """N for the angles ``theta_deg = (theta_1, theta_2, theta_3)`` in degrees.
+    """N for the angles ``theta_deg = (theta_1, theta_2, theta_3)`` in degrees: ``N = R1(theta_1) R2(theta_2) R3(theta_3)``.
+
+    The convention, stated once (the README's "Frames and orientation" says the same):
+
+    * **What N is.** A *passive* matrix (a change of coordinates, not a motion): the rows of N
+      are the gyro case's axes written in the body frame U — row 1 the output axis n_1, row 2
+      the input (sensitive) axis n_2, row 3 the spin axis n_3 — so that a vector's components
+      in the case frame are ``N @ v_U`` and in the body frame ``N.T @ v_case``.
+    * **The elementary matrices** are passive too: ``R3(t) = [[c, s, 0], [-s, c, 0], [0, 0, 1]]``
+      (and likewise R1 about axis 1, R2 about axis 2, ``R2(t) = [[c, 0, -s], [0, 1, 0], [s, 0, c]]``),
+      each the coordinates of a frame turned by +t (right hand) about that axis.
+    * **The sequence.** N is reached from U by *intrinsic* rotations 3-2-1: first theta_3 about
+      U's axis 3, then theta_2 about the new axis 2, then theta_1 about the newest axis 1 (the
+      output axis): the "3-2-1 sequence" of aerospace (yaw, pitch, roll = theta_3, theta_2,
+      theta_1). The same as *extrinsic* rotations about U's fixed axes 1, 2, 3 in that order
+      (theta_1 first); the active rotation that carries U's axes onto the case's is ``N.T``.
+    * **For the engineer who bolts the gyro on**: start with the case's axes along U's (output
+      along U1, input along U2, spin along U3); turn the case by theta_3 about its spin axis,
+      then by theta_2 about its input axis (where the first turn left it), last by theta_1
+      about its output axis (all right-handed, positive angles counter-clockwise seen from the
+      axis' tip). The rows of N are where its three axes then point, in U.
 
     Parameters
     ----------
     theta_deg : array_like, shape (3,) or (..., 3)
-        Euler angles (3-2-1 sequence) in degrees.
+        Euler angles (theta_1, theta_2, theta_3) in degrees, in that order (applied theta_3 first).
 
     Returns
     -------
@@ -98,6 +118,41 @@ def dcm(theta_deg: Any) -> np.ndarray:
         are reduced exactly to one turn first, :func:`gyroblock.validation.angle_array_deg`).
     ShapeError
         Last axis not of length 3.
+
+    Examples
+    --------
+    A gyro turned 90 deg about U3 (theta_3 = 90): its output axis lies along U2, its input axis
+    along -U1, its spin axis stays along U3.
+
+    >>> import numpy as np
+    >>> np.round(dcm([0.0, 0.0, 90.0]), 12) + 0.0
+    array([[ 0.,  1.,  0.],
+           [-1.,  0.,  0.],
+           [ 0.,  0.,  1.]])
+
+    Gyro 2 of the paper's placement, theta^2 = (theta^2_1, 0, 90) deg with theta^2_1 = 40 deg:
+    first 90 deg about U3 (as above), then 40 deg about the output axis, now along U2. The output
+    axis stays along U2; the input axis turns from -U1 towards +U3: (-cos 40, 0, sin 40).
+
+    >>> N2 = dcm([40.0, 0.0, 90.0])
+    >>> np.round(N2, 4) + 0.0
+    array([[ 0.    ,  1.    ,  0.    ],
+           [-0.766 ,  0.    ,  0.6428],
+           [ 0.6428,  0.    ,  0.766 ]])
+    >>> bool(np.allclose(N2[1], [-np.cos(np.radians(40)), 0, np.sin(np.radians(40))]))
+    True
+
+    The extrinsic reading gives the same matrix: the active rotations about U's fixed axes
+    1, 2, 3 (theta_1 first), applied to U's axes, give the case's axes as the columns of N.T.
+
+    >>> def active(axis, t):
+    ...     c, s = np.cos(np.radians(t)), np.sin(np.radians(t))
+    ...     i, j = (axis + 1) % 3, (axis + 2) % 3
+    ...     r = np.eye(3); r[i, i] = r[j, j] = c; r[j, i], r[i, j] = s, -s
+    ...     return r
+    >>> th = (10.0, 20.0, 30.0)
+    >>> bool(np.allclose(dcm(th).T, active(2, th[2]) @ active(1, th[1]) @ active(0, th[0])))
+    True
     """
     th = angle_array_deg(theta_deg, "theta_deg")
     if th.ndim == 0 or th.shape[-1] != 3:

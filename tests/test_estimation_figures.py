@@ -23,7 +23,7 @@ def test_tradeoff_figure_draws_every_family_and_the_reference_lines(estimator_ta
     assert {"classic", "classic-static", "compensated", "compensated+filter", "kalman"} <= set(labels)
     assert any(lab.startswith("gyros' settling time") for lab in labels)
     assert any("static-error floor 0.27 %" in lab for lab in labels)
-    assert ax.get_xscale() == "log" and ax.get_yscale() == "log" and ax.get_title() == figures.math_text(title)
+    assert ax.get_xscale() == "log" and ax.get_yscale() == "log" and ax.get_title().replace("\n", " ") == figures.math_text(title)
     assert "1 arcmin" in title and "2000 Hz" in title
     plt.close(fig)
     with pytest.raises(InvalidParameterError, match="compare_estimators table"):

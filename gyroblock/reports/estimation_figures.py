@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
-from .figures import annotate_points, legend_below, math_text, plain_log_ticks
+from .figures import annotate_points, fit_title, legend_below, math_text, plain_log_ticks
 
 __all__ = ["angles_text", "budget_caption", "plot_kalman_orientation", "plot_noise_pareto", "plot_responses", "plot_tradeoff"]
 
@@ -107,7 +107,7 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
         annotate_points(ax, *args[:3], color=args[3])
     ax.set_xlabel("settling time (5 % band, run without noise, median over runs), ms")
     ax.set_ylabel("total error: p95 of worst-axis $|x - w| / |w|$, %")
-    ax.set_title(math_text(title), fontsize=9, wrap=True)
+    ax.set_title(fit_title(title, fig, 9, 0.8), fontsize=9)
     ax.grid(alpha=0.3, which="both")
     legend_below(fig, ax, ncol=2, own=own)
     return fig
@@ -132,7 +132,7 @@ def plot_noise_pareto(front: Any, title: str = "") -> Any:
         ax.grid(alpha=0.3, which="both")
     axes[0].set_title("transient J against noise (labels: noise_weight)", fontsize=9)
     axes[1].set_title("the same designs: their static error", fontsize=9)
-    fig.suptitle(math_text(title), fontsize=9, wrap=True)
+    fig.suptitle(fit_title(title, fig), fontsize=9)
     return fig
 
 
@@ -167,7 +167,7 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
         ax.set_xlabel(r"$\sigma_{\min}(N_{\mathrm{in}})$ of the input axes (dimensionless)")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
-    fig.suptitle(math_text(title), fontsize=9, wrap=True)
+    fig.suptitle(fit_title(title, fig), fontsize=9)
     return fig
 
 
@@ -204,5 +204,5 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t (ms)")
     legend_below(fig, axes[-1], ncol=3)
-    fig.suptitle(math_text(title), fontsize=9, wrap=True)
+    fig.suptitle(fit_title(title, fig), fontsize=9)
     return fig

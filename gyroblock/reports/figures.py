@@ -27,6 +27,7 @@ __all__ = [
     "DEFAULT_DPI",
     "annotate_points",
     "legend_below",
+    "fit_title",
     "math_text",
     "plain_log_ticks",
     "plot_J_landscape",
@@ -110,6 +111,24 @@ def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any =
         text = labs[0] if len(labs) == 1 else f"{labs[0]} .. {labs[-1]}"
         ax.annotate(text, (np.asarray(x, float)[i], np.asarray(y, float)[i]), fontsize=7, color=color,
                     xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
+
+
+def fit_title(text: str, fig: Any, fontsize: float = 9.0, fraction: float = 1.0) -> str:
+    """``math_text(text)`` broken into lines that fit ``fraction`` of the figure's width at
+    ``fontsize`` points (about 0.5 em per character; a ``$...$`` segment is never broken)."""
+    width = max(20, int(fraction * fig.get_figwidth() * 72.0 / (0.52 * fontsize)))
+    out = []
+    for line in math_text(text).split("\n"):
+        protected = re.sub(r"\$[^$]*\$", lambda m: m.group(0).replace(" ", "\x00"), line)
+        bare_len = lambda w: len(re.sub(r"\\[a-zA-Z]+|[{}$^_]", "", w))  # noqa: E731 - what is drawn
+        cur: list[str] = []
+        for word in protected.split(" "):
+            if cur and bare_len(" ".join(cur + [word])) > width:
+                out.append(" ".join(cur))
+                cur = []
+            cur.append(word)
+        out.append(" ".join(cur))
+    return "\n".join(out).replace("\x00", " ")
 
 
 def math_text(text: str) -> str:
@@ -312,9 +331,9 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
     ax.grid(True, alpha=0.3)
     legend_below(fig, ax, ncol=2, own=own)
     run = _run_text(getattr(sweep, "attrs", {}).get("parameters", {}))
-    ax.set_title(math_text(title) if title else (
-        "Fig. 2: overshoot of $x_j$ for the paper's step,\ngyro 3 J-optimal at each "
-        r"$\theta^2_1$, physical convention" + (f"\n({run})" if run else "")), fontsize=10)
+    ax.set_title(fit_title(title or (
+        "Fig. 2: overshoot of $x_j$ for the paper's step, gyro 3 J-optimal at each "
+        r"$\theta^2_1$, physical convention" + (f"\n({run})" if run else "")), fig, 10, 0.85), fontsize=10)
     return fig
 
 
@@ -370,7 +389,8 @@ def plot_fig3(sim: Any, gyro: int = 0, x_window_s: float = 2.4e-2, gyro_window_s
     a2.grid(True, alpha=0.3)
     a2.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1, frameon=False)
     amp = float(np.max(np.abs(sim.omega[-1])))
-    fig.suptitle(f"Fig. 3: step of $\\omega$ = {amp:.5g} rad/s on each axis; {_design_title(sim)}", fontsize=9)
+    fig.suptitle(fit_title(f"Fig. 3: step of $\\omega$ = {amp:.5g} rad/s on each axis; {_design_title(sim)}", fig),
+                 fontsize=9)
     return fig
 
 
@@ -401,7 +421,7 @@ def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
     for a in axs:
         a.grid(True, alpha=0.3)
         a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle("step response: " + _design_title(sim), fontsize=9)
+    fig.suptitle(fit_title("step response: " + _design_title(sim), fig), fontsize=9)
     return fig
 
 
@@ -417,8 +437,8 @@ def plot_static_errors(sim: Any) -> Any:
     ax.set_yscale("log")
     ax.set_xticks(idx, ["axis / gyro 1", "axis / gyro 2", "axis / gyro 3"])
     ax.set_ylabel("|static error| (%)")
-    ax.set_title(math_text(f"static errors: {describe_orientation(sim.orientation)}\n(t_end {sim.t_end:g} s, "
-                           f"rtol {sim.rtol:g}, atol {sim.atol:g})"), fontsize=9)
+    ax.set_title(fit_title(f"static errors: {describe_orientation(sim.orientation)}\n(t_end {sim.t_end:g} s, "
+                           f"rtol {sim.rtol:g}, atol {sim.atol:g})", fig, 9, 0.9), fontsize=9)
     ax.grid(True, axis="y", alpha=0.3)
     legend_below(fig, ax, ncol=2)
     return fig

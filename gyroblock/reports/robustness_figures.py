@@ -18,7 +18,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .figures import annotate_points, legend_below, math_text
+from .figures import annotate_points, fit_title, legend_below
 
 __all__ = ["NOISE_AMPLIFICATION_LABEL", "plot_distributions", "plot_misalignment_slope", "plot_pareto"]
 
@@ -31,7 +31,7 @@ def _finish(fig: Any, ax: Any, title: str) -> Any:
     ax.grid(alpha=0.3)
     legend_below(fig, ax, ncol=2)
     if title:
-        fig.suptitle(math_text(title), fontsize=9, wrap=True)
+        fig.suptitle(fit_title(title, fig), fontsize=9)
     return fig
 
 
@@ -75,7 +75,7 @@ def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mea
         ax.tick_params(axis="x", labelsize=7, rotation=45)
         ax.grid(alpha=0.3)
     if title:
-        fig.suptitle(math_text(title), fontsize=9, wrap=True)
+        fig.suptitle(fit_title(title, fig), fontsize=9)
     return fig
 
 
