@@ -183,6 +183,7 @@ def _figures(step):
     from gyroblock.estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
     from gyroblock.reports import estimation_figures as ef
     from gyroblock.reports import figures as f
+    from gyroblock.reports import model_figures as mf
     from gyroblock.reports import robustness_figures as rf
 
     sw = _sweep_frame()
@@ -228,6 +229,10 @@ def _figures(step):
         "noise_pareto": ef.plot_noise_pareto(front, title=title),
         "kalman_orientation": ef.plot_kalman_orientation(kal, title=title),
         "responses": ef.plot_responses(resp, title=title, window_s=0.06),
+        "band_scan": mf.plot_band_scan({c: pd.DataFrame({"theta21_deg": sw.theta21_deg, "J_lqr": sw.J_lqr * (1 + k),
+                                                          "realizable": sw.realizable ^ bool(k)})
+                                        for k, c in enumerate(("physical", "paper-printed"))}, (140.0, 220.0), (1, 1, 1), 4.0),
+        "mounted_gyro": mf.plot_mounted_gyro([40.0, 0.0, 90.0], "gyro 2 of the paper's placement"),
     }
 
 
@@ -241,9 +246,9 @@ def test_every_plot_function_is_drawn_above():
     """A figure function added to the package without a case in _figures fails here."""
     import inspect
 
-    from gyroblock.reports import estimation_figures, figures, robustness_figures
+    from gyroblock.reports import estimation_figures, figures, model_figures, robustness_figures
 
-    names = {n for mod in (figures, robustness_figures, estimation_figures) for n, f in inspect.getmembers(mod)
+    names = {n for mod in (figures, robustness_figures, estimation_figures, model_figures) for n, f in inspect.getmembers(mod)
              if n.startswith("plot_") and inspect.isfunction(f) and f.__module__ == mod.__name__}
     src = inspect.getsource(_figures)
     assert names and all(f"{n}(" in src for n in names), sorted(n for n in names if f"{n}(" not in src)

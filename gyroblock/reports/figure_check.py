@@ -277,6 +277,7 @@ def figure_problems(fig: Any, dpi: float | None = None) -> list[str]:
     if dpi is not None:
         fig.set_dpi(float(dpi))
     try:
+        fig.canvas.draw()  # twice: a layout engine's first pass at a new dpi may still move the axes
         fig.canvas.draw()
         renderer = fig.canvas.get_renderer()
         texts = _texts(fig, renderer)

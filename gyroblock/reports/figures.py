@@ -24,6 +24,7 @@ from ..simulation import describe_orientation
 from .figure_check import FigureCheckWarning, figure_problems
 
 __all__ = [
+    "AXIS_COLORS",
     "DEFAULT_DPI",
     "annotate_points",
     "legend_below",
@@ -43,7 +44,9 @@ __all__ = [
     "with_gaps",
 ]
 
-_AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")
+#: colours of axes 1, 2, 3 (body axes, gyros) in every figure
+AXIS_COLORS = ("tab:blue", "tab:orange", "tab:green")
+_AXIS_COLORS = AXIS_COLORS
 
 
 def _sorted(table: Any, need: set[str], name: str = "sweep") -> Any:
@@ -572,3 +575,4 @@ def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
     ax.set_title("Free gyros 2 and 3: a lower J needs a worse-conditioned block\n(physical convention; "
                  "without a bound the optimum tends to nearly parallel gyros)", fontsize=10)
     return fig
+
