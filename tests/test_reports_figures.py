@@ -148,3 +148,50 @@ def test_J_landscape_has_tau_units_and_breaks_at_missing_designs():
     assert "tau" in ax.get_ylabel() and "convention" in ax.get_title()
     y = next(ln for ln in ax.get_lines() if "NLP" in ln.get_label()).get_ydata()
     assert np.isnan(y[1]) and not np.isnan(y[[0, 2, 3]]).any()
+
+
+def test_fig2_clips_a_spike_and_names_it(sweep):
+    df = sweep.copy()
+    ok = df.index[df.outcome == "converged"]
+    df.loc[ok[0], "overshoot_3_pct"] = 1750.0  # a spike like the nearly singular blocks near 180 deg
+    fig = plots.plot_fig2(df)
+    ax = fig.axes[0]
+    top = ax.get_ylim()[1]
+    assert top < 1750.0 and top >= np.nanpercentile(df[[f"overshoot_{j}_pct" for j in (1, 2)]], 90)
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any("clipped" in lab and "1750 %" in lab and f"{df.theta21_deg[ok[0]]:g} deg" in lab for lab in labels)
+    # the paper-printed axis: ticks every 60 deg, printed modulo 360 (no "350, then 40")
+    locs = ax.child_axes[0].xaxis.get_major_locator()()
+    assert np.allclose(np.diff(locs), 60.0)
+
+
+def test_angles_are_unwrapped_and_branch_changes_marked():
+    th = np.arange(0.0, 100.0, 10.0)
+    y = np.mod(300.0 + 10 * th, 360.0)  # wraps 360 -> 0 twice
+    u = plots.unwrap_deg(th, y)
+    assert np.allclose(np.diff(u), 100.0) and 0 <= np.mean(u) < 360
+    br = np.zeros(th.size, bool)
+    br[5] = True  # a new branch: unwrapped on its own
+    u2 = plots.unwrap_deg(th, y, br)
+    assert np.allclose(np.diff(u2[:5]), 100.0) and np.allclose(np.diff(u2[5:]), 100.0)
+    df = pd.DataFrame({"theta21_deg": th, "theta3_1_deg": y, "theta3_2_deg": 10.0, "theta3_3_deg": 20.0,
+                       "branch": (th >= 50).astype(int)})
+    fig = plots.plot_design_angles(df)
+    ax = fig.axes[0]
+    marks = [ln for ln in ax.get_lines() if ln.get_label() == "change of branch"]
+    assert len(marks) == 1 and marks[0].get_xdata()[0] == 50.0
+    x1 = ax.get_lines()[0].get_ydata()
+    assert np.nanmax(np.abs(np.diff(x1))) <= 100.0 + 1e-9  # no 360 deg jump drawn
+
+
+def test_log_ticks_are_plain_numbers_and_titles_have_no_repr():
+    fig, ax = plt.subplots()
+    ax.set_yscale("log")
+    ax.set_ylim(10, 50)
+    plots.plain_log_ticks(ax.yaxis)
+    fmt, minor = ax.yaxis.get_major_formatter(), ax.yaxis.get_minor_formatter()
+    assert fmt(10.0, 0) == "10" and minor(20.0, 0) == "20" and minor(30.0, 0) == "" and fmt(1e6, 0) == "$10^{6}$"
+    ax.set_ylim(1, 1e6)  # six decades: no labels between the decades
+    assert minor(20.0, 0) == ""
+    assert plots.math_text("(np.float64(283.51), 23.9) deg at theta21 = 40 deg") == \
+        r"(283.51, 23.9) deg at $\theta^{2}_{1}$ = 40 deg"

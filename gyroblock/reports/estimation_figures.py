@@ -83,7 +83,7 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
                             _COLORS.get(fam)))
         n_bad = int((~ok).sum())
         if n_bad:
-            ax.plot([], [], " ", label=f"  ({n_bad} {fam} tuning(s) not settled in the span: not drawn)")
+            ax.plot([], [], " ", label=f"{fam}: {n_bad} tuning(s) not settled in the span, not drawn")
     g_ts = float(np.nanmedian(df["gyro_settling_time_s"].to_numpy(float)))
     ax.axvline(1e3 * g_ts, color="grey", ls="--", lw=0.9, label=f"gyros' settling time {1e3 * g_ts:.1f} ms")
     ax.axvline(1e3 * g_ts / 3, color="grey", ls=":", lw=0.9, label="a third of it")
@@ -196,8 +196,13 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
     for j, ax in enumerate(axes):
         wf = w[-1, j]
         ax.plot(1e3 * t[keep], w[keep, j] / wf * 100, "k-", lw=1.4, label="true rate w")
+        drawn: dict[str, np.ndarray] = {}
         for k, (lab, d) in enumerate(resp["estimates"].items()):
             fam = lab.split(" ")[0]
+            y = np.asarray(d["noisy"])[keep, j]
+            same = [m for m, v in drawn.items() if np.allclose(v, y, rtol=0, atol=1e-2 * abs(wf))]
+            drawn[lab] = y
+            lab = f"{lab} (within 1 % of {same[0]}: drawn over it)" if same else lab
             ax.plot(1e3 * t[keep], np.asarray(d["noisy"])[keep, j] / wf * 100, lw=0.8,
                     color=_COLORS.get(fam, f"C{k}"), alpha=0.85, label=lab)
         ax.set_ylabel(f"axis {j + 1}: $x_{j + 1} / w_{{{j + 1},\\mathrm{{final}}}}$ (%)")

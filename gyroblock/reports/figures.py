@@ -72,11 +72,27 @@ def legend_below(fig: Any, ax: Any, ncol: int = 2, own: bool = True, handles: An
     return ax.legend(h, lab, loc="best", fontsize=8)
 
 
+def _log_label(v: float) -> str:
+    """A log-axis tick as a plain number (``20``, ``0.5``), a power of ten beyond 1e5 or below 1e-3."""
+    if v <= 0:
+        return ""
+    e = np.log10(v)
+    if (v >= 1e5 or v < 1e-3) and abs(e - round(e)) < 1e-9:
+        return f"$10^{{{int(round(e))}}}$"
+    return f"{v:g}"
+
+
 def plain_log_ticks(axis: Any) -> None:
-    """Tick labels of a log axis as plain numbers (``20``, ``0.5``): the decades and, between
-    them, 2 and 5 times a decade; not ``2x10^1``."""
-    axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
-    axis.set_minor_formatter(FuncFormatter(lambda v, _pos: f"{v:g}" if f"{v:.0e}"[0] in "25" else ""))
+    """Tick labels of a log axis as plain numbers (``20``, ``0.5``; ``10^6`` for the large and small
+    decades), not ``2x10^1``: the decades and, where the axis spans less than 2.5 decades, 2 and 5
+    times a decade between them."""
+    def minor(v: float, _pos: Any) -> str:
+        lo, hi = sorted(axis.get_view_interval())
+        few = lo > 0 and np.log10(hi / lo) < 2.5
+        return _log_label(v) if few and f"{v:.0e}"[0] in "25" else ""
+
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: _log_label(v)))
+    axis.set_minor_formatter(FuncFormatter(minor))
 
 
 #: plain-text symbols of captions and titles and their mathtext (:func:`math_text`)
@@ -530,6 +546,7 @@ def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
     fig, ax = _axes(ax, (8, 4.6))
     cols = [df[f"theta3_{j + 1}_deg"].to_numpy(float) for j in range(3)]
     br = df["branch"].to_numpy(float) if "branch" in df.columns else np.zeros(len(df))
+    br = np.where(np.isfinite(cols[0]), br, np.nan)  # a row without a design is on no branch
     th, br, *cols = with_gaps(df["theta21_deg"].to_numpy(float), br, *cols)
     change = np.zeros(th.size, bool)
     fin = np.isfinite(br)
