@@ -253,7 +253,7 @@ def _print_simulation(s: Any, what: str, step: float, T: float) -> None:
     print("eigenvalues of the linearized inverse problem (1/s): "
           + "  ".join(f"{z:.2f}" for z in np.asarray(s.eigenvalues, complex)))
     print(f"status: {s.status}")
-    rows = (("overshoot sigma_j (%)", s.overshoot_pct, 1.0), ("settling x_j 5 % (ms)", s.settling_time_s, 1e3),
+    rows = (("overshoot OS_j (%)", s.overshoot_pct, 1.0), ("settling x_j 5 % (ms)", s.settling_time_s, 1e3),
             ("settling x_j 2 % (ms)", s.settling_time_2pct_s, 1e3),
             ("settling gyro i 5 % (ms)", s.gyro_settling_time_s, 1e3),
             ("static error x_j (%)", s.static_error_pct, 1.0), ("classic error gyro i (%)", s.classic_error_pct, 1.0))

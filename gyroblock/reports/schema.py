@@ -227,6 +227,7 @@ EXCERPTS = {
     ),
     "designs": Excerpt(
         parts=(
+            ("what each design is", ("row", "name", "description")),
             ("Euler angles", ("row", "name", "convention", "theta21_deg", "theta3_1_deg", "theta3_2_deg",
                               "theta3_3_deg")),
             ("direction cosines N3 of gyro 3 (rows: output, input, spin axis in the body frame)", ("row", *N3_COLUMNS)),
@@ -237,7 +238,7 @@ EXCERPTS = {
                                "settling_time_s", "settling_ratio")),
         ),
         note_column=("status", "sim_status"),
-        text_width_cm=(("name", 3.0), ("convention", 2.0)),
+        text_width_cm=(("name", 3.0), ("convention", 2.0), ("description", 10.0)),
     ),
 }
 
@@ -248,7 +249,7 @@ def _two_lines(top: str, unit: str) -> str:
 
 #: column headers of the LaTeX versions (units on a second line)
 LATEX_LABELS = {
-    "name": "design", "convention": "convention",
+    "name": "design", "convention": "convention", "description": "what it is",
     "theta21_deg": _two_lines(r"$\theta^2_1$", "(deg)"), "theta2_2_deg": _two_lines(r"$\theta^2_2$", "(deg)"),
     "theta2_3_deg": _two_lines(r"$\theta^2_3$", "(deg)"),
     **{f"theta3_{k}_deg": _two_lines(rf"$\theta^3_{k}$", "(deg)") for k in (1, 2, 3)},
@@ -268,7 +269,7 @@ LATEX_LABELS = {
 
 #: column headers of the Markdown versions
 MARKDOWN_LABELS = {
-    "name": "design", "convention": "convention",
+    "name": "design", "convention": "convention", "description": "what it is",
     "theta21_deg": "θ²₁ (deg)", "theta3_1_deg": "θ³₁ (deg)", "theta3_2_deg": "θ³₂ (deg)", "theta3_3_deg": "θ³₃ (deg)",
     **{f"n3_{i}{j}": f"n³_{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3)},
     "branch": "branch", "n_equal_optima": "equal optima",

@@ -44,7 +44,7 @@ from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Exc
 
 __all__ = [
     "FORMATS", "JSON_INFINITIES", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS",
-    "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "check_formats", "excerpt_frames", "iso_date", "latex_cell", "latex_number", "latex_text", "render_table", "table_files",
+    "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "check_formats", "excerpt_frames", "iso_date", "latex_cell", "latex_number", "latex_text", "markdown_text", "render_table", "table_files",
     "table_metadata", "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions", "write_table",
 ]
 
@@ -72,6 +72,12 @@ QUIET_NOTES = frozenset({"", "ok", "Solve_Succeeded", "converged", "success"})
 
 #: a number in e-notation as :func:`~gyroblock.reports.cells.format_cell` writes it
 _E_NUMBER = re.compile(r"^([+-]?\d+(?:\.\d+)?)e([+-]\d+)$")
+
+#: plain-text symbols of captions, and their Unicode in Markdown
+_MARKDOWN_SYMBOLS = (
+    (re.compile(r"\btheta21\b"), "θ²₁"), (re.compile(r"\btheta3\b"), "θ³"), (re.compile(r"\bN3\b"), "N³"),
+    (re.compile(r"\bN1\b"), "N¹"), (re.compile(r"\bt_end\b"), "t_end"),
+)
 
 #: plain-text symbols of captions and notes, and their LaTeX (escaped text in, LaTeX out)
 _LATEX_SYMBOLS = (
@@ -316,6 +322,13 @@ def latex_text(text: str) -> str:
     return out
 
 
+def markdown_text(text: str) -> str:
+    """Plain text (a caption) for Markdown, with its symbols as Unicode (``theta21`` -> θ²₁, ``N3`` -> N³)."""
+    for plain, uni in _MARKDOWN_SYMBOLS:
+        text = plain.sub(uni, text)
+    return text
+
+
 def latex_cell(text: str) -> str:
     """One formatted cell as LaTeX: a number typeset (:func:`latex_number`), text escaped."""
     t = latex_number(text)
@@ -412,7 +425,7 @@ def to_markdown_text(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None =
 
     lines: list[str] = []
     for k, (title, frame) in enumerate(parts):
-        head = _caption(caption, title, k, len(parts))
+        head = markdown_text(_caption(caption, title, k, len(parts)))
         if head:
             lines += [head, ""]
         numeric = frame.attrs["numeric"]
