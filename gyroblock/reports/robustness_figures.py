@@ -18,7 +18,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .figures import annotate_points, fit_title, legend_below
+from .figures import annotate_points, fit_title, legend_below, plain_log_ticks
 
 __all__ = ["NOISE_AMPLIFICATION_LABEL", "plot_distributions", "plot_misalignment_slope", "plot_pareto"]
 
@@ -69,6 +69,7 @@ def plot_distributions(mc: Any, columns: tuple[str, ...] = ("static", "sigma_mea
                                                   "sensors' rate-equivalent)"}.get(col, col))
             if col == "noise_amplification":
                 ax.set_yscale("log")
+                plain_log_ticks(ax.yaxis)
         data = [d[np.isfinite(d)] for d in data]
         ax.boxplot(data)
         ax.set_xticks(range(1, len(labels) + 1), labels)

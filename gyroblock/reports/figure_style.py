@@ -1,0 +1,124 @@
+"""The text and layout of gyroblock's figures: legends outside the data, plain log ticks, typeset titles.
+
+Shared by :mod:`gyroblock.reports.figures`, :mod:`~gyroblock.reports.model_figures`,
+:mod:`~gyroblock.reports.robustness_figures` and :mod:`~gyroblock.reports.estimation_figures`, so
+that every figure passes :func:`gyroblock.reports.figure_check.figure_problems`:
+
+* :func:`legend_below` — the legend under the axes (constrained layout), never over the data;
+* :func:`plain_log_ticks` — log-axis ticks as ``20``, ``0.5`` or ``10^6``, not ``2x10^1``;
+* :func:`math_text` / :func:`fit_title` — a title's plain-text symbols (``theta21``,
+  ``sigma_min(M)``, ``||M^-1||_F^2``, ``t_end``) as mathtext, numpy's repr as numbers, broken into
+  lines that fit the figure;
+* :func:`annotate_points` — point labels that do not overlap (close points share one label).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from matplotlib.ticker import FuncFormatter
+
+__all__ = ["annotate_points", "fit_title", "legend_below", "math_text", "plain_log_ticks"]
+
+
+def legend_below(fig: Any, ax: Any, ncol: int = 2, own: bool = True, handles: Any = None, labels: Any = None) -> Any:
+    """The legend under the axes, outside the data (a figure of its own, constrained layout), or
+    inside ``ax`` at the best place when the axes belong to the caller's figure (``own`` False)."""
+    h, lab = ax.get_legend_handles_labels() if handles is None else (handles, labels)
+    if own and fig.get_layout_engine() is not None:
+        return fig.legend(h, lab, loc="outside lower center", ncol=ncol, fontsize=8, frameon=False)
+    return ax.legend(h, lab, loc="best", fontsize=8)
+
+
+def _log_label(v: float) -> str:
+    """A log-axis tick as a plain number (``20``, ``0.5``), a power of ten beyond 1e5 or below 1e-3."""
+    if v <= 0:
+        return ""
+    e = np.log10(v)
+    if v >= 1e5 or v < 1e-3:
+        k = int(np.floor(e + 1e-9))
+        m = v / 10.0**k
+        return f"$10^{{{k}}}$" if abs(m - 1) < 1e-9 else f"${m:.3g} \\times 10^{{{k}}}$"
+    return f"{v:g}"
+
+
+def plain_log_ticks(axis: Any) -> None:
+    """Tick labels of a log axis as plain numbers (``20``, ``0.5``; ``10^6`` for the large and small
+    decades), not ``2x10^1``: the decades and, where the axis spans less than 2.5 decades, 2 and 5
+    times a decade between them."""
+    def minor(v: float, _pos: Any) -> str:
+        lo, hi = sorted(axis.get_view_interval())
+        few = lo > 0 and np.log10(hi / lo) < 2.5
+        return _log_label(v) if few and f"{v:.0e}"[0] in "25" else ""
+
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: _log_label(v)))
+    axis.set_minor_formatter(FuncFormatter(minor))
+
+
+#: plain-text symbols of captions and titles and their mathtext (:func:`math_text`)
+_MATH_WORDS = (
+    (re.compile(r"np\.float64\(([^()]*)\)"), r"\1"),
+    (re.compile(r"\btheta\^?(\d)_?(\d)(?=\b|_)"), r"$\\theta^{\1}_{\2}$"),
+    (re.compile(r"\btheta\^?(\d)\b"), r"$\\theta^{\1}$"),
+    (re.compile(r"\bsigma_min\(N_in\)"), r"$\\sigma_{\\min}(N_{\\mathrm{in}})$"),
+    (re.compile(r"\bsigma_min\(M\)"), r"$\\sigma_{\\min}(M)$"),
+    (re.compile(r"\bsigma_min\b"), r"$\\sigma_{\\min}$"),
+    (re.compile(r"\|\|M\^(?:\{)?-1(?:\})?\|\|_F\^2"), r"$\\|M^{-1}\\|_F^2$"),
+    (re.compile(r"\brad\^2/s\^3\b"), r"rad$^2$/s$^3$"),
+    (re.compile(r"\bnoise beta\b"), r"noise $\\beta$"),
+    (re.compile(r"\btau units\b"), r"$\\tau$ units"),
+    (re.compile(r"\bt_end\b"), r"$t_{\\mathrm{end}}$"),
+    (re.compile(r"\bN_in\b"), r"$N_{\\mathrm{in}}$"),
+)
+
+
+def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any = None, min_px: float = 14.0) -> None:
+    """Label data points without overlapping labels: points closer than ``min_px`` pixels (at the
+    figure's dpi) to the previous labelled one share its label (``w=0, 1e-05``)."""
+    fig = ax.figure
+    fig.canvas.draw()
+    pts = ax.transData.transform(np.column_stack([np.asarray(x, float), np.asarray(y, float)]))
+    groups: list[tuple[int, list[str]]] = []
+    for k, lab in enumerate(labels):
+        if not np.isfinite(pts[k]).all():
+            continue
+        if groups and np.hypot(*(pts[k] - pts[groups[-1][0]])) < min_px * fig.dpi / 72.0:
+            groups[-1][1].append(lab)
+        else:
+            groups.append((k, [lab]))
+    for k, (i, labs) in enumerate(groups):
+        text = labs[0] if len(labs) == 1 else f"{labs[0]} .. {labs[-1]}"
+        ax.annotate(text, (np.asarray(x, float)[i], np.asarray(y, float)[i]), fontsize=7, color=color,
+                    xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
+
+
+def fit_title(text: str, fig: Any, fontsize: float = 9.0, fraction: float = 1.0) -> str:
+    """``math_text(text)`` broken into lines that fit ``fraction`` of the figure's width at
+    ``fontsize`` points (about 0.5 em per character; a ``$...$`` segment is never broken)."""
+    width = max(20, int(fraction * fig.get_figwidth() * 72.0 / (0.52 * fontsize)))
+    out = []
+    for line in math_text(text).split("\n"):
+        protected = re.sub(r"\$[^$]*\$", lambda m: m.group(0).replace(" ", "\x00"), line)
+        bare_len = lambda w: len(re.sub(r"\\[a-zA-Z]+|[{}$^_]", "", w))  # noqa: E731 - what is drawn
+        cur: list[str] = []
+        for word in protected.split(" "):
+            if cur and bare_len(" ".join(cur + [word])) > width:
+                out.append(" ".join(cur))
+                cur = []
+            cur.append(word)
+        out.append(" ".join(cur))
+    return "\n".join(out).replace("\x00", " ")
+
+
+def math_text(text: str) -> str:
+    """A caption or title with its plain-text symbols typeset as mathtext (``theta21`` -> theta^2_1,
+    ``sigma_min(M)``, ``||M^-1||_F^2``, ``rad^2/s^3``, ``t_end``) and numpy scalars' repr
+    (``np.float64(283.51)``) as their numbers; what is inside ``$...$`` already is kept."""
+    parts = re.split(r"(\$[^$]*\$)", text)
+    for k in range(0, len(parts), 2):
+        for pat, rep in _MATH_WORDS:
+            parts[k] = pat.sub(rep, parts[k])
+    return "".join(parts)
