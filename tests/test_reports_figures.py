@@ -160,9 +160,10 @@ def test_fig2_clips_a_spike_and_names_it(sweep):
     assert top < 1750.0 and top >= np.nanpercentile(df[[f"overshoot_{j}_pct" for j in (1, 2)]], 90)
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert any("clipped" in lab and "1750 %" in lab and f"{df.theta21_deg[ok[0]]:g} deg" in lab for lab in labels)
-    # the paper-printed axis: ticks every 60 deg, printed modulo 360 (no "350, then 40")
-    locs = ax.child_axes[0].xaxis.get_major_locator()()
-    assert np.allclose(np.diff(locs), 60.0)
+    # the paper-printed axis: 3 to 8 evenly spaced ticks at multiples of their step, printed modulo 360
+    locs = np.asarray(ax.child_axes[0].xaxis.get_major_locator()())
+    step = np.diff(locs)
+    assert 3 <= locs.size <= 9 and np.allclose(step, step[0]) and np.allclose(np.mod(locs, step[0]), 0)
 
 
 def test_angles_are_unwrapped_and_branch_changes_marked():

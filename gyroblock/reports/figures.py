@@ -212,7 +212,8 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
     paper_axis : bool
         A second theta^2_1 axis on top in the paper-printed convention (theta^2_1 + 180 deg: the
         physical block at theta equals the paper-printed one at theta + 180 deg), where the
-        paper's Fig. 2 spans about 150..210 deg; ticks every 60 deg, printed modulo 360.
+        paper's Fig. 2 spans about 150..210 deg; ticks every 10..90 deg (at most 8 of them), printed
+        modulo 360.
     """
     df = _sorted(_overshoot_columns(sweep), {"theta21_deg", "overshoot_1_pct", "overshoot_2_pct", "overshoot_3_pct",
                                              "overshoot_mean_pct"})
@@ -246,7 +247,8 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
     if paper_axis:
         top = ax.secondary_xaxis("top", functions=(lambda t: t + 180.0, lambda t: t - 180.0))
         lo, hi = ax.get_xlim()
-        top.xaxis.set_major_locator(FixedLocator(np.arange(60.0 * np.floor((lo + 180) / 60), hi + 180 + 1, 60.0)))
+        step = next(d for d in (10.0, 20.0, 30.0, 60.0, 90.0) if (hi - lo) / d <= 8)
+        top.xaxis.set_major_locator(FixedLocator(np.arange(step * np.ceil((lo + 180) / step), hi + 180 + 1e-9, step)))
         top.xaxis.set_major_formatter(lambda val, _pos: f"{val % 360.0:g}")
         top.set_xlabel(r"$\theta^2_1$ (deg), paper-printed convention ($\theta^2_1$ + 180 deg)")
     ax.grid(True, alpha=0.3)
@@ -342,7 +344,9 @@ def plot_step_response(sim: Any, t_max_s: float | None = None) -> Any:
     for a in axs:
         a.grid(True, alpha=0.3)
         a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.suptitle(fit_title("step response: " + _design_title(sim), fig), fontsize=9)
+    profile = getattr(sim, "profile", None)
+    what = "step response" if profile is None or profile.is_step else "response to a w(t) profile"
+    fig.suptitle(fit_title(f"{what}: " + _design_title(sim), fig), fontsize=9)
     return fig
 
 
