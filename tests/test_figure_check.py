@@ -252,3 +252,10 @@ def test_every_plot_function_is_drawn_above():
              if n.startswith("plot_") and inspect.isfunction(f) and f.__module__ == mod.__name__}
     src = inspect.getsource(_figures)
     assert names and all(f"{n}(" in src for n in names), sorted(n for n in names if f"{n}(" not in src)
+
+
+def test_a_figure_without_a_renderer_is_refused_by_name():
+    from gyroblock.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="fig must be a matplotlib Figure"):
+        figure_problems("not a figure")

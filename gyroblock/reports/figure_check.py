@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import GyroblockWarning
+from ..errors import GyroblockWarning, InvalidParameterError
 
 __all__ = ["MIN_TITLE_WORDS", "OVERLAP_PX", "SAMPLE_PX", "FigureCheckWarning", "figure_problems", "plain_math"]
 
@@ -272,7 +272,15 @@ def figure_problems(fig: Any, dpi: float | None = None) -> list[str]:
     -------
     list of str
         One sentence per problem, naming the text, legend or axis; empty when the figure passes.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``fig`` is not a Figure on a canvas with a renderer.
     """
+    if not callable(getattr(getattr(fig, "canvas", None), "get_renderer", None)):
+        raise InvalidParameterError("fig must be a matplotlib Figure on an Agg-based canvas (Agg, inline), got "
+                                    f"{type(fig).__name__}")
     old = fig.get_dpi()
     if dpi is not None:
         fig.set_dpi(float(dpi))

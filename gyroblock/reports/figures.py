@@ -75,7 +75,8 @@ def save_figure(fig: Any, path: str | Path, formats: Sequence[str] = ("png", "pd
     ``dpi`` (:func:`gyroblock.reports.figure_check.figure_problems`); its problems, if any, are
     one :class:`~gyroblock.reports.figure_check.FigureCheckWarning` naming the file.
     """
-    problems = figure_problems(fig, dpi)
+    checkable = callable(getattr(fig.canvas, "get_renderer", None))  # Agg-based canvases; others are not checked
+    problems = figure_problems(fig, dpi) if checkable else []
     if problems:
         warnings.warn(FigureCheckWarning(f"{Path(path).name}: " + "; ".join(problems)), stacklevel=2)
     p = Path(path)
