@@ -238,7 +238,7 @@ EXCERPTS = {
                                "settling_time_s", "settling_ratio")),
         ),
         note_column=("status", "sim_status"),
-        text_width_cm=(("name", 3.0), ("convention", 2.0), ("description", 10.0)),
+        text_width_cm=(("name", 3.0), ("convention", 2.0), ("description", 7.5)),
     ),
 }
 
