@@ -153,3 +153,15 @@ def test_bad_arguments(tmp_path, table):
         writers.write_table(table, tmp_path, "t", ("xls",))
     with pytest.raises(gb.InvalidParameterError, match="stem"):
         writers.write_table(table, tmp_path, "a/b")
+
+
+def test_markdown_and_latex_carry_the_same_columns(wide):
+    """Every part of an excerpt has as many columns in Markdown as in LaTeX (the same cells, two syntaxes)."""
+    import re
+
+    ex = sc.EXCERPTS["orientation"]
+    tex = writers.to_latex_text(wide, ex)
+    md = writers.to_markdown_text(wide, ex)
+    tex_cols = [len(re.sub(r"p\{[^}]*\}", "p", f)) for f in re.findall(r"\\begin\{tabular\}\{([^\n]*)\}\n", tex)]
+    md_cols = [line.count("|") - 1 for line in md.splitlines() if line.startswith("|---") or line.startswith("|--")]
+    assert len(tex_cols) == len(md_cols) == len(ex.parts) and tex_cols == md_cols
