@@ -3,6 +3,8 @@ passes; then every figure function of the package, drawn on small inputs at its 
 
 from __future__ import annotations
 
+import warnings
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -173,14 +175,14 @@ def _sweep_frame():
         "overshoot_mean_pct": (2 * os_ + spike) / 3, "overshoot_best_pct": os_ * 0.2, "overshoot_worst_pct": os_ * 1.6,
         "overshoot_rms_pct": os_ * 0.9, "J": 3 + th / 100, "J_lqr": 2.9 + th / 100, "success": np.ones(n, bool),
         "realizable": (th < 47) | (th > 313), "theta3_1_deg": np.mod(300 + th, 360.0),
-        "theta3_2_deg": 20 + 10 * np.sin(np.radians(th)), "theta3_3_deg": np.mod(190 + 2 * th, 360.0) + rng.normal(0, 0.1, n),
+        "theta3_2_deg": 20 + 10 * np.sin(np.radians(th)),
+        "theta3_3_deg": np.mod(190 + 2 * th, 360.0) + rng.normal(0, 0.1, n),
         "branch": (th > 200).astype(int)})
 
 
 def _figures(step):
     import pandas as pd
 
-    from gyroblock.estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
     from gyroblock.reports import estimation_figures as ef
     from gyroblock.reports import figures as f
     from gyroblock.reports import model_figures as mf
@@ -211,35 +213,48 @@ def _figures(step):
                            "J": [3.0, 4.0, 6.0, 3.2, 3.9], "pareto": [True, True, True, False, False]})
     t = np.linspace(0, 0.06, 200)
     w = np.full((t.size, 3), 0.10472)
-    resp = {"t": t, "w": w, "estimates": {
-        e.tuned_label if hasattr(e, "tuned_label") else lab: {"noisy": w * (1 - np.exp(-t / tau))[:, None]}
-        for e, lab, tau in ((Classic(), "classic", 0.008), (ClassicStatic(), "classic-static", 0.008),
-                            (Compensated(), "compensated", 0.002), (CompensatedFilter(100.0), "compensated+filter 100 Hz",
-                                                                   0.003), (Kalman(1e-6), "kalman q=1e-06", 0.005))}}
+    resp = {"t": t, "w": w, "estimates": {  # classic and classic-static coincide here: the legend says so
+        lab: {"noisy": w * (1 - np.exp(-t / tau))[:, None]}
+        for lab, tau in (("classic", 0.008), ("classic-static", 0.008), ("compensated", 0.002),
+                         ("compensated+filter 100 Hz", 0.003), ("kalman q=1e-06", 0.005))}}
     title = ("J-optimal gyro 3 = (np.float64(283.51), 23.91, 190.13) deg at theta21 = 40 deg (physical convention), "
              "misalignment 1 arcmin, parameter spread 0.0003, noise beta 1e-06 rad / Q 1e-06, 2000 Hz, 60 runs")
-    return {
-        "fig2": f.plot_fig2(sw), "fig3": f.plot_fig3(step), "step_response": f.plot_step_response(step, 0.06),
-        "static_errors": f.plot_static_errors(step), "J_landscape": f.plot_J_landscape(sw),
-        "design_angles": f.plot_design_angles(sw), "conditioning": f.plot_conditioning_tradeoff(cond),
-        "distributions": rf.plot_distributions(mc, title=title), "pareto": rf.plot_pareto(pareto, title=title),
-        "misalignment_slope": rf.plot_misalignment_slope([0.5, 1, 2, 4], np.outer([0.5, 1, 2, 4], [0.13, 0.04, 0.1]),
-                                                         np.outer([0.5, 1, 2, 4], [0.134, 0.041, 0.104]), title=title),
-        "tradeoff": ef.plot_tradeoff(trade, title=title, static_floor_pct=0.27),
-        "noise_pareto": ef.plot_noise_pareto(front, title=title),
-        "kalman_orientation": ef.plot_kalman_orientation(kal, title=title),
-        "responses": ef.plot_responses(resp, title=title, window_s=0.06),
-        "band_scan": mf.plot_band_scan({c: pd.DataFrame({"theta21_deg": sw.theta21_deg, "J_lqr": sw.J_lqr * (1 + k),
-                                                          "realizable": sw.realizable ^ bool(k)})
-                                        for k, c in enumerate(("physical", "paper-printed"))}, (140.0, 220.0), (1, 1, 1), 4.0),
-        "mounted_gyro": mf.plot_mounted_gyro([40.0, 0.0, 90.0], "gyro 2 of the paper's placement"),
+    return {  # name -> a function drawing it
+        "fig2": lambda: f.plot_fig2(sw),
+        "fig3": lambda: f.plot_fig3(step),
+        "step_response": lambda: f.plot_step_response(step, 0.06),
+        "static_errors": lambda: f.plot_static_errors(step),
+        "J_landscape": lambda: f.plot_J_landscape(sw),
+        "design_angles": lambda: f.plot_design_angles(sw),
+        "conditioning": lambda: f.plot_conditioning_tradeoff(cond),
+        "distributions": lambda: rf.plot_distributions(mc, title=title),
+        "pareto": lambda: rf.plot_pareto(pareto, title=title),
+        "misalignment_slope": lambda: rf.plot_misalignment_slope(
+            [0.5, 1, 2, 4], np.outer([0.5, 1, 2, 4], [0.13, 0.04, 0.1]),
+            np.outer([0.5, 1, 2, 4], [0.134, 0.041, 0.104]), title=title),
+        "tradeoff": lambda: ef.plot_tradeoff(trade, title=title, static_floor_pct=0.27),
+        "noise_pareto": lambda: ef.plot_noise_pareto(front, title=title),
+        "kalman_orientation": lambda: ef.plot_kalman_orientation(kal, title=title),
+        "responses": lambda: ef.plot_responses(resp, title=title, window_s=0.06),
+        "band_scan": lambda: mf.plot_band_scan(
+            {c: pd.DataFrame({"theta21_deg": sw.theta21_deg, "J_lqr": sw.J_lqr * (1 + k),
+                              "realizable": sw.realizable ^ bool(k)})
+             for k, c in enumerate(("physical", "paper-printed"))}, (140.0, 220.0), (1, 1, 1), 4.0),
+        "mounted_gyro": lambda: mf.plot_mounted_gyro([40.0, 0.0, 90.0], "gyro 2 of the paper's placement"),
     }
 
 
-def test_every_figure_of_the_package_passes_the_check(step):
-    figs = _figures(step)
-    bad = {name: figure_problems(fig, DEFAULT_DPI) for name, fig in figs.items()}
-    assert {k: v for k, v in bad.items() if v} == {}
+FIGURES = ("fig2", "fig3", "step_response", "static_errors", "J_landscape", "design_angles", "conditioning",
+           "distributions", "pareto", "misalignment_slope", "tradeoff", "noise_pareto", "kalman_orientation",
+           "responses", "band_scan", "mounted_gyro")
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_every_figure_of_the_package_passes_the_check(step, name):
+    draw = _figures(step)
+    assert set(draw) == set(FIGURES)
+    fig = draw[name]()
+    assert figure_problems(fig, DEFAULT_DPI) == []
 
 
 def test_every_plot_function_is_drawn_above():
@@ -248,7 +263,8 @@ def test_every_plot_function_is_drawn_above():
 
     from gyroblock.reports import estimation_figures, figures, model_figures, robustness_figures
 
-    names = {n for mod in (figures, robustness_figures, estimation_figures, model_figures) for n, f in inspect.getmembers(mod)
+    mods = (figures, robustness_figures, estimation_figures, model_figures)
+    names = {n for mod in mods for n, f in inspect.getmembers(mod)
              if n.startswith("plot_") and inspect.isfunction(f) and f.__module__ == mod.__name__}
     src = inspect.getsource(_figures)
     assert names and all(f"{n}(" in src for n in names), sorted(n for n in names if f"{n}(" not in src)
@@ -259,3 +275,17 @@ def test_a_figure_without_a_renderer_is_refused_by_name():
 
     with pytest.raises(InvalidParameterError, match="fig must be a matplotlib Figure"):
         figure_problems("not a figure")
+
+
+def test_save_figure_warns_with_the_problems_and_writes_png_and_pdf(tmp_path):
+    from gyroblock.reports.figure_check import FigureCheckWarning
+    from gyroblock.reports.figures import save_figure
+
+    fig, ax = _clean()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        paths = save_figure(fig, tmp_path / "clean")  # passes: no warning
+    assert sorted(p.suffix for p in paths) == [".pdf", ".png"]
+    ax.set_ylabel("angle")
+    with pytest.warns(FigureCheckWarning, match=r"bad: units: the y label 'angle' names no unit"):
+        save_figure(fig, tmp_path / "bad", ("png",))

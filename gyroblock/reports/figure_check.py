@@ -282,10 +282,11 @@ def figure_problems(fig: Any, dpi: float | None = None) -> list[str]:
         raise InvalidParameterError("fig must be a matplotlib Figure on an Agg-based canvas (Agg, inline), got "
                                     f"{type(fig).__name__}")
     old = fig.get_dpi()
-    if dpi is not None:
+    moved = dpi is not None and float(dpi) != old
+    if moved:
         fig.set_dpi(float(dpi))
     try:
-        fig.canvas.draw()  # twice: a layout engine's first pass at a new dpi may still move the axes
+        fig.canvas.draw()  # twice, as a saved figure is: a layout engine's first pass may still move the axes
         fig.canvas.draw()
         renderer = fig.canvas.get_renderer()
         texts = _texts(fig, renderer)
@@ -312,5 +313,5 @@ def figure_problems(fig: Any, dpi: float | None = None) -> list[str]:
                     out.append(f"math: the {t.role} {t.text!r} writes {bad} in plain text beside mathtext")
         return list(dict.fromkeys(out))
     finally:
-        if dpi is not None:
+        if moved:
             fig.set_dpi(old)

@@ -495,7 +495,8 @@ def plot_conditioning_tradeoff(table: Any, ax: Any = None) -> Any:
     ax.grid(True, which="both", alpha=0.3)
     ax2 = ax.twinx()
     ax2.plot(s, df["sigma_min_output"].to_numpy(float), "s:", color="tab:gray", ms=4, label=r"$\sigma_{\min}(M)$")
-    ax2.plot(s, df["sigma_min_input"].to_numpy(float), "^:", color="tab:red", ms=4, label=r"$\sigma_{\min}(N_{\mathrm{in}})$")
+    ax2.plot(s, df["sigma_min_input"].to_numpy(float), "^:", color="tab:red", ms=4,
+             label=r"$\sigma_{\min}(N_{\mathrm{in}})$")
     ax2.set_ylabel("achieved smallest singular value (dimensionless)")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()

@@ -44,7 +44,8 @@ from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Exc
 
 __all__ = [
     "FORMATS", "JSON_INFINITIES", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS",
-    "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "check_formats", "excerpt_frames", "iso_date", "latex_cell", "latex_number", "latex_text", "markdown_text", "render_table", "table_files",
+    "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "check_formats", "excerpt_frames", "iso_date", "latex_cell",
+    "latex_number", "latex_text", "markdown_text", "render_table", "table_files",
     "table_metadata", "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions", "write_table",
 ]
 
