@@ -5,7 +5,8 @@ Conventions (paper, Sec. 1)
 * ``N^i`` maps body axes to case axes: ``(Z'_i1, Z'_i2, Z'_i3)^T = N^i (U1, U2, U3)^T``, so the rows
   of ``N^i`` are the case axes written in the body frame U: row 1 the output (gimbal) axis,
   row 2 the input axis, row 3 the spin axis (angular momentum).
-* ``N(t1, t2, t3) = R1(t1) R2(t2) R3(t3)`` (the 3-2-1 sequence), ``R_k`` the passive elementary
+* ``N(t1, t2, t3) = R1(t1) R2(t2) R3(t3)`` (intrinsic 3-2-1, t3 applied first; stated in full, with a
+  worked example, in :func:`dcm`), ``R_k`` the passive elementary
   rotation about axis k.
 * Angles in the public API are in degrees; CasADi expressions work in radians.
 
