@@ -186,7 +186,9 @@ def _figures(step):
     from gyroblock.reports import estimation_figures as ef
     from gyroblock.reports import figures as f
     from gyroblock.reports import model_figures as mf
+    from gyroblock.reports import redundancy_figures as xf
     from gyroblock.reports import robustness_figures as rf
+    from gyroblock.redundancy.gyros import StepN
 
     sw = _sweep_frame()
     cond = pd.DataFrame({"constrained": True, "success": True, "min_singular_value": [0.1, 0.2, 0.3, 0.4],
@@ -217,6 +219,13 @@ def _figures(step):
         lab: {"noisy": w * (1 - np.exp(-t / tau))[:, None]}
         for lab, tau in (("classic", 0.008), ("classic-static", 0.008), ("compensated", 0.002),
                          ("compensated+filter 100 Hz", 0.003), ("kalman q=1e-06", 0.005))}}
+    floors = pd.DataFrame([(n, d, r) for n in (3, 4, 5, 6) for d, r in (("static optimum (tight frame)", (3 / n) ** 0.5),
+                                                                         ("floor", 1.05 * (3 / n) ** 0.5),
+                                                                         ("transient", 1.4 * (3 / n) ** 0.4))],
+                          columns=["n", "design", "floor_ratio_to_3"])
+    fdi = pd.DataFrame([(f, s, min(1.0, s / 8), min(1.0, s / 10) if f != "noise-burst" else np.nan)
+                        for f in ("q-bias", "stuck-gimbal", "noise-burst") for s in (2.0, 5.0, 10.0, 60.0)],
+                       columns=["fault", "size_sigma", "detection_prob", "isolation_prob"])
     title = ("J-optimal gyro 3 = (np.float64(283.51), 23.91, 190.13) deg at theta21 = 40 deg (physical convention), "
              "misalignment 1 arcmin, parameter spread 0.0003, noise beta 1e-06 rad / Q 1e-06, 2000 Hz, 60 runs")
     return {  # name -> a function drawing it
@@ -241,12 +250,17 @@ def _figures(step):
                               "realizable": sw.realizable ^ bool(k)})
              for k, c in enumerate(("physical", "paper-printed"))}, (140.0, 220.0), (1, 1, 1), 4.0),
         "mounted_gyro": lambda: mf.plot_mounted_gyro([40.0, 0.0, 90.0], "gyro 2 of the paper's placement"),
+        "floors": lambda: xf.plot_floors(floors, "Static error floor of redundant blocks (reference budget, J <= 100)"),
+        "redundant_step": lambda: xf.plot_redundant_step(
+            StepN(t=t, x=w * (1 - np.exp(-t / 0.003))[:, None], beta=np.zeros((t.size, 6)), Q=np.zeros((t.size, 6)),
+                  w=w[0]), w * (1 - np.exp(-t / 0.02))[:, None], "Step of 6 gyros (floor design): (2) vs classic"),
+        "fdi": lambda: xf.plot_fdi(fdi, "Fault detection and isolation, 6 gyros, reference budget, 20 runs per fault"),
     }
 
 
 FIGURES = ("fig2", "fig3", "step_response", "static_errors", "J_landscape", "design_angles", "conditioning",
            "distributions", "pareto", "misalignment_slope", "tradeoff", "noise_pareto", "kalman_orientation",
-           "responses", "band_scan", "mounted_gyro")
+           "responses", "band_scan", "mounted_gyro", "floors", "redundant_step", "fdi")
 
 
 @pytest.mark.parametrize("name", FIGURES)
@@ -261,9 +275,9 @@ def test_every_plot_function_is_drawn_above():
     """A figure function added to the package without a case in _figures fails here."""
     import inspect
 
-    from gyroblock.reports import estimation_figures, figures, model_figures, robustness_figures
+    from gyroblock.reports import estimation_figures, figures, model_figures, redundancy_figures, robustness_figures
 
-    mods = (figures, robustness_figures, estimation_figures, model_figures)
+    mods = (figures, robustness_figures, estimation_figures, model_figures, redundancy_figures)
     names = {n for mod in mods for n, f in inspect.getmembers(mod)
              if n.startswith("plot_") and inspect.isfunction(f) and f.__module__ == mod.__name__}
     src = inspect.getsource(_figures)
