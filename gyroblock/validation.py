@@ -177,6 +177,17 @@ def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
     return value
 
 
+def options_of(value: Any, cls: type, name: str = "options") -> Any:
+    """``value`` if it is a ``cls`` (an options dataclass), ``cls()`` for None; anything else is
+    refused by name, with the class expected."""
+    if value is None:
+        return cls()
+    if not isinstance(value, cls):
+        raise InvalidParameterError(f"{name} must be a {cls.__module__.split('.')[0]} {cls.__name__} or None, "
+                                    f"got {_short(value)}")
+    return value
+
+
 def _reduce_turns(arr: np.ndarray, name: str) -> np.ndarray:
     big = np.abs(arr) > ANGLE_LIMIT_DEG
     if np.any(big):

@@ -20,10 +20,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import gyroblock as gb
+from gyroblock.redundancy import FDIOptions
+from gyroblock.redundancy.geometry import block_from_axes, cone_axes
 from gyroblock.cli import main
 
 TH3_40 = (283.5124756509727, 23.905055982026134, 190.12661292138444)  # the J-optimal gyro 3 at 40 deg
 O40 = gb.BlockOrientation.paper(40.0, TH3_40)
+CONE4 = block_from_axes(cone_axes(4))  # the four-gyro cone at 54.7356 deg
 F40 = gb.linearized_F(40.0, TH3_40)
 
 
@@ -150,18 +153,24 @@ CALLS = {
                            free=H(), seed=H("count"), n_test=H("count"))),
     "pareto_front": (dict(min_singular_values=(0.3,)),
                      dict(min_singular_values=H(), penalties=H(), rate_hz=H("size"), executor=H("executor"))),
+    "RedundantDesignOptions": (dict(), dict(n_starts=H("count"), seed=H("count"), min_singular_value=H(), weights=H(),
+                                            J_cap_factor=H("size"), J_cap=H("size"), min_axis_angle_deg=H("size"))),
+    "design_redundant": (dict(block=gb.Block.free(4), criterion="floor", options=gb.RedundantDesignOptions(n_starts=1)),
+                         dict(block=H(), criterion=H(), options=H())),
+    "fdi": (dict(block=CONE4, runs=1, options=FDIOptions(sizes=(10.0,), faults=("q-bias",), fa_seconds=0.01)),
+            dict(block=H(), budget=H(), runs=H("count"), seed=H("count"), options=H())),
 }
 
 #: the calls whose valid examples take more than a few milliseconds (fewer examples)
 EXPENSIVE = {"design", "sweep", "simulate", "simulate_step", "overshoot_sweep", "monte_carlo", "noise_amplification",
-             "candidates", "compare_estimators", "robust_design", "pareto_front"}
+             "candidates", "compare_estimators", "robust_design", "pareto_front", "design_redundant", "fdi"}
 
 
 def test_every_public_callable_is_covered():
     public = [n for n in gb.__all__ if callable(getattr(gb, n))
               and not (isinstance(getattr(gb, n), type) and issubclass(getattr(gb, n), BaseException))]
     # result classes are made by the package, not by users' arguments
-    made_by_the_package = {"DesignResult", "Simulation", "MountingMargin"}
+    made_by_the_package = {"DesignResult", "Simulation", "MountingMargin", "RedundantDesign"}
     assert sorted(set(public) - made_by_the_package - set(CALLS)) == []
     assert sorted(set(CALLS) - set(public)) == []
 

@@ -20,6 +20,7 @@ import pandas as pd
 
 from ..block import Block
 from ..error_budget import ErrorBudget, as_budget
+from ..validation import options_of
 from .design import RedundantDesignOptions, design_redundant, floor_factor, static_optimum
 from .fault_simulation import REFERENCE_RATE
 from .floor import noise_covariance_n, static_error_floor_pct_n
@@ -63,7 +64,7 @@ def floor_comparison(ns: Sequence[int] = (3, 4, 5, 6), budget: ErrorBudget | Non
         three-gyro "floor" design's.
     """
     bud = as_budget(budget)
-    base = options or RedundantDesignOptions()
+    base = options_of(options, RedundantDesignOptions)
     rows = []
     for n in ns:
         free = Block.free(n)

@@ -31,7 +31,7 @@ from ..block import Block, as_block, require_gyros
 from ..errors import InvalidParameterError
 from ..params import as_weights
 from ..solver_options import solve, succeeded
-from ..validation import choice, integer
+from ..validation import choice, integer, options_of
 from .floor import estimate_gain, without_gyro
 from .geometry import geometry_invariants, same_geometry
 from .model import InverseOptions, linearized_F_n_function, n_gyro_J
@@ -244,7 +244,7 @@ def static_optimum(block: Any, criterion: str = "floor", options: RedundantDesig
     """
     b = require_gyros(as_block(block), range(3, 13), "static_optimum", identical=True)
     choice(criterion, "criterion", ("floor", "one-failure"))
-    opts = options or RedundantDesignOptions()
+    opts = options_of(options, RedundantDesignOptions)
     rng = np.random.default_rng(np.random.SeedSequence([opts.seed, 0]))
     starts = [rng.uniform(-np.pi, np.pi, int(b.free_mask.sum())) for _ in range(opts.n_starts)]
     sols = _solve_main(b, criterion, opts, starts, _params(b, opts), capped=False)
@@ -279,7 +279,7 @@ def design_redundant(block: Any, criterion: str = "floor", options: RedundantDes
     """
     b = require_gyros(as_block(block), range(3, 13), "design_redundant", identical=True)
     choice(criterion, "criterion", CRITERIA)
-    opts = options or RedundantDesignOptions()
+    opts = options_of(options, RedundantDesignOptions)
     if not b.is_free:
         raise InvalidParameterError("block: design_redundant needs free angles to design, got every angle given")
     if criterion == "one-failure" and b.n < 4:

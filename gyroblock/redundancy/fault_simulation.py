@@ -36,7 +36,7 @@ from scipy.linalg import expm
 from ..block import Block
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
-from ..validation import choice, integer
+from ..validation import choice, integer, options_of
 from .floor import static_error_floor_pct_n, without_gyro
 from .model import require_designed
 from .parity import (
@@ -236,7 +236,7 @@ def fdi(block: Any, budget: ErrorBudget | None = None, runs: int = 200, seed: in
     bud = as_budget(budget)
     if bud.rate_hz is None:
         raise InvalidParameterError("budget: fdi simulates sampled readings; expected a budget with rate_hz")
-    opts = options or FDIOptions()
+    opts = options_of(options, FDIOptions)
     nr = integer(runs, "runs", minimum=1)
     w = np.asarray(opts.w, float)
     V = parity_matrix(b.input_axes)
