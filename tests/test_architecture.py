@@ -298,3 +298,20 @@ def test_modules_and_functions_are_short(name):
     long = [(f.name, f.end_lineno - f.lineno + 1) for f in ast.walk(ast.parse(source))
             if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef)) and f.end_lineno - f.lineno + 1 > MAX_FUNCTION_LINES]
     assert not long, f"{name}: functions over {MAX_FUNCTION_LINES} lines: {long}"
+
+
+#: modules `import gyroblock` must not load: each costs 0.2-0.7 s in every process that imports the
+#: package (the notebook kernels, pool workers and CLI runs), and only some functions need them
+HEAVY_AT_IMPORT = ("scipy.stats", "scipy.optimize", "scipy.integrate", "matplotlib", "papermill", "nbformat",
+                   "ipywidgets", "dask")
+
+
+def test_importing_the_package_leaves_the_heavy_modules_unloaded():
+    # before: scipy.stats, imported at the top of redundancy/parity.py for one chi-square quantile,
+    # made `import gyroblock` 1.4 s instead of 0.6 s
+    import subprocess
+    import sys
+
+    code = "import sys, gyroblock; print(' '.join(m for m in sys.argv[1:] if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code, *HEAVY_AT_IMPORT], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == [], out.stdout

@@ -29,7 +29,6 @@ from typing import Any
 
 import numpy as np
 from scipy.linalg import null_space
-from scipy.stats import chi2
 
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
@@ -78,6 +77,8 @@ def detection_threshold(dof: int, false_alarm: float) -> float:
     """The chi-square quantile of ``dof`` degrees of freedom exceeded with probability ``false_alarm``."""
     if not 0.0 < float(false_alarm) < 1.0:
         raise InvalidParameterError(f"false_alarm must be a probability in (0, 1), got {false_alarm!r}")
+    from scipy.stats import chi2  # lazy: scipy.stats costs 0.7 s at import, for this one quantile
+
     return float(chi2.isf(float(false_alarm), int(dof)))
 
 

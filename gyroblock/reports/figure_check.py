@@ -286,8 +286,10 @@ def figure_problems(fig: Any, dpi: float | None = None) -> list[str]:
     if moved:
         fig.set_dpi(float(dpi))
     try:
-        fig.canvas.draw()  # twice, as a saved figure is: a layout engine's first pass may still move the axes
-        fig.canvas.draw()
+        # laid out twice (a layout engine's first pass may still move the axes), without rasterizing:
+        # the positions and extents of a draw at a third of its cost
+        fig.draw_without_rendering()
+        fig.draw_without_rendering()
         renderer = fig.canvas.get_renderer()
         texts = _texts(fig, renderer)
         canvas = fig.bbox
