@@ -443,4 +443,5 @@ def estimator_table(j_optimal_40, reference_budget):
     import gyroblock as gb
 
     return gb.compare_estimators(40.0, j_optimal_40.theta3_deg, reference_budget,
-                                 tunings={"compensated+filter": [50.0], "kalman": [1e-6]}, runs=3, seed=1)
+                                 tunings={"compensated+filter": [50.0], "kalman": [1e-6], "kalman-regulated": [1e-7]},
+                                 runs=3, seed=1)

@@ -18,7 +18,7 @@ RATE = 2000.0
 W_STEP = np.full(3, 0.10472)
 
 LINEAR = [("classic", None), ("classic-static", None), ("compensated", None), ("compensated+filter", 50.0),
-          ("kalman", 1e-6)]
+          ("kalman", 1e-6), ("kalman-regulated", 1e-6)]
 
 
 @pytest.fixture(scope="module")
@@ -170,13 +170,16 @@ def test_bad_estimator_lists_and_continuous_kalman(onboard):
 
 def test_the_registry_names_the_classes_once():
     """One registry: name -> class, in the tables' order; each class carries its name, tuning and defaults."""
-    from gyroblock.estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter
+    from gyroblock.estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, RegulatedKalman
 
-    assert list(ESTIMATORS.values()) == [Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman]
+    # the sixth family (issue 22): the filter that models the regulator and measures Q
+    assert list(ESTIMATORS.values()) == [Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman,
+                                         RegulatedKalman]
     for name, cls in ESTIMATORS.items():
         assert cls.name == name and make_estimator(name).name == name and isinstance(make_estimator(name), cls)
     assert [make_estimator(n).label for n in ESTIMATORS] == ["classic", "classic-static", "compensated",
-                                                             "compensated+filter 50 Hz", "kalman q=1e-06"]
+                                                             "compensated+filter 50 Hz", "kalman q=1e-06",
+                                                             "kalman-regulated q=1e-07"]
     assert make_estimator("compensated+filter", 20.0) == CompensatedFilter(cutoff_hz=20.0)
     assert math.isnan(Classic().tuning) and Kalman(1e-4).tuning == 1e-4
     assert gb.estimation.DEFAULT_TUNINGS["kalman"] == Kalman.default_tunings

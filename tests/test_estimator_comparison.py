@@ -40,7 +40,7 @@ def test_columns_and_noise_of_the_reference_table(estimator_table):
     t = estimator_table
     assert list(t.columns) == list(ec.COLUMNS)
     assert list(t["label"]) == ["classic", "classic-static", "compensated", "compensated+filter 50 Hz",
-                                "kalman q=1e-06"]
+                                "kalman q=1e-06", "kalman-regulated q=1e-07"]
     assert (t["status"] == "ok").all() and (t["runs"] == 3).all()
     by = t.set_index("estimator")
     # the unfiltered algorithm (2) carries the differenced beta noise; the filter and the Kalman filter do not
@@ -53,6 +53,8 @@ def test_columns_and_noise_of_the_reference_table(estimator_table):
     # the classic reading's error is its ~1 % steady nonlinearity; the others share the budget's static floor
     assert 0.8 < by.loc["classic", "bias_p95_pct"] < 1.6
     assert by.loc["kalman", "bias_p95_pct"] < 0.5
+    # the filter that measures Q (ten times finer than beta under kappa = 10) is quieter at the slower q
+    assert by.loc["kalman-regulated", "noise_rms_rad_s"] < 0.5 * by.loc["kalman", "noise_rms_rad_s"]
 
 
 def test_exact_budget_gives_the_exact_simulation_numbers(j_optimal_40):

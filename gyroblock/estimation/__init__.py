@@ -12,8 +12,11 @@
   integrator fed with sampled, differenced signals;
 * :mod:`~gyroblock.estimation.readings` — the classic reading and its steady-state correction;
 * :mod:`~gyroblock.estimation.filters` — the low-pass filter after (2);
-* :mod:`~gyroblock.estimation.kalman` — the extended Kalman filter of the gyros (1);
-* :mod:`~gyroblock.estimation.estimators` — the estimator concept: five families behind one
+* :mod:`~gyroblock.estimation.kalman` — the extended Kalman filter of the gyros (1), Q an input;
+* :mod:`~gyroblock.estimation.regulated_kalman` — the Kalman filter of the block as it is (its
+  regulator modelled, beta and Q both measured);
+* :mod:`~gyroblock.estimation.base` — the estimator interface every family implements;
+* :mod:`~gyroblock.estimation.estimators` — the estimator concept: six families behind one
   interface, each owning its model, noise, bandwidth and tuning, and the registry of their names.
 """
 
@@ -29,6 +32,7 @@ from .estimators import (
     CompensatedFilter,
     Estimator,
     Kalman,
+    RegulatedKalman,
     as_estimator,
     as_estimators,
     make_estimator,
@@ -37,7 +41,7 @@ from .sensors import SensorNoise, as_noise, measure, rate_equivalent_noise
 
 __all__ = [
     "DEFAULT_TUNINGS", "ESTIMATORS", "ESTIMATOR_NAMES", "METHODS", "Classic", "ClassicStatic", "Compensated",
-    "CompensatedFilter", "Estimator", "Kalman", "Measurements", "Onboard", "SensorNoise", "as_estimator",
+    "CompensatedFilter", "Estimator", "Kalman", "Measurements", "RegulatedKalman", "Onboard", "SensorNoise", "as_estimator",
     "as_estimators", "as_noise", "finite_differences", "make_estimator", "measure", "rate_equivalent_noise",
     "sampled_onboard",
 ]

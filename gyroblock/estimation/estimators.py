@@ -1,4 +1,4 @@
-"""The onboard estimators of the angular velocity: one concept, five families, one registry.
+"""The onboard estimators of the angular velocity: one concept, six families, one registry.
 
 An estimator is a small frozen dataclass (its tuning and options) of a family derived from
 :class:`Estimator`, and owns everything the package needs of it, on the onboard computer
@@ -33,8 +33,13 @@ name                   estimate                                              tun
 ``classic-static``     the steady form of (1) solved with the measured beta  none
 ``compensated``        the paper's algorithm (2), a discrete scheme          none
 ``compensated+filter`` (2) then ``order`` first-order low-pass sections      ``cutoff_hz``
-``kalman``             the extended Kalman filter of (1), w a random walk    ``q``, rad^2/s^3
+``kalman``             the extended Kalman filter of (1), w a random walk,   ``q``, rad^2/s^3
+                       the measured Q a (noisy) input
+``kalman-regulated``   the Kalman filter of (1) with its regulator: beta     ``q``, rad^2/s^3
+                       and Q both measurements (the block as it is)
 =====================  ====================================================  ========================
+
+The base class and what the families share are in :mod:`gyroblock.estimation.base`.
 
 The registry (:data:`ESTIMATORS`, name -> class, in the order of the comparison tables) is the
 one place an estimator's name is spelled; everything else reads it (:func:`make_estimator`,
@@ -45,9 +50,8 @@ one place an estimator's name is spelled; everything else reads it (:func:`make_
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from functools import cache
 from types import MappingProxyType
 from typing import Any, ClassVar
@@ -56,9 +60,9 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InvalidParameterError
-from ..model import check_output_axes, gyro_dynamics_function, linearized_F_t, param_vector, theta_rad, zero_order_vector
-from ..params import GyroParams
+from ..model import linearized_F_t, zero_order_vector
 from ..validation import choice, integer, positive_scalar
+from .base import Estimator, gyro_bandwidth_hz, spectral_bandwidth
 from .computer import Measurements, Onboard
 from .discrete import sampled_onboard
 from .filters import check_cutoff, lowpass
@@ -74,16 +78,9 @@ from .models import (
     kalman_noise_model,
     kalman_substeps,
 )
-from .noise import (
-    KalmanSteadyState,
-    kalman_dare_residual,
-    kalman_design_noise,
-    kalman_steady_state,
-    lyapunov_variance_function,
-    rms_of,
-    stationary_covariance,
-)
+from .noise import KalmanSteadyState, kalman_dare_residual, kalman_design_noise, kalman_steady_state
 from .readings import classic_reading, static_reading
+from .regulated_kalman import RegulatedSteadyState, regulated_run, regulated_steady_state
 
 __all__ = [
     "DEFAULT_TUNINGS",
@@ -96,166 +93,12 @@ __all__ = [
     "CompensatedFilter",
     "Estimator",
     "Kalman",
+    "RegulatedKalman",
     "as_estimator",
     "as_estimators",
     "gyro_bandwidth_hz",
     "make_estimator",
 ]
-
-
-def gyro_bandwidth_hz(params: tuple[GyroParams, GyroParams, GyroParams]) -> float:
-    """The slowest decay rate of the gyros' own linearized dynamics (1) at rest, over 2 pi (Hz).
-
-    Eigenvalues of d(dz)/dz of :func:`gyroblock.model.gyro_dynamics_function` at z = 0, w = 0
-    (gimbal and regulator states); the classic readings follow this transient.
-    """
-    p, orders = param_vector(params)
-    f = gyro_dynamics_function(orders)
-    nz = f.size1_in(2)
-    z = ca.SX.sym("z", nz)
-    J = ca.Function("J", [z], [ca.jacobian(f(np.zeros(9), p, z, np.zeros(3), np.zeros(3))[0], z)])
-    ev = np.linalg.eigvals(np.asarray(J(np.zeros(nz)).full()))
-    return float(-np.max(ev.real) / (2.0 * math.pi))
-
-
-def _spectral_bandwidth(Phi: np.ndarray, h: float) -> float:
-    rho = float(np.max(np.abs(np.linalg.eigvals(Phi))))
-    if rho >= 1.0:
-        return float("nan")
-    if rho == 0.0:
-        return float("inf")
-    return -math.log(rho) / (2.0 * math.pi * h)
-
-
-def _slug(e: Estimator) -> str:
-    """A CasADi-safe name of an estimator's structure (family and options)."""
-    return re.sub(r"[^0-9A-Za-z]+", "_", "_".join([e.name, *(str(getattr(e, f.name)) for f in fields(e))]))
-
-
-@cache
-def _model_function(structure: Estimator) -> ca.Function:
-    theta, p, h = ca.SX.sym("theta", 9), ca.SX.sym("p", len(zero_order_vector(None))), ca.SX.sym("h")
-    beta0, w0, c = ca.SX.sym("beta0", 3), ca.SX.sym("w0", 3), ca.SX.sym("c")
-    m = structure.casadi_model(theta, p, h, beta0, w0, c)
-    return ca.Function(f"linear_{_slug(structure)}", [theta, p, h, beta0, w0, c], [m.Phi, m.Gamma, m.C],
-                       ["theta", "p", "h", "beta0", "w0", "c"], ["Phi", "Gamma", "C"])
-
-
-@cache
-def _noise_variance_function(structure: Estimator) -> ca.Function:
-    return lyapunov_variance_function(structure.model_function(), _slug(structure))
-
-
-@dataclass(frozen=True)
-class Estimator:
-    """An onboard estimator (module docstring): the base of the five families.
-
-    Class attributes of a family: ``name`` (its key in :data:`ESTIMATORS`), ``tuning_field``
-    (the field its tuning sets, or None), ``tuning_name`` (the tuning's column name in the
-    comparison tables), ``default_tunings``, ``sampled_only`` (it exists on a sampled computer
-    only), ``discrete`` (its noise model is that of a sampled computer: it needs the rate) and
-    ``integrates_inverse_problem`` (it solves (2) for x', so it needs M invertible).
-    """
-
-    name: ClassVar[str] = ""
-    tuning_field: ClassVar[str | None] = None
-    tuning_name: ClassVar[str | None] = None
-    default_tunings: ClassVar[tuple[float, ...]] = ()
-    sampled_only: ClassVar[bool] = False
-    discrete: ClassVar[bool] = False
-    integrates_inverse_problem: ClassVar[bool] = False
-
-    @classmethod
-    def tuned(cls, tuning: Any = None, **options: Any) -> Estimator:
-        """An estimator of this family with ``tuning`` (None: the default; NaN or None for an untuned family)."""
-        if cls.tuning_field is None:
-            if tuning is not None and not (isinstance(tuning, float) and math.isnan(tuning)):
-                raise InvalidParameterError(f"estimator {cls.name!r} has no tuning, got tuning={tuning!r}; expected None")
-            return cls(**options)
-        return cls(**options) if tuning is None else cls(**{cls.tuning_field: tuning}, **options)
-
-    @property
-    def tuning(self) -> float:
-        """The tuning's value (NaN for an untuned family)."""
-        return float("nan") if self.tuning_field is None else float(getattr(self, self.tuning_field))
-
-    @property
-    def tuning_label(self) -> str:
-        """The tuning in words (empty for an untuned family)."""
-        return ""
-
-    @property
-    def label(self) -> str:
-        """The family and its tuning: ``compensated+filter 20 Hz``, ``kalman q=1e-06``."""
-        t = self.tuning_label
-        return f"{self.name} {t}" if t else self.name
-
-    def estimate(self, data: Measurements, onboard: Onboard) -> np.ndarray:
-        """The estimate x (n, 3), rad/s, at the rows of ``data``."""
-        raise NotImplementedError
-
-    def bandwidth_hz(self, onboard: Onboard) -> float:
-        """The slowest decay rate of the error dynamics at rest, over 2 pi, Hz (module docstring)."""
-        raise NotImplementedError
-
-    # --- its onboard model, linearized
-
-    @property
-    def structure(self) -> Estimator:
-        """What its CasADi model depends on: itself without a tuning that enters as a number (``c``)."""
-        return self
-
-    def model_constant(self, h: float) -> float:
-        """The number ``c`` its CasADi model takes besides the block (the filter's coefficient; else 0)."""
-        return 0.0
-
-    def casadi_model(self, theta: Any, p: Any, h: Any, beta0: Any, w0: Any, c: Any) -> LinearModel:
-        """(Phi, Gamma, C) as CasADi expressions of the angles theta (rad), the zero-order onboard vector
-        p, h, the operating point and ``c``."""
-        raise InvalidParameterError(f"estimator {self.name!r} has no linear model of fixed gain")
-
-    def model_function(self) -> ca.Function:
-        """CasADi ``(theta, p, h, beta0, w0, c) -> (Phi, Gamma, C)`` of :meth:`casadi_model` (cached)."""
-        return _model_function(self.structure)
-
-    def model_period(self, onboard: Onboard) -> float:
-        """The h of its noise model: the computer's (a memoryless reading's holds at any rate: 1 when continuous)."""
-        if self.discrete:
-            return onboard.sample_period(f"the noise of estimator {self.name!r}")
-        return onboard.h or 1.0
-
-    def linear_model(self, onboard: Onboard, beta0: Any = None, w0: Any = None) -> LinearModel:
-        """The numeric (Phi, Gamma, C) at (beta0, w0) (default rest) on ``onboard``."""
-        if self.integrates_inverse_problem:
-            check_output_axes(onboard.orientation)
-        h = self.model_period(onboard)
-        b0 = np.zeros(3) if beta0 is None else np.asarray(beta0, float)
-        ww = np.zeros(3) if w0 is None else np.asarray(w0, float)
-        out = self.model_function()(theta_rad(onboard.orientation), zero_order_vector(onboard.params), h, b0, ww,
-                                    self.model_constant(h))
-        return LinearModel(*(np.asarray(v.full()) for v in out))
-
-    # --- its noise
-
-    def noise_covariance(self, onboard: Onboard, beta0: Any = None, w0: Any = None) -> np.ndarray:
-        """Stationary covariance (3, 3) of the estimate's noise at (beta0, w0), (rad/s)^2: ``C S C^T``."""
-        return stationary_covariance(self.linear_model(onboard, beta0, w0), onboard.noise)
-
-    def noise_rms_rad_s(self, onboard: Onboard, beta0: Any = None, w0: Any = None) -> float:
-        """RMS over the axes of :meth:`noise_covariance`: ``sqrt(trace(C S C^T) / 3)``, rad/s."""
-        return rms_of(self.noise_covariance(onboard, beta0, w0))
-
-    def noise_variance_function(self) -> ca.Function:
-        """The design NLP's ``(theta, e) -> v``, the mean noise variance per axis at rest, CasADi MX
-        (:func:`gyroblock.estimation.noise.lyapunov_variance_function`; e: :meth:`design_parameters`)."""
-        return _noise_variance_function(self.structure)
-
-    def design_parameters(self, onboard: Onboard) -> np.ndarray:
-        """e of :meth:`noise_variance_function` on ``onboard``: ``(p, h, c, s_beta^2, s_Q^2)``."""
-        h = self.model_period(onboard)
-        nz = onboard.noise
-        return np.concatenate([zero_order_vector(onboard.params), [h, self.model_constant(h), nz.beta_total**2,
-                                                                    nz.Q_total**2]])
 
 
 @dataclass(frozen=True)
@@ -334,7 +177,7 @@ class Compensated(Estimator):
         if onboard.h is None:
             ev = np.linalg.eigvals(linearized_F_t(onboard.orientation, onboard.params))
             return float(-np.max(ev.real) / (2.0 * math.pi))
-        return _spectral_bandwidth(self.linear_model(onboard).Phi, onboard.h)
+        return spectral_bandwidth(self.linear_model(onboard).Phi, onboard.h)
 
 
 @dataclass(frozen=True)
@@ -433,7 +276,7 @@ class Kalman(Estimator):
 
     def bandwidth_hz(self, onboard: Onboard) -> float:
         h = onboard.sample_period(f"estimator {self.name!r} (a sampled-data filter)")
-        return _spectral_bandwidth(self.steady_state(onboard).closed_loop, h)
+        return spectral_bandwidth(self.steady_state(onboard).closed_loop, h)
 
     def noise_variance_function(self) -> ca.Function:
         raise InvalidParameterError("the Kalman filter's gain depends on the orientation through its Riccati "
@@ -473,12 +316,65 @@ class Kalman(Estimator):
         return ca.Function(f"kalman_riccati_{n_sub}", [theta, P, e], [res, v], ["theta", "P", "e"], ["residual", "v"])
 
 
+@dataclass(frozen=True)
+class RegulatedKalman(Estimator):
+    """The Kalman filter of the block as it is: the regulator in the state model, beta and Q measured.
+
+    State ``X = (z, w)``: the gyros' states of (1) (beta, beta' and the regulators' own states) and w,
+    a random walk of spectral density ``q`` (rad^2/s^3); the nominal regulator makes Q a function of
+    the state, ``Q = kappa (q0 beta + q1 beta' + r . xi)`` (the paper's gyro: ``Q = kappa beta``), so
+    ``y = (beta_m, Q_m) = H X + (n, m)``, ``R = diag(s_beta^2 I, s_Q^2 I)``
+    (:mod:`~gyroblock.estimation.regulated_kalman`). ``gain``: "extended" (the EKF of the nonlinear
+    block) or "steady" (the steady gain of the linearized block at rest, nonlinear propagation).
+    Its noise model is the steady filter: ``dX_{k+1} = (I - K H) Phi dX_k + K e_{k+1}``, e = (n, m).
+    """
+
+    q: float = 1e-7
+    gain: str = "extended"
+    name: ClassVar[str] = "kalman-regulated"
+    tuning_field: ClassVar[str | None] = "q"
+    tuning_name: ClassVar[str | None] = "q_rad2_s3"
+    default_tunings: ClassVar[tuple[float, ...]] = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-2)
+    sampled_only: ClassVar[bool] = True
+    discrete: ClassVar[bool] = True
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q", positive_scalar(self.q, "q"))
+        choice(self.gain, "gain", ("extended", "steady"))
+
+    @property
+    def tuning_label(self) -> str:
+        return f"q={self.q:.3g}"
+
+    def estimate(self, data: Measurements, onboard: Onboard) -> np.ndarray:
+        return regulated_run(onboard, self.q, data.beta, data.Q, extended=self.gain == "extended",
+                             dbeta0=data.dbeta0)
+
+    def steady_state(self, onboard: Onboard, beta0: Any = None, w0: Any = None) -> RegulatedSteadyState:
+        """The steady filter at (beta0, w0) (default rest): scipy's discrete ARE."""
+        return regulated_steady_state(onboard, self.q, beta0, w0)
+
+    def linear_model(self, onboard: Onboard, beta0: Any = None, w0: Any = None) -> LinearModel:
+        ks = self.steady_state(onboard, beta0, w0)
+        C = np.zeros((3, ks.nx))
+        C[:, -3:] = np.eye(3)
+        return LinearModel(ks.closed_loop, ks.K, C)
+
+    def bandwidth_hz(self, onboard: Onboard) -> float:
+        h = onboard.sample_period(f"estimator {self.name!r} (a sampled-data filter)")
+        return spectral_bandwidth(self.steady_state(onboard).closed_loop, h)
+
+    def noise_variance_function(self) -> ca.Function:
+        raise InvalidParameterError(f"estimator {self.name!r}: its gain depends on the orientation through its "
+                                    "Riccati equation; it has no Lyapunov design function")
+
+
 # --------------------------------------------------------------------------------------------
 # the registry: the one place the names are spelled
 
 #: the estimator families by name, in the order of the comparison tables
 ESTIMATORS: Mapping[str, type[Estimator]] = MappingProxyType(
-    {c.name: c for c in (Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman)})
+    {c.name: c for c in (Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, RegulatedKalman)})
 #: their names
 ESTIMATOR_NAMES = tuple(ESTIMATORS)
 #: what the tuning of each family is (None: no tuning)

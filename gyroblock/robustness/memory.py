@@ -63,7 +63,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 
 from ..errors import GyroblockError, OutOfMemoryError, allocation_cause
-from ..estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
+from ..estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
 from ..simulation.arguments import DEFAULT_N_POINTS
 
 __all__ = [
@@ -96,10 +96,11 @@ KEPT_BYTES_PER_POINT = 0.9e3
 #: numpy doubles a sample alive at once in a sampled Monte Carlo run (the module's table)
 MC_WORK_DOUBLES = 81
 #: numpy doubles a sample of a compare_estimators run, by estimator family (tracemalloc peak)
-COMPARISON_WORK_DOUBLES = {Classic: 60, ClassicStatic: 60, Compensated: 80, CompensatedFilter: 86, Kalman: 66}
+COMPARISON_WORK_DOUBLES = {Classic: 60, ClassicStatic: 60, Compensated: 80, CompensatedFilter: 86, Kalman: 66,
+                           RegulatedKalman: 66}  # the regulated filter's: not measured, as the Kalman filter's
 #: the families that run the chunked chains of the discrete onboard algorithm, and of the Kalman filter
 ONBOARD_CHAIN_FAMILIES = frozenset({Compensated, CompensatedFilter})
-KALMAN_CHAIN_FAMILIES = frozenset({Kalman})
+KALMAN_CHAIN_FAMILIES = frozenset({Kalman, RegulatedKalman})
 #: numpy doubles a sample of noise_amplification: draws 6, measured 6, differences 6 + 6,
 #: S and the pairs 36, outputs 8, errors 6 (no simulation)
 NOISE_AMPLIFICATION_WORK_DOUBLES = 74
