@@ -213,3 +213,33 @@ def test_one_sample_period_the_budget_rate(j_optimal_40):
     r = ec.estimator_responses(T21, j_optimal_40.theta3_deg, b, estimators=["classic"], t_end=0.1003)
     n = round(0.1003 * 1500.0) + 1
     np.testing.assert_allclose(r["t"], np.arange(n) / 1500.0, rtol=0, atol=1e-15)
+
+
+def test_the_realistic_start_reads_only_samples_from_before_the_step(j_optimal_40, reference_budget):
+    """The default start: the computer has run PRE_ROLL_S on the block at rest (zero signals plus their noise),
+    is given no history of the gyros, and is judged on its samples after the step."""
+    from gyroblock.robustness.engine import PRE_ROLL_S
+
+    trial = ec._experiment(T21, j_optimal_40.theta3_deg, reference_budget, ["classic"], None, 0)
+    assert trial.experiment.start == "realistic"
+    sim, clean, noisy, truth = ec.run_measurements(trial, 0)
+    n_pre = round(PRE_ROLL_S * reference_budget.rate_hz)
+    assert truth.n_pre == n_pre and clean.dbeta0 is None and noisy.dbeta0 is None
+    assert not clean.beta[:n_pre].any() and not clean.Q[:n_pre].any()  # the gyros at rest
+    s = reference_budget.noise.beta_rad  # before the step the computer reads the pick-off's noise alone
+    assert 0.6 * s < np.std(noisy.beta[:n_pre]) < 1.5 * s
+    np.testing.assert_array_equal(clean.beta[n_pre:], sim.beta)
+    np.testing.assert_allclose(truth.t, np.arange(len(sim.t)) / reference_budget.rate_hz, rtol=0, atol=1e-15)
+    with pytest.raises(InvalidParameterError, match="now named 'oracle'"):
+        gb.compare_estimators(T21, j_optimal_40.theta3_deg, reference_budget, estimators=["classic"], runs=1,
+                              start="after_step")
+
+
+def test_the_oracle_start_handicaps_a_fast_filter(j_optimal_40, reference_budget):
+    """Started at the step with x = 0 the Kalman filter at q = 1e-2 must first learn w; running before the
+    step it follows the step at once (an independent filter: 2.9 ms against 9.4 ms)."""
+    kw = dict(estimators=["kalman"], tunings={"kalman": [1e-2]}, runs=2, seed=3)
+    real = gb.compare_estimators(T21, j_optimal_40.theta3_deg, reference_budget, **kw)
+    orac = gb.compare_estimators(T21, j_optimal_40.theta3_deg, reference_budget, start="oracle", **kw)
+    assert real.attrs["start"] == "realistic" and orac.attrs["start"] == "oracle"
+    assert real["settling_time_s"].iloc[0] < 0.6 * orac["settling_time_s"].iloc[0]

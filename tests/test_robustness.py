@@ -57,8 +57,10 @@ def test_zero_spreads_equal_simulate_step_row_for_row(th3):
 
 
 def test_high_rate_reproduces_the_exact_metrics(th3):
+    # the oracle start: the continuous experiment it must reproduce starts at 0+ with the gyros' state
+    # (the realistic computer, running before the step, sees the jump of beta' in its differences)
     ref = gb.simulate_step(T21, th3)
-    mc = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1e5), runs=1, method="trapezoidal")
+    mc = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1e5), runs=1, method="trapezoidal", start="oracle")
     r = mc.iloc[0]
     assert r["status"] == "ok"
     # trapezoidal integration, first-order differences: measured 0.12 % relative on the overshoot
@@ -68,7 +70,7 @@ def test_high_rate_reproduces_the_exact_metrics(th3):
     # static error limited by the differentiation delay on the gyros' slow tail: O(h), ~6e-5 % here
     assert np.max(np.abs([r[f"static_error_pct_{j}"] for j in (1, 2, 3)])) < 1e-3
     # a low rate does not reproduce them: the test can fail
-    lo = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1000.0), runs=1, method="trapezoidal").iloc[0]
+    lo = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=1000.0), runs=1, method="trapezoidal", start="oracle").iloc[0]
     assert abs(lo["settling_time_s_1"] / ref.settling_time_s[0] - 1) > 0.2
 
 
@@ -96,8 +98,8 @@ def test_a_sampled_row_describes_the_discrete_estimate(th3):
 def test_backward_euler_converges_at_first_order(th3):
     ref = gb.simulate_step(T21, th3).overshoot_pct
     e = []
-    for rate in (1e4, 4e4):
-        r = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=rate), runs=1).iloc[0]
+    for rate in (1e4, 4e4):  # against the continuous experiment: its start (oracle), as above
+        r = monte_carlo(T21, th3, gb.ErrorBudget(rate_hz=rate), runs=1, start="oracle").iloc[0]
         e.append(np.max(np.abs(np.array([r[f"sigma_{j}_pct"] for j in (1, 2, 3)]) - ref)))
     # error ratio ~ 4 for a first-order method when h is divided by 4 (measured 3.9)
     assert 2.5 < e[0] / e[1] < 6

@@ -43,15 +43,21 @@ from ..validation import choice, memory_budget, positive_scalar, vector3
 from .memory import allocation_guard, failure_status, is_run_failure
 from .perturbations import ARCMIN, draws, misalign, perturb_params
 
-__all__ = ["EXPERIMENT_ARGUMENTS", "LOWER", "REMOVED_ARGUMENTS", "STARTS", "DrawnBlock", "StepExperiment", "Trial",
+__all__ = ["EXPERIMENT_ARGUMENTS", "LOWER", "PRE_ROLL_S", "REMOVED_ARGUMENTS", "STARTS", "DrawnBlock",
+           "SampledRecord", "StepExperiment", "Trial",
            "experiment_keywords", "guarded_run", "run_trials", "step_experiment", "trial_chunk"]
 
-#: when the sampled onboard computer starts: "after_step" = at t = 0+ with x = 0 and a
-#: differentiator history consistent with the gyros' state at 0+ (the paper's and
-#: :func:`gyroblock.simulate`'s experiment: the jump of beta' at t = 0 is not seen);
-#: "at_rest" = running before the step (beta = 0 before t = 0): the differentiated beta then
-#: carries the jump of beta' (the impulse in beta''), and x jumps close to w within a sample
-STARTS = ("after_step", "at_rest")
+#: when the sampled onboard computer starts, and what it is given (:meth:`StepExperiment.record`):
+#: "realistic" (the default) = it has run for :data:`PRE_ROLL_S` on the block at rest (measurements
+#: of zero signals, with their noise) when the step comes; it is not told when (the step falls at the
+#: instant of a sample, which still reads the gyros at rest; no estimator is given its index) and reads
+#: nothing but the sampled measurements. "oracle" = it starts at t = 0+, exactly at the step, with x = 0 and a
+#: differentiator history taken from the true gyros' state at 0+ (the true, noise-free beta' just after
+#: the step: what the paper's continuous experiment and :func:`gyroblock.simulate` assume);
+#: "at_rest" = it starts at the step's sample, with the history of a block at rest (beta = 0 before)
+STARTS = ("realistic", "oracle", "at_rest")
+#: the realistic computer's run on the block at rest before the step, s
+PRE_ROLL_S = 0.02
 #: what to lower when a Monte Carlo needs too much memory
 LOWER = "rate_hz or t_end (the samples a run), runs, or n_workers"
 #: the experiment's keywords of every trials call: the nominal block and the step (:func:`step_experiment`)
@@ -92,6 +98,39 @@ class DrawnBlock:
     params: tuple[GyroParams, GyroParams, GyroParams]
 
 
+@dataclass(frozen=True, eq=False)
+class SampledRecord:
+    """What a sampled computer reads over one run, and the truth at its samples after the step.
+
+    Attributes
+    ----------
+    t : (n,) ndarray
+        The times of the samples from the step's, s (``k h``).
+    beta, Q : (n_pre + n, 3) ndarray
+        The true signals at every sample of the computer, from its first (zero before the step).
+    omega, x_classic : (n, 3) ndarray
+        The true rate and the gyros' classic readings at the samples after the step.
+    n_pre : int
+        The computer's samples before the step (0 unless the start is realistic).
+    dbeta0 : (3,) ndarray or None
+        The differentiator's history given to the computer (the oracle start only).
+    """
+
+    t: np.ndarray
+    beta: np.ndarray
+    Q: np.ndarray
+    omega: np.ndarray
+    x_classic: np.ndarray
+    n_pre: int
+    dbeta0: np.ndarray | None
+
+    @property
+    def computer_t(self) -> np.ndarray:
+        """The computer's own times of its samples, s: ``k h`` from its first."""
+        h = float(self.t[1] - self.t[0])
+        return np.arange(self.beta.shape[0]) * h
+
+
 @dataclass(frozen=True)
 class StepExperiment:
     """The paper's step on a block drawn from a budget (picklable, sent to the workers).
@@ -106,7 +145,7 @@ class StepExperiment:
         The step of w, rad/s.
     t_end : float
         The span, s (whole samples when sampled: module docstring).
-    start : {"after_step", "at_rest"}
+    start : {"realistic", "oracle", "at_rest"}
         When the sampled computer starts (:data:`STARTS`).
     rtol, atol : float
         CVODES tolerances of the simulation.
@@ -118,7 +157,7 @@ class StepExperiment:
     budget: ErrorBudget
     amplitude: tuple[float, float, float] = (STEP_RAD_S, STEP_RAD_S, STEP_RAD_S)
     t_end: float = 0.1
-    start: str = "after_step"
+    start: str = "realistic"
     rtol: float = 1e-10
     atol: float = 1e-12
     seed: int = 0
@@ -134,6 +173,12 @@ class StepExperiment:
         return 0 if r is None else round(self.t_end * r) + 1
 
     @property
+    def n_pre(self) -> int:
+        """The computer's samples before the step (:data:`PRE_ROLL_S` at the budget's rate when realistic)."""
+        r = self.budget.rate_hz
+        return round(PRE_ROLL_S * r) if (r is not None and self.start == "realistic") else 0
+
+    @property
     def onboard(self) -> Onboard:
         """The onboard computer: the nominal block with the budget's rate and noise."""
         return Onboard(self.orientation, self.params, self.budget.rate_hz, self.budget.noise)
@@ -146,7 +191,8 @@ class StepExperiment:
     def draw(self, i: int) -> DrawnBlock:
         """Run i's draws and its true block (misaligned, its gyros perturbed)."""
         b = self.budget
-        delta, factors, nb, nq = draws(self.seed, i, b.misalignment_arcmin * ARCMIN, b.param_spread, self.n_samples)
+        n = self.n_samples + self.n_pre if self.n_samples else 0
+        delta, factors, nb, nq = draws(self.seed, i, b.misalignment_arcmin * ARCMIN, b.param_spread, n)
         o_true = misalign(self.orientation, delta)
         p_true = self.params if b.param_spread == 0.0 else perturb_params(self.params, factors)
         return DrawnBlock(delta, factors, nb, nq, o_true, p_true)
@@ -161,9 +207,13 @@ class StepExperiment:
             return simulate_gyros(block.orientation, block.params, prof, self.t_end, n_points=self.n_samples, **kw)
         return simulate(block.orientation, block.params, prof, self.t_end, onboard_orientation=self.orientation, **kw)
 
-    def dbeta0(self, response: Any) -> np.ndarray | None:
-        """The differentiator's history at the first sample (:data:`STARTS`): None when at rest."""
-        return np.asarray(response.dbeta[0], float) if (self.sampled and self.start == "after_step") else None
+    def record(self, block: DrawnBlock, response: Any) -> SampledRecord:
+        """What the sampled computer reads of ``response`` (:data:`STARTS`), and the truth at its samples."""
+        pre = np.zeros((self.n_pre, 3))  # the gyros at rest before the step: zero signals
+        d0 = np.asarray(response.dbeta[0], float) if self.start == "oracle" else None
+        return SampledRecord(np.asarray(response.t, float), np.vstack([pre, np.asarray(response.beta, float)]),
+                             np.vstack([pre, np.asarray(response.Q, float)]), np.asarray(response.omega, float),
+                             np.asarray(response.x_classic, float), self.n_pre, d0)
 
 
 class Trial(Protocol):
@@ -196,7 +246,7 @@ def guarded_run(what: str, compute: Callable[[], R], failed: Callable[[str], R])
 def step_experiment(theta21_deg: Any, theta3_deg: Any, budget: ErrorBudget, *, seed: int, output_axes: bool = True,
                     orientation: BlockOrientation | None = None, gyro1_deg: Any = (0.0, 0.0, 0.0), params: Any = None,
                     amplitude: Any = STEP_RAD_S,
-                    t_end: Any = 0.1, start: str = "after_step", rtol: float = 1e-10, atol: float = 1e-12
+                    t_end: Any = 0.1, start: str = "realistic", rtol: float = 1e-10, atol: float = 1e-12
                     ) -> StepExperiment:
     """The checked experiment of a trials call (the arguments' meanings: :func:`gyroblock.monte_carlo`).
 
@@ -213,6 +263,9 @@ def step_experiment(theta21_deg: Any, theta3_deg: Any, budget: ErrorBudget, *, s
         The nominal block's N_in (or, with ``output_axes``, M) is singular.
     """
     b = budget
+    if start == "after_step":
+        raise InvalidParameterError("start='after_step' is now named 'oracle' (it hands the computer the true gyros' "
+                                    "state just after the step); expected one of " + ", ".join(map(repr, STARTS)))
     choice(start, "start", STARTS)
     T = positive_scalar(t_end, "t_end")
     if b.rate_hz is not None:

@@ -68,7 +68,7 @@ from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run
 from .memory import comparison_bytes
 from .trials import STEADY_FRACTION
 
-__all__ = ["COLUMNS", "ComparisonTrial", "compare_estimators", "comparison_run", "estimator_responses", "goals",
+__all__ = ["COLUMNS", "ComparisonTrial", "Truth", "compare_estimators", "comparison_run", "estimator_responses", "goals",
            "recommend", "run_measurements", "steady_beta", "tradeoff"]
 
 #: the columns of :func:`compare_estimators`, in order
@@ -90,28 +90,45 @@ class ComparisonTrial:
         return comparison_run(self, i)
 
 
-def run_measurements(trial: ComparisonTrial, i: int) -> tuple[Any, Measurements, Measurements]:
-    """Run ``i`` of ``trial``: the simulation of its true block and what the computer reads.
+@dataclass(frozen=True, eq=False)
+class Truth:
+    """What an estimate is judged against: the times since the step (n,), s, the true rate (n, 3) and the
+    classic readings (n, 3) there, and the computer's samples before the step (``n_pre``: its estimates
+    there are dropped)."""
 
-    Returns ``(sim, clean, noisy)``: the simulation of the block drawn for run i (misalignment,
+    t: np.ndarray
+    w: np.ndarray
+    x_classic: np.ndarray
+    n_pre: int = 0
+
+
+def run_measurements(trial: ComparisonTrial, i: int) -> tuple[Any, Measurements, Measurements, Truth]:
+    """Run ``i`` of ``trial``: the simulation of its true block, what the computer reads, and the truth.
+
+    Returns ``(sim, clean, noisy, truth)``: the simulation of the block drawn for run i (misalignment,
     parameter spread: the draws of :func:`gyroblock.monte_carlo`'s run i; a sampled budget: the
     gyros alone, :class:`gyroblock.simulation.GyroResponse`; a continuous one: with the nominal
     block's algorithm (2), :class:`gyroblock.Simulation`), and the
     :class:`~gyroblock.estimation.computer.Measurements` without and with the sensor noise (the
-    same object when the budget has no noise or is continuous).
+    same object when the budget has no noise or is continuous), from the computer's first sample
+    (:meth:`~gyroblock.robustness.engine.StepExperiment.record`: by default before the step), and
+    the :class:`Truth` at the samples after the step.
     """
     exp = trial.experiment
     block = exp.draw(i)
     sim = exp.simulate(block)
-    t = np.asarray(sim.t, float)
-    beta, Q = np.asarray(sim.beta, float), np.asarray(sim.Q, float)
-    d0 = exp.dbeta0(sim)
-    clean = Measurements(t, beta, Q, d0, None if exp.sampled else np.asarray(sim.x, float))
+    if not exp.sampled:
+        t = np.asarray(sim.t, float)
+        clean = Measurements(t, np.asarray(sim.beta, float), np.asarray(sim.Q, float), None, np.asarray(sim.x, float))
+        return sim, clean, clean, Truth(t, np.asarray(sim.omega, float), np.asarray(sim.x_classic, float))
+    rec = exp.record(block, sim)
+    t = rec.computer_t
+    clean = Measurements(t, rec.beta, rec.Q, rec.dbeta0, None)
     noisy = clean
-    if exp.sampled and not exp.budget.noise.is_zero:
-        bm, qm = measure(beta, Q, exp.budget.noise, block.nb, block.nq)
-        noisy = Measurements(t, bm, qm, d0, None)
-    return sim, clean, noisy
+    if not exp.budget.noise.is_zero:
+        bm, qm = measure(rec.beta, rec.Q, exp.budget.noise, block.nb, block.nq)
+        noisy = Measurements(t, bm, qm, rec.dbeta0, None)
+    return sim, clean, noisy, Truth(rec.t, rec.omega, rec.x_classic, rec.n_pre)
 
 
 def comparison_run(trial: ComparisonTrial, i: int) -> dict[str, Any]:
@@ -144,21 +161,23 @@ def _failed_estimate(why: str) -> dict[str, Any]:
             "diverged": False, "failed": why}
 
 
-def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboard: Onboard
+def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboard: Onboard, n_pre: int = 0
                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The estimates without and with noise at the samples after the step (the first ``n_pre`` dropped)."""
     xc = e.estimate(clean, onboard)
-    return xc, xc if noisy is clean else e.estimate(noisy, onboard)
+    xn = xc if noisy is clean else e.estimate(noisy, onboard)
+    return xc[n_pre:], xn[n_pre:]
 
 
-def _one_estimate(e: Estimator, sim: Any, clean: Measurements, noisy: Measurements, onboard: Onboard) -> dict[str, Any]:
+def _one_estimate(e: Estimator, truth: Truth, clean: Measurements, noisy: Measurements, onboard: Onboard
+                  ) -> dict[str, Any]:
     """Estimator ``e``'s part of a run: the steady window's errors, bias, noise, settling."""
-    t = clean.t
-    w = np.asarray(sim.omega, float)
+    t, w = truth.t, truth.w
     wf = w[-1]
     steady = t >= (1.0 - STEADY_FRACTION) * t[-1]
     scale = np.abs(wf)
     bound = BLOWUP_FACTOR * max(float(np.max(np.abs(w))), 1e-12)
-    xc, xn = _estimate_pair(e, clean, noisy, onboard)
+    xc, xn = _estimate_pair(e, clean, noisy, onboard, truth.n_pre)
     ok = bool(np.all(np.isfinite(xc)) and np.all(np.isfinite(xn)) and np.max(np.abs(xn)) <= bound
               and np.max(np.abs(xc)) <= bound)
     if ok:
@@ -172,9 +191,10 @@ def _one_estimate(e: Estimator, sim: Any, clean: Measurements, noisy: Measuremen
     return {"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "diverged": not ok, "failed": None}
 
 
-def _estimates(trial: ComparisonTrial, i: int, sim: Any, clean: Measurements, noisy: Measurements) -> dict[str, Any]:
+def _estimates(trial: ComparisonTrial, i: int, sim: Any, clean: Measurements, noisy: Measurements, truth: Truth
+               ) -> dict[str, Any]:
     onboard = trial.experiment.onboard
-    per = [guarded_run(f"compare_estimators run {i} ({e.label})", lambda: _one_estimate(e, sim, clean, noisy, onboard),
+    per = [guarded_run(f"compare_estimators run {i} ({e.label})", lambda: _one_estimate(e, truth, clean, noisy, onboard),
                        _failed_estimate) for e in trial.estimators]
     return {"run": i, "gyro_settling_time_s": max_defined(sim.gyro_settling_time_s), "failed": None, "per": per}
 
@@ -201,18 +221,18 @@ def estimator_responses(theta21_deg: float | None = None, theta3_deg: Any = None
     """The sampled simulation of one run: every estimator's output over time, with and without noise.
 
     Run ``run`` of :func:`compare_estimators` with the same arguments (the same block, draws and
-    samples; ``experiment`` its keywords). Returns a dict: ``t`` (n,) s, ``w`` (n, 3) the true
+    samples; ``experiment`` its keywords). Returns a dict: ``t`` (n,) s since the step (the samples
+    after it), ``w`` (n, 3) the true
     rate, ``gyro_reading`` (n, 3) the classic readings -Q_i/H_i of the gyros, and ``estimates``:
     label -> ``{"noisy": (n, 3), "clean": (n, 3)}`` rad/s.
     """
     kw = experiment_keywords("estimator_responses", experiment)
     trial = _experiment(theta21_deg, theta3_deg, budget, estimators, None, integer(seed, "seed", minimum=0), **kw)
-    sim, clean, noisy = run_measurements(trial, integer(run, "run", minimum=0))
+    sim, clean, noisy, truth = run_measurements(trial, integer(run, "run", minimum=0))
     onboard = trial.experiment.onboard
-    out = {"t": clean.t, "w": np.asarray(sim.omega, float), "gyro_reading": np.asarray(sim.x_classic, float),
-           "estimates": {}}
+    out = {"t": truth.t, "w": truth.w, "gyro_reading": truth.x_classic, "estimates": {}}
     for e in trial.estimators:
-        xc, xn = _estimate_pair(e, clean, noisy, onboard)
+        xc, xn = _estimate_pair(e, clean, noisy, onboard, truth.n_pre)
         out["estimates"][e.label] = {"clean": xc, "noisy": xn}
     return out
 

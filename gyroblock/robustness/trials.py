@@ -157,7 +157,7 @@ def _computed_row(trial: MonteCarloTrial, i: int, block: DrawnBlock) -> dict[str
     exp = trial.experiment
     sim = exp.simulate(block)
     if exp.sampled:
-        metrics, sampled = sampled_metrics(trial, sim, block.nb, block.nq)
+        metrics, sampled = sampled_metrics(trial, sim, block)
     else:
         metrics, sampled = sim.metrics(), {}
     row: dict[str, Any] = {"run": i, **metrics}
@@ -199,7 +199,7 @@ def failed_row(trial: MonteCarloTrial, i: int, status: str) -> dict[str, Any]:
     return row
 
 
-def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, nb: np.ndarray, nq: np.ndarray
+def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, block: DrawnBlock
                     ) -> tuple[dict[str, Any], dict[str, Any]]:
     """The metric columns of a sampled run, and its own columns: the discrete onboard estimate fed with the samples.
 
@@ -209,16 +209,20 @@ def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, nb: np.ndarray,
     and ``slowest_decay_rate_1_s`` are those of F of the nominal block, which the discrete
     algorithm integrates; ``outcome`` is ``converged``, ``not_settled`` (some x_j outside the 5 %
     band at t_end) or ``diverged``. The second dict: the columns that only a sampled run fills
-    (Newton residual; noise RMS and amplification when there is noise).
+    (Newton residual; noise RMS and amplification when there is noise). The computer reads the
+    samples of its start (:meth:`gyroblock.robustness.engine.StepExperiment.record`: by default the
+    realistic one, running before the step); the metrics are those of its samples after the step.
     """
     exp = trial.experiment
     noise, rate = exp.budget.noise, exp.budget.rate_hz
-    beta, Q = np.asarray(gyros.beta, float), np.asarray(gyros.Q, float)
-    bm, qm = measure(beta, Q, noise, nb, nq)
-    x, res = sampled_onboard(exp.orientation, exp.params, rate, bm, qm, method=trial.method, dbeta0=exp.dbeta0(gyros))
+    rec = exp.record(block, gyros)
+    bm, qm = measure(rec.beta, rec.Q, noise, block.nb, block.nq)
+    x, res = sampled_onboard(exp.orientation, exp.params, rate, bm, qm, method=trial.method, dbeta0=rec.dbeta0)
+    x, beta, Q = x[rec.n_pre:], rec.beta[rec.n_pre:], rec.Q[rec.n_pre:]
+    bm, qm = bm[rec.n_pre:], qm[rec.n_pre:]
     extra: dict[str, Any] = {"max_newton_residual": res}
-    t = np.asarray(gyros.t, float)
-    w = np.asarray(gyros.omega, float)
+    t = rec.t
+    w = rec.omega
     wf = w[-1]
     err = np.abs(x - w)
     bound = BLOWUP_FACTOR * max(float(np.max(np.abs(w))), 1e-12)
@@ -320,7 +324,8 @@ def monte_carlo(
         1 of the placement; (180, 0, 0) for the paper-printed convention), ``params`` (the nominal
         gyros, default the paper's), ``amplitude`` (the step of w, rad/s, default the paper's),
         ``t_end`` (the span, s, default 0.1; a sampled run's: whole samples of the budget's rate),
-        ``start`` ("after_step", the paper's, or "at_rest": :data:`~gyroblock.robustness.engine.STARTS`),
+        ``start`` ("realistic", the default: the computer runs before a step it is not told of; "oracle":
+        it starts at the step with the true gyros' state; "at_rest": :data:`~gyroblock.robustness.engine.STARTS`),
         ``rtol``, ``atol`` (CVODES tolerances, as in :func:`gyroblock.simulate`).
 
     Returns
