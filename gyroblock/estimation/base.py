@@ -76,7 +76,8 @@ class Estimator:
 
     Class attributes of a family: ``name`` (its key in :data:`ESTIMATORS`), ``tuning_field``
     (the field its tuning sets, or None), ``tuning_name`` (the tuning's column name in the
-    comparison tables), ``default_tunings``, ``sampled_only`` (it exists on a sampled computer
+    comparison tables), ``default_tunings``, ``tuning_bounds`` (the range a continuous tuning
+    searches, slow to fast; NaN when untuned), ``sampled_only`` (it exists on a sampled computer
     only), ``discrete`` (its noise model is that of a sampled computer: it needs the rate) and
     ``integrates_inverse_problem`` (it solves (2) for x', so it needs M invertible).
     """
@@ -85,6 +86,7 @@ class Estimator:
     tuning_field: ClassVar[str | None] = None
     tuning_name: ClassVar[str | None] = None
     default_tunings: ClassVar[tuple[float, ...]] = ()
+    tuning_bounds: ClassVar[tuple[float, float]] = (math.nan, math.nan)
     sampled_only: ClassVar[bool] = False
     discrete: ClassVar[bool] = False
     integrates_inverse_problem: ClassVar[bool] = False

@@ -196,6 +196,7 @@ class CompensatedFilter(Estimator):
     tuning_field: ClassVar[str | None] = "cutoff_hz"
     tuning_name: ClassVar[str | None] = "cutoff_hz"
     default_tunings: ClassVar[tuple[float, ...]] = (5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
+    tuning_bounds: ClassVar[tuple[float, float]] = (1.0, math.inf)  # above: the computer's Nyquist frequency
     discrete: ClassVar[bool] = True
     integrates_inverse_problem: ClassVar[bool] = True
 
@@ -247,6 +248,7 @@ class Kalman(Estimator):
     tuning_field: ClassVar[str | None] = "q"
     tuning_name: ClassVar[str | None] = "q_rad2_s3"
     default_tunings: ClassVar[tuple[float, ...]] = (1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2, 1.0)
+    tuning_bounds: ClassVar[tuple[float, float]] = (1e-12, 1e2)
     sampled_only: ClassVar[bool] = True
     discrete: ClassVar[bool] = True
 
@@ -335,6 +337,7 @@ class RegulatedKalman(Estimator):
     tuning_field: ClassVar[str | None] = "q"
     tuning_name: ClassVar[str | None] = "q_rad2_s3"
     default_tunings: ClassVar[tuple[float, ...]] = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-2)
+    tuning_bounds: ClassVar[tuple[float, float]] = (1e-12, 1e2)
     sampled_only: ClassVar[bool] = True
     discrete: ClassVar[bool] = True
 

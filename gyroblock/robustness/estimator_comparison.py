@@ -68,7 +68,7 @@ from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run
 from .memory import comparison_bytes
 from .trials import STEADY_FRACTION
 
-__all__ = ["COLUMNS", "ComparisonTrial", "Truth", "compare_estimators", "comparison_run", "estimator_responses", "goals",
+__all__ = ["COLUMNS", "ComparisonTrial", "Truth", "estimator_row", "median_or_nan", "one_estimate", "compare_estimators", "comparison_run", "estimator_responses", "goals",
            "recommend", "run_measurements", "steady_beta", "tradeoff"]
 
 #: the columns of :func:`compare_estimators`, in order
@@ -169,7 +169,7 @@ def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboa
     return xc[n_pre:], xn[n_pre:]
 
 
-def _one_estimate(e: Estimator, truth: Truth, clean: Measurements, noisy: Measurements, onboard: Onboard
+def one_estimate(e: Estimator, truth: Truth, clean: Measurements, noisy: Measurements, onboard: Onboard
                   ) -> dict[str, Any]:
     """Estimator ``e``'s part of a run: the steady window's errors, bias, noise, settling."""
     t, w = truth.t, truth.w
@@ -194,7 +194,7 @@ def _one_estimate(e: Estimator, truth: Truth, clean: Measurements, noisy: Measur
 def _estimates(trial: ComparisonTrial, i: int, sim: Any, clean: Measurements, noisy: Measurements, truth: Truth
                ) -> dict[str, Any]:
     onboard = trial.experiment.onboard
-    per = [guarded_run(f"compare_estimators run {i} ({e.label})", lambda: _one_estimate(e, truth, clean, noisy, onboard),
+    per = [guarded_run(f"compare_estimators run {i} ({e.label})", lambda: one_estimate(e, truth, clean, noisy, onboard),
                        _failed_estimate) for e in trial.estimators]
     return {"run": i, "gyro_settling_time_s": max_defined(sim.gyro_settling_time_s), "failed": None, "per": per}
 
@@ -250,7 +250,7 @@ def steady_beta(orientation: BlockOrientation, params: Any, w: Any) -> np.ndarra
     return zs[idx]
 
 
-def _median_or_nan(v: np.ndarray) -> float:
+def median_or_nan(v: np.ndarray) -> float:
     """Median with NaN counted as +inf (not settled); NaN when the median is not settled."""
     if not v.size:
         return float("nan")
@@ -298,12 +298,12 @@ def _status(per: list[dict[str, Any]], res: list[dict[str, Any]], ts: np.ndarray
             status += f"; diverged in {int((div & ~failed).sum())} of {len(div)} runs"
     elif div.any():
         status = f"diverged in {int(div.sum())} of {len(div)} runs"
-    elif not np.isfinite(_median_or_nan(ts)):
+    elif not np.isfinite(median_or_nan(ts)):
         status = "not settled within the 5 % band at t_end in most runs"
     return status, div
 
 
-def _estimator_row(e: Estimator, per: list[dict[str, Any]], res: list[dict[str, Any]], theory: tuple[float, float],
+def estimator_row(e: Estimator, per: list[dict[str, Any]], res: list[dict[str, Any]], theory: tuple[float, float],
                    gts: float) -> dict[str, Any]:
     """The row of estimator ``e`` from its part of every run (module docstring)."""
     rel = np.concatenate([p["rel"] for p in per])
@@ -313,7 +313,7 @@ def _estimator_row(e: Estimator, per: list[dict[str, Any]], res: list[dict[str, 
     ts = np.array([p["settling"] for p in per])
     status, div = _status(per, res, ts)
     ok = ~div
-    settle = _median_or_nan(ts[ok]) if ok.any() else float("nan")
+    settle = median_or_nan(ts[ok]) if ok.any() else float("nan")
     return {
         "estimator": e.name, "tuning": e.tuning, "tuning_name": e.tuning_name or "", "label": e.label,
         "bias_p95_pct": _p95_or_nan(bias[ok]) if ok.any() else float("nan"),
@@ -401,8 +401,8 @@ def compare_estimators(
                                 f"t_end={exp.t_end!r}", lower=f"{LOWER}, or the estimators and tunings")
     onboard = exp.onboard
     beta0 = steady_beta(exp.orientation, exp.params, exp.amplitude)
-    gts = _median_or_nan(np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None]))
-    rows = [_estimator_row(e, [r["per"][k] for r in res], res, _theory(e, onboard, beta0, np.asarray(exp.amplitude)),
+    gts = median_or_nan(np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None]))
+    rows = [estimator_row(e, [r["per"][k] for r in res], res, _theory(e, onboard, beta0, np.asarray(exp.amplitude)),
                            gts) for k, e in enumerate(ests)]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
     df.attrs.update(budget=exp.budget.as_dict(), angles_deg=exp.orientation.angles_deg.tolist(), runs=n_runs,
