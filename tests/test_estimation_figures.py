@@ -55,3 +55,16 @@ def test_robustness_figures_say_what_noise_amplification_is():
     assert any("label = weight on ||M^-1||_F^2" in lab for lab in labels)
     assert ax.get_title() == "J vs noise"
     plt.close(fig)
+
+
+def test_frontier_figure_draws_the_front_and_the_limit(j_optimal_40, reference_budget):
+    from gyroblock.robustness.estimator_frontier import estimator_frontier
+
+    f = estimator_frontier(j_optimal_40.block, reference_budget, runs=1, families=["classic", "kalman-regulated"])
+    fig = ef.plot_frontier(f, title="front")
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert f"the front ({len(f.front)} points)" in labels
+    assert any(lab.startswith("the limit: static floor") for lab in labels)
+    plt.close(fig)
+    with pytest.raises(InvalidParameterError, match="EstimatorFrontier"):
+        ef.plot_frontier(pd.DataFrame())

@@ -16,12 +16,13 @@ import numpy as np
 from matplotlib.ticker import FuncFormatter
 
 from ..errors import InvalidParameterError
-from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman
+from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
 
-__all__ = ["angles_text", "budget_caption", "plot_kalman_orientation", "plot_noise_pareto", "plot_responses", "plot_tradeoff"]
+__all__ = ["angles_text", "budget_caption", "plot_frontier", "plot_kalman_orientation", "plot_noise_pareto",
+           "plot_responses", "plot_tradeoff"]
 
 _MARKERS = {Classic.name: "*", ClassicStatic.name: "D", Compensated.name: "s", CompensatedFilter.name: "o",
-            Kalman.name: "^"}
+            Kalman.name: "^", RegulatedKalman.name: "v"}
 _COLORS = {Classic.name: "0.35", ClassicStatic.name: "tab:purple", Compensated.name: "tab:red",
            CompensatedFilter.name: "tab:blue", Kalman.name: "tab:green"}
 
@@ -209,4 +210,27 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
     axes[0].legend(fontsize=7, ncol=2)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
+    return fig
+
+
+def plot_frontier(frontier: Any, title: str = "") -> Any:
+    """The estimator front of a block (:func:`gyroblock.estimator_frontier`): every point as in
+    :func:`plot_tradeoff`, the front drawn through its points, the block's static floor as the limit.
+
+    Parameters
+    ----------
+    frontier : EstimatorFrontier
+    title : str
+    """
+    if not hasattr(frontier, "table") or not hasattr(frontier, "floor_pct"):
+        raise InvalidParameterError(f"frontier must be an EstimatorFrontier (gb.estimator_frontier), got {frontier!r}")
+    df = frontier.table()
+    df["gyro_settling_time_s"] = frontier.gyro_settling_time_s
+    fig = plot_tradeoff(df, title=title, static_floor_pct=frontier.floor_pct)
+    ax = fig.axes[0]
+    front = df[df["front"]].sort_values("settling_time_s")
+    ax.plot(1e3 * front["settling_time_s"].to_numpy(float), front["total_error_p95_pct"].to_numpy(float), "-",
+            color="black", lw=2.2, alpha=0.45, zorder=0, label=f"the front ({len(front)} points)")
+    ax.axhline(frontier.floor_pct, color="tab:orange", lw=1.4, label=f"the limit: static floor {frontier.floor_pct:.4g} %")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
