@@ -32,13 +32,17 @@ from .orientation import BlockOrientation, dcm, euler_from_dcm, gimbal_matrix, i
 from .paper_method import evaluate_orientation, paper_route
 from .params import PAPER_GYRO, GyroParams, Weights
 from .robustness import (
+    EstimatorFrontier,
+    Recommendation,
     candidates,
     compare_estimators,
+    estimator_frontier,
     monte_carlo,
     noise_amplification,
     pareto_front,
     robust_design,
 )
+from .robustness import recommend_block as recommend
 from .experiments import overshoot_sweep, simulate_step
 from .simulation import Simulation, simulate
 from .version import __version__ as __version__
@@ -51,4 +55,5 @@ __all__ = [
     "evaluate_orientation", "gimbal_matrix", "is_orthonormal", "is_proper_rotation", "linearized_F",
     "linearized_F_t", "monte_carlo", "mounting_margin", "mounting_margins", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
     "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",
+    "EstimatorFrontier", "Recommendation", "estimator_frontier", "recommend",
 ]

@@ -58,7 +58,7 @@ def test_robustness_figures_say_what_noise_amplification_is():
 
 
 def test_frontier_figure_draws_the_front_and_the_limit(j_optimal_40, reference_budget):
-    from gyroblock.robustness.estimator_frontier import estimator_frontier
+    from gyroblock.robustness.estimator_front import estimator_frontier
 
     f = estimator_frontier(j_optimal_40.block, reference_budget, runs=1, families=["classic", "kalman-regulated"])
     fig = ef.plot_frontier(f, title="front")

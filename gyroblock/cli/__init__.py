@@ -30,7 +30,8 @@ The package:
 * :mod:`~gyroblock.cli.records`: the results as JSON records and as text (:func:`design_record`,
   :data:`DESIGN_FIELDS`, :func:`paper_route_record`, :func:`simulation_record`);
 * :mod:`~gyroblock.cli.design_commands`: ``paper-route``, ``design``, ``sweep``, ``simulate``;
-* :mod:`~gyroblock.cli.output_commands`: ``tables``, ``run``.
+* :mod:`~gyroblock.cli.output_commands`: ``tables``, ``run``;
+* :mod:`~gyroblock.cli.recommend_commands`: ``recommend``.
 
 Importing the package registers every command, in the order above (that of ``--help``).
 """
@@ -53,10 +54,11 @@ from .app import (
 )
 from .design_commands import cmd_design, cmd_paper_route, cmd_simulate, cmd_sweep
 from .output_commands import TABLES_NOTEBOOK, cmd_run, cmd_tables
+from .recommend_commands import cmd_recommend
 from .records import DESIGN_FIELDS, design_record, paper_route_record, simulation_record
 
 __all__ = [
     "COMMANDS", "DESIGN_FIELDS", "EXIT_BROKEN_PIPE", "EXIT_FAILURE", "EXIT_INTERRUPTED", "EXIT_USAGE", "PROG",
-    "TABLES_NOTEBOOK", "Command", "arg", "build_parser", "cmd_design", "cmd_paper_route", "cmd_run", "cmd_simulate",
+    "TABLES_NOTEBOOK", "Command", "arg", "build_parser", "cmd_design", "cmd_paper_route", "cmd_recommend", "cmd_run", "cmd_simulate",
     "cmd_sweep", "cmd_tables", "design_record", "main", "paper_route_record", "simulation_record", "subcommand",
 ]

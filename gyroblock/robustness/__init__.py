@@ -15,7 +15,13 @@ Modules, in the order of the data flow:
 * :mod:`~gyroblock.robustness.estimator_comparison` — the onboard estimators compared under an
   error budget (:func:`compare_estimators`), their trade-off and the designer's goals;
 * :mod:`~gyroblock.robustness.noise_design` — orientations designed for noise: the J-noise front
-  of the transient+noise criterion, and the orientation's weight for the Kalman filter.
+  of the transient+noise criterion, and the orientation's weight for the Kalman filter;
+* :mod:`~gyroblock.robustness.estimator_tuning` — an estimator's tuning as a continuous variable,
+  on runs drawn once;
+* :mod:`~gyroblock.robustness.estimator_front` — a block's front of settling time against p95
+  total error over estimators and tunings (:func:`estimator_frontier`);
+* :mod:`~gyroblock.robustness.recommendation` — what to build: the orientation, the estimator and
+  its tuning, and their numbers (:func:`recommend_block`, ``gb.recommend``).
 """
 
 from .estimator_comparison import compare_estimators, goals, recommend, tradeoff
@@ -25,6 +31,10 @@ from .perturbations import ARCMIN, PARAM_NAMES, misalign, perturb_params
 from .scenario import RobustDesign, pareto_front, robust_design
 from .sensitivity import Sensitivity, noise_amplification, static_error_sensitivity, steady_static_errors
 from .engine import STARTS, StepExperiment
+from .estimator_front import EstimatorFrontier, FrontierPoint, estimator_frontier
+from .estimator_tuning import RunSet, TuningResult, tune
+from .recommendation import Recommendation
+from .recommendation import recommend as recommend_block
 from .trials import STEADY_FRACTION, MonteCarloTrial, monte_carlo, run_one
 
 __all__ = [
@@ -32,5 +42,6 @@ __all__ = [
     "tradeoff", "STARTS", "STEADY_FRACTION", "Candidate", "MonteCarloTrial", "RobustDesign", "Sensitivity", "StepExperiment",
     "candidates", "compare_candidates", "make_candidate", "misalign", "monte_carlo", "noise_amplification",
     "pareto_front", "perturb_params", "recommendation_table", "robust_design", "run_one", "static_error_sensitivity",
-    "steady_static_errors", "summarize",
+    "steady_static_errors", "summarize", "EstimatorFrontier", "FrontierPoint", "Recommendation", "RunSet",
+    "TuningResult", "estimator_frontier", "recommend_block", "tune",
 ]

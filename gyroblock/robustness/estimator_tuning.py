@@ -53,12 +53,16 @@ class RunSet:
 
     def __post_init__(self) -> None:
         trial = ComparisonTrial(self.experiment, ())
-        self._data = [run_measurements(trial, i) for i in range(integer(self.runs, "runs", minimum=1))]
+        data = []
+        for i in range(integer(self.runs, "runs", minimum=1)):  # the simulation's own arrays are not kept
+            sim, clean, noisy, truth = run_measurements(trial, i)
+            data.append((float(np.nanmax(sim.gyro_settling_time_s)), clean, noisy, truth))
+        self._data = data
 
     @property
     def gyro_settling_time_s(self) -> float:
         """The median over the runs of the slowest gyro's 5 % settling time, s."""
-        return median_or_nan(np.array([float(np.nanmax(d[0].gyro_settling_time_s)) for d in self._data]))
+        return median_or_nan(np.array([d[0] for d in self._data]))
 
     def evaluate(self, e: Estimator) -> dict[str, Any]:
         """The :func:`~gyroblock.robustness.estimator_comparison.compare_estimators` row of ``e`` on these runs

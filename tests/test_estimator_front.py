@@ -1,4 +1,4 @@
-"""Tests of gyroblock.robustness.estimator_frontier: the front's dominance identities, its points against
+"""Tests of gyroblock.robustness.estimator_front: the front's dominance identities, its points against
 compare_estimators, the floor against the static-error module."""
 
 import math
@@ -9,7 +9,7 @@ import pytest
 import gyroblock as gb
 from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation.static_error import static_error_floor_pct
-from gyroblock.robustness.estimator_frontier import estimator_frontier, pareto_mask
+from gyroblock.robustness.estimator_front import estimator_frontier, pareto_mask
 
 T21 = 40.0
 

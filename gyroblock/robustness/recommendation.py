@@ -1,0 +1,219 @@
+"""What to build: the orientation to mount, the onboard estimator and its tuning, and what they achieve.
+
+:func:`recommend` takes a block (or theta^2_1, whose J-optimal design it mounts) and an error budget
+and returns a :class:`Recommendation`: gyro 3's angles theta^3 and its DCM N^3, the mounting
+margin and verdict (:func:`gyroblock.mounting.mounting_margin`), the estimator of least p95 total
+error among those that settle within the target (default: the gyros' own settling time) on the
+block's front (:func:`~gyroblock.robustness.estimator_front.frontier_of`), refined by the
+continuous tuning of its family for that target (:func:`~gyroblock.robustness.estimator_tuning.tune`),
+its settling time, overshoot and p95 total error against the block's static floor and the classic
+reading, and ``why``: a sentence made of those numbers.
+
+A theta^2_1 without a mountable design gives a Recommendation that says so (``mountable`` False,
+no estimator, ``why`` the design's status or the mounting verdict), not an exception.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..block import Block
+from ..direct_design import design
+from ..error_budget import ErrorBudget, as_budget
+from ..errors import InvalidParameterError, UncontrollableError
+from ..estimation import Estimator
+from ..mounting import mounting_margin, verdict_words
+from ..orientation import dcm
+from ..validation import finite_scalar, integer, positive_scalar
+from .engine import step_experiment
+from .estimator_front import frontier_of
+from .estimator_tuning import RunSet, tune
+
+__all__ = ["Recommendation", "recommend"]
+
+
+@dataclass(frozen=True)
+class Recommendation:
+    """The recommendation for one block under one budget (:func:`recommend`).
+
+    Attributes
+    ----------
+    theta21_deg : float
+        theta^2_1 of the block (NaN for a block not in the paper's placement).
+    theta3_deg : tuple of 3 float
+        Gyro 3's Euler angles to mount, degrees.
+    N3 : tuple of 3 tuples of 3 float
+        Gyro 3's DCM: rows its output, input and spin axes in the body frame.
+    angles_deg : tuple of 9 float
+        The block's nine Euler angles.
+    mountable : bool
+    mounting_margin_deg : float
+    mounting_verdict : str
+    estimator : Estimator or None
+        The configuration to run on board (None without a mountable block).
+    settling_time_s, overshoot_pct, total_error_p95_pct : float
+        What it achieves on the Monte Carlo runs (median 5 % settling of the clean runs, median worst-axis
+        overshoot, p95 total error: the definitions of :func:`gyroblock.compare_estimators`).
+    floor_pct : float
+        The block's first-order static floor (no estimator with the nominal model goes below it).
+    classic_total_error_p95_pct, gyro_settling_time_s : float
+        The classic reading's p95 total error and the gyros' settling time on the same runs.
+    settling_target_s : float
+    meets_target : bool
+    runs : int
+    why : str
+        The reason, in the numbers above.
+    """
+
+    theta21_deg: float
+    theta3_deg: tuple[float, float, float]
+    N3: tuple[tuple[float, float, float], ...]
+    angles_deg: tuple[float, ...]
+    mountable: bool
+    mounting_margin_deg: float
+    mounting_verdict: str
+    estimator: Estimator | None
+    settling_time_s: float
+    overshoot_pct: float
+    total_error_p95_pct: float
+    floor_pct: float
+    classic_total_error_p95_pct: float
+    gyro_settling_time_s: float
+    settling_target_s: float
+    meets_target: bool
+    runs: int
+    why: str
+
+    @property
+    def x_floor(self) -> float:
+        """The p95 total error over the block's static floor."""
+        return self.total_error_p95_pct / self.floor_pct if self.floor_pct > 0 else math.nan
+
+    @property
+    def x_classic(self) -> float:
+        """The p95 total error over the classic reading's."""
+        c = self.classic_total_error_p95_pct
+        return self.total_error_p95_pct / c if c > 0 else math.nan
+
+    def as_dict(self) -> dict[str, Any]:
+        """The recommendation as JSON-ready values (the estimator as its family, tuning and label; NaN as None)."""
+        out: dict[str, Any] = {}
+        for k, v in self.__dict__.items():
+            if k == "estimator":
+                e = v
+                out["estimator"] = None if e is None else {"family": e.name, "tuning": _num(e.tuning), "label": e.label}
+            elif isinstance(v, float):
+                out[k] = _num(v)
+            elif isinstance(v, tuple):
+                out[k] = [[_num(x) for x in r] if isinstance(r, tuple) else _num(r) for r in v]
+            else:
+                out[k] = v
+        out["x_floor"], out["x_classic"] = _num(self.x_floor), _num(self.x_classic)
+        return out
+
+
+def _num(v: Any) -> Any:
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _block_of(block_or_theta21: Any) -> tuple[Block | None, float, str]:
+    """(the block, theta^2_1, why there is none)."""
+    if isinstance(block_or_theta21, Block):
+        if any(not np.all(np.isfinite(a)) for a in block_or_theta21.angles_deg) or len(block_or_theta21.angles_deg) != 3:
+            raise InvalidParameterError("block_or_theta21 must be a Block of three gyros with every angle given "
+                                        "(e.g. gb.design(40).block) or theta^2_1 in degrees")
+        a = block_or_theta21.angles_deg
+        t21 = float(a[1][1]) if a[0] == (0.0, 0.0, 0.0) and a[1][0] == 0.0 and a[1][2] == 90.0 else math.nan
+        return block_or_theta21, t21, ""
+    if isinstance(block_or_theta21, bool):
+        raise InvalidParameterError(f"block_or_theta21 must be a Block or theta^2_1 in degrees, got {block_or_theta21!r}")
+    t21 = finite_scalar(block_or_theta21, "block_or_theta21")
+    try:
+        d = design(t21)
+    except UncontrollableError as exc:  # a multiple of 180 deg: no block to design
+        return None, t21, f"no design at theta^2_1 = {t21:g} deg: {exc}"
+    if not d.success:
+        return None, t21, f"no design at theta^2_1 = {t21:g} deg: {d.status}"
+    return d.block, t21, ""
+
+
+def _none(t21: float, why: str, block: Block | None, margin: Any, budget: ErrorBudget, runs: int,
+          target: float) -> Recommendation:
+    nan = math.nan
+    a = block.angles_deg if block is not None else ((nan,) * 3,) * 3
+    th3 = tuple(float(v) for v in a[2])
+    N3 = tuple(tuple(float(x) for x in r) for r in (dcm(th3) if block is not None else np.full((3, 3), nan)))
+    return Recommendation(t21, th3, N3, tuple(float(v) for r in a for v in r), False,
+                          nan if margin is None else float(margin.margin_deg), verdict_words(margin), None, nan, nan, nan,
+                          nan, nan, nan, target, False, runs, why)
+
+
+def _why(e: Estimator, row: dict[str, Any], front: Any, target: float, n_points: int, met: bool) -> str:
+    ts, err, fl = row["settling_time_s"], row["total_error_p95_pct"], front.floor_pct
+    cl, g = front.classic_total_error_p95_pct, front.gyro_settling_time_s
+    within = (f"the least p95 total error among the {n_points} configurations evaluated that settle within "
+              f"{target * 1e3:.3g} ms" if met else
+              f"no configuration of the {n_points} evaluated settles within {target * 1e3:.3g} ms: this is the fastest")
+    below = (f"; below it only by the sampling error of a p95 over {front.runs} runs" if err < fl else "")
+    return (f"{e.label} settles in {ts * 1e3:.3g} ms ({g / ts:.3g} x faster than the gyros' {g * 1e3:.3g} ms) with a "
+            f"p95 total error of {err:.4g} %, {err / fl:.3g} x the block's first-order static floor {fl:.4g} % (the p95 "
+            f"bias of the budget's misalignment and spread, which no estimator with the nominal model removes{below}) "
+            f"and {cl / err:.3g} x below the classic reading's {cl:.4g} %: {within}.")
+
+
+def recommend(block_or_theta21: Any, budget: ErrorBudget | None = None, settling_s: float | None = None, *,
+              runs: int = 50, seed: int = 0) -> Recommendation:
+    """The orientation, the estimator and its tuning to build, and what they achieve (module docstring).
+
+    Parameters
+    ----------
+    block_or_theta21 : Block or float
+        A block of three gyros with every angle given, or theta^2_1 in degrees (its J-optimal design).
+    budget : ErrorBudget, optional
+        Default :meth:`ErrorBudget.reference`.
+    settling_s : float, optional
+        The settling target, s (default: the gyros' own settling time on the runs).
+    runs, seed :
+        The Monte Carlo runs every configuration is judged on (the same runs for all).
+
+    Returns
+    -------
+    Recommendation
+        With ``mountable`` False (and no estimator) when the design fails or is not mountable.
+    """
+    b = ErrorBudget.reference() if budget is None else as_budget(budget)
+    if not b.sampled:
+        raise InvalidParameterError("budget.rate_hz is None: a recommendation is for a sampled onboard computer; "
+                                    "expected a budget with rate_hz > 0 (e.g. ErrorBudget.reference())")
+    n = integer(runs, "runs", minimum=1)
+    target = math.nan if settling_s is None else positive_scalar(settling_s, "settling_s")
+    block, t21, why = _block_of(block_or_theta21)
+    if block is None:
+        return _none(t21, why, None, None, b, n, target)
+    margin = mounting_margin(block.orientation)
+    if not margin.mountable:
+        return _none(t21, f"the block is {verdict_words(margin)}: {margin.reason}", block, margin, b, n, target)
+    rs = RunSet(step_experiment(block, None, b, seed=integer(seed, "seed", minimum=0)), n)
+    front = frontier_of(rs)
+    T = front.gyro_settling_time_s if settling_s is None else target
+    ok = [p for p in front.points if math.isfinite(p.total_error_p95_pct) and p.settling_time_s <= T]
+    best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(
+        (p for p in front.points if math.isfinite(p.settling_time_s)), key=lambda p: p.settling_time_s)
+    e, row = best.estimator, rs.evaluate(best.estimator)
+    if ok and type(e).tuning_field is not None:
+        r = tune(type(e), rs, settling_s=T)
+        if r.met and r.row["total_error_p95_pct"] < row["total_error_p95_pct"]:
+            e, row = r.estimator, r.row
+    met = bool(row["settling_time_s"] <= T)
+    a = block.angles_deg
+    return Recommendation(t21, tuple(float(v) for v in a[2]), tuple(tuple(float(x) for x in r) for r in dcm(a[2])),
+                          tuple(float(v) for r in a for v in r), True, float(margin.margin_deg), verdict_words(margin), e,
+                          float(row["settling_time_s"]), float(row["overshoot_pct"]), float(row["total_error_p95_pct"]),
+                          front.floor_pct, front.classic_total_error_p95_pct, front.gyro_settling_time_s, T, met, n,
+                          _why(e, row, front, T, len(front.points), met))
+
