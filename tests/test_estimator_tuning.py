@@ -3,7 +3,6 @@ tuning against the coarse grid and against its own settling target."""
 
 import math
 
-import numpy as np
 import pytest
 
 import gyroblock as gb

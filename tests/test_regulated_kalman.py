@@ -101,7 +101,7 @@ def _run(onboard, e, budget_o, params=None, n=241):
 def test_a_clean_step_is_estimated_to_the_rate(onboard, gain):
     """The nominal block, exact samples: the estimate ends on w (the model is the block; within the
     linearization of the steady gain: 0.05 % for beta ~ 1 deg)."""
-    x, g = _run(onboard, RegulatedKalman(1e-4, gain), onboard.orientation)
+    x, _ = _run(onboard, RegulatedKalman(1e-4, gain), onboard.orientation)
     err = np.abs(x[-1] - W_STEP) / W_STEP * 100
     assert err.max() < (1e-3 if gain == "extended" else 0.05), err
 

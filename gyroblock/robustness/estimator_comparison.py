@@ -62,13 +62,21 @@ from ..execution import RunOptions
 from ..model import param_vector, theta_rad
 from ..orientation import BlockOrientation
 from ..simulation.integrators import steady_state_solver
-from ..simulation.metrics import BAND_5PCT, BLOWUP_FACTOR, max_defined, max_or_nan, settling_times
+from ..simulation.metrics import (
+    BAND_5PCT,
+    BLOWUP_FACTOR,
+    clip_overshoot,
+    max_defined,
+    max_or_nan,
+    peak_deviation_pct,
+    settling_times,
+)
 from ..validation import integer
 from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run_trials, step_experiment
 from .memory import comparison_bytes
 from .trials import STEADY_FRACTION
 
-__all__ = ["COLUMNS", "ComparisonTrial", "Truth", "estimator_row", "median_or_nan", "one_estimate", "compare_estimators", "comparison_run", "estimator_responses", "goals",
+__all__ = ["COLUMNS", "ComparisonTrial", "Truth", "estimator_row", "failed_estimate", "median_or_nan", "one_estimate", "compare_estimators", "comparison_run", "estimator_responses", "goals",
            "recommend", "run_measurements", "steady_beta", "tradeoff"]
 
 #: the columns of :func:`compare_estimators`, in order
@@ -150,15 +158,16 @@ def comparison_run(trial: ComparisonTrial, i: int) -> dict[str, Any]:
 
     def failed(why: str) -> dict[str, Any]:
         return {"run": i, "gyro_settling_time_s": float("nan"), "failed": why,
-                "per": [_failed_estimate(why) for _ in trial.estimators]}
+                "per": [failed_estimate(why) for _ in trial.estimators]}
 
     return guarded_run(f"compare_estimators run {i} ({exp.size_text()}, {len(trial.estimators)} estimators)",
                        lambda: _estimates(trial, i, *run_measurements(trial, i)), failed)
 
 
-def _failed_estimate(why: str) -> dict[str, Any]:
+def failed_estimate(why: str) -> dict[str, Any]:
+    """An estimator's part of a run that could not be computed (``why``: the status)."""
     return {"rel": np.zeros(0), "bias": float("nan"), "ss": float("nan"), "count": 0, "settling": float("nan"),
-            "diverged": False, "failed": why}
+            "overshoot": float("nan"), "diverged": False, "failed": why}
 
 
 def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboard: Onboard, n_pre: int = 0
@@ -171,7 +180,8 @@ def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboa
 
 def one_estimate(e: Estimator, truth: Truth, clean: Measurements, noisy: Measurements, onboard: Onboard
                   ) -> dict[str, Any]:
-    """Estimator ``e``'s part of a run: the steady window's errors, bias, noise, settling."""
+    """Estimator ``e``'s part of a run: the steady window's errors, bias, noise, settling, and the worst axis'
+    overshoot of the clean estimate (%, :func:`gyroblock.simulation.metrics.clip_overshoot`)."""
     t, w = truth.t, truth.w
     wf = w[-1]
     steady = t >= (1.0 - STEADY_FRACTION) * t[-1]
@@ -186,16 +196,19 @@ def one_estimate(e: Estimator, truth: Truth, clean: Measurements, noisy: Measure
         dn = xn[steady] - xc[steady]
         ss, cnt = float(np.sum(dn**2)), int(dn.size)
         ts = max_or_nan(settling_times(t, np.abs(xc - w), wf, BAND_5PCT))
+        over = max_or_nan(clip_overshoot(peak_deviation_pct(xc, wf)))
     else:
         rel, bias, ss, cnt, ts = np.full(int(steady.sum()), np.nan), float("nan"), float("nan"), 0, float("nan")
-    return {"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "diverged": not ok, "failed": None}
+        over = float("nan")
+    return {"rel": rel, "bias": bias, "ss": ss, "count": cnt, "settling": ts, "overshoot": over, "diverged": not ok,
+            "failed": None}
 
 
 def _estimates(trial: ComparisonTrial, i: int, sim: Any, clean: Measurements, noisy: Measurements, truth: Truth
                ) -> dict[str, Any]:
     onboard = trial.experiment.onboard
     per = [guarded_run(f"compare_estimators run {i} ({e.label})", lambda: one_estimate(e, truth, clean, noisy, onboard),
-                       _failed_estimate) for e in trial.estimators]
+                       failed_estimate) for e in trial.estimators]
     return {"run": i, "gyro_settling_time_s": max_defined(sim.gyro_settling_time_s), "failed": None, "per": per}
 
 
@@ -228,7 +241,7 @@ def estimator_responses(theta21_deg: float | None = None, theta3_deg: Any = None
     """
     kw = experiment_keywords("estimator_responses", experiment)
     trial = _experiment(theta21_deg, theta3_deg, budget, estimators, None, integer(seed, "seed", minimum=0), **kw)
-    sim, clean, noisy, truth = run_measurements(trial, integer(run, "run", minimum=0))
+    _, clean, noisy, truth = run_measurements(trial, integer(run, "run", minimum=0))
     onboard = trial.experiment.onboard
     out = {"t": truth.t, "w": truth.w, "gyro_reading": truth.x_classic, "estimates": {}}
     for e in trial.estimators:

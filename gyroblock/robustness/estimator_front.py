@@ -132,7 +132,7 @@ class EstimatorFrontier:
 
 def _grid(family: type[Estimator], exp: StepExperiment) -> list[float]:
     lo, hi = tuning_range(family, exp)
-    n = max(2, int(round(math.log10(hi / lo))) + 1) if hi / lo > 1e3 else 12
+    n = max(2, round(math.log10(hi / lo)) + 1) if hi / lo > 1e3 else 12
     return [float(v) for v in np.geomspace(lo, hi, n)]
 
 

@@ -31,7 +31,14 @@ from ..errors import InvalidParameterError
 from ..estimation import Estimator, make_estimator
 from ..validation import integer, positive_scalar
 from .engine import StepExperiment, guarded_run
-from .estimator_comparison import ComparisonTrial, estimator_row, median_or_nan, one_estimate, run_measurements
+from .estimator_comparison import (
+    ComparisonTrial,
+    estimator_row,
+    failed_estimate,
+    median_or_nan,
+    one_estimate,
+    run_measurements,
+)
 
 __all__ = ["RunSet", "TuningResult", "tune", "tuning_range"]
 
@@ -71,27 +78,17 @@ class RunSet:
         if e in self._memo:
             return self._memo[e]
         onboard = self.experiment.onboard
-        per, over = [], []
+        per = []
         for i, (_, clean, noisy, truth) in enumerate(self._data):
-            per.append(guarded_run(f"tuning run {i} ({e.label})", lambda: one_estimate(e, truth, clean, noisy, onboard),
-                                   lambda why: {"rel": np.zeros(0), "bias": math.nan, "ss": math.nan, "count": 0,
-                                                "settling": math.nan, "diverged": False, "failed": why}))
-            over.append(_overshoot(e, clean, truth, onboard) if per[-1]["failed"] is None else math.nan)
+            per.append(guarded_run(f"tuning run {i} ({e.label})",
+                                   lambda t=truth, c=clean, n=noisy: one_estimate(e, t, c, n, onboard),
+                                   failed_estimate))
         res = [{"run": i} for i in range(len(self._data))]
         row = estimator_row(e, per, res, (math.nan, math.nan), self.gyro_settling_time_s)
-        ov = np.array(over)
+        ov = np.array([p["overshoot"] for p in per])
         row["overshoot_pct"] = float(np.median(ov[np.isfinite(ov)])) if np.isfinite(ov).any() else math.nan
         self._memo[e] = row
         return row
-
-
-def _overshoot(e: Estimator, clean: Any, truth: Any, onboard: Any) -> float:
-    x = e.estimate(clean, onboard)[truth.n_pre:]
-    wf = truth.w[-1]
-    if not np.all(np.isfinite(x)):
-        return math.nan
-    s = np.sign(wf)
-    return float(max(0.0, np.max((x * s - np.abs(wf)) / np.abs(wf) * 100.0)))
 
 
 def tuning_range(family: type[Estimator], experiment: StepExperiment) -> tuple[float, float]:
