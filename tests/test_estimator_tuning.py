@@ -59,3 +59,14 @@ def test_an_untuned_family_or_a_bad_target_is_refused(runs):
         tune(Classic, runs)
     with pytest.raises(InvalidParameterError, match="settling_s"):
         tune(RegulatedKalman, runs, settling_s=-1.0)
+
+
+def test_a_fragile_block_takes_the_first_crossing_of_the_target(reference_budget):
+    """On the Kalman-optimal block at 40 deg (its output axes nearly degenerate) the settling time is not
+    monotone in q: 11.4 ms at 1e-6, 11.6 ms at 3e-5. The best tuning within 11.5 ms is the slowest that
+    settles within it (about 1e-6), not a faster one past the hump with three times the noise."""
+    rs = RunSet(step_experiment(gb.Block.paper(T21, (50.645, 1.731, 274.448)), None, reference_budget, seed=0), 3)
+    hump = rs.evaluate(RegulatedKalman(3e-5))
+    assert hump["settling_time_s"] > rs.evaluate(RegulatedKalman(1e-6))["settling_time_s"]  # not monotone
+    r = tune(RegulatedKalman, rs, settling_s=0.0115)
+    assert r.met and r.tuning < 3e-6 and r.row["total_error_p95_pct"] < hump["total_error_p95_pct"]

@@ -14,8 +14,9 @@ tunings (q steps of 100x) misses the best one; here the tuning is a continuous v
   ``tuning_bounds`` (``scipy.optimize.minimize_scalar``, bounded Brent) and, given a settling target
   T, returns the tuning of least error among those that settle within T: with the error unimodal in
   u and the settling time decreasing in u, that is the optimum ``u_e`` if it settles within T, else
-  the slowest tuning that does, the root of ``settling(u) = T`` above ``u_e``
-  (``scipy.optimize.brentq``).
+  the slowest tuning that does: the first crossing of ``settling(u) = T`` above ``u_e``, bracketed by
+  a scan of :data:`SCAN_STEP` decades (the settling time of a fragile block is not monotone in u: a
+  faster tuning can settle slower) and found by ``scipy.optimize.brentq``.
 """
 
 from __future__ import annotations
@@ -40,7 +41,10 @@ from .estimator_comparison import (
     run_measurements,
 )
 
-__all__ = ["RunSet", "TuningResult", "tune", "tuning_range"]
+__all__ = ["SCAN_STEP", "RunSet", "TuningResult", "tune", "tuning_range"]
+
+#: the step in log10 of the tuning of the scan for the first tuning that meets a settling target
+SCAN_STEP = 0.5
 
 
 @dataclass(eq=False)
@@ -176,8 +180,10 @@ def tune(family: type[Estimator], runs: RunSet, settling_s: float | None = None,
             u, met = ub, False
             status = (f"no tuning within the bounds settles within {target * 1e3:.3g} ms: the fastest "
                       f"({10 ** ub:.3g}) settles in {settle(ub) * 1e3:.3g} ms")
-        else:
-            u = float(so.brentq(lambda v: settle(v) - target, ue, ub, xtol=xatol))
+        else:  # the first crossing above u_e: a fragile block's settling is not monotone in the tuning
+            grid = [*np.arange(ue, ub, SCAN_STEP)[1:], ub]
+            k = next(j for j, v in enumerate(grid) if settle(v) <= target)
+            u = float(so.brentq(lambda v: settle(v) - target, grid[k - 1] if k else ue, grid[k], xtol=xatol))
             if settle(u) > target:  # brentq's end on the slow side: step to the side that meets it
                 u = min(u + xatol, ub)
             status = f"the slowest tuning that settles within {target * 1e3:.3g} ms"
