@@ -16,7 +16,8 @@ tunings (q steps of 100x) misses the best one; here the tuning is a continuous v
   u and the settling time decreasing in u, that is the optimum ``u_e`` if it settles within T, else
   the slowest tuning that does: the first crossing of ``settling(u) = T`` above ``u_e``, bracketed by
   a scan of :data:`SCAN_STEP` decades (the settling time of a fragile block is not monotone in u: a
-  faster tuning can settle slower) and found by ``scipy.optimize.brentq``.
+  faster tuning can settle slower) and found by ``scipy.optimize.brentq``; of every tuning the search
+  evaluated that settles within T, the one of least error is returned.
 """
 
 from __future__ import annotations
@@ -157,10 +158,12 @@ def tune(family: type[Estimator], runs: RunSet, settling_s: float | None = None,
     """
     lo, hi = tuning_range(family, runs.experiment)
     count = [0]
+    seen: dict[float, dict[str, Any]] = {}
 
     def row(u: float) -> dict[str, Any]:
         count[0] += 1
-        return runs.evaluate(make_estimator(family.name, float(10.0 ** u)))
+        seen[u] = runs.evaluate(make_estimator(family.name, float(10.0 ** u)))
+        return seen[u]
 
     def err(u: float) -> float:
         v = row(u)["total_error_p95_pct"]
@@ -185,8 +188,12 @@ def tune(family: type[Estimator], runs: RunSet, settling_s: float | None = None,
             k = next(j for j, v in enumerate(grid) if settle(v) <= target)
             u = float(so.brentq(lambda v: settle(v) - target, grid[k - 1] if k else ue, grid[k], xtol=xatol))
             if settle(u) > target:  # brentq's end on the slow side: step to the side that meets it
-                u = min(u + xatol, ub)
-            status = f"the slowest tuning that settles within {target * 1e3:.3g} ms"
+                settle(min(u + xatol, ub))
+            # a flat, wavy settling curve (a fragile block) can cross T more than once: the least error of
+            # every tuning the search evaluated within T
+            u = min((v for v, r in seen.items() if r["settling_time_s"] <= target),
+                    key=lambda v: (seen[v]["total_error_p95_pct"], -v))
+            status = f"the least p95 total error of the tunings searched that settle within {target * 1e3:.3g} ms"
     elif settling_s is not None:
         status = f"minimum p95 total error, which settles within {target * 1e3:.3g} ms"
     e = make_estimator(family.name, float(10.0 ** u))
