@@ -148,20 +148,24 @@ CALLS = {
     "robust_design": (dict(theta21_deg=40.0, n_scenarios=1, n_test=1),
                       dict(theta21_deg=H(), misalignment_arcmin=H("size"), n_scenarios=H("count"), penalty=H("size"),
                            free=H(), seed=H("count"), n_test=H("count"))),
+    "estimator_frontier": (dict(block=gb.Block.paper(40.0, TH3_40), runs=1, families=["classic"]),
+                           dict(block=H(), budget=H(), runs=H("count"), seed=H("count"), families=H(), t_end=H("size"))),
+    "recommend": (dict(block_or_theta21=gb.Block.paper(40.0, TH3_40), runs=1),
+                  dict(block_or_theta21=H(), budget=H(), settling_s=H("size"), runs=H("count"), seed=H("count"))),
     "pareto_front": (dict(min_singular_values=(0.3,)),
                      dict(min_singular_values=H(), penalties=H(), rate_hz=H("size"), executor=H("executor"))),
 }
 
 #: the calls whose valid examples take more than a few milliseconds (fewer examples)
 EXPENSIVE = {"design", "sweep", "simulate", "simulate_step", "overshoot_sweep", "monte_carlo", "noise_amplification",
-             "candidates", "compare_estimators", "robust_design", "pareto_front"}
+             "candidates", "compare_estimators", "robust_design", "pareto_front", "estimator_frontier", "recommend"}
 
 
 def test_every_public_callable_is_covered():
     public = [n for n in gb.__all__ if callable(getattr(gb, n))
               and not (isinstance(getattr(gb, n), type) and issubclass(getattr(gb, n), BaseException))]
     # result classes are made by the package, not by users' arguments
-    made_by_the_package = {"DesignResult", "Simulation", "MountingMargin"}
+    made_by_the_package = {"DesignResult", "Simulation", "MountingMargin", "EstimatorFrontier", "Recommendation"}
     assert sorted(set(public) - made_by_the_package - set(CALLS)) == []
     assert sorted(set(CALLS) - set(public)) == []
 

@@ -193,9 +193,11 @@ def estimator_frontier(block: Any, budget: ErrorBudget | None = None, *, runs: i
     kw = experiment_keywords("estimator_frontier", experiment)
     b = ErrorBudget.reference() if budget is None else as_budget(budget)
     if families is not None:
-        families = [n for n in families]
+        if not isinstance(families, (list, tuple)) or not families:
+            raise InvalidParameterError(f"families must be None or a non-empty list of names in {tuple(ESTIMATORS)}, "
+                                        f"got {families!r}")
         for n in families:
-            if n not in ESTIMATORS:
+            if not isinstance(n, str) or n not in ESTIMATORS:
                 raise InvalidParameterError(f"families must hold names in {tuple(ESTIMATORS)}, got {n!r}")
     exp = step_experiment(block, None, b, seed=integer(seed, "seed", minimum=0), **kw)
     return frontier_of(RunSet(exp, integer(runs, "runs", minimum=1)), families)

@@ -31,7 +31,7 @@ import scipy.optimize as so
 
 from ..errors import InvalidParameterError
 from ..estimation import Estimator, make_estimator
-from ..validation import integer, positive_scalar
+from ..validation import integer, memory_budget, positive_scalar
 from .engine import StepExperiment, guarded_run
 from .estimator_comparison import (
     ComparisonTrial,
@@ -41,6 +41,7 @@ from .estimator_comparison import (
     one_estimate,
     run_measurements,
 )
+from .memory import BUILD_BYTES_PER_POINT, CONTINUOUS_POINTS
 
 __all__ = ["SCAN_STEP", "RunSet", "TuningResult", "tune", "tuning_range"]
 
@@ -65,8 +66,15 @@ class RunSet:
 
     def __post_init__(self) -> None:
         trial = ComparisonTrial(self.experiment, ())
+        n_runs = integer(self.runs, "runs", minimum=1)
+        exp = self.experiment
+        n = (exp.n_samples or CONTINUOUS_POINTS) + exp.n_pre
+        # kept a run: the clean and noisy beta and Q and the truth (t, w, classic), 8 B each, 19 doubles a
+        # sample; while drawing one run, the simulation's peak (BUILD_BYTES_PER_POINT a point)
+        memory_budget(n_runs * 8.0 * 19 * n + BUILD_BYTES_PER_POINT * n, f"RunSet(runs={n_runs}, {n} samples a run)",
+                      lower="runs, rate_hz or t_end")
         data = []
-        for i in range(integer(self.runs, "runs", minimum=1)):  # the simulation's own arrays are not kept
+        for i in range(n_runs):  # the simulation's own arrays are not kept
             sim, clean, noisy, truth = run_measurements(trial, i)
             data.append((float(np.nanmax(sim.gyro_settling_time_s)), clean, noisy, truth))
         self._data = data
