@@ -5,6 +5,7 @@ import json
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import gyroblock as gb
@@ -64,3 +65,15 @@ def test_bad_input_is_named():
         gb.recommend(40.0, gb.ErrorBudget.exact())
     with pytest.raises(InvalidParameterError, match="settling_s"):
         gb.recommend(40.0, settling_s=0.0)
+
+
+def test_the_table_over_theta21_has_a_row_for_every_angle(rec):
+    from gyroblock.robustness.recommendation import recommendation_rows
+
+    t = recommendation_rows([40.0, 180.0], runs=RUNS)
+    assert list(t["theta21_deg"]) == [40.0, 180.0] and list(t["mountable"]) == [True, False]
+    r = t.iloc[0]
+    assert r["estimator"] == rec.estimator.label and r["total_error_p95_pct"] == rec.total_error_p95_pct
+    assert pd.isna(t.iloc[1]["estimator"]) and "no design" in t.iloc[1]["why"]
+    with pytest.raises(InvalidParameterError, match="theta21_deg"):
+        recommendation_rows([])

@@ -33,7 +33,7 @@ from .sensitivity import Sensitivity, noise_amplification, static_error_sensitiv
 from .engine import STARTS, StepExperiment
 from .estimator_front import EstimatorFrontier, FrontierPoint, estimator_frontier
 from .estimator_tuning import RunSet, TuningResult, tune
-from .recommendation import Recommendation
+from .recommendation import Recommendation, recommendation_rows
 from .recommendation import recommend as recommend_block
 from .trials import STEADY_FRACTION, MonteCarloTrial, monte_carlo, run_one
 
@@ -43,5 +43,5 @@ __all__ = [
     "candidates", "compare_candidates", "make_candidate", "misalign", "monte_carlo", "noise_amplification",
     "pareto_front", "perturb_params", "recommendation_table", "robust_design", "run_one", "static_error_sensitivity",
     "steady_static_errors", "summarize", "EstimatorFrontier", "FrontierPoint", "Recommendation", "RunSet",
-    "TuningResult", "estimator_frontier", "recommend_block", "tune",
+    "TuningResult", "estimator_frontier", "recommend_block", "recommendation_rows", "tune",
 ]

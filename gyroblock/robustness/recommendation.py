@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from ..block import Block
 from ..direct_design import design
@@ -33,7 +34,7 @@ from .engine import step_experiment
 from .estimator_front import frontier_of
 from .estimator_tuning import RunSet, tune
 
-__all__ = ["Recommendation", "recommend"]
+__all__ = ["Recommendation", "recommend", "recommendation_rows"]
 
 
 @dataclass(frozen=True)
@@ -217,3 +218,23 @@ def recommend(block_or_theta21: Any, budget: ErrorBudget | None = None, settling
                           front.floor_pct, front.classic_total_error_p95_pct, front.gyro_settling_time_s, T, met, n,
                           _why(e, row, front, T, len(front.points), met))
 
+
+
+def recommendation_rows(theta21_deg: Any, budget: ErrorBudget | None = None, settling_s: float | None = None, *,
+                        runs: int = 50, seed: int = 0) -> pd.DataFrame:
+    """:func:`recommend` at each theta^2_1 of ``theta21_deg``: one row each (:meth:`Recommendation.as_dict`,
+    the estimator as ``estimator`` (its label), ``family`` and ``tuning``; the angles and N^3 as lists).
+
+    A theta^2_1 without a mountable design is a row too: ``mountable`` False, ``why`` the reason.
+    """
+    vals = np.atleast_1d(np.asarray(theta21_deg, dtype=object))
+    if vals.ndim != 1 or vals.size == 0:
+        raise InvalidParameterError(f"theta21_deg must be a non-empty sequence of angles in degrees, got {theta21_deg!r}")
+    rows = []
+    for t in vals:
+        d = recommend(finite_scalar(t, "theta21_deg"), budget, settling_s, runs=runs, seed=seed).as_dict()
+        e = d.pop("estimator")
+        d.update(estimator=None if e is None else e["label"], family=None if e is None else e["family"],
+                 tuning=None if e is None else e["tuning"])
+        rows.append(d)
+    return pd.DataFrame(rows)
