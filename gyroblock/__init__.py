@@ -33,13 +33,17 @@ from .paper_method import evaluate_orientation, paper_route
 from .redundancy import RedundantDesign, RedundantDesignOptions, design_redundant, fdi
 from .params import PAPER_GYRO, GyroParams, Weights
 from .robustness import (
+    EstimatorFrontier,
+    Recommendation,
     candidates,
     compare_estimators,
+    estimator_frontier,
     monte_carlo,
     noise_amplification,
     pareto_front,
     robust_design,
 )
+from .robustness import recommend_block as recommend
 from .experiments import overshoot_sweep, simulate_step
 from .simulation import Simulation, simulate
 from .version import __version__ as __version__
@@ -53,4 +57,5 @@ __all__ = [
     "linearized_F_t", "monte_carlo", "mounting_margin", "mounting_margins", "noise_amplification", "overshoot_sweep", "paper_route", "pareto_front",
     "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",
     "RedundantDesign", "RedundantDesignOptions", "design_redundant", "fdi",
+    "EstimatorFrontier", "Recommendation", "estimator_frontier", "recommend",
 ]

@@ -180,6 +180,12 @@ def _sweep_frame():
         "branch": (th > 200).astype(int)})
 
 
+def gb_budget():
+    from gyroblock import ErrorBudget
+
+    return ErrorBudget.reference()
+
+
 def _figures(step):
     import pandas as pd
 
@@ -219,6 +225,16 @@ def _figures(step):
         lab: {"noisy": w * (1 - np.exp(-t / tau))[:, None]}
         for lab, tau in (("classic", 0.008), ("classic-static", 0.008), ("compensated", 0.002),
                          ("compensated+filter 100 Hz", 0.003), ("kalman q=1e-06", 0.005))}}
+    from gyroblock.estimation import make_estimator
+    from gyroblock.robustness.estimator_front import EstimatorFrontier, FrontierPoint, pareto_mask
+
+    on_front = pareto_mask(trade.settling_time_s.to_numpy(), trade.total_error_p95_pct.to_numpy())
+    frontier = EstimatorFrontier(
+        points=tuple(FrontierPoint(make_estimator(r.estimator, None if r.tuning == 0 else r.tuning), r.settling_time_s,
+                                   r.total_error_p95_pct, 1.0, 0.1, 1e-5, front=bool(f))
+                     for r, f in zip(trade.itertuples(), on_front)),
+        floor_pct=0.27, classic_total_error_p95_pct=1.24, gyro_settling_time_s=0.0349, angles_deg=(0.0,) * 9,
+        budget=gb_budget(), runs=60)
     floors = pd.DataFrame([(n, d, r) for n in (3, 4, 5, 6) for d, r in (("static optimum (tight frame)", (3 / n) ** 0.5),
                                                                          ("floor", 1.05 * (3 / n) ** 0.5),
                                                                          ("transient", 1.4 * (3 / n) ** 0.4))],
@@ -250,6 +266,7 @@ def _figures(step):
                               "realizable": sw.realizable ^ bool(k)})
              for k, c in enumerate(("physical", "paper-printed"))}, (140.0, 220.0), (1, 1, 1), 4.0),
         "mounted_gyro": lambda: mf.plot_mounted_gyro([40.0, 0.0, 90.0], "gyro 2 of the paper's placement"),
+        "frontier": lambda: ef.plot_frontier(frontier, title=title),
         "floors": lambda: xf.plot_floors(floors, "Static error floor of redundant blocks (reference budget, J <= 100)"),
         "redundant_step": lambda: xf.plot_redundant_step(
             StepN(t=t, x=w * (1 - np.exp(-t / 0.003))[:, None], beta=np.zeros((t.size, 6)), Q=np.zeros((t.size, 6)),
@@ -260,7 +277,7 @@ def _figures(step):
 
 FIGURES = ("fig2", "fig3", "step_response", "static_errors", "J_landscape", "design_angles", "conditioning",
            "distributions", "pareto", "misalignment_slope", "tradeoff", "noise_pareto", "kalman_orientation",
-           "responses", "band_scan", "mounted_gyro", "floors", "redundant_step", "fdi")
+           "responses", "band_scan", "mounted_gyro", "frontier", "floors", "redundant_step", "fdi")
 
 
 @pytest.mark.parametrize("name", FIGURES)
