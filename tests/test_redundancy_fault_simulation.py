@@ -82,3 +82,11 @@ def test_without_misalignment_the_false_alarm_rate_is_the_stated_one(six):
     n = 20000 + 40
     assert abs(row["false_alarm_per_sample"] - 1e-2) < 4 * math.sqrt(1e-2 * 0.99 / n)
     assert row["runs_with_false_alarm"] > 0.9
+
+
+def test_too_many_runs_are_refused_before_any_work():
+    # before: runs=10**20 (accepted as an integer) looped for ever in the hostile-input test
+    from gyroblock.redundancy.geometry import block_from_axes, cone_axes
+
+    with pytest.raises(gb.ResourceLimitError, match=r"fdi runs=100000000000000000000"):
+        gb.fdi(block_from_axes(cone_axes(4)), runs=10**20)

@@ -36,7 +36,7 @@ from scipy.linalg import expm
 from ..block import Block
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
-from ..validation import choice, integer, options_of
+from ..validation import choice, integer, memory_budget, options_of
 from .floor import static_error_floor_pct_n, without_gyro
 from .model import require_designed
 from .parity import (
@@ -56,6 +56,8 @@ FAULTS = ("q-bias", "scale-factor", "stuck-gimbal", "noise-burst")
 #: the columns of :func:`fdi`'s table
 FDI_COLUMNS = ("fault", "size_sigma", "detection_prob", "isolation_prob", "false_alarm_per_sample", "delay_s",
                "reconfigured_p95_pct", "floor_n_minus_1_pct", "runs_with_false_alarm")
+#: bytes of one run's result kept until its row is made (a tuple of six numbers and the list's slot)
+RESULT_BYTES = 256.0
 #: the reference step rates, rad/s (the paper's step on each axis)
 REFERENCE_RATE = (0.10472, 0.10472, 0.10472)
 
@@ -238,6 +240,13 @@ def fdi(block: Any, budget: ErrorBudget | None = None, runs: int = 200, seed: in
         raise InvalidParameterError("budget: fdi simulates sampled readings; expected a budget with rate_hz")
     opts = options_of(options, FDIOptions)
     nr = integer(runs, "runs", minimum=1)
+    seed = integer(seed, "seed", minimum=0)
+    # held at once: a result row per run of each fault and size, and one run's samples (noisy, fault-free)
+    n_cases = sum(1 if f == "stuck-gimbal" else len(opts.sizes) for f in opts.faults)
+    fa_per_run = max(1.0, opts.fa_seconds * bud.rate_hz / nr)
+    memory_budget(RESULT_BYTES * nr * n_cases + 8.0 * 4 * b.n * (opts.pre_samples + opts.post_samples + fa_per_run),
+                  f"fdi runs={nr} of {n_cases} faults and sizes, {opts.fa_seconds:g} s fault-free at {bud.rate_hz:g} Hz",
+                  lower="runs or fa_seconds")
     w = np.asarray(opts.w, float)
     V = parity_matrix(b.input_axes)
     S = parity_covariance(b, bud, w)
