@@ -63,7 +63,8 @@ def test_frontier_figure_draws_the_front_and_the_limit(j_optimal_40, reference_b
 
     f = estimator_frontier(j_optimal_40.block, reference_budget, runs=1, families=["classic", "kalman-regulated"])
     fig = ef.plot_frontier(f, title="front")
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]  # the legend below the axes, outside the data
+    assert len(fig.legends) == 1 and fig.axes[0].get_legend() is None
     assert f"the front ({len(f.front)} points)" in labels
     assert any(lab.startswith("the limit: static floor") for lab in labels)
     plt.close(fig)

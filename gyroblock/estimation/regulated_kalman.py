@@ -220,12 +220,14 @@ def regulated_steady_state(onboard: Onboard, q: float, beta0: Any = None, w0: An
 
 
 @lru_cache(maxsize=16)
-def regulated_step_function(orders: tuple[int, int, int], n_sub: int, extended: bool) -> ca.Function:
+def regulated_step_function(orders: tuple[int, int, int], n_sub: int, extended: bool,
+                            compiled: bool = True) -> ca.Function:
     """One step of the filter (module docstring): ``(X, P, y_next (6), theta, p, h, Qd, R, K) -> (X, P)``
     (P, Qd, R, K column-major vectors).
 
     ``extended``: the EKF (P propagated, K from it; the input ``K`` unused); else the fixed gain ``K``
-    (P passed through). Compiled C when possible (:mod:`gyroblock.codegen`).
+    (P passed through). Compiled C when possible (:mod:`gyroblock.codegen`); ``compiled`` False: the
+    symbolic Function (to be called inside another CasADi graph, as the onboard code does).
     """
     nx = regulated_layout(orders)[0]
     model = regulated_model(orders, n_sub)
@@ -248,7 +250,7 @@ def regulated_step_function(orders: tuple[int, int, int], n_sub: int, extended: 
     f = ca.Function(f"regulated_step_{'_'.join(map(str, orders))}_{n_sub}_{int(extended)}",
                     [X, Pv, yn, theta, p, h, Qv, Rv, Kv], [xn, Pn],
                     ["X", "P", "y_next", "theta", "p", "h", "Qd", "R", "K"], ["X_next", "P_next"])
-    return compile_function(f) or f
+    return (compile_function(f) or f) if compiled else f
 
 
 @lru_cache(maxsize=32)

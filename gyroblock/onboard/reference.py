@@ -22,14 +22,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..error_budget import ErrorBudget
-from ..robustness.engine import STARTS, step_experiment
+from ..robustness.engine import step_experiment
 from ..robustness.estimator_comparison import ComparisonTrial, run_measurements
 from .steps import OnboardStep
 
 __all__ = ["START", "ReferenceRun", "csv_columns", "reference_run"]
 
-#: the onboard computer runs before the step (the state of ``gyroblock_onboard_init``: at rest)
-START = STARTS[1]
+#: the onboard computer starts at the step from the state of ``gyroblock_onboard_init`` (at rest),
+#: reading only its samples (no oracle information)
+START = "at_rest"
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,7 +100,9 @@ def reference_run(step: OnboardStep, budget: ErrorBudget, *, t_end: float = 0.1,
     ob, e = step.onboard, step.estimator
     exp = step_experiment(None, None, budget, seed=seed, output_axes=e.integrates_inverse_problem,
                           orientation=ob.orientation, params=ob.params, t_end=t_end, start=START)
-    sim, _, noisy = run_measurements(ComparisonTrial(exp, (e,)), run)
+    sim, _, noisy, truth = run_measurements(ComparisonTrial(exp, (e,)), run)
     omega = np.asarray(e.estimate(noisy, exp.onboard), float)
-    return ReferenceRun(np.asarray(noisy.t, float), np.asarray(noisy.beta, float), np.asarray(noisy.Q, float), omega,
+    # the truth's times (the simulation's grid, as compare_estimators judges): the computer's own k h
+    # differ from them by rounding, enough to move a sample across the steady window's edge
+    return ReferenceRun(np.asarray(truth.t, float), np.asarray(noisy.beta, float), np.asarray(noisy.Q, float), omega,
                         np.asarray(sim.omega, float), step.run(noisy.beta, noisy.Q))

@@ -52,13 +52,15 @@ import numpy as np
 
 from ..casadi_io import evaluate_in_chunks
 from ..errors import InvalidParameterError
-from ..estimation import Classic, ClassicStatic, Compensated, CompensatedFilter, Estimator, Kalman, Onboard
+from ..estimation import (Classic, ClassicStatic, Compensated, CompensatedFilter, Estimator, Kalman, Onboard,
+                          RegulatedKalman)
 from ..estimation.discrete import step_function
 from ..estimation.kalman import ekf_step_function, steady_filter
 from ..estimation.models import filter_coefficient
 from ..estimation.noise import kalman_design_noise
 from ..estimation.readings import static_reading_function
-from ..model import check_input_axes, check_output_axes, theta_rad, zero_order_vector
+from ..estimation.regulated_kalman import regulated_layout, regulated_step_function, regulated_steady_state
+from ..model import check_input_axes, check_output_axes, param_vector, theta_rad, zero_order_vector
 
 __all__ = ["STEP_BUILDERS", "STEP_NAME", "OnboardStep", "StatePart", "StepModel", "onboard_step", "step_model", "supported_families"]
 
@@ -243,10 +245,39 @@ def _kalman(e: Estimator, onboard: Onboard) -> StepModel:
     return StepModel(parts, np.concatenate([np.zeros(9), P0, np.zeros(3)]), expression)
 
 
+def _regulated_kalman(e: Estimator, onboard: Onboard) -> StepModel:
+    theta = theta_rad(onboard.orientation)
+    h = onboard.sample_period("the onboard code")
+    p, orders = param_vector(onboard.params)  # the filter models the regulators: the full parameter vector
+    nx, ib, _ = regulated_layout(orders)
+    try:
+        with np.errstate(invalid="ignore", over="ignore"):  # a DARE that fails says so below, once
+            ks = regulated_steady_state(onboard, float(e.q))  # the steady filter at rest: P_0 and the fixed gain
+    except (ValueError, ArithmeticError) as exc:
+        raise InvalidParameterError(f"q={e.q!r} rad^2/s^3: the regulated Kalman filter has no steady state on this "
+                                    f"computer ({exc}); expected a q of the order of the default tunings "
+                                    f"{type(e).default_tunings}") from None
+    f = regulated_step_function(orders, ks.n_sub, e.gain == "extended", compiled=False)
+    P0 = ks.P_filt.reshape(-1, order="F")
+    Qd, R, K = (ca.DM(m.reshape(-1, order="F")) for m in (ks.Qd, ks.R, ks.K))
+    parts = (StatePart("X", nx, "the filter's state (gimbals, regulators, w rad/s) after the previous sample"),
+             StatePart("P", nx * nx, f"its error covariance, column-major {nx}x{nx}"))
+
+    def expression(z: ca.SX, beta: ca.SX, Q: ca.SX, started: ca.SX) -> tuple[ca.SX, ca.SX]:
+        X, P = z[0:nx], z[nx:nx + nx * nx]
+        X_step, P_step = f(X, P, ca.vertcat(beta, Q), ca.DM(theta), ca.DM(p), h, Qd, R, K)
+        X0 = ca.SX.zeros(nx)
+        X0[ib] = beta  # regulated_run's X_0: the first measured beta, the rest at rest
+        X_new = ca.if_else(started, X_step, X0)
+        return ca.vertcat(X_new, ca.if_else(started, P_step, ca.DM(P0))), X_new[nx - 3:nx]
+
+    return StepModel(parts, np.concatenate([np.zeros(nx), P0]), expression)
+
+
 #: family class -> builder of its :class:`StepModel` (one entry per family, looked up by the exact class)
 STEP_BUILDERS: Mapping[type, Callable[[Any, Onboard], StepModel]] = MappingProxyType({
     Classic: _classic, ClassicStatic: _classic_static, Compensated: _compensated,
-    CompensatedFilter: _compensated_filter, Kalman: _kalman})
+    CompensatedFilter: _compensated_filter, Kalman: _kalman, RegulatedKalman: _regulated_kalman})
 
 
 def supported_families() -> tuple[str, ...]:

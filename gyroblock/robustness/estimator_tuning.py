@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.optimize as so
 
 from ..errors import InvalidParameterError
 from ..estimation import Estimator, make_estimator
@@ -164,6 +163,8 @@ def tune(family: type[Estimator], runs: RunSet, settling_s: float | None = None,
     xatol : float
         Tolerance of the search in log10 of the tuning (0.02: 5 % of the tuning).
     """
+    import scipy.optimize as so  # lazy: scipy.optimize costs ~0.3 s at import, for the tuning only
+
     lo, hi = tuning_range(family, runs.experiment)
     count = [0]
     seen: dict[float, dict[str, Any]] = {}
