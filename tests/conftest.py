@@ -346,6 +346,9 @@ def assert_executed_without_errors(path):
         assert c.execution_count is not None, f"{path.name}: code cell {i} was not executed"
         errors = [o for o in c.outputs if o.output_type == "error"]
         assert not errors, f"{path.name}: code cell {i} raised {errors[0].ename}: {errors[0].evalue}"
+        # every figure the run saves passes the figure check (save_figure warns with its problems)
+        warned = [o.text for o in c.outputs if o.output_type == "stream" and "FigureCheckWarning" in o.text]
+        assert not warned, f"{path.name}: code cell {i}: {warned[0][-600:]}"
     return nb
 
 
