@@ -394,3 +394,12 @@ def test_the_command_refuses_bad_input(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "invalid choice" in err and "rate_hz" in err and "--out" in err
     assert not (tmp_path / "y").exists() or not any((tmp_path / "y").iterdir())
+
+
+def test_a_recommendation_gives_its_block_and_its_estimator():
+    rec = gb.recommend(40.0, runs=2)
+    code = onboard_code(rec, options=OPTIONS)
+    assert code.step.estimator == rec.estimator  # the recommended family and tuning, exported as is
+    np.testing.assert_allclose(code.block.euler_deg.ravel(), rec.angles_deg, rtol=0, atol=1e-12)
+    with pytest.raises(InvalidParameterError, match="carries its estimator"):
+        onboard_code(rec, "classic", options=OPTIONS)

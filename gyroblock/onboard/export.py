@@ -29,6 +29,7 @@ from ..errors import GyroblockError, InvalidParameterError
 from ..estimation import Estimator, Onboard, as_estimator, make_estimator
 from ..reports.commit import atomic_write_texts, check_writable
 from ..robustness.estimator_comparison import compare_estimators, recommend
+from ..robustness.recommendation import Recommendation
 from ..validation import integer, positive_scalar
 from .csource import FILE_NAMES, MATCH_TOLERANCE_RAD_S, c_files
 from .reference import ReferenceRun, reference_run
@@ -166,6 +167,19 @@ def onboard_block(what: Any) -> Block:
     return onboard_block(d)
 
 
+def recommended_block(rec: Recommendation, estimator: Any, tuning: Any) -> tuple[Block, Estimator]:
+    """The block to mount and the estimator of a :func:`gyroblock.recommend` result (its nine Euler
+    angles, the paper's gyros; its estimator and tuning): a recommendation names both, so another
+    estimator or tuning beside it is refused, as is a recommendation with nothing to mount."""
+    if estimator is not None or tuning is not None:
+        raise InvalidParameterError(f"a Recommendation carries its estimator and tuning: expected no estimator or "
+                                    f"tuning beside it, got estimator={estimator!r}, tuning={tuning!r}")
+    if rec.estimator is None or not rec.mountable:
+        raise InvalidParameterError(f"the recommendation at theta21 = {rec.theta21_deg:g} deg has nothing to mount "
+                                    f"({rec.mounting_verdict}); expected a mountable recommendation")
+    return Block.from_euler(np.reshape(np.asarray(rec.angles_deg, float), (3, 3))), rec.estimator
+
+
 def onboard_estimator(estimator: Any, tuning: Any, block: Block, options: OnboardOptions) -> Estimator:
     """The estimator exported (module docstring)."""
     if isinstance(estimator, str) and estimator == RECOMMENDED:
@@ -188,8 +202,9 @@ def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
 
     Parameters
     ----------
-    what : float, Block or DesignResult
-        The block (:func:`onboard_block`).
+    what : float, Block, DesignResult or Recommendation
+        The block (:func:`onboard_block`); a :func:`gyroblock.recommend` result gives the block and the
+        estimator (:func:`recommended_block`).
     estimator : str, Estimator, mapping or None
         A family name (with ``tuning``), an Estimator, :func:`recommend`'s dict, ``"recommended"``, or
         None (the paper's algorithm (2)).
@@ -209,6 +224,8 @@ def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
     opts = OnboardOptions() if options is None else options
     if not isinstance(opts, OnboardOptions):
         raise InvalidParameterError(f"options must be an OnboardOptions, got {opts!r}")
+    if isinstance(what, Recommendation):
+        what, estimator = recommended_block(what, estimator, tuning)
     block = onboard_block(what)
     e = onboard_estimator(estimator, tuning, block, opts)
     budget = opts.resolved_budget
