@@ -44,6 +44,9 @@ ALL_FILES = sorted(NB_DIR.glob("*.ipynb"))
 def test_notebook_files_are_clean_and_parametrized(path):
     """Committed without outputs or execution counts, with one 'parameters' cell."""
     _check_clean(nbformat.read(path, as_version=4), str(path.name))
+    raw = json.loads(path.read_text())  # nbformat 4.5: every cell has a unique id (nbformat's reader adds
+    ids = [c.get("id") for c in raw["cells"]]  # missing ones in memory only, with a warning)
+    assert all(ids) and len(set(ids)) == len(ids), f"{path.name}: cells without an id or with the same id"
     rel = path.relative_to(REPO).as_posix()
     shown = subprocess.run(["git", "-C", str(REPO), "show", f"HEAD:{rel}"], check=False, capture_output=True, text=True)
     if shown.returncode == 0:  # tracked: the committed version must be clean too
