@@ -70,3 +70,28 @@ def test_frontier_figure_draws_the_front_and_the_limit(j_optimal_40, reference_b
     plt.close(fig)
     with pytest.raises(InvalidParameterError, match="EstimatorFrontier"):
         ef.plot_frontier(pd.DataFrame())
+
+
+def test_the_labels_of_every_family_avoid_each_other():
+    # the full run of notebook 07 (1000 runs, J-optimal block at 40 deg): its kalman-regulated labels
+    # overlapped the filter's ("100 Hz" over "q=1e-04") when each family was labelled on its own
+    from gyroblock.reports.figure_check import figure_problems
+
+    nan = float("nan")
+    rows = [("classic", nan, 0.02971, 1.24403), ("classic-static", nan, 0.0301, 0.33777),
+            ("compensated", nan, 0.00527, 10.79754)]
+    rows += [("compensated+filter", hz, ts, e) for hz, ts, e in (
+        (500.0, 0.00347, 3.00358), (200.0, 0.00496, 1.1988), (100.0, 0.00788, 0.54272), (50.0, 0.01474, 0.31605),
+        (20.0, 0.03755, 0.28465), (10.0, 0.07625, 5.06646), (5.0, nan, 31.16471))]
+    rows += [("kalman", q, ts, e) for q, ts, e in (
+        (1.0, 0.00113, 14.35408), (1e-2, 0.00294, 3.21221), (1e-4, 0.00928, 0.57141), (1e-6, 0.02191, 0.28241),
+        (1e-8, 0.05509, 0.7988), (1e-10, nan, 88.2714), (1e-12, nan, 24.9023))]
+    rows += [("kalman-regulated", q, ts, e) for q, ts, e in (
+        (1e-2, 0.00111, 1.41011), (1e-4, 0.00293, 0.40984), (1e-5, 0.00619, 0.29906), (1e-6, 0.00953, 0.26815),
+        (1e-7, 0.01459, 0.26144), (1e-8, 0.0223, 0.26083), (1e-9, 0.03329, 0.29351))]
+    df = pd.DataFrame(rows, columns=["estimator", "tuning", "settling_time_s", "total_error_p95_pct"])
+    df["gyro_settling_time_s"] = 0.03486
+    fig = ef.plot_tradeoff(df, title="Total error vs settling time, J-optimal block at 40 deg, reference budget",
+                           static_floor_pct=0.2731)
+    assert figure_problems(fig, 150) == []
+    plt.close(fig)

@@ -347,7 +347,9 @@ class RegulatedKalman(Estimator):
 
     @property
     def tuning_label(self) -> str:
-        return f"q={self.q:.3g}"
+        # as the Kalman filter's (q=1e-06), with the digits a continuous tuning has (q=3.45e-07)
+        mantissa, exponent = f"{self.q:.2e}".split("e")
+        return f"q={mantissa.rstrip('0').rstrip('.')}e{exponent}"
 
     def estimate(self, data: Measurements, onboard: Onboard) -> np.ndarray:
         return regulated_run(onboard, self.q, data.beta, data.Q, extended=self.gain == "extended",

@@ -24,7 +24,7 @@ __all__ = ["angles_text", "budget_caption", "plot_frontier", "plot_kalman_orient
 _MARKERS = {Classic.name: "*", ClassicStatic.name: "D", Compensated.name: "s", CompensatedFilter.name: "o",
             Kalman.name: "^", RegulatedKalman.name: "v"}
 _COLORS = {Classic.name: "0.35", ClassicStatic.name: "tab:purple", Compensated.name: "tab:red",
-           CompensatedFilter.name: "tab:blue", Kalman.name: "tab:green"}
+           CompensatedFilter.name: "tab:blue", Kalman.name: "tab:green", RegulatedKalman.name: "tab:olive"}
 
 
 def _tuning_text(family: str, tuning: float) -> str:
@@ -104,13 +104,16 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
     if ys.size:
         marks = [v for v in (ys.min(), static_floor_pct, e / 10) if v is not None and np.isfinite(v) and v > 0]
         ax.set_ylim(min(marks) / 1.5, ys.max() * 2)
-    for args in pending:
-        annotate_points(ax, *args[:3], color=args[3])
     ax.set_xlabel("settling time (5 % band, run without noise, median over runs), ms")
     ax.set_ylabel("total error: p95 of worst-axis $|x - w| / |w|$, %")
     ax.set_title(fit_title(title, fig, 9, 0.8), fontsize=9)
     ax.grid(alpha=0.3, which="both")
     legend_below(fig, ax, ncol=2, own=own)
+    # the point labels last, once the layout (title, labels, legend) has fixed where the points are drawn;
+    # the labels of every family avoid each other
+    placed: list[Any] = []
+    for args in pending:
+        annotate_points(ax, *args[:3], color=args[3], placed=placed)
     return fig
 
 

@@ -75,11 +75,34 @@ _MATH_WORDS = (
 )
 
 
-def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any = None, min_px: float = 14.0) -> None:
+#: the clear margin kept around a point's label, points
+_LABEL_PAD_PX = 1.5
+#: where a point's label may go, offset points from the point, in the order tried
+_LABEL_OFFSETS = ((4, 4), (4, -10), (-34, 4), (-34, -10), (4, 13), (4, -19), (-34, 13), (-34, -19))
+
+
+def _place(fig: Any, label: Any, placed: list[Any]) -> None:
+    """Move ``label`` (an offset-points annotation) to the first of :data:`_LABEL_OFFSETS` where it
+    overlaps no label of ``placed``, then add it there (it stays at the last one tried if none is free)."""
+    renderer = fig.canvas.get_renderer()
+    first = tuple(label.xyann)
+    for off in (first, *(o for o in _LABEL_OFFSETS if o != first)):
+        label.xyann = off
+        box = label.get_window_extent(renderer).padded(_LABEL_PAD_PX * fig.dpi / 72.0)  # a margin: the check
+        if not any(box.overlaps(b) for b in placed):  # runs at the saved dpi, where hinting differs a little
+            break
+    placed.append(label.get_window_extent(renderer).padded(_LABEL_PAD_PX * fig.dpi / 72.0))
+
+
+def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any = None, min_px: float = 14.0,
+                    placed: list[Any] | None = None) -> None:
     """Label data points without overlapping labels: points closer than ``min_px`` pixels (at the
-    figure's dpi) to the previous labelled one share its label (``w=0, 1e-05``)."""
+    figure's dpi) to the previous labelled one share its label (``w=0, 1e-05``); each label is put
+    where it overlaps none of ``placed`` (the boxes of labels already drawn, e.g. by another call for
+    another curve of the same axes; the new ones are appended)."""
     fig = ax.figure
     fig.canvas.draw()
+    placed = [] if placed is None else placed
     pts = ax.transData.transform(np.column_stack([np.asarray(x, float), np.asarray(y, float)]))
     groups: list[tuple[int, list[str]]] = []
     for k, lab in enumerate(labels):
@@ -91,8 +114,9 @@ def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any =
             groups.append((k, [lab]))
     for k, (i, labs) in enumerate(groups):
         text = labs[0] if len(labs) == 1 else f"{labs[0]} .. {labs[-1]}"
-        ax.annotate(text, (np.asarray(x, float)[i], np.asarray(y, float)[i]), fontsize=7, color=color,
-                    xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
+        label = ax.annotate(text, (np.asarray(x, float)[i], np.asarray(y, float)[i]), fontsize=7, color=color,
+                            xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
+        _place(fig, label, placed)
 
 
 def fit_title(text: str, fig: Any, fontsize: float = 9.0, fraction: float = 1.0) -> str:
