@@ -144,6 +144,8 @@ class _Setup:
     sigma_f: np.ndarray
     noise: np.ndarray
     runs: int
+    N: np.ndarray  # (n, 3, 3) the block's DCMs (computed once: every run reads them)
+    steps: np.ndarray  # (n, post_samples) each gimbal's unit step response after its first sample
 
 
 def _true_readings(st: _Setup, rng: np.random.Generator) -> np.ndarray:
@@ -152,7 +154,7 @@ def _true_readings(st: _Setup, rng: np.random.Generator) -> np.ndarray:
     sm = st.budget.misalignment_arcmin * math.pi / 10800.0
     t = rng.normal(0.0, sm, (b.n, 3))
     s = rng.normal(0.0, st.budget.param_spread, b.n)
-    N = b.dcms
+    N = st.N
     h_true = N[:, 1] - t[:, 2:3] * N[:, 0] + t[:, 0:1] * N[:, 2]
     return (1.0 + s) * (h_true @ st.w)
 
@@ -164,7 +166,7 @@ def _deviation(st: _Setup, fault: str, size: float, i: int, m_true: np.ndarray, 
     if fault == "q-bias":
         return np.full(k, f)
     if fault == "scale-factor":
-        return f * np.sign(m_true[i]) * step_response(st.block, i, st.h, k + 1)[1:]
+        return f * np.sign(m_true[i]) * st.steps[i]
     if fault == "stuck-gimbal":
         return np.full(k, -m_true[i])
     burst = min(k, max(1, round(st.opts.burst_s / st.h)))
@@ -199,7 +201,7 @@ def _run(st: _Setup, fault: str, size: float, seed: Any) -> tuple[int, int, floa
     else:
         j, correct = i, -1
     keep = [q for q in range(n) if q != j]
-    Hk = st.block.input_axes[keep]
+    Hk = st.N[keep, 1, :]  # the input axes of the gyros kept
     x = np.linalg.lstsq(Hk, m[o.pre_samples + k:, keep].mean(axis=0), rcond=None)[0]
     err = float(np.max(np.abs(x - st.w) / np.abs(st.w)) * 100.0)
     return n_fa, o.pre_samples + fa_samples, delay, correct, err, actual
@@ -248,10 +250,13 @@ def fdi(block: Any, budget: ErrorBudget | None = None, runs: int = 200, seed: in
                   f"fdi runs={nr} of {n_cases} faults and sizes, {opts.fa_seconds:g} s fault-free at {bud.rate_hz:g} Hz",
                   lower="runs or fa_seconds")
     w = np.asarray(opts.w, float)
-    V = parity_matrix(b.input_axes)
+    N = b.dcms
+    V = parity_matrix(N[:, 1, :])
     S = parity_covariance(b, bud, w)
-    st = _Setup(b, bud, opts, w, 1.0 / bud.rate_hz, V, S, detection_threshold(b.n - 3, opts.false_alarm),
-                fault_sigma(V, S), reading_noise(b, bud), nr)
+    h = 1.0 / bud.rate_hz
+    steps = np.array([step_response(b, i, h, opts.post_samples + 1)[1:] for i in range(b.n)])
+    st = _Setup(b, bud, opts, w, h, V, S, detection_threshold(b.n - 3, opts.false_alarm),
+                fault_sigma(V, S), reading_noise(b, bud), nr, N, steps)
     floor = max(static_error_floor_pct_n(without_gyro(b, i), bud, w) for i in range(b.n))
     rows = []
     for fi, fault in enumerate(opts.faults):
