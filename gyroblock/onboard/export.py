@@ -30,7 +30,7 @@ from ..estimation import Estimator, Onboard, as_estimator, make_estimator
 from ..reports.commit import atomic_write_texts, check_writable
 from ..robustness.estimator_comparison import compare_estimators, recommend
 from ..robustness.recommendation import Recommendation
-from ..validation import integer, positive_scalar
+from ..validation import integer, options_of, positive_scalar
 from .csource import FILE_NAMES, MATCH_TOLERANCE_RAD_S, c_files
 from .reference import ReferenceRun, reference_run
 from .steps import OnboardStep, onboard_step
@@ -221,9 +221,7 @@ def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
     OnboardMismatchError
         The step differs from the estimator on the reference run (:func:`require_match`).
     """
-    opts = OnboardOptions() if options is None else options
-    if not isinstance(opts, OnboardOptions):
-        raise InvalidParameterError(f"options must be an OnboardOptions, got {opts!r}")
+    opts = options_of(options, OnboardOptions)
     if isinstance(what, Recommendation):
         what, estimator = recommended_block(what, estimator, tuning)
     block = onboard_block(what)

@@ -45,7 +45,7 @@ from ..errors import InvalidParameterError, SingularOrientationError
 from ..matrix_equations import lyapunov, lyapunov_sym
 from ..orientation import dcm_rad, gimbal_matrix
 from ..params import as_weights
-from ..validation import choice, finite_array
+from ..validation import choice, finite_array, options_of
 
 __all__ = [
     "COMBINATIONS",
@@ -106,11 +106,7 @@ class InverseOptions:
 
 def as_inverse_options(options: Any) -> InverseOptions:
     """None (the default InverseOptions) or an :class:`InverseOptions`."""
-    if options is None:
-        return InverseOptions()
-    if isinstance(options, InverseOptions):
-        return options
-    raise InvalidParameterError(f"options must be a gyroblock.redundancy.InverseOptions, got {options!r}")
+    return options_of(options, InverseOptions)
 
 
 def require_designed(block: Any, what: str) -> Block:
