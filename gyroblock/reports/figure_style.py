@@ -101,7 +101,7 @@ def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any =
     where it overlaps none of ``placed`` (the boxes of labels already drawn, e.g. by another call for
     another curve of the same axes; the new ones are appended)."""
     fig = ax.figure
-    fig.canvas.draw()
+    fig.draw_without_rendering()  # the layout (where the points are), without rasterizing
     placed = [] if placed is None else placed
     pts = ax.transData.transform(np.column_stack([np.asarray(x, float), np.asarray(y, float)]))
     groups: list[tuple[int, list[str]]] = []
