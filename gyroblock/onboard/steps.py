@@ -220,16 +220,22 @@ def _compensated_filter(e: Estimator, onboard: Onboard) -> StepModel:
     return StepModel(inner.parts + sections, np.concatenate([inner.initial, np.zeros(3 * e.order)]), expression)
 
 
+def _steady_state(e: Estimator, solve: Callable[[Onboard, float], Any], onboard: Onboard, what: str) -> Any:
+    """``solve(onboard, q)``: a Kalman family's steady filter at rest (its starting covariance), or a
+    named error where scipy's DARE has no finite solution (LinAlgError, a ValueError)."""
+    try:
+        with np.errstate(invalid="ignore", over="ignore"):  # a DARE that fails says so below, once
+            return solve(onboard, float(e.q))
+    except (ValueError, ArithmeticError) as exc:
+        raise InvalidParameterError(f"q={e.q!r} rad^2/s^3: {what} has no steady state on this computer ({exc}); "
+                                    f"expected a q of the order of the default tunings {type(e).default_tunings}"
+                                    ) from None
+
+
 def _kalman(e: Estimator, onboard: Onboard) -> StepModel:
     theta, p, h = _block_constants(onboard)
     f = ekf_step_function(e.substeps(onboard), compiled=False)
-    try:
-        with np.errstate(invalid="ignore", over="ignore"):  # a DARE that fails says so below, once
-            P0 = steady_filter(onboard, float(e.q)).P_filt.reshape(-1, order="F")  # the steady filter at rest
-    except (ValueError, ArithmeticError) as exc:  # scipy's DARE without a finite solution (LinAlgError)
-        raise InvalidParameterError(f"q={e.q!r} rad^2/s^3: the Kalman filter has no steady state on this computer "
-                                    f"({exc}); expected a q of the order of the default tunings {type(e).default_tunings}"
-                                    ) from None
+    P0 = _steady_state(e, steady_filter, onboard, "the Kalman filter").P_filt.reshape(-1, order="F")
     r2, sq2 = kalman_design_noise(onboard.noise)
     parts = (StatePart("xi", 9, "the filter's state (beta rad, beta' rad/s, w rad/s) after the previous sample"),
              StatePart("P", 81, "its error covariance, column-major 9x9"),
@@ -250,13 +256,7 @@ def _regulated_kalman(e: Estimator, onboard: Onboard) -> StepModel:
     h = onboard.sample_period("the onboard code")
     p, orders = param_vector(onboard.params)  # the filter models the regulators: the full parameter vector
     nx, ib, _ = regulated_layout(orders)
-    try:
-        with np.errstate(invalid="ignore", over="ignore"):  # a DARE that fails says so below, once
-            ks = regulated_steady_state(onboard, float(e.q))  # the steady filter at rest: P_0 and the fixed gain
-    except (ValueError, ArithmeticError) as exc:
-        raise InvalidParameterError(f"q={e.q!r} rad^2/s^3: the regulated Kalman filter has no steady state on this "
-                                    f"computer ({exc}); expected a q of the order of the default tunings "
-                                    f"{type(e).default_tunings}") from None
+    ks = _steady_state(e, regulated_steady_state, onboard, "the regulated Kalman filter")  # P_0, the fixed gain
     f = regulated_step_function(orders, ks.n_sub, e.gain == "extended", compiled=False)
     P0 = ks.P_filt.reshape(-1, order="F")
     Qd, R, K = (ca.DM(m.reshape(-1, order="F")) for m in (ks.Qd, ks.R, ks.K))
