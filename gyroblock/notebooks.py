@@ -56,11 +56,12 @@ import uuid
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
+from types import MappingProxyType, SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from . import notebook_engine
 from .errors import GyroblockError, InvalidParameterError, one_line
 from .interrupts import signals_received
 from .reports.commit import atomic_write_text
@@ -85,6 +86,8 @@ __all__ = [
 
 #: the two parameter sets of a registry entry
 SIZES = ("full", "small")
+#: how :func:`run_notebook` executes the cells: a Jupyter kernel, or a fork of the caller
+ENGINES = ("kernel", "in-process")
 
 
 class NotebookError(GyroblockError, RuntimeError):
@@ -417,6 +420,7 @@ def run_notebook(
     progress: bool = True,
     size: str = "full",
     cell_timeout_s: float | None = None,
+    engine: str = "kernel",
 ) -> Path:
     """Execute a registered notebook with papermill.
 
@@ -440,6 +444,11 @@ def run_notebook(
     cell_timeout_s : float, optional
         Longest time a cell may run (s): beyond it the kernel is interrupted and the run fails
         with a NotebookError naming the cell (default: no limit).
+    engine : {"kernel", "in-process"}
+        "kernel": each notebook on its own Jupyter kernel ``kernel_name`` (what ``gyroblock run``
+        does). "in-process": its cells in a fresh fork of this process, with IPython's shell and
+        the modules this process has imported (:mod:`gyroblock.notebook_engine`, which says what
+        differs from a kernel); POSIX only, ``kernel_name`` unused. The test-suite uses it.
 
     Returns
     -------
@@ -470,11 +479,28 @@ def run_notebook(
     params.setdefault("out_dir", str(out))
     params = _jsonable(params)
     target = out / "notebooks" / f"{name}.ipynb"
-    failed = _execute_and_commit(papermill, name, src, target, params, cwd=out, kernel_name=kernel_name,
-                                 progress=progress, cell_timeout_s=cell_timeout_s)
+    choice(engine, "engine", ENGINES)
+    run = dict(cwd=out, kernel_name=kernel_name, progress=progress, cell_timeout_s=cell_timeout_s)
+    if engine == "kernel":
+        failed = _execute_and_commit(papermill, name, src, target, params, **run)
+    else:
+        try:
+            failed = notebook_engine.run_forked(_execute_in_process, name, src, target, params, run)
+        except notebook_engine.ForkedRunError as exc:
+            raise NotebookError(f"notebook {name!r} could not be executed in process: {exc}; {target} is unchanged") from exc
     if failed is not None:
-        raise _cell_failure(name, failed, target) from failed
+        raise _cell_failure(name, failed, target) from (failed if isinstance(failed, BaseException) else None)
     return target
+
+
+def _execute_in_process(name: str, src: Path, target: Path, params: dict[str, Any], run: dict[str, Any]) -> Any:
+    """:func:`_execute_and_commit` on :mod:`gyroblock.notebook_engine`'s engine (in the forked child); a cell's
+    error as a plain namespace (papermill's exception does not survive pickling)."""
+    failed = _execute_and_commit(import_papermill(), name, src, target, params, engine_name=notebook_engine.register(),
+                                 **run)
+    if failed is None:
+        return None
+    return SimpleNamespace(**{k: getattr(failed, k) for k in ("cell_index", "exec_count", "source", "ename", "evalue")})
 
 
 def _checked_parameters(name: str, parameters: Mapping[str, Any] | None, size: str) -> tuple[Path, dict[str, Any]]:
@@ -499,7 +525,8 @@ def _checked_parameters(name: str, parameters: Mapping[str, Any] | None, size: s
 
 
 def _execute_and_commit(papermill: Any, name: str, src: Path, target: Path, params: dict[str, Any], *, cwd: Path,
-                        kernel_name: str, progress: bool, cell_timeout_s: float | None) -> Any:
+                        kernel_name: str, progress: bool, cell_timeout_s: float | None,
+                        engine_name: str | None = None) -> Any:
     """Execute ``src`` into memory with papermill (the kernel in ``cwd``), commit the executed notebook to ``target``.
 
     Returns papermill's execution error when a cell raised (the notebook recording it is committed),
@@ -519,6 +546,7 @@ def _execute_and_commit(papermill: Any, name: str, src: Path, target: Path, para
                 str(src),
                 staged,
                 parameters=params,
+                engine_name=engine_name,
                 kernel_name=kernel_name,
                 progress_bar=progress,
                 cwd=str(cwd),

@@ -164,6 +164,10 @@ NOTEBOOK_RUNS.update({
     # theta21 = 180 deg: the reduced system is not controllable, a cell raises
     "01_failing": ("01_model_and_paper_route", {"theta21_deg": 180.0, "band_step_deg": 90.0}),
 })
+#: the runs executed on a Jupyter kernel, as `gyroblock run` executes every notebook; the others run
+#: in a fork of the test process (gyroblock.notebook_engine): the same cells under papermill, without
+#: a kernel's start and the notebook's imports (1.6 s of CPU a run)
+KERNEL_RUNS = {"01_failing"}
 #: longest a notebook cell may run in the tests, s (the slowest small cell takes ~3 s)
 CELL_TIMEOUT_S = 120.0
 #: environment variable naming the folder that the session's processes share (set by the
@@ -180,7 +184,8 @@ def run_notebook_job(key, out):
     try:
         kw = {"size": "small"} if params is None else {"parameters": params}
         # a hung cell fails its test after CELL_TIMEOUT_S instead of stopping the suite
-        return nbs.run_notebook(name, out, progress=False, cell_timeout_s=CELL_TIMEOUT_S, **kw), out
+        engine = "kernel" if key in KERNEL_RUNS else "in-process"
+        return nbs.run_notebook(name, out, progress=False, cell_timeout_s=CELL_TIMEOUT_S, engine=engine, **kw), out
     except nbs.NotebookError as exc:
         return exc, out
 

@@ -139,7 +139,7 @@ LAYERS = [
     {"robustness"},
     {"reports"},
     {"onboard"},
-    {"notebooks", "cli", "bench", "__main__"},
+    {"notebooks", "notebook_engine", "cli", "bench", "__main__"},
 ]
 
 
