@@ -32,3 +32,20 @@ def sample_table() -> pd.DataFrame:
 def listing(folder: Path) -> list[str]:
     """The names in ``folder``, sorted (temporaries, journals and lock files included)."""
     return sorted(p.name for p in folder.iterdir())
+
+
+def estimator_sample_table() -> pd.DataFrame:
+    """A small estimator comparison table (the columns of compare_estimators' tuning and a few numbers):
+    an untuned family, a filter tuned in Hz and a Kalman filter tuned in rad^2/s^3."""
+    return pd.DataFrame({
+        "estimator": ["classic", "compensated+filter", "kalman"],
+        "tuning": [math.nan, 50.0, 1e-6],
+        "tuning_unit": ["", "Hz", "rad^2/s^3"],
+        "tuning_name": ["", "cutoff_hz", "q_rad2_s3"],
+        "label": ["classic", "compensated+filter 50 Hz", "kalman q=1e-06"],
+        "total_error_p95_pct": [1.24, 0.316, 0.282],
+        "noise_rms_rad_s": [2.09e-6, 7.11e-5, 3.41e-5],
+        "settling_time_s": [0.0297, 0.0147, 0.0219],
+        "runs": [3, 3, 3],
+        "status": ["ok", "ok", "diverged in 1 of 3 runs"],
+    })

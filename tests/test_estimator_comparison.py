@@ -243,3 +243,20 @@ def test_the_oracle_start_handicaps_a_fast_filter(j_optimal_40, reference_budget
     orac = gb.compare_estimators(T21, j_optimal_40.theta3_deg, reference_budget, start="oracle", **kw)
     assert real.attrs["start"] == "realistic" and orac.attrs["start"] == "oracle"
     assert real["settling_time_s"].iloc[0] < 0.6 * orac["settling_time_s"].iloc[0]
+
+
+def test_the_tuning_is_a_value_and_its_unit(estimator_table):
+    """One unit per row's tuning, from the family's tuning_name: a filter's cutoff in Hz, a Kalman q in rad^2/s^3."""
+    from gyroblock.estimation import ESTIMATORS
+
+    t = estimator_table.set_index("estimator")
+    assert t.loc["compensated+filter", "tuning_unit"] == "Hz" and t.loc["compensated+filter", "tuning"] == 50.0
+    for fam in ("kalman", "kalman-regulated"):
+        assert t.loc[fam, "tuning_unit"] == "rad^2/s^3"
+    for fam in ("classic", "classic-static", "compensated"):
+        assert t.loc[fam, "tuning_unit"] == "" and np.isnan(t.loc[fam, "tuning"])
+    # every tuned family of the registry has a unit; an unknown tuning is refused by name
+    assert all(ec.tuning_unit(c.tuning_name) for c in ESTIMATORS.values() if c.tuning_field)
+    with pytest.raises(InvalidParameterError, match="tuning_name must be one of"):
+        ec.tuning_unit("gain")
+    assert ec.recommend(estimator_table)["tuning_unit"] in ("", "Hz", "rad^2/s^3")

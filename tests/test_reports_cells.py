@@ -34,3 +34,11 @@ def test_cells_are_formatted_for_a_report():
     assert cells.format_cell("settling_time_s", 0.00678) == "6.78"
     assert cells.format_cell("overshoot_mean_pct", 26.5888) == "26.6"
     assert cells.format_cell("J", float("nan")) == "" and cells.format_cell("success", True) == "yes"
+
+
+def test_an_estimator_tuning_cell_is_its_number_not_e_notation_of_five():
+    """The tuning as the estimators' labels write it (50 Hz, q=1e-06): never 5.000000e+00."""
+    f = cells.format_cell
+    assert [f("tuning", v) for v in (5.0, 500.0, 0.01, 1e-4, 1e-6, 3.45e-7)] == ["5", "500", "0.01", "1e-04", "1e-06",
+                                                                                 "3.45e-07"]
+    assert f("noise_rms_rad_s", 0.000505) == "5.05e-04" and f("bandwidth_hz", 86.25) == "86.2"

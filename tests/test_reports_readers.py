@@ -14,7 +14,7 @@ import pytest
 
 import gyroblock as gb
 from gyroblock.reports import readers, writers
-from tests.table_samples import DATE, sample_table
+from tests.table_samples import DATE, estimator_sample_table, sample_table
 
 
 @pytest.fixture
@@ -251,3 +251,31 @@ def test_non_standard_csv_numbers_are_refused(tmp_path, table, column, bad):
         readers.read_csv_table(p)
     assert (info.value.row, info.value.column) == (1, column) and "expected" in str(info.value)
     assert "0" * 60 not in str(info.value)
+
+
+# --------------------------------------------------------------------------------------------
+# the estimator tables: the tuning as a value and its unit, and the earlier form
+
+
+def test_an_estimator_table_round_trips_with_its_tuning_unit(tmp_path):
+    t = estimator_sample_table()
+    paths = writers.write_table(t, tmp_path, "est", ("csv", "json"), date=DATE)
+    for p in paths.values():
+        back = readers.read_table(p)
+        assert list(back.columns) == list(t.columns)
+        assert list(back["tuning_unit"]) == ["", "Hz", "rad^2/s^3"] and back["runs"].dtype == "int64"
+        assert math.isnan(back["tuning"][0]) and list(back["tuning"][1:]) == [50.0, 1e-6]
+
+
+def test_an_estimator_csv_of_the_earlier_form_gets_its_units(tmp_path):
+    """The earlier form: tuning and tuning_name, no tuning_unit (as notebook 07 wrote it with pandas)."""
+    old = estimator_sample_table().drop(columns="tuning_unit")
+    path = tmp_path / "old.csv"
+    path.write_text(old.to_csv(index=False))
+    back = readers.read_csv_table(path)
+    assert list(back.columns) == list(estimator_sample_table().columns)
+    assert list(back["tuning_unit"]) == ["", "Hz", "rad^2/s^3"] and list(back["tuning"][1:]) == [50.0, 1e-6]
+    # a tuning whose unit gyroblock does not know is refused by name, not read as a unit-less number
+    path.write_text(old.assign(tuning_name=["", "cutoff_hz", "gain"]).to_csv(index=False))
+    with pytest.raises(readers.TableFormatError, match=r"row 2, column 'tuning_name'.*'gain'"):
+        readers.read_csv_table(path)

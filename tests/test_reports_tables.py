@@ -20,6 +20,7 @@ from gyroblock.paper_method import realizable_bands
 from gyroblock.reports import schema as sc
 from gyroblock.reports import table_io as tio
 from gyroblock.reports import tables as tb
+from gyroblock.robustness import estimator_comparison as ec
 from gyroblock.simulation import step_profile
 from tests.conftest import compile_latex
 
@@ -53,9 +54,15 @@ def test_every_column_is_documented_with_units_and_in_the_readme():
     assert not missing, f"columns not documented in README.md (rows: gyroblock.reports.schema.schema_markdown()): {missing}"
     assert len(sc.ORIENTATION_COLUMNS) == len(set(sc.ORIENTATION_COLUMNS))
     assert len(sc.DESIGN_COLUMNS) == len(set(sc.DESIGN_COLUMNS))
+    own = {"orientation": sc.ORIENTATION_COLUMNS, "designs": sc.DESIGN_COLUMNS,
+           "estimators": set(sc.ESTIMATOR_COLUMNS) | set(sc.COLUMNS)}
     for t, ex in sc.EXCERPTS.items():
-        assert set(ex.columns) - {"row"} <= set(sc.ORIENTATION_COLUMNS if t == "orientation" else sc.DESIGN_COLUMNS)
+        assert set(ex.columns) - {"row"} <= set(own[t])
         assert all(c in sc.LATEX_LABELS and c in sc.MARKDOWN_LABELS for c in ex.columns)
+    # the estimator comparison tables: every column of compare_estimators and tradeoff documented, typed, in the README
+    assert set(ec.COLUMNS) | {"frontier"} <= set(sc.ESTIMATOR_COLUMNS) | set(sc.COLUMNS)
+    assert all(sc.column_type(c) in tio.KINDS for c in sc.ESTIMATOR_COLUMNS)
+    assert not [c for c in sc.ESTIMATOR_COLUMNS if f"`{c}`" not in readme]
     s = sc.schema()
     assert list(s.column) == list(sc.COLUMNS) and set(s.type) <= set(tio.KINDS)
     assert sc.schema_markdown().count("\n") == len(sc.COLUMNS)

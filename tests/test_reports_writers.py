@@ -18,7 +18,7 @@ import gyroblock as gb
 from gyroblock.reports import schema as sc
 from gyroblock.reports import writers
 from tests.conftest import compile_latex
-from tests.table_samples import DATE, listing, sample_table
+from tests.table_samples import DATE, estimator_sample_table, listing, sample_table
 
 
 @pytest.fixture
@@ -95,10 +95,29 @@ def test_only_notes_that_say_something():
                                   "Solved_To_Acceptable_Level"], "sim_status": ["ok", "ok", "not settled"]})
     ex = sc.Excerpt(parts=(("", ("theta21_deg", "J")),), note_column=("status", "sim_status"))
     parts, notes = writers.excerpt_frames(df, ex)
-    assert notes == ["mirror image of theta21 = 340 deg", "Solved_To_Acceptable_Level; not settled"]
+    assert notes == [writers.MIRROR_NOTE, writers.SOLVER_WORDS["Solved_To_Acceptable_Level"] + "; not settled"]
     assert list(parts[0][1]["note"]) == ["", "1", "2"]
     tex = writers.to_latex_text(df, ex)
-    assert r"mirror image of $\theta^2_1$ = 340 deg" in tex and "Solve\\_Succeeded" not in tex
+    assert r"mirror image of the design at 360 deg - $\theta^2_1$" in tex and "Solve\\_Succeeded" not in tex
+
+
+def test_notes_of_many_angles_that_say_one_thing_are_one_note():
+    """The mirrored rows of a sweep (190..350 deg) share one note, not one per angle; "ok (...)" keeps its words;
+    "not simulated: no design" beside the reason there is no design is not said twice; a mirror angle that is not
+    360 - theta21 is kept as it is written."""
+    th = np.arange(190.0, 360.0, 10.0)
+    df = pd.DataFrame({"theta21_deg": th, "J": 1.0, "status": [f"Solve_Succeeded; mirror image of theta21 = {360 - t:g} deg"
+                                                              for t in th], "sim_status": "ok"})
+    df.loc[0, "sim_status"] = "ok (span capped at 2 s; auto: 2.18 s)"
+    ex = sc.Excerpt(parts=(("", ("theta21_deg", "J")),), note_column=("status", "sim_status"))
+    _, notes = writers.excerpt_frames(df, ex)
+    assert notes == [writers.MIRROR_NOTE + "; simulated span capped at 2 s, the automatic span being 2.18 s",
+                     writers.MIRROR_NOTE]
+    assert writers.note_parts(["rank W < 3", "not simulated: no design"]) == ["rank W < 3"]
+    assert writers.note_parts(["not simulated: no design"]) == ["not simulated: no design"]
+    assert writers.note_parts(["mirror image of theta21 = 47 deg"], 300.0) == ["mirror image of theta21 = 47 deg"]
+    assert writers.note_parts(["ok (metrics grid limited) (span capped at 2 s; auto: 5 s)"]) == [
+        "metrics grid limited", "simulated span capped at 2 s, the automatic span being 5 s"]
 
 
 def test_latex_numbers_are_typeset():
@@ -129,7 +148,9 @@ def test_latex_compiles_and_fits_a_page(tmp_path, wide):
     (tmp_path / "t.tex").write_text(writers.to_latex_text(wide, sc.EXCERPTS["orientation"], caption="orientation"))
     (tmp_path / "l.tex").write_text(writers.to_latex_text(pd.concat([wide] * 2, ignore_index=True),
                                                           ["theta21_deg", "J", "status"], caption="long"))
-    status, log = compile_latex(tmp_path, "\\input{t.tex}\n\\clearpage\n\\input{l.tex}")
+    (tmp_path / "e.tex").write_text(writers.to_latex_text(estimator_sample_table(), sc.EXCERPTS["estimators"],
+                                                          caption="estimators, tuning value and unit"))
+    status, log = compile_latex(tmp_path, "\\input{t.tex}\n\\clearpage\n\\input{l.tex}\n\\clearpage\n\\input{e.tex}")
     assert status == 0, log[-2000:]
     assert "Overfull \\hbox" not in log and "Overfull \\vbox" not in log
 
@@ -165,3 +186,22 @@ def test_markdown_and_latex_carry_the_same_columns(wide):
     tex_cols = [len(re.sub(r"p\{[^}]*\}", "p", f)) for f in re.findall(r"\\begin\{tabular\}\{([^\n]*)\}\n", tex)]
     md_cols = [line.count("|") - 1 for line in md.splitlines() if line.startswith("|---") or line.startswith("|--")]
     assert len(tex_cols) == len(md_cols) == len(ex.parts) and tex_cols == md_cols
+
+
+def test_the_estimator_excerpt_gives_the_tuning_a_value_and_a_unit_column():
+    """A filter's cutoff and a Kalman filter's q never share a unit-less column: value and unit side by side,
+    the same columns in Markdown and LaTeX, the unit typeset in each."""
+    import re
+
+    t = estimator_sample_table()
+    ex = sc.EXCERPTS["estimators"]
+    md = writers.to_markdown_text(t, ex)
+    tex = writers.to_latex_text(t, ex)
+    assert "| compensated+filter | 50 | Hz |" in md and "| kalman | 1e-06 | rad²/s³ |" in md
+    assert r"kalman & $1 \times 10^{-6}$ & rad$^2$/s$^3$ &" in tex and "e+00" not in tex + md
+    heads = [line for line in md.splitlines() if line.startswith("| estimator")]
+    assert len(heads) == len(ex.parts) and all(h.startswith("| estimator | tuning | unit |") for h in heads)
+    tex_cols = [len(re.sub(r"p\{[^}]*\}", "p", f)) for f in re.findall(r"\\begin\{tabular\}\{([^\n]*)\}\n", tex)]
+    assert tex_cols == [h.count("|") - 1 for h in heads]
+    # the status that says something is a note; "ok" is none
+    assert "1. diverged in 1 of 3 runs" in md and "\n2. " not in md

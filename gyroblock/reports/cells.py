@@ -35,7 +35,9 @@ def format_cell(col: str, v: Any, integer: bool = False) -> str:
 
     Angles with 3 decimals (as integers when ``integer``: a grid of whole degrees), N^3 entries
     with 4 (the paper's precision), J with 5 significant digits, settling times in ms,
-    percentages with 3 significant digits, singular values and eigenvalues with 4.
+    percentages with 3 significant digits, singular values and eigenvalues with 4; an estimator's
+    tuning (in the unit of its ``tuning_unit`` cell), noise (rad/s), bandwidth (Hz) and fractions
+    with 3 significant digits.
     """
     if v is None:
         return ""
@@ -63,10 +65,21 @@ def format_cell(col: str, v: Any, integer: bool = False) -> str:
             return f"{x:.2f}"
         if col in ("sigma_min_output", "sigma_min_input", "max_real_eig"):
             return f"{x:.4f}" if abs(x) >= 1e-3 else f"{x:.3e}"
+        if col == "tuning" or col.endswith(("_rad_s", "_hz", "_frac")):  # 50 (Hz), 1e-06, 3.45e-07 (rad^2/s^3)
+            return _three_digits(x)
         return f"{x:.6g}"
     if isinstance(v, (tuple, list)):
         return format_complex_list(v)
     return str(v)
+
+
+def _three_digits(x: float) -> str:
+    """3 significant digits: plain from 1e-3 to 1e4 (``0.00425``, ``500``), else e-notation without
+    trailing zeros (``1e-06``, ``3.45e-07``), as an estimator's label writes its tuning."""
+    if x == 0 or 1e-3 <= abs(x) < 1e4:
+        return f"{x:.3g}"
+    mantissa, exponent = f"{x:.2e}".split("e")
+    return f"{mantissa.rstrip('0').rstrip('.')}e{exponent}"
 
 
 # --------------------------------------------------------------------------------------------

@@ -15,6 +15,12 @@ expected.
 
 The formats read are those of :mod:`gyroblock.reports.writers` (:data:`~gyroblock.reports.writers.KINDS`,
 :data:`~gyroblock.reports.writers.JSON_INFINITIES`).
+
+An estimator comparison table of the earlier form — a ``tuning`` column (cutoffs in Hz and Kalman
+q in rad^2/s^3 side by side) with ``tuning_name`` but no ``tuning_unit`` — is read into the
+current form: its ``tuning_unit`` column is derived from ``tuning_name``
+(:func:`gyroblock.robustness.estimator_comparison.tuning_unit`) and put after ``tuning``; the
+numbers are unchanged.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import InvalidParameterError
+from ..robustness.estimator_comparison import tuning_unit
 from .cells import parse_complex_list, shown
 from .schema import column_type
 from .writers import JSON_INFINITIES, KINDS
@@ -299,7 +306,7 @@ def read_json_table(path: str | Path) -> pd.DataFrame:
             raise TableFormatError(p, what, k, (missing or extra)[0])
         for c in cols:
             out[c].append(_json_cell(p, k, c, kinds[c], r[c]))
-    df = _frame(cols, kinds, out)
+    df = _with_tuning_unit(p, _frame(cols, kinds, out))
     df.attrs["metadata"] = dict(meta)
     return df
 
@@ -373,7 +380,8 @@ def read_csv_table(path: str | Path) -> pd.DataFrame:
     else from the schema (:func:`~gyroblock.reports.schema.column_type`); undocumented columns
     are read as pandas infers them. Numbers must be as gyroblock writes them: decimal (Python's
     ``repr``), ``inf``, ``-inf``; not ``1_000``, `` 1.5``, ``nan``, ``Infinity`` nor beyond the
-    float (int64 for int columns) range. A leading UTF-8 byte-order mark is dropped.
+    float (int64 for int columns) range. A leading UTF-8 byte-order mark is dropped. An estimator
+    table of the earlier form gets its ``tuning_unit`` column (module docstring).
 
     Raises
     ------
@@ -422,7 +430,27 @@ def read_csv_table(path: str | Path) -> pd.DataFrame:
         else:
             dtype = {"bool": bool, "int": "int64", "float": float}.get(kinds[c], object)
             series[c] = pd.Series(data[c], dtype=dtype)
-    return pd.DataFrame(series, columns=header)
+    return _with_tuning_unit(p, pd.DataFrame(series, columns=header))
+
+
+# --------------------------------------------------------------------------------------------
+# the earlier form of the estimator tables
+
+
+def _with_tuning_unit(path: Path, df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with the ``tuning_unit`` column of an estimator table in the earlier form (module docstring)."""
+    if "tuning" not in df.columns or "tuning_name" not in df.columns or "tuning_unit" in df.columns:
+        return df
+    units = []
+    for k, name in enumerate(df["tuning_name"]):
+        text = "" if name is None or (isinstance(name, float) and math.isnan(name)) else str(name)
+        try:
+            units.append(tuning_unit(text))
+        except InvalidParameterError as exc:
+            raise TableFormatError(path, f"has no known unit for its tuning: {exc}", k, "tuning_name") from None
+    out = df.copy()
+    out.insert(list(out.columns).index("tuning") + 1, "tuning_unit", pd.Series(units, index=out.index, dtype=object))
+    return out
 
 
 # --------------------------------------------------------------------------------------------

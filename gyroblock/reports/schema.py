@@ -12,6 +12,12 @@ The LaTeX and Markdown versions are excerpts (:class:`Excerpt`) that fit a portr
 subset of the columns, split into parts that are printed one below the other, each long text
 (a status, a reason) printed once as a numbered note referenced from the rows, and the
 orientation table every 10 deg of theta^2_1 (the full table stays in CSV and JSON).
+
+The estimator comparison tables (:func:`gyroblock.compare_estimators` and its
+:func:`~gyroblock.robustness.estimator_comparison.tradeoff`) have columns of their own,
+:data:`ESTIMATOR_COLUMNS`, and their excerpt ``EXCERPTS["estimators"]``: a tuning is a value
+(``tuning``) and its unit (``tuning_unit``: Hz for a filter's cutoff, rad^2/s^3 for a Kalman
+filter's q), never a column of numbers in two units.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ __all__ = [
     "COLUMNS",
     "COMPLEX_COLUMNS",
     "DESIGN_COLUMNS",
+    "ESTIMATOR_COLUMNS",
     "EXCERPTS",
     "INT_COLUMNS",
     "LATEX_LABELS",
@@ -151,15 +158,34 @@ SIM_COLUMNS = [
     "sim_status",
 ]
 
+#: the columns of the estimator comparison tables (module docstring; defined in
+#: :mod:`gyroblock.robustness.estimator_comparison`) that the export tables do not have: name -> description
+ESTIMATOR_COLUMNS: dict[str, str] = {
+    "estimator": "the estimator family (a name of gyroblock.estimation.ESTIMATORS)",
+    "tuning": "the family's tuning, in the unit of tuning_unit (NaN for an untuned family)",
+    "tuning_unit": "unit of tuning: 'Hz' (a filter's cutoff), 'rad^2/s^3' (a Kalman filter's q), '' untuned",
+    "tuning_name": "what tuning is: 'cutoff_hz', 'q_rad2_s3', '' untuned",
+    "label": "the family and its tuning in words ('compensated+filter 50 Hz', 'kalman q=1e-06')",
+    "bias_p95_pct": "95th percentile over the runs of the worst axis' steady bias of the run without noise [%]",
+    "noise_rms_rad_s": "RMS of the estimate's noise (the same run with and without sensor noise) [rad/s]",
+    "noise_rms_lyapunov_rad_s": "the noise RMS predicted by the linearized estimator [rad/s]",
+    "total_error_p95_pct": "95th percentile of the worst axis' |x_j - w_j| / |w_j| in the steady window, noisy run [%]",
+    "settling_time_p95_s": "95th percentile over the runs of the worst axis' 5 % settling time [s]",
+    "bandwidth_hz": "the slowest decay rate of the estimator's error dynamics at rest over 2 pi [Hz]",
+    "runs": "Monte Carlo runs [-]",
+    "diverged_frac": "fraction of the runs without a usable estimate [-]",
+    "frontier": "no row settles no slower with a smaller total error (tradeoff tables only)",
+}
+
 #: columns holding a sequence of complex numbers
 COMPLEX_COLUMNS = frozenset({"eigenvalues"})
 
 #: columns of booleans, integers and text (the CSV reader restores their types from these)
 BOOL_COLUMNS = frozenset({"realizable", "sim_diverged", "success", "stable", "controllable", "ill_conditioned",
-                          "mountable"})
-INT_COLUMNS = frozenset({"branch", "n_equal_optima"})
+                          "mountable", "frontier"})
+INT_COLUMNS = frozenset({"branch", "n_equal_optima", "runs"})
 STR_COLUMNS = frozenset({"name", "description", "convention", "free", "sim_outcome", "sim_status", "status",
-                         "mounting"})
+                         "mounting", "estimator", "tuning_unit", "tuning_name", "label"})
 
 
 def column_type(name: str) -> str | None:
@@ -172,7 +198,7 @@ def column_type(name: str) -> str | None:
         return "int"
     if name in STR_COLUMNS:
         return "str"
-    return "float" if name in COLUMNS else None
+    return "float" if name in COLUMNS or name in ESTIMATOR_COLUMNS else None
 
 
 @dataclass(frozen=True)
@@ -240,6 +266,14 @@ EXCERPTS = {
         note_column=("status", "sim_status"),
         text_width_cm=(("name", 3.0), ("convention", 2.0), ("description", 7.5)),
     ),
+    "estimators": Excerpt(
+        parts=(("error of the estimate", ("estimator", "tuning", "tuning_unit", "total_error_p95_pct", "bias_p95_pct",
+                                            "noise_rms_rad_s")),
+               ("speed", ("estimator", "tuning", "tuning_unit", "settling_time_s", "gyro_settling_time_s",
+                          "bandwidth_hz"))),
+        note_column="status",
+        text_width_cm=(("estimator", 3.0), ("tuning_unit", 1.2)),
+    ),
 }
 
 
@@ -265,6 +299,10 @@ LATEX_LABELS = {
     "settling_time_s": _two_lines(r"$t_{5\%}$", "(ms)"), "settling_ratio": _two_lines("gyro / $x$", "(-)"),
     "mounting_margin_deg": _two_lines("mounting margin", "(deg)"), "mounting": "verdict",
     "success": "ok", "note": "note", "row": "\\#", "paper_printed": "paper-printed", "verdict": "status",
+    "estimator": "estimator", "tuning": "tuning", "tuning_unit": "unit", "label": "estimator",
+    "total_error_p95_pct": _two_lines("error p95", r"(\%)"), "bias_p95_pct": _two_lines("bias p95", r"(\%)"),
+    "noise_rms_rad_s": _two_lines("noise RMS", "(rad/s)"), "gyro_settling_time_s": _two_lines(r"gyros' $t_{5\%}$", "(ms)"),
+    "bandwidth_hz": _two_lines("bandwidth", "(Hz)"),
 }
 
 #: column headers of the Markdown versions
@@ -279,6 +317,9 @@ MARKDOWN_LABELS = {
     "settling_ratio": "gyro / x", "mounting_margin_deg": "mounting margin (deg)", "mounting": "verdict",
     "success": "ok", "note": "note", "row": "#", "paper_printed": "paper-printed",
     "verdict": "status",
+    "estimator": "estimator", "tuning": "tuning", "tuning_unit": "unit", "label": "estimator",
+    "total_error_p95_pct": "error p95 (%)", "bias_p95_pct": "bias p95 (%)", "noise_rms_rad_s": "noise RMS (rad/s)",
+    "gyro_settling_time_s": "gyros' t_5% (ms)", "bandwidth_hz": "bandwidth (Hz)",
 }
 
 

@@ -40,12 +40,12 @@ from ..errors import InvalidParameterError
 from ..version import __version__
 from .cells import format_cell, format_complex_list
 from .commit import atomic_write_texts
-from .schema import COLUMNS, COMPLEX_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Excerpt
+from .schema import COLUMNS, COMPLEX_COLUMNS, ESTIMATOR_COLUMNS, LATEX_LABELS, MARKDOWN_LABELS, Excerpt
 
 __all__ = [
     "FORMATS", "JSON_INFINITIES", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS",
-    "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "check_formats", "excerpt_frames", "iso_date", "latex_cell",
-    "latex_number", "latex_text", "markdown_text", "render_table", "table_files",
+    "MIRROR_NOTE", "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "SOLVER_WORDS", "UNIT_CELLS", "check_formats",
+    "excerpt_frames", "iso_date", "latex_cell", "latex_number", "latex_text", "markdown_text", "note_parts", "render_table", "table_files",
     "table_metadata", "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions", "write_table",
 ]
 
@@ -71,6 +71,22 @@ LONGTABLE_ROWS = 40
 #: parts of a status that say nothing a reader needs (the solver succeeded): no note for them
 QUIET_NOTES = frozenset({"", "ok", "Solve_Succeeded", "converged", "success"})
 
+#: status words of a solver and what they say, in the notes
+SOLVER_WORDS = {
+    "Solved_To_Acceptable_Level": "the solver stopped at its acceptable, not its desired, tolerance "
+                                  "(IPOPT: Solved_To_Acceptable_Level)",
+}
+
+#: a note that only repeats what the row's other note says (the status already says why there is no design)
+_REPEATS = frozenset({"not simulated: no design"})
+#: "mirror image of theta21 = X deg" (direct_design's status): said once for every row where X = 360 - theta21
+_MIRROR = re.compile(r"^mirror image of theta21 = ([0-9.]+) deg$")
+MIRROR_NOTE = "mirror image of the design at 360 deg - theta21 (the same J, eigenvalues and conditioning)"
+#: the simulation's capped span, written with a ';' inside its brackets
+_CAPPED = re.compile(r"\(span capped at ([^;()]*); auto: ([^()]*)\)")
+#: "ok (what) (what else)": the words in brackets say something, "ok" does not
+_OK_BRACKETS = re.compile(r"^(?:ok|converged) ((?:\([^()]*\) ?)+)$")
+
 #: a number in e-notation as :func:`~gyroblock.reports.cells.format_cell` writes it
 _E_NUMBER = re.compile(r"^([+-]?\d+(?:\.\d+)?)e([+-]\d+)$")
 
@@ -88,6 +104,10 @@ _LATEX_SYMBOLS = (
     (re.compile(r"\ba = \("), r"$a$ = ("), (re.compile(r"t\\_end\b"), r"$t_{\\mathrm{end}}$"),
     (re.compile(r"\brank W < 3\b"), r"$\\operatorname{rank} W < 3$"),
 )
+
+
+#: unit cells (an estimator table's ``tuning_unit``) as LaTeX and as Markdown
+UNIT_CELLS = {"rad^2/s^3": (r"rad$^2$/s$^3$", "rad²/s³")}
 
 
 # --------------------------------------------------------------------------------------------
@@ -153,7 +173,7 @@ def iso_date(date: Any = None) -> str:
 
 
 def _columns_meta(df: pd.DataFrame) -> dict[str, dict[str, str]]:
-    return {c: {"description": COLUMNS.get(c, ""), "type": _kind(df, c)} for c in df.columns}
+    return {c: {"description": COLUMNS.get(c, ESTIMATOR_COLUMNS.get(c, "")), "type": _kind(df, c)} for c in df.columns}
 
 
 def table_metadata(
@@ -271,10 +291,9 @@ def excerpt_frames(df: pd.DataFrame, excerpt: Excerpt) -> tuple[list[tuple[str, 
     nc = excerpt.note_column
     note_cols = [c for c in ((nc,) if isinstance(nc, str) else (nc or ())) if c in rows.columns]
     if note_cols:
-        for rec in rows[note_cols].itertuples(index=False, name=None):
-            texts = [part for v in rec if not _is_nan(v) for part in str(v).split("; ")
-                     if part.strip() not in QUIET_NOTES]
-            text = "; ".join(dict.fromkeys(texts))
+        th = rows["theta21_deg"].to_numpy(float) if "theta21_deg" in rows.columns else np.full(len(rows), np.nan)
+        for k, rec in enumerate(rows[note_cols].itertuples(index=False, name=None)):
+            text = "; ".join(note_parts(rec, float(th[k])))
             if text and text not in notes:
                 notes.append(text)
             numbers.append(str(notes.index(text) + 1) if text else "")
@@ -295,6 +314,36 @@ def excerpt_frames(df: pd.DataFrame, excerpt: Excerpt) -> tuple[list[tuple[str, 
         frame.attrs["numeric"] = {c: c in ("note", "row") or _numeric(rows[c]) for c in frame.columns}
         parts.append((title, frame))
     return parts, notes
+
+
+def note_parts(texts: Sequence[Any], theta21_deg: float = math.nan) -> list[str]:
+    """What a row's note says: its status texts ``texts`` (NaN/None skipped) split at "; ", each part once,
+    without the parts that say nothing.
+
+    Dropped: a bare success (:data:`QUIET_NOTES`: "ok", "Solve_Succeeded", ...) and a part that repeats
+    another (:data:`_REPEATS`: "not simulated: no design" beside the reason there is no design).
+    Reworded: "ok (what)" -> "what"; a solver's words -> what they mean (:data:`SOLVER_WORDS`);
+    "mirror image of theta21 = X deg" at theta21 = 360 - X -> :data:`MIRROR_NOTE` (one note for every
+    mirrored row, not one per angle); the simulation's "(span capped at 2 s; auto: 5 s)" -> "(simulated
+    span capped at 2 s, the automatic span being 5 s)".
+    """
+    parts: list[str] = []
+    for v in texts:
+        if _is_nan(v):
+            continue
+        text = _CAPPED.sub(r"(simulated span capped at \1, the automatic span being \2)", str(v).strip())
+        m = _OK_BRACKETS.match(text)
+        if m:
+            text = "; ".join(re.findall(r"\(([^()]*)\)", m[1]))
+        for part in text.split("; "):
+            part = part.strip()
+            mirror = _MIRROR.match(part)
+            if mirror and abs((float(mirror[1]) + theta21_deg + 180.0) % 360.0 - 180.0) < 1e-6:
+                part = MIRROR_NOTE
+            if part not in QUIET_NOTES:
+                parts.append(SOLVER_WORDS.get(part, part))
+    parts = list(dict.fromkeys(parts))
+    return [p for p in parts if p not in _REPEATS] if len(parts) > 1 else parts
 
 
 def _latex_escape(text: str) -> str:
@@ -331,7 +380,10 @@ def markdown_text(text: str) -> str:
 
 
 def latex_cell(text: str) -> str:
-    """One formatted cell as LaTeX: a number typeset (:func:`latex_number`), text escaped."""
+    """One formatted cell as LaTeX: a number typeset (:func:`latex_number`), a unit typeset
+    (:data:`UNIT_CELLS`: ``rad^2/s^3`` -> rad$^2$/s$^3$), text escaped."""
+    if text in UNIT_CELLS:
+        return UNIT_CELLS[text][0]
     t = latex_number(text)
     return t if t != text or not text else _latex_escape(text)
 
@@ -416,12 +468,14 @@ def to_markdown_text(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None =
     """The table (or its excerpt) as Markdown pipe tables, one per part, and the numbered notes.
 
     Hand-written: :meth:`pandas.DataFrame.to_markdown` needs the optional ``tabulate`` package.
-    Cells formatted like :func:`to_latex_text`; '|' escaped.
+    Cells formatted like :func:`to_latex_text` (the same columns and rows; a unit cell in Unicode,
+    :data:`UNIT_CELLS`); '|' escaped.
     """
     ex = _excerpt_of(df, columns)
     parts, notes = excerpt_frames(df, ex)
 
     def cell(s: str) -> str:
+        s = UNIT_CELLS[s][1] if s in UNIT_CELLS else s
         return s.replace("|", r"\|").replace("\n", " ")
 
     lines: list[str] = []

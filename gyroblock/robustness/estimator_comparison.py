@@ -42,6 +42,11 @@ steady window
     :func:`gyroblock.simulate_step`).
 ``bandwidth_hz``
     :meth:`~gyroblock.estimation.estimators.Estimator.bandwidth_hz` of the nominal block.
+``tuning``, ``tuning_unit``, ``tuning_name``
+    The tuning's value, its unit and what it is (:data:`TUNING_UNITS`): a low-pass filter's cutoff
+    in ``Hz`` (``tuning_name`` "cutoff_hz"), a Kalman filter's process-noise density q in
+    ``rad^2/s^3`` ("q_rad2_s3"); NaN, "" and "" for an untuned family. One column holds the
+    numbers and the next their unit, so that no column mixes Hz and q without saying so.
 """
 
 from __future__ import annotations
@@ -76,13 +81,33 @@ from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run
 from .memory import comparison_bytes
 from .trials import STEADY_FRACTION
 
-__all__ = ["COLUMNS", "ComparisonTrial", "Truth", "estimator_row", "failed_estimate", "median_or_nan", "one_estimate", "compare_estimators", "comparison_run", "estimator_responses", "goals",
-           "recommend", "run_measurements", "steady_beta", "tradeoff"]
+__all__ = ["COLUMNS", "TUNING_UNITS", "ComparisonTrial", "Truth", "estimator_row", "failed_estimate", "median_or_nan", "one_estimate", "compare_estimators", "comparison_run", "estimator_responses", "goals",
+           "recommend", "tuning_unit", "run_measurements", "steady_beta", "tradeoff"]
 
 #: the columns of :func:`compare_estimators`, in order
-COLUMNS = ("estimator", "tuning", "tuning_name", "label", "bias_p95_pct", "noise_rms_rad_s", "noise_rms_lyapunov_rad_s",
-           "total_error_p95_pct", "settling_time_s", "settling_time_p95_s", "gyro_settling_time_s", "settling_ratio",
-           "bandwidth_hz", "runs", "diverged_frac", "status")
+COLUMNS = ("estimator", "tuning", "tuning_unit", "tuning_name", "label", "bias_p95_pct", "noise_rms_rad_s",
+           "noise_rms_lyapunov_rad_s", "total_error_p95_pct", "settling_time_s", "settling_time_p95_s",
+           "gyro_settling_time_s", "settling_ratio", "bandwidth_hz", "runs", "diverged_frac", "status")
+
+
+#: the unit of each kind of tuning (an estimator family's ``tuning_name``): the ``tuning_unit`` column
+TUNING_UNITS = {"cutoff_hz": "Hz", "q_rad2_s3": "rad^2/s^3"}
+
+
+def tuning_unit(tuning_name: str | None) -> str:
+    """The unit of a tuning named ``tuning_name`` (:data:`TUNING_UNITS`; "" for an untuned family: None or "").
+
+    Raises
+    ------
+    InvalidParameterError
+        A tuning name without a unit here (a new tuned family must add its unit to :data:`TUNING_UNITS`).
+    """
+    if not tuning_name:
+        return ""
+    if tuning_name not in TUNING_UNITS:
+        raise InvalidParameterError(f"tuning_name must be one of {sorted(TUNING_UNITS)} (a tuning with a known unit) "
+                                    f"or empty, got {tuning_name!r}")
+    return TUNING_UNITS[tuning_name]
 
 
 @dataclass(frozen=True)
@@ -328,7 +353,8 @@ def estimator_row(e: Estimator, per: list[dict[str, Any]], res: list[dict[str, A
     ok = ~div
     settle = median_or_nan(ts[ok]) if ok.any() else float("nan")
     return {
-        "estimator": e.name, "tuning": e.tuning, "tuning_name": e.tuning_name or "", "label": e.label,
+        "estimator": e.name, "tuning": e.tuning, "tuning_unit": tuning_unit(e.tuning_name),
+        "tuning_name": e.tuning_name or "", "label": e.label,
         "bias_p95_pct": _p95_or_nan(bias[ok]) if ok.any() else float("nan"),
         "noise_rms_rad_s": float(math.sqrt(ss / cnt)) if cnt else float("nan"),
         "noise_rms_lyapunov_rad_s": theory[0],
@@ -511,6 +537,7 @@ def recommend(df: pd.DataFrame) -> dict[str, Any]:
     pool = fast if not fast.empty else ok
     r = pool.sort_values(["total_error_p95_pct", "settling_time_s"]).iloc[0]
     return {"label": r["label"], "estimator": r["estimator"], "tuning": float(r["tuning"]),
+            "tuning_unit": str(r["tuning_unit"]) if "tuning_unit" in r.index else "",
             "total_error_p95_pct": float(r["total_error_p95_pct"]), "settling_time_s": float(r["settling_time_s"]),
             "bias_p95_pct": float(r["bias_p95_pct"]), "noise_rms_rad_s": float(r["noise_rms_rad_s"]),
             "classic_total_error_p95_pct": e_cl, "gyro_settling_time_s": g_ts,
