@@ -95,3 +95,31 @@ def test_the_labels_of_every_family_avoid_each_other():
                            static_floor_pct=0.2731)
     assert figure_problems(fig, 150) == []
     plt.close(fig)
+
+
+def test_a_tuned_family_says_what_its_point_labels_are_and_their_unit():
+    rows = [("compensated+filter", 100.0, 0.008, 0.54), ("compensated+filter", 20.0, 0.04, 0.28),
+            ("kalman", 1e-4, 0.009, 0.57), ("kalman", 1e-6, 0.022, 0.28), ("classic", float("nan"), 0.03, 1.24)]
+    df = pd.DataFrame(rows, columns=["estimator", "tuning", "settling_time_s", "total_error_p95_pct"])
+    df["gyro_settling_time_s"] = 0.035
+    fig = ef.plot_tradeoff(df, title="Total error vs settling time of two tuned families")
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "compensated+filter (labels: cutoff in Hz)" in labels and "classic" in labels
+    assert "kalman (labels: q in rad$^2$/s$^3$)" in labels
+    assert {t.get_text() for t in fig.axes[0].texts} == {"100 Hz", "20 Hz", "q=1e-04", "q=1e-06"}
+    plt.close(fig)
+
+
+def test_estimates_drawn_over_each_other_say_so():
+    """Two estimates within COINCIDENT_PCT of the step on every axis are one curve to the eye: the legend says
+    which and by how much; one that differs by more is a curve of its own."""
+    t = np.linspace(0.0, 0.05, 101)
+    w = np.full((t.size, 3), 0.1)
+    rise = (1 - np.exp(-t / 0.008))[:, None]
+    resp = {"t": t, "w": w, "estimates": {"classic": {"noisy": w * rise}, "classic-static": {"noisy": w * rise * 1.01},
+                                          "kalman q=1e-06": {"noisy": w * (1 - np.exp(-t / 0.004))[:, None]}}}
+    fig = ef.plot_responses(resp, title="Step estimates of three estimators, hand-made")
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "classic-static (within 1 % of the step of classic: drawn over it)" in labels
+    assert "kalman q=1e-06" in labels and "classic" in labels
+    plt.close(fig)

@@ -162,7 +162,8 @@ def step():
 
 
 def _sweep_frame():
-    """A sweep over theta^2_1 with a gap near 180 deg, a spike, a 360 -> 0 wrap and a branch change."""
+    """A sweep over theta^2_1 with a gap near 180 deg, a spike, a 360 -> 0 wrap, a branch change and
+    ill-conditioned designs beside the gap."""
     import pandas as pd
 
     th = np.array([t for t in np.arange(2.0, 360.0, 4.0) if abs(t - 180.0) > 20])
@@ -177,7 +178,7 @@ def _sweep_frame():
         "realizable": (th < 47) | (th > 313), "theta3_1_deg": np.mod(300 + th, 360.0),
         "theta3_2_deg": 20 + 10 * np.sin(np.radians(th)),
         "theta3_3_deg": np.mod(190 + 2 * th, 360.0) + rng.normal(0, 0.1, n),
-        "branch": (th > 200).astype(int)})
+        "branch": (th > 200).astype(int), "ill_conditioned": np.abs(th - 180.0) < 40})
 
 
 def gb_budget():

@@ -194,5 +194,39 @@ def test_log_ticks_are_plain_numbers_and_titles_have_no_repr():
     assert fmt(10.0, 0) == "10" and minor(20.0, 0) == "20" and minor(30.0, 0) == "" and fmt(1e6, 0) == "$10^{6}$"
     ax.set_ylim(1, 1e6)  # six decades: no labels between the decades
     assert minor(20.0, 0) == ""
+    ax.set_ylim(320, 700)  # no decade in view: every minor tick labelled, or the axis could not be read
+    assert [minor(v, 0) for v in (400.0, 500.0, 600.0)] == ["400", "500", "600"]
     assert plots.math_text("(np.float64(283.51), 23.9) deg at theta21 = 40 deg") == \
         r"(283.51, 23.9) deg at $\theta^{2}_{1}$ = 40 deg"
+
+
+def test_angles_without_a_design_are_shaded_and_ill_conditioned_designs_marked():
+    th = np.arange(150.0, 211.0, 2.0)
+    nodesign = np.abs(th - 180.0) < 5
+    df = pd.DataFrame({"theta21_deg": th, "theta3_1_deg": np.where(nodesign, np.nan, 200.0), "theta3_2_deg": 5.0,
+                       "theta3_3_deg": 40.0, "branch": 0})
+    fig = plots.plot_design_angles(df)
+    spans = [p for p in fig.axes[0].patches if p.get_label().startswith("no verified optimum")]
+    assert len(spans) == 1 and np.allclose(spans[0].get_x(), 175.0)  # 176..184 deg, half a 2 deg step either side
+    assert np.isclose(spans[0].get_width(), 10.0)
+    plt.close(fig)
+    os_ = np.where(nodesign, np.nan, 50.0)
+    sw = pd.DataFrame({"theta21_deg": th, **{f"overshoot_{j}_pct": os_ for j in (1, 2, 3)}, "overshoot_mean_pct": os_,
+                       "ill_conditioned": np.abs(th - 180.0) < 15})
+    fig = plots.plot_fig2(sw)
+    marked = [p for p in fig.axes[0].patches if p.get_label().startswith("ill-conditioned design")]
+    assert len(marked) == 1 and np.isclose(marked[0].get_x(), 165.0) and np.isclose(marked[0].get_width(), 30.0)
+    plt.close(fig)
+
+
+def test_titles_are_broken_into_even_lines_without_splitting_brackets():
+    fig = plt.figure(figsize=(7.0, 5.0))
+    text = ("Static error of x vs misalignment: J-optimal gyro 3 = (283.51, 23.91, 190.13) deg at theta21 = 40 deg "
+            "(physical convention), exact steady states of 400 drawn blocks per point, seed 0")
+    lines = plots.fit_title(text, fig).split("\n")
+    width = int(7.0 * 72.0 / (0.52 * 9.0))
+    assert len(lines) == 2 and all(len(line) <= width + 20 for line in lines)  # mathtext: a few more characters
+    assert any("(283.51, 23.91, 190.13)" in line for line in lines)
+    assert any("(physical convention)" in line for line in lines)
+    assert min(map(len, lines)) > 0.5 * max(map(len, lines))  # no line of one or two leftover words
+    plt.close(fig)

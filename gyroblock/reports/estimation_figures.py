@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
+from ..robustness.estimator_comparison import tuning_unit
 from .figures import annotate_points, fit_title, legend_below, math_text, plain_log_ticks
 
 __all__ = ["angles_text", "budget_caption", "plot_frontier", "plot_kalman_orientation", "plot_noise_pareto",
@@ -30,6 +31,15 @@ _COLORS = {Classic.name: "0.35", ClassicStatic.name: "tab:purple", Compensated.n
 def _tuning_text(family: str, tuning: float) -> str:
     """A point's label: the family's own words for its tuning (``20 Hz``, ``q=1e-06``)."""
     return ESTIMATORS[family].tuned(tuning).tuning_label if family in ESTIMATORS else f"{tuning:g}"
+
+
+def _family_label(family: str) -> str:
+    """A tuned family's legend entry with what its point labels are and their unit
+    (``compensated+filter (labels: cutoff in Hz)``, ``kalman (labels: q in rad^2/s^3)``)."""
+    name = getattr(ESTIMATORS.get(family), "tuning_name", None)
+    if not name:
+        return family
+    return math_text(f"{family} (labels: {name.split('_')[0]} in {tuning_unit(name)})")
 
 
 def angles_text(theta_deg: Any, digits: int = 2) -> str:
@@ -77,8 +87,8 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
         y = g["total_error_p95_pct"].to_numpy(float)
         ok = np.isfinite(x) & np.isfinite(y)
         style = "-" if len(g) > 1 else ""
-        ax.plot(1e3 * x[ok], y[ok], style, marker=_MARKERS.get(fam, "o"), color=_COLORS.get(fam), label=fam,
-                ms=11 if fam == Classic.name else 6)
+        ax.plot(1e3 * x[ok], y[ok], style, marker=_MARKERS.get(fam, "o"), color=_COLORS.get(fam),
+                label=_family_label(fam) if len(g) > 1 else fam, ms=11 if fam == Classic.name else 6)
         if len(g) > 1:  # labelled once the limits are set, below
             pending.append((1e3 * x[ok], y[ok], [math_text(_tuning_text(fam, t)) for t in g["tuning"].to_numpy(float)[ok]],
                             _COLORS.get(fam)))
@@ -112,8 +122,9 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
     # the point labels last, once the layout (title, labels, legend) has fixed where the points are drawn;
     # the labels of every family avoid each other
     placed: list[Any] = []
+    every = np.column_stack([1e3 * df["settling_time_s"].to_numpy(float), df["total_error_p95_pct"].to_numpy(float)])
     for args in pending:
-        annotate_points(ax, *args[:3], color=args[3], placed=placed)
+        annotate_points(ax, *args[:3], color=args[3], placed=placed, others=every)
     return fig
 
 
@@ -189,7 +200,9 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
     Returns
     -------
     Figure
-        Three panels (body axes), rate in % of the step's final value.
+        Three panels (body axes), rate in % of the step's final value; an estimate within
+        :data:`COINCIDENT_PCT` % of the step of an earlier one on every axis says so in the legend
+        (the two curves are drawn over each other).
     """
     if not isinstance(resp, dict) or not {"t", "w", "estimates"} <= set(resp):
         raise InvalidParameterError("resp must be the dict of estimator_responses (keys t, w, estimates)")
@@ -197,24 +210,34 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
     w = np.asarray(resp["w"], float)
     keep = t <= window_s if window_s else np.ones(t.size, bool)
     fig, axes = plt.subplots(3, 1, figsize=(9.0, 8.0), sharex=True, layout="constrained")
+    pct = {lab: np.asarray(d["noisy"], float)[keep] / w[-1] * 100 for lab, d in resp["estimates"].items()}
     for j, ax in enumerate(axes):
-        wf = w[-1, j]
-        ax.plot(1e3 * t[keep], w[keep, j] / wf * 100, "k-", lw=1.4, label="true rate w")
-        drawn: dict[str, np.ndarray] = {}
-        for k, (lab, d) in enumerate(resp["estimates"].items()):
-            fam = lab.split(" ")[0]
-            y = np.asarray(d["noisy"])[keep, j]
-            same = [m for m, v in drawn.items() if np.allclose(v, y, rtol=0, atol=1e-2 * abs(wf))]
-            drawn[lab] = y
-            lab = f"{lab} (within 1 % of {same[0]}: drawn over it)" if same else lab
-            ax.plot(1e3 * t[keep], np.asarray(d["noisy"])[keep, j] / wf * 100, lw=0.8,
-                    color=_COLORS.get(fam, f"C{k}"), alpha=0.85, label=lab)
+        ax.plot(1e3 * t[keep], w[keep, j] / w[-1, j] * 100, "k-", lw=1.4, label="true rate w")
+        for k, (lab, y) in enumerate(pct.items()):
+            ax.plot(1e3 * t[keep], y[:, j], lw=0.8, color=_COLORS.get(lab.split(" ")[0], f"C{k}"), alpha=0.85,
+                    label=_coincident_label(lab, pct))
         ax.set_ylabel(f"axis {j + 1}: $x_{j + 1} / w_{{{j + 1},\\mathrm{{final}}}}$ (%)")
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t (ms)")
     legend_below(fig, axes[-1], ncol=3)
     fig.suptitle(fit_title(title, fig), fontsize=9)
     return fig
+
+
+#: two estimates closer than this on every axis and sample (% of the step) are drawn over each other: said so
+COINCIDENT_PCT = 2.0
+
+
+def _coincident_label(lab: str, pct: dict[str, np.ndarray]) -> str:
+    """``lab``, or ``lab (within d % of the step of <earlier label>: drawn over it)`` when its curves
+    (``pct[lab]``: (n, 3), % of the step) lie within :data:`COINCIDENT_PCT` of an earlier one's on every axis."""
+    for other, y in pct.items():
+        if other == lab:
+            return lab
+        d = float(np.max(np.abs(pct[lab] - y))) if y.size else 0.0
+        if d < COINCIDENT_PCT:
+            return f"{lab} (within {d:.2g} % of the step of {other}: drawn over it)"
+    return lab
 
 
 def plot_frontier(frontier: Any, title: str = "") -> Any:

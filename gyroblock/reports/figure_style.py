@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.ticker import FuncFormatter
+from matplotlib.transforms import Bbox
 
 __all__ = ["annotate_points", "fit_title", "legend_below", "math_text", "plain_log_ticks"]
 
@@ -48,11 +49,14 @@ def _log_label(v: float) -> str:
 def plain_log_ticks(axis: Any) -> None:
     """Tick labels of a log axis as plain numbers (``20``, ``0.5``; ``10^6`` for the large and small
     decades), not ``2x10^1``: the decades and, where the axis spans less than 2.5 decades, 2 and 5
-    times a decade between them."""
+    times a decade between them; where no decade is in view (a range of 300 to 700, say), every
+    minor tick (300, 400, ... 700), so that the axis can be read."""
     def minor(v: float, _pos: Any) -> str:
         lo, hi = sorted(axis.get_view_interval())
-        few = lo > 0 and np.log10(hi / lo) < 2.5
-        return _log_label(v) if few and f"{v:.0e}"[0] in "25" else ""
+        if lo <= 0:
+            return ""
+        no_decade = np.ceil(np.log10(lo) - 1e-9) > np.log10(hi) + 1e-9  # no major tick in view
+        return _log_label(v) if no_decade or (np.log10(hi / lo) < 2.5 and f"{v:.0e}"[0] in "25") else ""
 
     axis.set_major_formatter(FuncFormatter(lambda v, _pos: _log_label(v)))
     axis.set_minor_formatter(FuncFormatter(minor))
@@ -81,25 +85,40 @@ _LABEL_PAD_PX = 1.5
 _LABEL_OFFSETS = ((4, 4), (4, -10), (-34, 4), (-34, -10), (4, 13), (4, -19), (-34, 13), (-34, -19))
 
 
-def _place(fig: Any, label: Any, placed: list[Any]) -> None:
+#: the half-width of the box a labelled data point keeps clear of other points' labels, points
+_POINT_PX = 2.0
+
+
+def _place(fig: Any, label: Any, placed: list[Any], points: Sequence[Any] = ()) -> None:
     """Move ``label`` (an offset-points annotation) to the first of :data:`_LABEL_OFFSETS` where it
-    overlaps no label of ``placed``, then add it there (it stays at the last one tried if none is free)."""
+    overlaps no label of ``placed`` and no data point of ``points`` (their boxes), then add it there
+    (it stays where it overlaps fewest of the data points if no place is free)."""
     renderer = fig.canvas.get_renderer()
     first = tuple(label.xyann)
+    best = (None, first)
     for off in (first, *(o for o in _LABEL_OFFSETS if o != first)):
         label.xyann = off
         box = label.get_window_extent(renderer).padded(_LABEL_PAD_PX * fig.dpi / 72.0)  # a margin: the check
-        if not any(box.overlaps(b) for b in placed):  # runs at the saved dpi, where hinting differs a little
+        if any(box.overlaps(b) for b in placed):  # runs at the saved dpi, where hinting differs a little
+            continue
+        hits = sum(box.overlaps(p) for p in points)
+        if best[0] is None or hits < best[0]:
+            best = (hits, off)
+        if not hits:
             break
+    if best[0] is not None:  # else every place holds a label: it stays at the last one tried
+        label.xyann = best[1]
     placed.append(label.get_window_extent(renderer).padded(_LABEL_PAD_PX * fig.dpi / 72.0))
 
 
 def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any = None, min_px: float = 14.0,
-                    placed: list[Any] | None = None) -> None:
+                    placed: list[Any] | None = None, others: Any = None) -> None:
     """Label data points without overlapping labels: points closer than ``min_px`` pixels (at the
     figure's dpi) to the previous labelled one share its label (``w=0, 1e-05``); each label is put
     where it overlaps none of ``placed`` (the boxes of labels already drawn, e.g. by another call for
-    another curve of the same axes; the new ones are appended)."""
+    another curve of the same axes; the new ones are appended) and, where it can, none of the points
+    of this call or of ``others`` ((m, 2) data coordinates of the other curves' points): a label
+    beside its point, not across its neighbour's."""
     fig = ax.figure
     fig.draw_without_rendering()  # the layout (where the points are), without rasterizing
     placed = [] if placed is None else placed
@@ -112,28 +131,51 @@ def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any =
             groups[-1][1].append(lab)
         else:
             groups.append((k, [lab]))
+    r = _POINT_PX * fig.dpi / 72.0
+    every = pts if others is None else np.vstack([pts, ax.transData.transform(np.asarray(others, float).reshape(-1, 2))])
+    points = [Bbox.from_extents(px - r, py - r, px + r, py + r) for px, py in every if np.isfinite([px, py]).all()]
     for k, (i, labs) in enumerate(groups):
         text = labs[0] if len(labs) == 1 else f"{labs[0]} .. {labs[-1]}"
         label = ax.annotate(text, (np.asarray(x, float)[i], np.asarray(y, float)[i]), fontsize=7, color=color,
                             xytext=(4, 4 if k % 2 == 0 else -10), textcoords="offset points")
-        _place(fig, label, placed)
+        _place(fig, label, placed, points)
+
+
+def _drawn_len(text: str) -> int:
+    """The characters of ``text`` that are drawn (mathtext commands and braces not counted)."""
+    return len(re.sub(r"\\[a-zA-Z]+|[{}$^_]", "", text))
+
+
+def _greedy(words: list[str], width: int) -> list[str]:
+    """``words`` into lines of at most ``width`` drawn characters (a longer word alone on its line)."""
+    lines: list[str] = []
+    cur: list[str] = []
+    for word in words:
+        if cur and _drawn_len(" ".join([*cur, word])) > width:
+            lines.append(" ".join(cur))
+            cur = []
+        cur.append(word)
+    return [*lines, " ".join(cur)]
 
 
 def fit_title(text: str, fig: Any, fontsize: float = 9.0, fraction: float = 1.0) -> str:
     """``math_text(text)`` broken into lines that fit ``fraction`` of the figure's width at
-    ``fontsize`` points (about 0.5 em per character; a ``$...$`` segment is never broken)."""
+    ``fontsize`` points (about 0.5 em per character; a ``$...$`` segment is never broken).
+
+    Each line of ``text`` takes the fewest lines that fit, and those lines are as even as they can be
+    (the narrowest width that needs no more lines), so that no line holds one or two leftover words;
+    a short bracket, a list of angles or "(physical convention)", is not broken."""
     width = max(20, int(fraction * fig.get_figwidth() * 72.0 / (0.52 * fontsize)))
     out = []
     for line in math_text(text).split("\n"):
-        protected = re.sub(r"\$[^$]*\$", lambda m: m.group(0).replace(" ", "\x00"), line)
-        bare_len = lambda w: len(re.sub(r"\\[a-zA-Z]+|[{}$^_]", "", w))  # noqa: E731 - what is drawn
-        cur: list[str] = []
-        for word in protected.split(" "):
-            if cur and bare_len(" ".join(cur + [word])) > width:
-                out.append(" ".join(cur))
-                cur = []
-            cur.append(word)
-        out.append(" ".join(cur))
+        # a $...$ segment and a short bracket ("(283.51, 23.91, 190.13)", "(physical convention)") stay whole
+        keep = re.sub(r"\$[^$]*\$", lambda m: m.group(0).replace(" ", "\x00"), line)
+        words = re.sub(r"\([^()$]{1,32}\)", lambda m: m.group(0).replace(" ", "\x00"), keep).split(" ")
+        lines = _greedy(words, width)
+        narrow = width
+        while narrow > 20 and len(_greedy(words, narrow - 1)) == len(lines):
+            narrow -= 1
+        out += _greedy(words, narrow)
     return "\n".join(out).replace("\x00", " ")
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from matplotlib.ticker import FixedLocator
 
 from ..errors import InvalidParameterError
+from ..mounting import ILL_CONDITIONED_SIGMA
 from ..simulation import describe_orientation
 from .figure_check import FigureCheckWarning, figure_problems
 from .figure_style import annotate_points, fit_title, legend_below, math_text, plain_log_ticks
@@ -202,6 +203,8 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
         and, when present, ``overshoot_best_pct``/``overshoot_worst_pct`` (drawn as a band: the
         linearized mean overshoot for the best and the worst of the 26 step directions) and
         ``overshoot_rms_pct``. Rows without a design are NaN or left out: the lines break there.
+        With an ``ill_conditioned`` column (the orientation table), the nearly singular designs are
+        shaded: there the overshoots jump from one angle to the next.
     ax : matplotlib Axes, optional
     title : str, optional
         Default: what is shown, the convention and the run's parameters (``sweep.attrs``).
@@ -232,6 +235,10 @@ def plot_fig2(sweep: Any, ax: Any = None, title: str | None = None, ylim: tuple[
     for j in range(3):
         ax.plot(th, v[f"overshoot_{j + 1}_pct"], "-", color=_AXIS_COLORS[j], lw=1.3, label=rf"$\mathrm{{OS}}_{j + 1}$")
     ax.plot(th, v["overshoot_mean_pct"], "k--", lw=2.0, label=r"mean OS, step along (1, 1, 1)")
+    if "ill_conditioned" in df.columns:  # the orientation table: where the curves jump, the block is nearly singular
+        _shade_runs(ax, df["theta21_deg"].to_numpy(float), df["ill_conditioned"].fillna(False).to_numpy(bool),
+                    rf"ill-conditioned design ($\sigma_{{\min}}$ < {ILL_CONDITIONED_SIGMA:g}): overshoot of a nearly "
+                    "singular block", "tab:orange")
     cap = _clip_level(list(v.values())) if ylim is None else None
     if cap is not None:
         for key, sym in zip(names + extra, [r"$\mathrm{OS}_1$", r"$\mathrm{OS}_2$", r"$\mathrm{OS}_3$", "mean OS",
@@ -445,12 +452,32 @@ def unwrap_deg(theta: np.ndarray, angles: np.ndarray, breaks: np.ndarray | None 
     return y
 
 
+def _shade_runs(ax: Any, theta21: np.ndarray, mask: np.ndarray, label: str, color: str = "tab:red") -> None:
+    """Shade each run of grid angles where ``mask`` holds, half a grid step either side, labelled once."""
+    mask = np.asarray(mask, bool)
+    if not mask.any() or mask.all():
+        return
+    step = float(np.median(np.diff(theta21))) if theta21.size > 1 else 1.0
+    starts = np.flatnonzero(mask & ~np.r_[False, mask[:-1]])
+    ends = np.flatnonzero(mask & ~np.r_[mask[1:], False])
+    for k, (a, b) in enumerate(zip(starts, ends)):
+        ax.axvspan(theta21[a] - step / 2, theta21[b] + step / 2, color=color, alpha=0.12, lw=0,
+                   label=label if k == 0 else None)
+
+
+def _mark_no_design(ax: Any, theta21: np.ndarray, angle: np.ndarray) -> None:
+    """Shade the grid angles without a design (``angle`` NaN): a gap in the curves that says what it is."""
+    _shade_runs(ax, theta21, ~np.isfinite(angle), "no verified optimum (no stable orientation found, or rank W < 3)")
+
+
 def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
     """The optimal Euler angles theta^3_j (deg) against theta^2_1 (deg), unwrapped, branch changes marked.
 
     Each angle is unwrapped along theta^2_1 (:func:`unwrap_deg`: no 360 -> 0 jump); where the
     sweep's ``branch`` column changes (the optimum moves to another branch of equal-J or
-    locally optimal orientations) the lines break and a dotted vertical line marks the change.
+    locally optimal orientations) the lines break and a dotted vertical line marks the change;
+    the angles without a design (no stable orientation found near 180 deg, rank W < 3 at 0 and
+    180 deg) are shaded.
     """
     df = _sorted(sweep, {"theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg"})
     own = ax is None
@@ -469,11 +496,12 @@ def plot_design_angles(sweep: Any, ax: Any = None) -> Any:
         ax.plot(xs, ys, ".-", ms=2.5, lw=1.0, color=_AXIS_COLORS[j], label=rf"$\theta^3_{j + 1}$")
     for k, x in enumerate(th[change]):
         ax.axvline(x, color="0.5", ls=":", lw=0.9, label="change of branch" if k == 0 else None)
+    _mark_no_design(ax, df["theta21_deg"].to_numpy(float), df["theta3_1_deg"].to_numpy(float))
     ax.set_xlabel(r"$\theta^2_1$ (deg)")
     ax.set_ylabel(r"Euler angle $\theta^3_j$ (deg, unwrapped)")
     ax.set_title("J-optimal orientation of gyro 3 (Euler angles (12), physical convention)", fontsize=10)
     ax.grid(True, alpha=0.3)
-    legend_below(fig, ax, ncol=4, own=own)
+    legend_below(fig, ax, ncol=3, own=own)
     return fig
 
 
