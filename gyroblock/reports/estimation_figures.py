@@ -166,13 +166,15 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
     axes[0].scatter(d["sigma_min_input"], d["compensated_noise_rms_rad_s"], s=10, alpha=0.6,
                     color=_COLORS[Compensated.name], label="compensated (2): noise RMS (where (2) is stable)")
     axes[1].scatter(d["sigma_min_input"], d["static_rms_rad_s"], s=10, alpha=0.6, label="random gyro-3 orientations")
+    named: dict[Any, list[tuple[float, float, str]]] = {axes[0]: [], axes[1]: []}
     for _, r in nm.iterrows():
-        pts = [(axes[0], r["kalman_rate_rms_rad_s"]), (axes[0], r["compensated_noise_rms_rad_s"]),
-               (axes[1], r["static_rms_rad_s"])]
-        for ax, y in pts:
+        for ax, y in ((axes[0], r["kalman_rate_rms_rad_s"]), (axes[0], r["compensated_noise_rms_rad_s"]),
+                      (axes[1], r["static_rms_rad_s"])):
             if np.isfinite(y):
-                ax.plot(r["sigma_min_input"], y, "k*", ms=9)
-                ax.annotate(r["name"], (r["sigma_min_input"], y), fontsize=7, xytext=(4, 4), textcoords="offset points")
+                named[ax].append((float(r["sigma_min_input"]), float(y), str(r["name"])))
+    for ax, pts in named.items():
+        if pts:
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "k*", ms=9, ls="", label="named orientations (labelled)")
     axes[0].set_ylabel("RMS of the estimate's error per axis, rad/s")
     axes[0].set_title("the optimal filter hardly depends on the orientation", fontsize=9)
     axes[1].set_ylabel("static error RMS left by the budget (first order), rad/s")
@@ -183,6 +185,14 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
     fig.suptitle(fit_title(title, fig), fontsize=9)
+    # the names last, once the layout is fixed, each beside its star and clear of the scattered points
+    cloud = {axes[0]: d[["sigma_min_input", "kalman_rate_rms_rad_s"]].to_numpy(float),
+             axes[1]: d[["sigma_min_input", "static_rms_rad_s"]].to_numpy(float)}
+    cloud[axes[0]] = np.vstack([cloud[axes[0]], d[["sigma_min_input", "compensated_noise_rms_rad_s"]].to_numpy(float)])
+    for ax, pts in named.items():
+        if pts:
+            annotate_points(ax, [p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts], min_px=0.0,
+                            others=cloud[ax])
     return fig
 
 
