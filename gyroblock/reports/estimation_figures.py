@@ -123,8 +123,8 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
     # the labels of every family avoid each other
     placed: list[Any] = []
     every = np.column_stack([1e3 * df["settling_time_s"].to_numpy(float), df["total_error_p95_pct"].to_numpy(float)])
-    for args in pending:
-        annotate_points(ax, *args[:3], color=args[3], placed=placed, others=every)
+    for k, args in enumerate(pending):  # one layout for every family's labels
+        annotate_points(ax, *args[:3], color=args[3], placed=placed, others=every, draw=k == 0)
     return fig
 
 
@@ -139,8 +139,8 @@ def plot_noise_pareto(front: Any, title: str = "") -> Any:
     for ax, col, lab in ((axes[0], "noise_rms_rad_s", "noise RMS of the estimate (exact, Lyapunov), rad/s"),
                          (axes[1], "static_rms_rad_s", "static error RMS left by the budget (first order), rad/s")):
         ax.set_xscale("log")
+        plain_log_ticks(ax.xaxis)
         ax.plot(g[col], g["J"], "o-", color="tab:blue")
-        annotate_points(ax, g[col], g["J"], [f"w={v:g}" for v in g["noise_weight"]])
         ax.margins(x=0.15, y=0.12)
         ax.set_xlabel(lab)
         ax.set_ylabel(r"$J$ = tr $P$ ($\tau$ units)")
@@ -148,6 +148,8 @@ def plot_noise_pareto(front: Any, title: str = "") -> Any:
     axes[0].set_title("transient J against noise (labels: noise_weight)", fontsize=9)
     axes[1].set_title("the same designs: their static error", fontsize=9)
     fig.suptitle(fit_title(title, fig), fontsize=9)
+    for k, (ax, col) in enumerate(zip(axes, ("noise_rms_rad_s", "static_rms_rad_s"))):  # on the final layout
+        annotate_points(ax, g[col], g["J"], [f"w={v:g}" for v in g["noise_weight"]], draw=k == 0)
     return fig
 
 
@@ -189,10 +191,10 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
     cloud = {axes[0]: d[["sigma_min_input", "kalman_rate_rms_rad_s"]].to_numpy(float),
              axes[1]: d[["sigma_min_input", "static_rms_rad_s"]].to_numpy(float)}
     cloud[axes[0]] = np.vstack([cloud[axes[0]], d[["sigma_min_input", "compensated_noise_rms_rad_s"]].to_numpy(float)])
-    for ax, pts in named.items():
+    for k, (ax, pts) in enumerate(named.items()):  # one layout for both panels' names
         if pts:
             annotate_points(ax, [p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts], min_px=0.0,
-                            others=cloud[ax])
+                            others=cloud[ax], draw=k == 0 or not named[axes[0]])
     return fig
 
 

@@ -112,15 +112,17 @@ def _place(fig: Any, label: Any, placed: list[Any], points: Sequence[Any] = ()) 
 
 
 def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any = None, min_px: float = 14.0,
-                    placed: list[Any] | None = None, others: Any = None) -> None:
+                    placed: list[Any] | None = None, others: Any = None, draw: bool = True) -> None:
     """Label data points without overlapping labels: points closer than ``min_px`` pixels (at the
     figure's dpi) to the previous labelled one share its label (``w=0, 1e-05``); each label is put
     where it overlaps none of ``placed`` (the boxes of labels already drawn, e.g. by another call for
     another curve of the same axes; the new ones are appended) and, where it can, none of the points
     of this call or of ``others`` ((m, 2) data coordinates of the other curves' points): a label
-    beside its point, not across its neighbour's."""
+    beside its point, not across its neighbour's. ``draw`` False: the figure was laid out by the
+    caller's previous call (labels of several curves placed on one layout, without drawing again)."""
     fig = ax.figure
-    fig.draw_without_rendering()  # the layout (where the points are), without rasterizing
+    if draw:
+        fig.draw_without_rendering()  # the layout (where the points are), without rasterizing
     placed = [] if placed is None else placed
     pts = ax.transData.transform(np.column_stack([np.asarray(x, float), np.asarray(y, float)]))
     groups: list[tuple[int, list[str]]] = []
