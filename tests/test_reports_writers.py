@@ -113,6 +113,8 @@ def test_notes_of_many_angles_that_say_one_thing_are_one_note():
     _, notes = writers.excerpt_frames(df, ex)
     assert notes == [writers.MIRROR_NOTE + "; simulated span capped at 2 s, the automatic span being 2.18 s",
                      writers.MIRROR_NOTE]
+    md = writers.to_markdown_text(df, ex)
+    assert "1. mirror image of the design at 360 deg - θ²₁" in md  # its symbols as the Markdown caption's
     assert writers.note_parts(["rank W < 3", "not simulated: no design"]) == ["rank W < 3"]
     assert writers.note_parts(["not simulated: no design"]) == ["not simulated: no design"]
     assert writers.note_parts(["mirror image of theta21 = 47 deg"], 300.0) == ["mirror image of theta21 = 47 deg"]

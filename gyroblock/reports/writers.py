@@ -490,7 +490,7 @@ def to_markdown_text(df: pd.DataFrame, columns: Sequence[str] | Excerpt | None =
             lines.append("| " + " | ".join(cell(v) for v in rec) + " |")
         lines.append("")
     if notes:
-        lines += ["Notes:", ""] + [f"{k + 1}. {cell(n)}" for k, n in enumerate(notes)] + [""]
+        lines += ["Notes:", ""] + [f"{k + 1}. {cell(markdown_text(n))}" for k, n in enumerate(notes)] + [""]
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
