@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
 from ..errors import GyroblockWarning, InvalidParameterError
 
@@ -286,10 +287,12 @@ def figure_problems(fig: Any, dpi: float | None = None) -> list[str]:
     if moved:
         fig.set_dpi(float(dpi))
     try:
-        # laid out twice (a layout engine's first pass may still move the axes), without rasterizing:
-        # the positions and extents of a draw at a third of its cost
+        # laid out twice where a layout engine lays it out (its first pass may still move the axes), once
+        # where none does (the positions are fixed: a second draw would find the same), without
+        # rasterizing: the positions and extents of a draw at a third of its cost
         fig.draw_without_rendering()
-        fig.draw_without_rendering()
+        if not isinstance(fig.get_layout_engine(), (type(None), PlaceHolderLayoutEngine)):
+            fig.draw_without_rendering()
         renderer = fig.canvas.get_renderer()
         texts = _texts(fig, renderer)
         canvas = fig.bbox
