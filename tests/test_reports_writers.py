@@ -106,8 +106,8 @@ def test_notes_of_many_angles_that_say_one_thing_are_one_note():
     "not simulated: no design" beside the reason there is no design is not said twice; a mirror angle that is not
     360 - theta21 is kept as it is written."""
     th = np.arange(190.0, 360.0, 10.0)
-    df = pd.DataFrame({"theta21_deg": th, "J": 1.0, "status": [f"Solve_Succeeded; mirror image of theta21 = {360 - t:g} deg"
-                                                              for t in th], "sim_status": "ok"})
+    status = [f"Solve_Succeeded; mirror image of theta21 = {360 - t:g} deg" for t in th]
+    df = pd.DataFrame({"theta21_deg": th, "J": 1.0, "status": status, "sim_status": "ok"})
     df.loc[0, "sim_status"] = "ok (span capped at 2 s; auto: 2.18 s)"
     ex = sc.Excerpt(parts=(("", ("theta21_deg", "J")),), note_column=("status", "sim_status"))
     _, notes = writers.excerpt_frames(df, ex)

@@ -134,8 +134,11 @@ def annotate_points(ax: Any, x: Any, y: Any, labels: Sequence[str], color: Any =
         else:
             groups.append((k, [lab]))
     r = _POINT_PX * fig.dpi / 72.0
-    every = pts if others is None else np.vstack([pts, ax.transData.transform(np.asarray(others, float).reshape(-1, 2))])
-    points = [Bbox.from_extents(px - r, py - r, px + r, py + r) for px, py in every if np.isfinite([px, py]).all()]
+    if others is not None:
+        pts_all = np.vstack([pts, ax.transData.transform(np.asarray(others, float).reshape(-1, 2))])
+    else:
+        pts_all = pts
+    points = [Bbox.from_extents(px - r, py - r, px + r, py + r) for px, py in pts_all if np.isfinite([px, py]).all()]
     for k, (i, labs) in enumerate(groups):
         text = labs[0] if len(labs) == 1 else f"{labs[0]} .. {labs[-1]}"
         label = ax.annotate(text, (np.asarray(x, float)[i], np.asarray(y, float)[i]), fontsize=7, color=color,

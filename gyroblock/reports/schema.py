@@ -301,7 +301,8 @@ LATEX_LABELS = {
     "success": "ok", "note": "note", "row": "\\#", "paper_printed": "paper-printed", "verdict": "status",
     "estimator": "estimator", "tuning": "tuning", "tuning_unit": "unit", "label": "estimator",
     "total_error_p95_pct": _two_lines("error p95", r"(\%)"), "bias_p95_pct": _two_lines("bias p95", r"(\%)"),
-    "noise_rms_rad_s": _two_lines("noise RMS", "(rad/s)"), "gyro_settling_time_s": _two_lines("gyros'", r"$t_{5\%}$ (ms)"),
+    "noise_rms_rad_s": _two_lines("noise RMS", "(rad/s)"),
+    "gyro_settling_time_s": _two_lines("gyros'", r"$t_{5\%}$ (ms)"),
     "bandwidth_hz": _two_lines("bandwidth", "(Hz)"),
 }
 

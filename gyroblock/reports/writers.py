@@ -45,7 +45,8 @@ from .schema import COLUMNS, COMPLEX_COLUMNS, ESTIMATOR_COLUMNS, LATEX_LABELS, M
 __all__ = [
     "FORMATS", "JSON_INFINITIES", "JSON_SCHEMA_VERSION", "KINDS", "LATEX_PACKAGES", "LONGTABLE_ROWS",
     "MIRROR_NOTE", "NOTES_IN_FLOAT_CHARS", "QUIET_NOTES", "SOLVER_WORDS", "UNIT_CELLS", "check_formats",
-    "excerpt_frames", "iso_date", "latex_cell", "latex_number", "latex_text", "markdown_text", "note_parts", "render_table", "table_files",
+    "excerpt_frames", "iso_date", "latex_cell", "latex_number", "latex_text", "markdown_text", "note_parts",
+    "render_table", "table_files",
     "table_metadata", "to_csv_text", "to_json_text", "to_latex_text", "to_markdown_text", "versions", "write_table",
 ]
 
