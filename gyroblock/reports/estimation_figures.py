@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
+from ..robustness.estimator_comparison import tuning_unit
 from .figures import annotate_points, fit_title, legend_below, math_text, plain_log_ticks
 
 __all__ = ["angles_text", "budget_caption", "plot_frontier", "plot_kalman_orientation", "plot_noise_pareto",
@@ -30,6 +31,15 @@ _COLORS = {Classic.name: "0.35", ClassicStatic.name: "tab:purple", Compensated.n
 def _tuning_text(family: str, tuning: float) -> str:
     """A point's label: the family's own words for its tuning (``20 Hz``, ``q=1e-06``)."""
     return ESTIMATORS[family].tuned(tuning).tuning_label if family in ESTIMATORS else f"{tuning:g}"
+
+
+def _family_label(family: str) -> str:
+    """A tuned family's legend entry with what its point labels are and their unit
+    (``compensated+filter (labels: cutoff in Hz)``, ``kalman (labels: q in rad^2/s^3)``)."""
+    name = getattr(ESTIMATORS.get(family), "tuning_name", None)
+    if not name:
+        return family
+    return math_text(f"{family} (labels: {name.split('_')[0]} in {tuning_unit(name)})")
 
 
 def angles_text(theta_deg: Any, digits: int = 2) -> str:
@@ -77,8 +87,8 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
         y = g["total_error_p95_pct"].to_numpy(float)
         ok = np.isfinite(x) & np.isfinite(y)
         style = "-" if len(g) > 1 else ""
-        ax.plot(1e3 * x[ok], y[ok], style, marker=_MARKERS.get(fam, "o"), color=_COLORS.get(fam), label=fam,
-                ms=11 if fam == Classic.name else 6)
+        ax.plot(1e3 * x[ok], y[ok], style, marker=_MARKERS.get(fam, "o"), color=_COLORS.get(fam),
+                label=_family_label(fam) if len(g) > 1 else fam, ms=11 if fam == Classic.name else 6)
         if len(g) > 1:  # labelled once the limits are set, below
             pending.append((1e3 * x[ok], y[ok], [math_text(_tuning_text(fam, t)) for t in g["tuning"].to_numpy(float)[ok]],
                             _COLORS.get(fam)))
@@ -112,8 +122,9 @@ def plot_tradeoff(df: Any, title: str = "", static_floor_pct: float | None = Non
     # the point labels last, once the layout (title, labels, legend) has fixed where the points are drawn;
     # the labels of every family avoid each other
     placed: list[Any] = []
-    for args in pending:
-        annotate_points(ax, *args[:3], color=args[3], placed=placed)
+    every = np.column_stack([1e3 * df["settling_time_s"].to_numpy(float), df["total_error_p95_pct"].to_numpy(float)])
+    for k, args in enumerate(pending):  # one layout for every family's labels
+        annotate_points(ax, *args[:3], color=args[3], placed=placed, others=every, draw=k == 0)
     return fig
 
 
@@ -128,8 +139,8 @@ def plot_noise_pareto(front: Any, title: str = "") -> Any:
     for ax, col, lab in ((axes[0], "noise_rms_rad_s", "noise RMS of the estimate (exact, Lyapunov), rad/s"),
                          (axes[1], "static_rms_rad_s", "static error RMS left by the budget (first order), rad/s")):
         ax.set_xscale("log")
+        plain_log_ticks(ax.xaxis)
         ax.plot(g[col], g["J"], "o-", color="tab:blue")
-        annotate_points(ax, g[col], g["J"], [f"w={v:g}" for v in g["noise_weight"]])
         ax.margins(x=0.15, y=0.12)
         ax.set_xlabel(lab)
         ax.set_ylabel(r"$J$ = tr $P$ ($\tau$ units)")
@@ -137,6 +148,8 @@ def plot_noise_pareto(front: Any, title: str = "") -> Any:
     axes[0].set_title("transient J against noise (labels: noise_weight)", fontsize=9)
     axes[1].set_title("the same designs: their static error", fontsize=9)
     fig.suptitle(fit_title(title, fig), fontsize=9)
+    for k, (ax, col) in enumerate(zip(axes, ("noise_rms_rad_s", "static_rms_rad_s"))):  # on the final layout
+        annotate_points(ax, g[col], g["J"], [f"w={v:g}" for v in g["noise_weight"]], draw=k == 0)
     return fig
 
 
@@ -155,13 +168,15 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
     axes[0].scatter(d["sigma_min_input"], d["compensated_noise_rms_rad_s"], s=10, alpha=0.6,
                     color=_COLORS[Compensated.name], label="compensated (2): noise RMS (where (2) is stable)")
     axes[1].scatter(d["sigma_min_input"], d["static_rms_rad_s"], s=10, alpha=0.6, label="random gyro-3 orientations")
+    named: dict[Any, list[tuple[float, float, str]]] = {axes[0]: [], axes[1]: []}
     for _, r in nm.iterrows():
-        pts = [(axes[0], r["kalman_rate_rms_rad_s"]), (axes[0], r["compensated_noise_rms_rad_s"]),
-               (axes[1], r["static_rms_rad_s"])]
-        for ax, y in pts:
+        for ax, y in ((axes[0], r["kalman_rate_rms_rad_s"]), (axes[0], r["compensated_noise_rms_rad_s"]),
+                      (axes[1], r["static_rms_rad_s"])):
             if np.isfinite(y):
-                ax.plot(r["sigma_min_input"], y, "k*", ms=9)
-                ax.annotate(r["name"], (r["sigma_min_input"], y), fontsize=7, xytext=(4, 4), textcoords="offset points")
+                named[ax].append((float(r["sigma_min_input"]), float(y), str(r["name"])))
+    for ax, pts in named.items():
+        if pts:
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "k*", ms=9, ls="", label="named orientations (labelled)")
     axes[0].set_ylabel("RMS of the estimate's error per axis, rad/s")
     axes[0].set_title("the optimal filter hardly depends on the orientation", fontsize=9)
     axes[1].set_ylabel("static error RMS left by the budget (first order), rad/s")
@@ -172,6 +187,14 @@ def plot_kalman_orientation(table: Any, title: str = "") -> Any:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
     fig.suptitle(fit_title(title, fig), fontsize=9)
+    # the names last, once the layout is fixed, each beside its star and clear of the scattered points
+    cloud = {axes[0]: d[["sigma_min_input", "kalman_rate_rms_rad_s"]].to_numpy(float),
+             axes[1]: d[["sigma_min_input", "static_rms_rad_s"]].to_numpy(float)}
+    cloud[axes[0]] = np.vstack([cloud[axes[0]], d[["sigma_min_input", "compensated_noise_rms_rad_s"]].to_numpy(float)])
+    for k, (ax, pts) in enumerate(named.items()):  # one layout for both panels' names
+        if pts:
+            annotate_points(ax, [p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts], min_px=0.0,
+                            others=cloud[ax], draw=k == 0 or not named[axes[0]])
     return fig
 
 
@@ -189,7 +212,9 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
     Returns
     -------
     Figure
-        Three panels (body axes), rate in % of the step's final value.
+        Three panels (body axes), rate in % of the step's final value; an estimate within
+        :data:`COINCIDENT_PCT` % of the step of an earlier one on every axis says so in the legend
+        (the two curves are drawn over each other).
     """
     if not isinstance(resp, dict) or not {"t", "w", "estimates"} <= set(resp):
         raise InvalidParameterError("resp must be the dict of estimator_responses (keys t, w, estimates)")
@@ -197,24 +222,34 @@ def plot_responses(resp: Any, title: str = "", window_s: float | None = None) ->
     w = np.asarray(resp["w"], float)
     keep = t <= window_s if window_s else np.ones(t.size, bool)
     fig, axes = plt.subplots(3, 1, figsize=(9.0, 8.0), sharex=True, layout="constrained")
+    pct = {lab: np.asarray(d["noisy"], float)[keep] / w[-1] * 100 for lab, d in resp["estimates"].items()}
     for j, ax in enumerate(axes):
-        wf = w[-1, j]
-        ax.plot(1e3 * t[keep], w[keep, j] / wf * 100, "k-", lw=1.4, label="true rate w")
-        drawn: dict[str, np.ndarray] = {}
-        for k, (lab, d) in enumerate(resp["estimates"].items()):
-            fam = lab.split(" ")[0]
-            y = np.asarray(d["noisy"])[keep, j]
-            same = [m for m, v in drawn.items() if np.allclose(v, y, rtol=0, atol=1e-2 * abs(wf))]
-            drawn[lab] = y
-            lab = f"{lab} (within 1 % of {same[0]}: drawn over it)" if same else lab
-            ax.plot(1e3 * t[keep], np.asarray(d["noisy"])[keep, j] / wf * 100, lw=0.8,
-                    color=_COLORS.get(fam, f"C{k}"), alpha=0.85, label=lab)
+        ax.plot(1e3 * t[keep], w[keep, j] / w[-1, j] * 100, "k-", lw=1.4, label="true rate w")
+        for k, (lab, y) in enumerate(pct.items()):
+            ax.plot(1e3 * t[keep], y[:, j], lw=0.8, color=_COLORS.get(lab.split(" ")[0], f"C{k}"), alpha=0.85,
+                    label=_coincident_label(lab, pct))
         ax.set_ylabel(f"axis {j + 1}: $x_{j + 1} / w_{{{j + 1},\\mathrm{{final}}}}$ (%)")
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("t (ms)")
     legend_below(fig, axes[-1], ncol=3)
     fig.suptitle(fit_title(title, fig), fontsize=9)
     return fig
+
+
+#: two estimates closer than this on every axis and sample (% of the step) are drawn over each other: said so
+COINCIDENT_PCT = 2.0
+
+
+def _coincident_label(lab: str, pct: dict[str, np.ndarray]) -> str:
+    """``lab``, or ``lab (within d % of the step of <earlier label>: drawn over it)`` when its curves
+    (``pct[lab]``: (n, 3), % of the step) lie within :data:`COINCIDENT_PCT` of an earlier one's on every axis."""
+    for other, y in pct.items():
+        if other == lab:
+            return lab
+        d = float(np.max(np.abs(pct[lab] - y))) if y.size else 0.0
+        if d < COINCIDENT_PCT:
+            return f"{lab} (within {d:.2g} % of the step of {other}: drawn over it)"
+    return lab
 
 
 def plot_frontier(frontier: Any, title: str = "") -> Any:
