@@ -280,3 +280,11 @@ def test_six_angle_design_reports_progress_only_when_asked(capsys):
     gb.design(free="gyro2+gyro3", progress=True)  # not a terminal here: lines, not a bar
     err = capsys.readouterr().err
     assert "six-angle design: 8/8" in err and "\r" not in err
+
+
+def test_the_summary_counts_orientations_of_equal_j_only_where_they_were_counted():
+    d = gb.design(40.0)
+    assert d.n_equal_optima >= 1  # the reported orientation is one of them
+    assert f"orientations of equal J: {d.n_equal_optima} (the reported one included)" in repr(d)
+    # 0: not counted (e.g. a design for the noise criterion), so not printed as "0"
+    assert "orientations of equal J" not in repr(d.replace(n_equal_optima=0))

@@ -63,6 +63,9 @@ def test_the_floor_and_the_table(frontier, j_optimal_40, reference_budget):
     t = frontier.table()
     assert len(t) == len(frontier.points) and t["front"].sum() == len(frontier.front)
     np.testing.assert_allclose(t["x_floor"], t["total_error_p95_pct"] / frontier.floor_pct)
+    # one unit a row, the family's: a filter's cutoff in Hz, a Kalman q in rad^2/s^3, none untuned
+    units = {(p.estimator.tuning_name or "", u) for p, u in zip(frontier.points, t["tuning_unit"])}
+    assert units <= {("", ""), ("cutoff_hz", "Hz"), ("q_rad2_s3", "rad^2/s^3")} and len(units) == 3
     assert t["optimum"].sum() == sum(1 for c in gb.estimation.ESTIMATORS.values() if c.tuning_field)
     b = frontier.best(0.010)
     assert b.settling_time_s <= 0.010

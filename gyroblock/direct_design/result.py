@@ -255,9 +255,10 @@ class DesignResult:
             ("J", f"{self.J:.6g}" + (f" (J_lqr {self.J_lqr:.6g}, gap {gap:.3g})" if np.isfinite(self.J_lqr) else "")),
             ("sigma_min(M), sigma_min(N_in)", f"{self.sigma_min_output:.4g}, {self.sigma_min_input:.4g}"),
             ("max Re eig(F)", f"{float(np.max(np.real(self.eigenvalues))):.4g} (tau units)"),
-            ("orientations of equal J", str(self.n_equal_optima)),
             ("status", self.status),
         ]
+        if self.n_equal_optima > 0:  # 0: not counted (a design for another criterion than J alone)
+            rows.insert(-1, ("orientations of equal J", f"{self.n_equal_optima} (the reported one included)"))
         if self.mounting is not None:
             rows.insert(5, ("mounting", verdict_text(self.mounting)))
         if np.isfinite(self.noise_rms_rad_s):

@@ -26,6 +26,7 @@ from ..errors import InvalidParameterError
 from ..estimation import ESTIMATORS, Classic, Estimator, make_estimator
 from ..estimation.static_error import static_error_floor_pct
 from ..validation import integer
+from .estimator_comparison import tuning_unit
 from .engine import StepExperiment, experiment_keywords, step_experiment
 from .estimator_tuning import RunSet, tune, tuning_range
 
@@ -116,9 +117,10 @@ class EstimatorFrontier:
         return min(ok, key=lambda p: (p.total_error_p95_pct, p.settling_time_s))
 
     def table(self) -> pd.DataFrame:
-        """One row a point: ``estimator``, ``tuning``, ``label``, the numbers, ``x_floor`` (error over the floor),
-        ``optimum``, ``front``."""
-        rows = [{"estimator": p.estimator.name, "tuning": p.estimator.tuning, "label": p.estimator.label,
+        """One row a point: ``estimator``, ``tuning`` and its ``tuning_unit``, ``label``, the numbers, ``x_floor``
+        (error over the floor), ``optimum``, ``front``."""
+        rows = [{"estimator": p.estimator.name, "tuning": p.estimator.tuning,
+                 "tuning_unit": tuning_unit(p.estimator.tuning_name), "label": p.estimator.label,
                  "settling_time_s": p.settling_time_s, "total_error_p95_pct": p.total_error_p95_pct,
                  "x_floor": p.total_error_p95_pct / self.floor_pct if self.floor_pct > 0 else math.nan,
                  "overshoot_pct": p.overshoot_pct, "bias_p95_pct": p.bias_p95_pct, "noise_rms_rad_s": p.noise_rms_rad_s,
