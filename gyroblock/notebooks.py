@@ -143,7 +143,8 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         cost_s=7.5,
         description="linearized model, reduced system (7), Riccati (9), closed form (10)-(12), realizable bands",
         full={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 0.5},
-        small={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 10.0},
+        small={"theta21_deg": 140.0, "convention": "paper-printed", "weights": [1.0, 1.0, 1.0], "band_step_deg": 30.0,
+               "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
     "02_direct_design": NotebookSpec(
         file="02_direct_design.ipynb",

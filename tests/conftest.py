@@ -160,7 +160,8 @@ NOTEBOOK_RUNS.update({
     # @ipywidgets.interact under papermill/nbclient intermittently never returns (a known upstream
     # race, nteract/papermill#723, jupyter/nbclient#312; seen once in this suite)
     "01_custom": ("01_model_and_paper_route", {"theta21_deg": 40.0, "convention": "physical",
-                                               "weights": [1.0, 2.0, 0.5], "band_step_deg": 45.0}),
+                                               "weights": [1.0, 2.0, 0.5], "band_step_deg": 45.0,
+                                               "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False}),
     # theta21 = 180 deg: the reduced system is not controllable, a cell raises
     "01_failing": ("01_model_and_paper_route", {"theta21_deg": 180.0, "band_step_deg": 90.0}),
 })
