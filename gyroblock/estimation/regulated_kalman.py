@@ -7,7 +7,7 @@ input: with the reference budget's 1e-6 on Q and kappa = 10 it reads beta to 1e-
 better than the 1 microradian pick-off. This filter models exactly that.
 
 State ``X = (z, w)``: z the gyros' states of :func:`gyroblock.model.gyro_dynamics_function` (per
-gyro beta, beta' and the regulator's own states xi; nz = 6 + sum l_i), w (3) the angular velocity,
+gyro beta, beta' and the regulator's own states xi; nz = 2n + sum l_i for n gyros), w (3) the angular velocity,
 a random walk of spectral density q (the tuning, rad^2/s^3, isotropic)::
 
     z' = f(z, w, w')  (the rows of (1) with the nominal regulator),    w' = white noise of density q
@@ -19,6 +19,10 @@ Discretization: ``n_sub`` RK4 substeps a sample (:func:`gyroblock.estimation.mod
 Phi_k its Jacobian at the estimate (CasADi); the process noise ``Qd = q int_0^h e^{F s} G G^T
 e^{F^T s} ds`` of the model linearized at rest, exactly by Van Loan's matrix exponential
 (:func:`van_loan_process_noise`; G = dX'/dw' = (-d_1 rows in beta'', I for w)).
+
+Every function is written for n = len(orders) gyros: the three of :class:`~gyroblock.estimation.computer.Onboard`
+by default, or a block of n whose equations (1) are passed as ``dynamics`` (the n-gyro computer of
+:mod:`gyroblock.redundancy.onboard_n`), so the filter of a redundant block is this one.
 
 One EKF step, sample k to k+1 (:func:`regulated_step_function`)::
 
@@ -37,6 +41,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
@@ -51,14 +56,24 @@ from .computer import Onboard
 from .models import kalman_substeps
 from .noise import BETA_NOISE_FLOOR_RAD
 
-__all__ = ["Q_NOISE_FLOOR", "RegulatedSteadyState", "regulated_layout", "regulated_model", "regulated_noise",
-           "regulated_run", "regulated_steady_state", "regulated_step_function", "van_loan_process_noise"]
+__all__ = ["Q_NOISE_FLOOR", "Dynamics", "RegulatedSteadyState", "filter_run", "operating_state", "regulated_layout",
+           "regulated_model", "regulated_noise", "regulated_run", "regulated_steady_state", "regulated_step_function",
+           "steady_filter_of", "van_loan_process_noise"]
 
 #: the floor of the Q measurement noise in the filter's R, units of Q (a filter needs R > 0)
 Q_NOISE_FLOOR = 1e-9
 
 
-def regulated_layout(orders: tuple[int, int, int]) -> tuple[int, list[int], list[int]]:
+#: the gyros' equations (1) the filter's model is built from: regulator orders -> CasADi Function
+Dynamics = Callable[[tuple[int, ...]], ca.Function]
+
+
+def _tag(dynamics: Dynamics | None) -> str:
+    """A suffix of the CasADi names of a model built from other equations than the three-gyro ones."""
+    return "" if dynamics is None else f"_{dynamics.__name__}"
+
+
+def regulated_layout(orders: tuple[int, ...]) -> tuple[int, list[int], list[int]]:
     """(nx, the indices of beta_i in X, the indices of beta_i' in X) for regulator orders ``orders``."""
     ib, idb, k = [], [], 0
     for ell in orders:
@@ -69,18 +84,23 @@ def regulated_layout(orders: tuple[int, int, int]) -> tuple[int, list[int], list
 
 
 @lru_cache(maxsize=16)
-def regulated_model(orders: tuple[int, int, int], n_sub: int) -> ca.Function:
+def regulated_model(orders: tuple[int, ...], n_sub: int, dynamics: Dynamics | None = None) -> ca.Function:
     """One sample of the filter's model, CasADi: ``(X, theta, p, h) -> (X_next, Phi, F, G, H)``.
 
     ``X_next`` is ``n_sub`` RK4 steps of ``X' = (f(z, w, 0), 0)`` (:func:`gyroblock.model.gyro_dynamics_function`
     with the full parameter vector of :func:`gyroblock.model.param_vector`: the regulator included),
-    ``Phi = dX_next/dX``, ``F = dX'/dX`` (continuous, at X), ``G = dX'/dw'`` (nx, 3) and ``H`` (6, nx),
-    the rows of (beta, Q) in X.
+    ``Phi = dX_next/dX``, ``F = dX'/dX`` (continuous, at X), ``G = dX'/dw'`` (nx, 3) and ``H`` (2n, nx),
+    the rows of (beta, Q) in X, for the n = len(orders) gyros.
+
+    ``dynamics``: ``orders -> f`` the gyros' equations (1) with that signature, ``(theta (3n), p, z, w,
+    dw) -> (dz, Q, ddbeta)``; None: the three-gyro :func:`gyroblock.model.gyro_dynamics_function` (a
+    block of n gyros passes its own, :func:`gyroblock.redundancy.gyros.gyro_dynamics_n_function`).
     """
-    f = gyro_dynamics_function(orders)
+    f = (dynamics or gyro_dynamics_function)(orders)
+    n = len(orders)
     nx, ib, _ = regulated_layout(orders)
     nz = nx - 3
-    X, theta, h = ca.SX.sym("X", nx), ca.SX.sym("theta", 9), ca.SX.sym("h")
+    X, theta, h = ca.SX.sym("X", nx), ca.SX.sym("theta", 3 * n), ca.SX.sym("h")
     p = ca.SX.sym("p", f.size1_in(1))
     dw = ca.SX.sym("dw", 3)
     dz, Q, _ = f(theta, p, X[:nz], X[nz:], dw)
@@ -96,11 +116,11 @@ def regulated_model(orders: tuple[int, int, int], n_sub: int) -> ca.Function:
         k3 = fc(y + dt / 2 * k2, theta, p)
         k4 = fc(y + dt * k3, theta, p)
         y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    Hb = ca.SX.zeros(3, nx)
+    Hb = ca.SX.zeros(n, nx)
     for i, j in enumerate(ib):
         Hb[i, j] = 1.0
     Hm = ca.vertcat(Hb, ca.jacobian(Q, X))
-    return ca.Function(f"regulated_model_{'_'.join(map(str, orders))}_{n_sub}", [X, theta, p, h],
+    return ca.Function(f"regulated_model_{'_'.join(map(str, orders))}_{n_sub}{_tag(dynamics)}", [X, theta, p, h],
                        [y, ca.jacobian(y, X), ca.jacobian(rhs, X), G, Hm],
                        ["X", "theta", "p", "h"], ["X_next", "Phi", "F", "G", "H"])
 
@@ -134,13 +154,13 @@ class RegulatedSteadyState:
     ----------
     Phi, Qd : (nx, nx) ndarray
         The discrete model of one sample and its process noise.
-    H : (6, nx) ndarray
-        The measurement rows of (beta, Q).
-    R : (6, 6) ndarray
+    H : (2n, nx) ndarray
+        The measurement rows of (beta, Q) of the n gyros.
+    R : (2n, 2n) ndarray
         Measurement-noise covariance (rad^2; units of Q squared).
     P_pred, P_filt : (nx, nx) ndarray
         Steady predicted and filtered error covariances.
-    K : (nx, 6) ndarray
+    K : (nx, 2n) ndarray
         Steady gain.
     n_sub : int
         RK4 substeps a sample.
@@ -179,13 +199,13 @@ class RegulatedSteadyState:
         return float(math.sqrt(max(np.trace(self.rate_covariance), 0.0) / 3.0))
 
 
-def _operating_state(onboard: Onboard, orders: tuple[int, int, int], beta0: Any, w0: Any) -> np.ndarray:
-    """X at the steady state (beta0, beta' = 0, regulator states at their steady value, w0)."""
+def operating_state(p: np.ndarray, orders: tuple[int, ...], beta0: Any, w0: Any) -> np.ndarray:
+    """X at the steady state (beta0, beta' = 0, regulator states at their steady value, w0) of the gyros
+    of parameter vector ``p`` (:func:`gyroblock.model.param_vector` layout) and regulator ``orders``."""
     nx, ib, _ = regulated_layout(orders)
     X = np.zeros(nx)
-    b0 = np.zeros(3) if beta0 is None else np.asarray(beta0, float)
+    b0 = np.zeros(len(orders)) if beta0 is None else np.asarray(beta0, float)
     k = 0
-    p, _ = param_vector(onboard.params)
     for i, ell in enumerate(orders):
         X[ib[i]] = b0[i]
         if ell:  # xi' = A_c xi + e_l beta = 0: xi = (beta / d_0, 0, ...)
@@ -200,18 +220,37 @@ def regulated_steady_state(onboard: Onboard, q: float, beta0: Any = None, w0: An
     """The steady filter at (beta0, w0) (default rest): Phi by CasADi, Qd by Van Loan, K by scipy's DARE.
 
     ``P = Phi P Phi^T + Qd - Phi P H^T (H P H^T + R)^{-1} H P Phi^T`` (predicted),
-    ``K = P H^T (H P H^T + R)^{-1}``, ``P_filt = (I - K H) P``.
+    ``K = P H^T (H P H^T + R)^{-1}``, ``P_filt = (I - K H) P`` (:func:`steady_filter_of`).
     """
     h = onboard.sample_period("the regulated Kalman filter (a sampled-data filter)")
-    qq = positive_scalar(q, "q")
     p, orders = param_vector(onboard.params)
     n_sub = kalman_substeps(h, max(g.c / g.A for g in onboard.params))
-    X0 = _operating_state(onboard, orders, beta0, w0)
-    _, Phi, F, G, Hm = (np.asarray(v.full()) for v in
-                        regulated_model(orders, n_sub)(X0, theta_rad(onboard.orientation), p, h))
+    X0 = operating_state(p, orders, beta0, w0)
+    return steady_filter_of(theta_rad(onboard.orientation), p, orders, h, n_sub, regulated_noise(onboard), q, X0)
+
+
+def steady_filter_of(theta: np.ndarray, p: np.ndarray, orders: tuple[int, ...], h: float, n_sub: int,
+                     noise: tuple[float, float], q: float, X0: np.ndarray, dynamics: Dynamics | None = None
+                     ) -> RegulatedSteadyState:
+    """The steady filter of the model of :func:`regulated_model` (n = len(orders) gyros) linearized at ``X0``.
+
+    Parameters
+    ----------
+    theta : (3n,) rad
+    p : the gyros' parameter vector
+    h : float
+        The sample period, s.
+    noise : (s_beta^2, s_Q^2)
+        R's diagonal per gyro (:func:`regulated_noise`).
+    q : float
+        Spectral density of w', rad^2/s^3 (> 0).
+    """
+    qq = positive_scalar(q, "q")
+    n = len(orders)
+    _, Phi, F, G, Hm = (np.asarray(v.full()) for v in regulated_model(orders, n_sub, dynamics)(X0, theta, p, h))
     Qd = van_loan_process_noise(F, G, qq, h)
-    r2, sq2 = regulated_noise(onboard)
-    R = np.diag([r2] * 3 + [sq2] * 3)
+    r2, sq2 = noise
+    R = np.diag([r2] * n + [sq2] * n)
     P = sla.solve_discrete_are(Phi.T, Hm.T, Qd, R)
     P = 0.5 * (P + P.T)
     K = np.linalg.solve(Hm @ P @ Hm.T + R, Hm @ P).T
@@ -220,21 +259,21 @@ def regulated_steady_state(onboard: Onboard, q: float, beta0: Any = None, w0: An
 
 
 @lru_cache(maxsize=16)
-def regulated_step_function(orders: tuple[int, int, int], n_sub: int, extended: bool,
-                            compiled: bool = True) -> ca.Function:
-    """One step of the filter (module docstring): ``(X, P, y_next (6), theta, p, h, Qd, R, K) -> (X, P)``
-    (P, Qd, R, K column-major vectors).
+def regulated_step_function(orders: tuple[int, ...], n_sub: int, extended: bool,
+                            compiled: bool = True, dynamics: Dynamics | None = None) -> ca.Function:
+    """One step of the filter (module docstring): ``(X, P, y_next (2n), theta, p, h, Qd, R, K) -> (X, P)``
+    (P, Qd, R, K column-major vectors; n = len(orders) gyros, ``dynamics`` as :func:`regulated_model`).
 
     ``extended``: the EKF (P propagated, K from it; the input ``K`` unused); else the fixed gain ``K``
     (P passed through). Compiled C when possible (:mod:`gyroblock.codegen`); ``compiled`` False: the
     symbolic Function (to be called inside another CasADi graph, as the onboard code does).
     """
-    nx = regulated_layout(orders)[0]
-    model = regulated_model(orders, n_sub)
-    X, Pv, yn = ca.SX.sym("X", nx), ca.SX.sym("P", nx * nx), ca.SX.sym("y_next", 6)
-    theta, p, h = ca.SX.sym("theta", 9), ca.SX.sym("p", model.size1_in(2)), ca.SX.sym("h")
-    Qv, Rv, Kv = ca.SX.sym("Qd", nx * nx), ca.SX.sym("R", 36), ca.SX.sym("K", nx * 6)
-    Qd, R, Kf = ca.reshape(Qv, nx, nx), ca.reshape(Rv, 6, 6), ca.reshape(Kv, nx, 6)
+    nx, ny = regulated_layout(orders)[0], 2 * len(orders)
+    model = regulated_model(orders, n_sub, dynamics)
+    X, Pv, yn = ca.SX.sym("X", nx), ca.SX.sym("P", nx * nx), ca.SX.sym("y_next", ny)
+    theta, p, h = ca.SX.sym("theta", model.size1_in(1)), ca.SX.sym("p", model.size1_in(2)), ca.SX.sym("h")
+    Qv, Rv, Kv = ca.SX.sym("Qd", nx * nx), ca.SX.sym("R", ny * ny), ca.SX.sym("K", nx * ny)
+    Qd, R, Kf = ca.reshape(Qv, nx, nx), ca.reshape(Rv, ny, ny), ca.reshape(Kv, nx, ny)
     xm, Phi, _, _, Hm = model(X, theta, p, h)
     if extended:
         P = ca.reshape(Pv, nx, nx)
@@ -247,16 +286,17 @@ def regulated_step_function(orders: tuple[int, int, int], n_sub: int, extended: 
     else:
         K, Pn = Kf, Pv
     xn = xm + ca.mtimes(K, yn - ca.mtimes(Hm, xm))
-    f = ca.Function(f"regulated_step_{'_'.join(map(str, orders))}_{n_sub}_{int(extended)}",
+    f = ca.Function(f"regulated_step_{'_'.join(map(str, orders))}_{n_sub}_{int(extended)}{_tag(dynamics)}",
                     [X, Pv, yn, theta, p, h, Qv, Rv, Kv], [xn, Pn],
                     ["X", "P", "y_next", "theta", "p", "h", "Qd", "R", "K"], ["X_next", "P_next"])
     return (compile_function(f) or f) if compiled else f
 
 
 @lru_cache(maxsize=32)
-def _trajectory(orders: tuple[int, int, int], n_sub: int, extended: bool, n_steps: int) -> ca.Function:
-    return regulated_step_function(orders, n_sub, extended).mapaccum(
-        f"regulated_{'_'.join(map(str, orders))}_{n_sub}_{int(extended)}_{n_steps}", n_steps, 2)
+def _trajectory(orders: tuple[int, ...], n_sub: int, extended: bool, n_steps: int,
+                dynamics: Dynamics | None = None) -> ca.Function:
+    return regulated_step_function(orders, n_sub, extended, dynamics=dynamics).mapaccum(
+        f"regulated_{'_'.join(map(str, orders))}_{n_sub}_{int(extended)}_{n_steps}{_tag(dynamics)}", n_steps, 2)
 
 
 @lru_cache(maxsize=256)
@@ -281,25 +321,38 @@ def regulated_run(onboard: Onboard, q: float, beta: np.ndarray, Q: np.ndarray, *
     dbeta0 : (3,), optional
         beta' at the first sample (the oracle start); default 0 (the computer's own start, at rest).
 
-    The start: ``X_0`` with beta the first measured beta, beta' ``dbeta0`` (or 0), the regulators'
-    states and w at rest (0), ``P_0`` the steady filtered covariance at rest.
+    The start (:func:`filter_run`): ``X_0`` with beta the first measured beta, beta' ``dbeta0`` (or 0),
+    the regulators' states and w at rest (0), ``P_0`` the steady filtered covariance at rest.
     """
     h = onboard.sample_period("the regulated Kalman filter (a sampled-data filter)")
     ks = _steady_at_rest(onboard, float(q))
     p, orders = param_vector(onboard.params)
+    return filter_run(ks, theta_rad(onboard.orientation), p, orders, h, beta, Q, extended=extended, dbeta0=dbeta0)
+
+
+def filter_run(ks: RegulatedSteadyState, theta: np.ndarray, p: np.ndarray, orders: tuple[int, ...], h: float,
+               beta: np.ndarray, Q: np.ndarray, *, extended: bool = True, dbeta0: Any = None,
+               dynamics: Dynamics | None = None) -> np.ndarray:
+    """The filter of :func:`regulated_step_function` over the samples ``beta``, ``Q`` (k, n gyros): (k, 3) rad/s.
+
+    Started on ``X_0`` (beta the first measured beta, beta' ``dbeta0`` or 0, the rest 0) and ``P_0 =
+    ks.P_filt`` (``ks``: the steady filter at rest, :func:`steady_filter_of`, whose gain a fixed-gain
+    run uses).
+    """
     nx, ib, idb = regulated_layout(orders)
     b, qm = np.asarray(beta, float), np.asarray(Q, float)
-    n = b.shape[0]
+    k = b.shape[0]
     X0 = np.zeros(nx)
     X0[ib] = b[0]
     if dbeta0 is not None:
         X0[idb] = np.asarray(dbeta0, float)
-    w = np.empty((n, 3))
+    w = np.empty((k, 3))
     w[0] = X0[nx - 3:]
-    if n > 1:
+    if k > 1:
         Y = np.vstack([b[1:].T, qm[1:].T])
-        X, = evaluate_in_chunks(lambda size: _trajectory(orders, ks.n_sub, extended, size), n - 1,
-                                [X0, ks.P_filt.reshape(-1, order="F"), Y, theta_rad(onboard.orientation), p, h,
-                                 *(m.reshape(-1, order="F") for m in (ks.Qd, ks.R, ks.K))], per_step=[2], n_accum=2, rows={0: list(range(nx - 3, nx)), 1: [0]})[:1]
+        X, = evaluate_in_chunks(lambda size: _trajectory(orders, ks.n_sub, extended, size, dynamics), k - 1,
+                                [X0, ks.P_filt.reshape(-1, order="F"), Y, theta, p, h,
+                                 *(m.reshape(-1, order="F") for m in (ks.Qd, ks.R, ks.K))], per_step=[2], n_accum=2,
+                                rows={0: list(range(nx - 3, nx)), 1: [0]})[:1]
         w[1:] = X.T
     return w
