@@ -25,6 +25,7 @@ trade-off is shown by :func:`gyroblock.noise_amplification` against ``rate_hz``.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from functools import cache, lru_cache
 from typing import Any
 
@@ -39,7 +40,8 @@ from ..orientation import BlockOrientation
 from ..params import as_gyro_triple
 from ..validation import choice, finite_array, finite_scalar, positive_scalar
 
-__all__ = ["METHODS", "NEWTON_ITERS", "check_rate", "compiled_step", "discrete_integrator", "finite_differences", "sampled_onboard", "step_function"]
+__all__ = ["METHODS", "NEWTON_ITERS", "check_rate", "compiled_step", "discrete_integrator", "finite_differences", "sampled_onboard", "scheme_step",
+           "step_function"]
 
 #: discrete schemes of the onboard algorithm
 METHODS = ("backward_euler", "trapezoidal", "forward_euler")
@@ -89,13 +91,38 @@ def finite_differences(beta: Any, h: float, dbeta0: Any = None) -> tuple[np.ndar
     return db, ddb
 
 
+def scheme_step(rhs: Callable[[ca.SX, int], ca.SX], x: ca.SX, h: ca.SX, inputs: Sequence[ca.SX], method: str
+                ) -> tuple[ca.SX, ca.SX]:
+    """One step of ``method`` for ``x' = rhs``: x_{k+1} and the residual of its implicit equation (CasADi SX).
+
+    ``rhs(xx, k)`` is the right-hand side at x = xx with the signals of the step's end k (0: the
+    sample k, 1: k+1); ``inputs`` every other symbol it reads. Backward Euler solves ``z = x + h
+    rhs(z, 1)``, the trapezoidal rule ``z = x + h (rhs(x, 0) + rhs(z, 1)) / 2``, each by
+    :data:`NEWTON_ITERS` Newton iterations from x; forward Euler is explicit (residual 0). Any size of
+    x and of the signals: the n-gyro computer (:mod:`gyroblock.redundancy.compensated_n`) steps its own (2).
+    """
+    if method == "forward_euler":
+        return x + h * rhs(x, 0), ca.SX.zeros(1)
+    z = ca.SX.sym("z", x.numel())
+    if method == "backward_euler":
+        g = z - x - h * rhs(z, 1)
+    else:  # trapezoidal
+        g = z - x - 0.5 * h * (rhs(x, 0) + rhs(z, 1))
+    G = ca.Function("g", [z, x, *inputs, h], [g, ca.jacobian(g, z)])
+    xn = x
+    for _ in range(NEWTON_ITERS):
+        gv, Jv = G(xn, x, *inputs, h)
+        xn = xn - ca.solve(Jv, gv)
+    return xn, ca.norm_inf(G(xn, x, *inputs, h)[0])
+
+
 @cache
 def step_function(method: str) -> ca.Function:
     """One step x_k -> x_{k+1} of the discrete onboard algorithm (2), CasADi.
 
     Inputs: ``x`` (3,), ``s`` (24,) = signals at k and k+1 (beta, beta', beta'', Q each (3,)),
     ``theta`` (9,) rad, ``p`` onboard parameters, ``h`` s. Output ``x_next`` and the residual
-    of the implicit equation (0 for forward Euler).
+    of the implicit equation (0 for forward Euler; :func:`scheme_step`).
     """
     f = inverse_problem_function((0, 0, 0))
     x = ca.SX.sym("x", 3)
@@ -108,21 +135,7 @@ def step_function(method: str) -> ca.Function:
         o = 12 * k
         return f(theta, p, xx, s[o : o + 3], s[o + 3 : o + 6], s[o + 6 : o + 9], s[o + 9 : o + 12])
 
-    if method == "forward_euler":
-        xn = x + h * rhs(x, 0)
-        res = ca.SX.zeros(1)
-    else:
-        z = ca.SX.sym("z", 3)
-        if method == "backward_euler":
-            g = z - x - h * rhs(z, 1)
-        else:  # trapezoidal
-            g = z - x - 0.5 * h * (rhs(x, 0) + rhs(z, 1))
-        G = ca.Function("g", [z, x, s, theta, p, h], [g, ca.jacobian(g, z)])
-        xn = x
-        for _ in range(NEWTON_ITERS):
-            gv, Jv = G(xn, x, s, theta, p, h)
-            xn = xn - ca.solve(Jv, gv)
-        res = ca.norm_inf(G(xn, x, s, theta, p, h)[0])
+    xn, res = scheme_step(rhs, x, h, [s, theta, p], method)
     return ca.Function(f"onboard_{method}", [x, s, theta, p, h], [xn, res], ["x", "s", "theta", "p", "h"],
                        ["x_next", "residual"])
 

@@ -70,6 +70,7 @@ __all__ = [
     "kalman_substeps",
     "operating_point",
     "static_residual",
+    "theta_scheme_model",
 ]
 
 #: weight of the new end of a step in the theta-scheme of each discrete method
@@ -146,6 +147,17 @@ def compensated_model(theta: Any, p: Any, h: Any, beta0: Any, w0: Any, method: s
     Q0 = operating_point(theta, p, beta0, w0)
     sub = lambda e: ca.substitute([e], [x, b, db, ddb, q], [w0, beta0, ca.DM.zeros(3), ca.DM.zeros(3), Q0])[0]
     Jx, Jb, Jdb, Jddb, JQ = (sub(ca.jacobian(rhs, v)) for v in (x, b, db, ddb, q))
+    return theta_scheme_model(Jx, Jb, Jdb, Jddb, JQ, h, th)
+
+
+def theta_scheme_model(Jx: Any, Jb: Any, Jdb: Any, Jddb: Any, JQ: Any, h: Any, th: float) -> LinearModel:
+    """The theta-scheme of (2) linearized, from the Jacobians of its right-hand side at the operating point.
+
+    ``Jx`` (3, 3) in x; ``Jb``, ``Jdb``, ``Jddb``, ``JQ`` (3, m) in the m gyros' beta, beta', beta''
+    and Q (m = 3 here, any m for a block of m gyros: :mod:`gyroblock.redundancy.compensated_n`).
+    z = (x_k, n_k/h, n_{k-1}/h[, n_{k-2}/h, m_k]) of :func:`compensated_model`; e = (n (m), m (m)).
+    """
+    m = Jb.shape[1]
     # J_s ds_k = E0 n_k + E1 n_{k-1} + E2 n_{k-2} + JQ m_k for the backward differences of the noise
     E0 = Jb + Jdb / h + Jddb / h**2
     E1 = -Jdb / h - 2 * Jddb / h**2
@@ -156,19 +168,19 @@ def compensated_model(theta: Any, p: Any, h: Any, beta0: Any, w0: Any, method: s
     B1 = h * ca.mtimes(L, th * E1 + (1 - th) * E0)
     B2 = h * ca.mtimes(L, th * E2 + (1 - th) * E1)
     C0 = h * th * ca.mtimes(L, JQ)
-    I3, Z = _I(3), _z(3, 3)
+    Im, Zm, Z3m, Zm3 = _I(m), _z(m, m), _z(3, m), _z(m, 3)
     # the registers hold n / h (rad/s, the size of x's noise): Phi and Gamma stay well scaled
     if th == 1.0:
-        Phi = _sx_blocks([[A, h * B1, h * B2], [Z, Z, Z], [Z, I3, Z]])
-        Gam = _sx_blocks([[B0, C0], [I3 / h, Z], [Z, Z]])
-        C = ca.horzcat(I3, Z, Z)
+        Phi = _sx_blocks([[A, h * B1, h * B2], [Zm3, Zm, Zm], [Zm3, Im, Zm]])
+        Gam = _sx_blocks([[B0, C0], [Im / h, Zm], [Zm, Zm]])
+        C = ca.horzcat(_I(3), Z3m, Z3m)
     else:
         B3 = h * (1 - th) * ca.mtimes(L, E2)
         C1 = h * (1 - th) * ca.mtimes(L, JQ)
-        Phi = _sx_blocks([[A, h * B1, h * B2, h * B3, C1], [Z, Z, Z, Z, Z], [Z, I3, Z, Z, Z], [Z, Z, I3, Z, Z],
-                          [Z, Z, Z, Z, Z]])
-        Gam = _sx_blocks([[B0, C0], [I3 / h, Z], [Z, Z], [Z, Z], [Z, I3]])
-        C = ca.horzcat(I3, Z, Z, Z, Z)
+        Phi = _sx_blocks([[A, h * B1, h * B2, h * B3, C1], [Zm3, Zm, Zm, Zm, Zm], [Zm3, Im, Zm, Zm, Zm],
+                          [Zm3, Zm, Im, Zm, Zm], [Zm3, Zm, Zm, Zm, Zm]])
+        Gam = _sx_blocks([[B0, C0], [Im / h, Zm], [Zm, Zm], [Zm, Zm], [Zm, Im]])
+        C = ca.horzcat(_I(3), Z3m, Z3m, Z3m, Z3m)
     return LinearModel(Phi, Gam, C)
 
 
