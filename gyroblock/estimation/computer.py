@@ -71,6 +71,11 @@ class Onboard:
             )
         return 1.0 / self.rate_hz
 
+    def estimate(self, estimator: Any, data: Measurements) -> np.ndarray:
+        """``estimator``'s estimate x (n, 3), rad/s, from ``data`` on this computer (its ``estimate``; the
+        computer of a block of n gyros, :class:`gyroblock.redundancy.onboard_n.OnboardN`, answers the same call)."""
+        return estimator.estimate(data, self)
+
     def with_orientation(self, orientation: BlockOrientation) -> Onboard:
         """The same computer on another nominal mounting."""
         return Onboard(orientation, self.params, self.rate_hz, self.noise)
