@@ -58,7 +58,7 @@ from .floor import estimate_gain
 from .gyros import gyro_dynamics_n_function, gyro_param_vector_n
 from .model import InverseOptions, as_inverse_options, block_theta, n_gyro_param_vector, require_designed
 
-__all__ = ["FAMILIES_N", "OnboardN", "gyro_bandwidth_n_hz"]
+__all__ = ["FAMILIES_N", "FamilyN", "OnboardN", "family_n", "gyro_bandwidth_n_hz"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,13 +116,8 @@ class OnboardN:
         return block_theta(self.block)
 
     def family(self, estimator: Estimator) -> FamilyN:
-        """What ``estimator``'s family computes on n gyros (:data:`FAMILIES_N`), or a named refusal."""
-        fam = FAMILIES_N.get(type(estimator))
-        if fam is None:
-            names = ", ".join(repr(c.name) for c in FAMILIES_N)
-            raise UnsupportedBlockError(f"estimator {estimator.label!r} does not run on a block of {self.n} gyros; "
-                                        f"expected one of the families {names}")
-        return fam
+        """What ``estimator``'s family computes on n gyros (:func:`family_n`)."""
+        return family_n(estimator, self.n)
 
     def estimate(self, estimator: Estimator, data: Measurements) -> np.ndarray:
         """``estimator``'s estimate x (k, 3), rad/s, from the n gyros' samples ``data`` (beta, Q: (k, n))."""
@@ -247,6 +242,23 @@ def _regulated_model(e: RegulatedKalman, ob: OnboardN, beta0: np.ndarray, w0: np
 
 def _discrete_bandwidth(e: Estimator, ob: OnboardN) -> float:
     return spectral_bandwidth(ob.linear_model(e).Phi, ob.h)
+
+
+def family_n(estimator: Any, n: int) -> FamilyN:
+    """What ``estimator``'s family computes on a computer of n gyros (:data:`FAMILIES_N`), or a named refusal.
+
+    Raises
+    ------
+    UnsupportedBlockError
+        A family the n-gyro computer does not run (or not an :class:`~gyroblock.estimation.Estimator`).
+    """
+    fam = FAMILIES_N.get(type(estimator))
+    if fam is None:
+        names = ", ".join(repr(c.name) for c in FAMILIES_N)
+        what = estimator.label if isinstance(estimator, Estimator) else estimator
+        raise UnsupportedBlockError(f"estimator {what!r} does not run on a block of {n} gyros; expected one of the "
+                                    f"families {names}")
+    return fam
 
 
 #: the families an n-gyro computer runs, by their class (their names are the registry's)

@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..block import Block, refuse_angles_beside
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
 from ..estimation import Classic, Estimator, Measurements, Onboard, as_estimators
@@ -61,6 +62,7 @@ from ..estimation.sensors import measure
 from ..execution import RunOptions
 from ..model import param_vector, theta_rad
 from ..orientation import BlockOrientation
+from ..redundancy.onboard_n import family_n
 from ..simulation.integrators import steady_state_solver
 from ..simulation.metrics import (
     BAND_5PCT,
@@ -73,6 +75,7 @@ from ..simulation.metrics import (
 )
 from ..validation import integer
 from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run_trials, step_experiment
+from .experiment_n import StepExperimentN, step_experiment_n
 from .memory import comparison_bytes
 from .trials import STEADY_FRACTION
 
@@ -173,8 +176,8 @@ def failed_estimate(why: str) -> dict[str, Any]:
 def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboard: Onboard, n_pre: int = 0
                    ) -> tuple[np.ndarray, np.ndarray]:
     """The estimates without and with noise at the samples after the step (the first ``n_pre`` dropped)."""
-    xc = e.estimate(clean, onboard)
-    xn = xc if noisy is clean else e.estimate(noisy, onboard)
+    xc = onboard.estimate(e, clean)  # the computer of three gyros, or of n (experiment_n)
+    xn = xc if noisy is clean else onboard.estimate(e, noisy)
     return xc[n_pre:], xn[n_pre:]
 
 
@@ -223,8 +226,13 @@ def _experiment(theta21_deg: Any, theta3_deg: Any, budget: Any, estimators: Any,
             f"estimator {late[0]!r} is a sampled-data filter: it needs budget.rate_hz > 0, got a continuous budget; "
             "expected a sampled budget (e.g. ErrorBudget.reference()) or estimators without it"
         )
-    exp = step_experiment(theta21_deg, theta3_deg, b, seed=seed,
-                          output_axes=any(e.integrates_inverse_problem for e in ests), **kw)
+    needs_m = any(e.integrates_inverse_problem for e in ests)
+    if isinstance(theta21_deg, Block) and theta21_deg.n != 3:  # a block of n gyros: experiment_n
+        refuse_angles_beside("theta21_deg/theta3_deg", theta3_deg=theta3_deg)
+        for e in ests:
+            family_n(e, theta21_deg.n)  # a family n gyros do not run: refused before any work
+        return ComparisonTrial(step_experiment_n(theta21_deg, b, seed=seed, output_axes=needs_m, **kw), tuple(ests))
+    exp = step_experiment(theta21_deg, theta3_deg, b, seed=seed, output_axes=needs_m, **kw)
     return ComparisonTrial(exp, tuple(ests))
 
 
@@ -296,6 +304,15 @@ def _theory(e: Estimator, onboard: Onboard, beta0: np.ndarray, w0: np.ndarray) -
     except (ValueError, ArithmeticError):  # a sampled filter on the continuous computer, a failed Riccati
         pass
     return lyap, bw
+
+
+def _theories(trial: ComparisonTrial) -> list[tuple[float, float]]:
+    """Every estimator's (Lyapunov noise RMS at the step's steady state, bandwidth) on the trial's computer."""
+    exp = trial.experiment
+    if isinstance(exp, StepExperimentN):  # a block of n gyros: its computer's (experiment_n)
+        return exp.theories(trial.estimators)
+    beta0 = steady_beta(exp.orientation, exp.params, exp.amplitude)
+    return [_theory(e, exp.onboard, beta0, np.asarray(exp.amplitude)) for e in trial.estimators]
 
 
 def _status(per: list[dict[str, Any]], res: list[dict[str, Any]], ts: np.ndarray) -> tuple[str, np.ndarray]:
@@ -412,13 +429,11 @@ def compare_estimators(
                                                                   len(ests), STEADY_FRACTION, w, own),
                            what=f"runs={n_runs}, {len(ests)} estimators, rate_hz={exp.budget.rate_hz!r}, "
                                 f"t_end={exp.t_end!r}", lower=f"{LOWER}, or the estimators and tunings")
-    onboard = exp.onboard
-    beta0 = steady_beta(exp.orientation, exp.params, exp.amplitude)
     gts = median_or_nan(np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None]))
-    rows = [estimator_row(e, [r["per"][k] for r in res], res, _theory(e, onboard, beta0, np.asarray(exp.amplitude)),
-                           gts) for k, e in enumerate(ests)]
+    rows = [estimator_row(e, [r["per"][k] for r in res], res, th, gts) for k, (e, th) in enumerate(zip(ests, _theories(trial)))]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
-    df.attrs.update(budget=exp.budget.as_dict(), angles_deg=exp.orientation.angles_deg.tolist(), runs=n_runs,
+    angles = exp.block.euler_deg if isinstance(exp, StepExperimentN) else exp.orientation.angles_deg
+    df.attrs.update(budget=exp.budget.as_dict(), angles_deg=angles.tolist(), runs=n_runs,
                     seed=opts.seed, t_end=exp.t_end, start=exp.start, amplitude=list(exp.amplitude), wall_time_s=wall)
     return df
 
