@@ -22,6 +22,8 @@ from gyroblock.robustness.estimator_comparison import _experiment, run_measureme
 from gyroblock.robustness.experiment_n import DrawnBlockN
 
 BUDGET = gb.ErrorBudget.reference()
+#: the J-optimal block at 40 deg (README: theta^3 = (283.51, 23.91, 190.13) deg)
+J40 = gb.Block.paper(40.0, (283.51, 23.91, 190.13))
 #: a four-gyro block of the floor design (gb.design(gb.Block.free(4), criterion="floor"), angles rounded): J = 13
 B4 = gb.Block.from_euler([[0, 0, 0], [90.874, 10.361, 10.520], [157.962, 207.354, 69.115], [-73.978, -131.205, 144.741]])
 ESTIMATORS = (Classic(), Compensated(), Compensated("trapezoidal"), CompensatedFilter(100.0), RegulatedKalman(3.45e-7),
@@ -31,10 +33,10 @@ ESTIMATORS = (Classic(), Compensated(), Compensated("trapezoidal"), CompensatedF
 @pytest.fixture(scope="module")
 def three():
     """Run 0 of the reference budget on the J-optimal block at 40 deg: what its computer reads (realistic start)."""
-    d = gb.design(40.0)
-    trial = _experiment(d.block, None, BUDGET, [Classic()], None, 0)
+    d = J40
+    trial = _experiment(d, None, BUDGET, [Classic()], None, 0)
     _, clean, noisy, truth = run_measurements(trial, 0)
-    return d.block, trial.experiment.onboard, noisy
+    return d, trial.experiment.onboard, noisy
 
 
 @pytest.fixture(scope="module")
@@ -59,18 +61,18 @@ def test_three_gyros_through_the_n_gyro_computer_give_today_s_estimates(three, e
 
 def test_the_n_gyro_linear_model_and_steady_moments_are_the_three_gyro_ones():
     """compensated_n_model and steady_Q_n at n = 3 equal models.compensated_model / operating_point (1e-12)."""
-    d = gb.design(40.0)
-    th, p3 = theta_rad(d.orientation), zero_order_vector(d.block.params)
+    d = J40
+    th, p3 = theta_rad(d.orientation), zero_order_vector(d.params)
     b0, w0 = np.array([0.012, -0.004, 0.02]), np.array([0.1, -0.05, 0.2])
     ref = Compensated().model_function()(th, p3, 5e-4, b0, w0, 0.0)
-    got = compensated_n_model_function(3)(th, n_gyro_param_vector(d.block), np.ones(3), 5e-4, b0, w0)
+    got = compensated_n_model_function(3)(th, n_gyro_param_vector(d), np.ones(3), 5e-4, b0, w0)
     for a, r in zip(got, ref):
         np.testing.assert_allclose(a.full(), r.full(), rtol=1e-12, atol=1e-12 * np.max(np.abs(r.full())))
-    q0 = steady_Q_n(th, n_gyro_param_vector(d.block), b0, w0).full().ravel()
-    H = np.array([g.H for g in d.block.params])
+    q0 = steady_Q_n(th, n_gyro_param_vector(d), b0, w0).full().ravel()
+    H = np.array([g.H for g in d.params])
     # (1) at rest with a gimbal held at beta0: Q balances the gyroscopic moment, -H d2.w - B (d2.w)(d3.w)
-    D = [gb.orientation.gimbal_matrix(b0[i]) @ d.block.dcms[i] for i in range(3)]
-    Bc = np.array([g.B for g in d.block.params])
+    D = [gb.orientation.gimbal_matrix(b0[i]) @ d.dcms[i] for i in range(3)]
+    Bc = np.array([g.B for g in d.params])
     expect = np.array([-H[i] * (D[i][1] @ w0) - Bc[i] * (D[i][1] @ w0) * (D[i][2] @ w0) for i in range(3)])
     np.testing.assert_allclose(q0, expect, rtol=1e-12)
 

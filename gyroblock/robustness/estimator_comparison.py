@@ -62,7 +62,7 @@ from ..estimation.sensors import measure
 from ..execution import RunOptions
 from ..model import param_vector, theta_rad
 from ..orientation import BlockOrientation
-from ..redundancy.onboard_n import family_n
+from ..redundancy.onboard_n import FAMILIES_N, family_n
 from ..simulation.integrators import steady_state_solver
 from ..simulation.metrics import (
     BAND_5PCT,
@@ -229,6 +229,8 @@ def _experiment(theta21_deg: Any, theta3_deg: Any, budget: Any, estimators: Any,
     needs_m = any(e.integrates_inverse_problem for e in ests)
     if isinstance(theta21_deg, Block) and theta21_deg.n != 3:  # a block of n gyros: experiment_n
         refuse_angles_beside("theta21_deg/theta3_deg", theta3_deg=theta3_deg)
+        if estimators is None:  # every family its computer runs
+            ests = [e for e in ests if type(e) in FAMILIES_N]
         for e in ests:
             family_n(e, theta21_deg.n)  # a family n gyros do not run: refused before any work
         return ComparisonTrial(step_experiment_n(theta21_deg, b, seed=seed, output_axes=needs_m, **kw), tuple(ests))
@@ -378,7 +380,12 @@ def compare_estimators(
         The nominal block and the step, as :func:`gyroblock.monte_carlo` (``theta21_deg`` a
         :class:`gyroblock.Block` of three gyros, or the placement's angles; ``orientation``,
         ``gyro1_deg``, ``params``, ``amplitude``, ``t_end``, ``start``, ``rtol``, ``atol``); the
-        steady window is the span's last quarter.
+        steady window is the span's last quarter. A :class:`gyroblock.Block` of n != 3 gyros (every
+        angle given; a sampled budget) runs the experiment of :mod:`gyroblock.robustness.experiment_n`:
+        misalignment and parameter spread drawn per gyro, the estimators on the n-gyro computer
+        (:class:`gyroblock.redundancy.onboard_n.OnboardN`: the least-squares classic reading, the
+        compensated algorithm (2) of n gyros, its filter and the regulated Kalman filter; by default
+        those families).
     budget : ErrorBudget, optional
         Default :meth:`ErrorBudget.reference`. A continuous budget (rate_hz None) runs the exact
         simulation; a sampled-data filter ("kalman") needs a sampled one.
