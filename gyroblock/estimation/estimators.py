@@ -80,7 +80,14 @@ from .models import (
 )
 from .noise import KalmanSteadyState, kalman_dare_residual, kalman_design_noise, kalman_steady_state
 from .readings import classic_reading, static_reading
-from .regulated_kalman import RegulatedSteadyState, regulated_run, regulated_steady_state
+from .regulated_kalman import (
+    RegulatedSteadyState,
+    classic_gain,
+    corrected_noise_model,
+    least_squares_correction,
+    regulated_run,
+    regulated_steady_state,
+)
 
 __all__ = [
     "DEFAULT_TUNINGS",
@@ -328,11 +335,17 @@ class RegulatedKalman(Estimator):
     ``y = (beta_m, Q_m) = H X + (n, m)``, ``R = diag(s_beta^2 I, s_Q^2 I)``
     (:mod:`~gyroblock.estimation.regulated_kalman`). ``gain``: "extended" (the EKF of the nonlinear
     block) or "steady" (the steady gain of the linearized block at rest, nonlinear propagation).
-    Its noise model is the steady filter: ``dX_{k+1} = (I - K H) Phi dX_k + K e_{k+1}``, e = (n, m).
+    ``static``: "filter" (the estimate is the filter's w) or "least-squares" (``w + C nu``, nu the
+    innovation: the filter's static combination of the readings replaced by the least-squares rate of
+    the static readings, :func:`~gyroblock.estimation.regulated_kalman.least_squares_correction`; what
+    a block of more than three gyros needs to reach its floor).
+    Its noise model is the steady filter: ``dX_{k+1} = (I - K H) Phi dX_k + K e_{k+1}``, e = (n, m)
+    (:func:`~gyroblock.estimation.regulated_kalman.corrected_noise_model`).
     """
 
     q: float = 1e-7
     gain: str = "extended"
+    static: str = "filter"
     name: ClassVar[str] = "kalman-regulated"
     tuning_field: ClassVar[str | None] = "q"
     tuning_name: ClassVar[str | None] = "q_rad2_s3"
@@ -344,6 +357,7 @@ class RegulatedKalman(Estimator):
     def __post_init__(self) -> None:
         object.__setattr__(self, "q", positive_scalar(self.q, "q"))
         choice(self.gain, "gain", ("extended", "steady"))
+        choice(self.static, "static", ("filter", "least-squares"))
 
     @property
     def tuning_label(self) -> str:
@@ -351,9 +365,20 @@ class RegulatedKalman(Estimator):
         mantissa, exponent = f"{self.q:.2e}".split("e")
         return f"q={mantissa.rstrip('0').rstrip('.')}e{exponent}"
 
+    @property
+    def label(self) -> str:
+        """The family and its tuning, and ``least-squares`` when its static combination is corrected."""
+        base = super().label
+        return base if self.static == "filter" else f"{base} least-squares"
+
+    @property
+    def least_squares(self) -> bool:
+        """Its static combination is the least-squares one (``static="least-squares"``)."""
+        return self.static == "least-squares"
+
     def estimate(self, data: Measurements, onboard: Onboard) -> np.ndarray:
         return regulated_run(onboard, self.q, data.beta, data.Q, extended=self.gain == "extended",
-                             dbeta0=data.dbeta0)
+                             dbeta0=data.dbeta0, least_squares=self.least_squares)
 
     def steady_state(self, onboard: Onboard, beta0: Any = None, w0: Any = None) -> RegulatedSteadyState:
         """The steady filter at (beta0, w0) (default rest): scipy's discrete ARE."""
@@ -361,9 +386,8 @@ class RegulatedKalman(Estimator):
 
     def linear_model(self, onboard: Onboard, beta0: Any = None, w0: Any = None) -> LinearModel:
         ks = self.steady_state(onboard, beta0, w0)
-        C = np.zeros((3, ks.nx))
-        C[:, -3:] = np.eye(3)
-        return LinearModel(ks.closed_loop, ks.K, C)
+        C = least_squares_correction(self.steady_state(onboard), classic_gain(onboard)) if self.least_squares else None
+        return LinearModel(*corrected_noise_model(ks, C))
 
     def bandwidth_hz(self, onboard: Onboard) -> float:
         h = onboard.sample_period(f"estimator {self.name!r} (a sampled-data filter)")

@@ -56,7 +56,8 @@ from .computer import Onboard
 from .models import kalman_substeps
 from .noise import BETA_NOISE_FLOOR_RAD
 
-__all__ = ["Q_NOISE_FLOOR", "Dynamics", "RegulatedSteadyState", "filter_run", "operating_state", "regulated_layout",
+__all__ = ["Q_NOISE_FLOOR", "Dynamics", "RegulatedSteadyState", "corrected_noise_model", "filter_run",
+           "classic_gain", "least_squares_correction", "operating_state", "regulated_layout",
            "regulated_model", "regulated_noise", "regulated_run", "regulated_steady_state", "regulated_step_function",
            "steady_filter_of", "van_loan_process_noise"]
 
@@ -261,8 +262,9 @@ def steady_filter_of(theta: np.ndarray, p: np.ndarray, orders: tuple[int, ...], 
 @lru_cache(maxsize=16)
 def regulated_step_function(orders: tuple[int, ...], n_sub: int, extended: bool,
                             compiled: bool = True, dynamics: Dynamics | None = None) -> ca.Function:
-    """One step of the filter (module docstring): ``(X, P, y_next (2n), theta, p, h, Qd, R, K) -> (X, P)``
-    (P, Qd, R, K column-major vectors; n = len(orders) gyros, ``dynamics`` as :func:`regulated_model`).
+    """One step of the filter (module docstring): ``(X, P, y_next (2n), theta, p, h, Qd, R, K) -> (X, P, nu)``
+    (P, Qd, R, K column-major vectors; ``nu = y_next - H X-`` the innovation; n = len(orders) gyros,
+    ``dynamics`` as :func:`regulated_model`).
 
     ``extended``: the EKF (P propagated, K from it; the input ``K`` unused); else the fixed gain ``K``
     (P passed through). Compiled C when possible (:mod:`gyroblock.codegen`); ``compiled`` False: the
@@ -285,10 +287,11 @@ def regulated_step_function(orders: tuple[int, ...], n_sub: int, extended: bool,
         Pn = ca.vec(0.5 * (Pn + Pn.T))
     else:
         K, Pn = Kf, Pv
-    xn = xm + ca.mtimes(K, yn - ca.mtimes(Hm, xm))
+    nu = yn - ca.mtimes(Hm, xm)
+    xn = xm + ca.mtimes(K, nu)
     f = ca.Function(f"regulated_step_{'_'.join(map(str, orders))}_{n_sub}_{int(extended)}{_tag(dynamics)}",
-                    [X, Pv, yn, theta, p, h, Qv, Rv, Kv], [xn, Pn],
-                    ["X", "P", "y_next", "theta", "p", "h", "Qd", "R", "K"], ["X_next", "P_next"])
+                    [X, Pv, yn, theta, p, h, Qv, Rv, Kv], [xn, Pn, nu],
+                    ["X", "P", "y_next", "theta", "p", "h", "Qd", "R", "K"], ["X_next", "P_next", "innovation"])
     return (compile_function(f) or f) if compiled else f
 
 
@@ -305,7 +308,7 @@ def _steady_at_rest(onboard: Onboard, q: float) -> RegulatedSteadyState:
 
 
 def regulated_run(onboard: Onboard, q: float, beta: np.ndarray, Q: np.ndarray, *, extended: bool = True,
-                  dbeta0: Any = None) -> np.ndarray:
+                  dbeta0: Any = None, least_squares: bool = False) -> np.ndarray:
     """Run the filter over sampled measurements: the rate estimates (n, 3), rad/s.
 
     Parameters
@@ -320,6 +323,10 @@ def regulated_run(onboard: Onboard, q: float, beta: np.ndarray, Q: np.ndarray, *
         The EKF (True) or the steady gain at rest (False).
     dbeta0 : (3,), optional
         beta' at the first sample (the oracle start); default 0 (the computer's own start, at rest).
+    least_squares : bool
+        The estimate corrected by :func:`least_squares_correction` to the static combination of the
+        classic reading ``N_in^{-1} (-Q / H)`` (three gyros: it removes the filter's use of the beta
+        readings at steady state, whose scale kappa the budget spreads).
 
     The start (:func:`filter_run`): ``X_0`` with beta the first measured beta, beta' ``dbeta0`` (or 0),
     the regulators' states and w at rest (0), ``P_0`` the steady filtered covariance at rest.
@@ -327,17 +334,26 @@ def regulated_run(onboard: Onboard, q: float, beta: np.ndarray, Q: np.ndarray, *
     h = onboard.sample_period("the regulated Kalman filter (a sampled-data filter)")
     ks = _steady_at_rest(onboard, float(q))
     p, orders = param_vector(onboard.params)
-    return filter_run(ks, theta_rad(onboard.orientation), p, orders, h, beta, Q, extended=extended, dbeta0=dbeta0)
+    C = least_squares_correction(ks, classic_gain(onboard)) if least_squares else None
+    return filter_run(ks, theta_rad(onboard.orientation), p, orders, h, beta, Q, extended=extended, dbeta0=dbeta0,
+                      correction=C)
+
+
+def classic_gain(onboard: Onboard) -> np.ndarray:
+    """(3, 3) ``-N_in^{-1} diag(1 / H)``: the classic reading x = this times Q (nominal axes and gyros)."""
+    H = np.array([g.H for g in onboard.params])
+    return -np.linalg.solve(onboard.orientation.input_axes, np.diag(1.0 / H))
 
 
 def filter_run(ks: RegulatedSteadyState, theta: np.ndarray, p: np.ndarray, orders: tuple[int, ...], h: float,
                beta: np.ndarray, Q: np.ndarray, *, extended: bool = True, dbeta0: Any = None,
-               dynamics: Dynamics | None = None) -> np.ndarray:
+               dynamics: Dynamics | None = None, correction: np.ndarray | None = None) -> np.ndarray:
     """The filter of :func:`regulated_step_function` over the samples ``beta``, ``Q`` (k, n gyros): (k, 3) rad/s.
 
     Started on ``X_0`` (beta the first measured beta, beta' ``dbeta0`` or 0, the rest 0) and ``P_0 =
     ks.P_filt`` (``ks``: the steady filter at rest, :func:`steady_filter_of`, whose gain a fixed-gain
-    run uses).
+    run uses). ``correction`` (3, 2n): the estimate is ``w_k + correction nu_k`` (nu_k the innovation of
+    sample k; :func:`least_squares_correction`), else the filter's w_k.
     """
     nx, ib, idb = regulated_layout(orders)
     b, qm = np.asarray(beta, float), np.asarray(Q, float)
@@ -350,9 +366,51 @@ def filter_run(ks: RegulatedSteadyState, theta: np.ndarray, p: np.ndarray, order
     w[0] = X0[nx - 3:]
     if k > 1:
         Y = np.vstack([b[1:].T, qm[1:].T])
-        X, = evaluate_in_chunks(lambda size: _trajectory(orders, ks.n_sub, extended, size, dynamics), k - 1,
-                                [X0, ks.P_filt.reshape(-1, order="F"), Y, theta, p, h,
-                                 *(m.reshape(-1, order="F") for m in (ks.Qd, ks.R, ks.K))], per_step=[2], n_accum=2,
-                                rows={0: list(range(nx - 3, nx)), 1: [0]})[:1]
-        w[1:] = X.T
+        rows = {0: list(range(nx - 3, nx)), 1: [0], **({} if correction is not None else {2: [0]})}
+        X, _, nu = evaluate_in_chunks(lambda size: _trajectory(orders, ks.n_sub, extended, size, dynamics), k - 1,
+                                      [X0, ks.P_filt.reshape(-1, order="F"), Y, theta, p, h,
+                                       *(m.reshape(-1, order="F") for m in (ks.Qd, ks.R, ks.K))], per_step=[2],
+                                      n_accum=2, rows=rows)
+        w[1:] = X.T if correction is None else X.T + nu.T @ np.asarray(correction, float).T
     return w
+
+
+def least_squares_correction(ks: RegulatedSteadyState, G_Q: np.ndarray) -> np.ndarray:
+    """C (3, 2n) that makes the steady filter's static combination of the measurements the least-squares one.
+
+    For constant measurements y = (beta, Q) the steady filter (linearized at rest) comes to the fixed
+    point ``X* = D y``, ``D = (I - (I - K H) Phi)^{-1} K``, with the innovation ``nu* = E y``,
+    ``E = I - H Phi D``. For measurements a block of the nominal model can give (every gyro reading the
+    same w: the static readings consistent) ``nu* = 0`` and ``X*`` is that block's steady state; with
+    more than three gyros a real block's readings are not consistent (misalignment, scale errors), and
+    the filter's w* = D_w y is *some* combination of them, set by its gain (it changes with q), not the
+    least-squares rate ``G_Q Q`` of the static readings (:func:`gyroblock.redundancy.floor.estimate_gain`,
+    whose error is the block's floor). ``x = w + C nu`` with ``C = ([0, G_Q] - D_w) E^+`` has the
+    static combination ``D_w + C E = [0, G_Q]``: exactly, since both vanish on the consistent
+    measurements (the null space of E). The transient is the filter's (nu is small while it tracks).
+    """
+    nx = ks.nx
+    D = np.linalg.solve(np.eye(nx) - (np.eye(nx) - ks.K @ ks.H) @ ks.Phi, ks.K)
+    E = np.eye(ks.H.shape[0]) - ks.H @ ks.Phi @ D
+    G = np.hstack([np.zeros_like(G_Q), np.asarray(G_Q, float)])
+    return (G - D[-3:]) @ np.linalg.pinv(E, rcond=1e-10)
+
+
+def corrected_noise_model(ks: RegulatedSteadyState, correction: np.ndarray | None) -> tuple[Any, Any, Any]:
+    """(Phi, Gamma, C) of the steady filter's estimate noise, e = (n, m) of every gyro.
+
+    Without a correction: z = dX_k, ``z_{k+1} = (I - K H) Phi z_k + K e_{k+1}``, output the w rows.
+    With ``correction`` C_nu: the output ``w_k + C_nu nu_k`` reads e_k directly, so z = (dX_{k-1}, e_k):
+    ``z_{k+1} = [[(I - K H) Phi, K], [0, 0]] z_k + [0; I] e_{k+1}``, output ``[C_w (I - K H) Phi - C_nu H Phi,
+    C_w K + C_nu] z_k`` (C_w the w rows).
+    """
+    nx, ny = ks.nx, ks.H.shape[0]
+    Cw = np.zeros((3, nx))
+    Cw[:, -3:] = np.eye(3)
+    if correction is None:
+        return ks.closed_loop, ks.K, Cw
+    Cn = np.asarray(correction, float)
+    Phi = np.block([[ks.closed_loop, ks.K], [np.zeros((ny, nx + ny))]])
+    Gam = np.vstack([np.zeros((nx, ny)), np.eye(ny)])
+    C = np.hstack([Cw @ ks.closed_loop - Cn @ ks.H @ ks.Phi, Cw @ ks.K + Cn])
+    return Phi, Gam, C

@@ -59,7 +59,13 @@ from ..estimation.kalman import ekf_step_function, steady_filter
 from ..estimation.models import filter_coefficient
 from ..estimation.noise import kalman_design_noise
 from ..estimation.readings import static_reading_function
-from ..estimation.regulated_kalman import regulated_layout, regulated_step_function, regulated_steady_state
+from ..estimation.regulated_kalman import (
+    classic_gain,
+    least_squares_correction,
+    regulated_layout,
+    regulated_step_function,
+    regulated_steady_state,
+)
 from ..model import check_input_axes, check_output_axes, param_vector, theta_rad, zero_order_vector
 
 __all__ = ["STEP_BUILDERS", "STEP_NAME", "OnboardStep", "StatePart", "StepModel", "onboard_step", "step_model", "supported_families"]
@@ -260,16 +266,18 @@ def _regulated_kalman(e: Estimator, onboard: Onboard) -> StepModel:
     f = regulated_step_function(orders, ks.n_sub, e.gain == "extended", compiled=False)
     P0 = ks.P_filt.reshape(-1, order="F")
     Qd, R, K = (ca.DM(m.reshape(-1, order="F")) for m in (ks.Qd, ks.R, ks.K))
+    C = least_squares_correction(ks, classic_gain(onboard)) if e.least_squares else None  # regulated_run's
     parts = (StatePart("X", nx, "the filter's state (gimbals, regulators, w rad/s) after the previous sample"),
              StatePart("P", nx * nx, f"its error covariance, column-major {nx}x{nx}"))
 
     def expression(z: ca.SX, beta: ca.SX, Q: ca.SX, started: ca.SX) -> tuple[ca.SX, ca.SX]:
         X, P = z[0:nx], z[nx:nx + nx * nx]
-        X_step, P_step = f(X, P, ca.vertcat(beta, Q), ca.DM(theta), ca.DM(p), h, Qd, R, K)
+        X_step, P_step, nu = f(X, P, ca.vertcat(beta, Q), ca.DM(theta), ca.DM(p), h, Qd, R, K)
         X0 = ca.SX.zeros(nx)
         X0[ib] = beta  # regulated_run's X_0: the first measured beta, the rest at rest
         X_new = ca.if_else(started, X_step, X0)
-        return ca.vertcat(X_new, ca.if_else(started, P_step, ca.DM(P0))), X_new[nx - 3:nx]
+        omega = X_new[nx - 3:nx] if C is None else X_new[nx - 3:nx] + started * ca.mtimes(ca.DM(C), nu)
+        return ca.vertcat(X_new, ca.if_else(started, P_step, ca.DM(P0))), omega
 
     return StepModel(parts, np.concatenate([np.zeros(nx), P0]), expression)
 

@@ -48,7 +48,9 @@ from ..estimation.models import LinearModel, append_filter, filter_coefficient, 
 from ..estimation.noise import dlyap, rms_of
 from ..estimation.regulated_kalman import (
     RegulatedSteadyState,
+    corrected_noise_model,
     filter_run,
+    least_squares_correction,
     operating_state,
     regulated_noise,
     steady_filter_of,
@@ -227,17 +229,21 @@ def _steady_at(ob: OnboardN, q: float, beta0: tuple[float, ...] | None = None,
     return steady_filter_of(ob.theta, p, orders, ob.h, n_sub, regulated_noise(ob), q, X0, gyro_dynamics_n_function)
 
 
+def _correction(e: RegulatedKalman, ob: OnboardN) -> np.ndarray | None:
+    """The filter's least-squares correction (the static combination of the classic reading of n gyros), or None."""
+    return least_squares_correction(_steady_at(ob, e.q), _classic_gain(ob)) if e.least_squares else None
+
+
 def _regulated_estimate(e: RegulatedKalman, data: Measurements, ob: OnboardN) -> np.ndarray:
     p, orders = gyro_param_vector_n(ob.block)
     return filter_run(_steady_at(ob, e.q), ob.theta, p, orders, ob.h, data.beta, data.Q,
-                      extended=e.gain == "extended", dbeta0=data.dbeta0, dynamics=gyro_dynamics_n_function)
+                      extended=e.gain == "extended", dbeta0=data.dbeta0, dynamics=gyro_dynamics_n_function,
+                      correction=_correction(e, ob))
 
 
 def _regulated_model(e: RegulatedKalman, ob: OnboardN, beta0: np.ndarray, w0: np.ndarray) -> LinearModel:
     ks = _steady_at(ob, e.q, tuple(map(float, beta0)), tuple(map(float, w0)))
-    C = np.zeros((3, ks.nx))
-    C[:, -3:] = np.eye(3)
-    return LinearModel(ks.closed_loop, ks.K, C)
+    return LinearModel(*corrected_noise_model(ks, _correction(e, ob)))
 
 
 def _discrete_bandwidth(e: Estimator, ob: OnboardN) -> float:
