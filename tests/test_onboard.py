@@ -110,7 +110,7 @@ def test_the_casadi_step_equals_the_python_estimator_on_every_sample(codes, name
 
 def test_a_tuned_and_another_scheme_step_equal_their_estimators(block):
     for e in (make_estimator("compensated+filter", 200.0, order=3), make_estimator("compensated", method="trapezoidal"),
-              Kalman(q=1e-4)):
+              Kalman(q=1e-4), make_estimator("kalman-regulated", 1e-8, static="least-squares")):
         ref = onboard_code(block, e, options=OPTIONS).reference
         assert ref.step_deviation_rad_s <= MATCH_TOLERANCE_RAD_S, e.label
     code = onboard_code(block, "compensated+filter", options=OnboardOptions(rate_hz=1000.0, t_end=T_END))

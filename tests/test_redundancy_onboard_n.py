@@ -27,7 +27,7 @@ J40 = gb.Block.paper(40.0, (283.51, 23.91, 190.13))
 #: a four-gyro block of the floor design (gb.design(gb.Block.free(4), criterion="floor"), angles rounded): J = 13
 B4 = gb.Block.from_euler([[0, 0, 0], [90.874, 10.361, 10.520], [157.962, 207.354, 69.115], [-73.978, -131.205, 144.741]])
 ESTIMATORS = (Classic(), Compensated(), Compensated("trapezoidal"), CompensatedFilter(100.0), RegulatedKalman(3.45e-7),
-              RegulatedKalman(1.75e-8, gain="steady"))
+              RegulatedKalman(1.75e-8, gain="steady"), RegulatedKalman(1e-8, static="least-squares"))
 
 
 @pytest.fixture(scope="module")
@@ -143,3 +143,45 @@ def test_a_family_n_gyros_do_not_run_is_refused_by_name():
     with pytest.raises(gb.InvalidParameterError, match="rate_hz"):
         OnboardN(B4, None)
     assert set(FAMILIES_N) == {Classic, Compensated, CompensatedFilter, RegulatedKalman}
+
+
+@pytest.mark.parametrize("e", [Compensated(), RegulatedKalman(1e-7, gain="steady"),
+                               RegulatedKalman(1e-7, gain="steady", static="least-squares")], ids=lambda e: e.label)
+def test_the_n_gyro_linear_model_is_the_implemented_estimator(e):
+    """Impulse response on four gyros: one beta sample of gyro 1 and one Q sample of gyro 4 off by eps at rest,
+    against C Phi^(k-k0) Gamma e of the linear model (the Lyapunov equation's), 1e-6 of the response
+    (the nonlinearity is O(eps^2))."""
+    ob = OnboardN.of(B4, BUDGET)
+    n, k0, eps = 40, 5, 1e-9
+    lm = ob.linear_model(e)
+    for channel in (0, 7):
+        beta, Q = np.zeros((n, 4)), np.zeros((n, 4))
+        (beta if channel < 4 else Q)[k0, channel % 4] = eps
+        x = ob.estimate(e, Measurements(np.arange(n) * ob.h, beta, Q))
+        ev = np.zeros(8)
+        ev[channel] = eps
+        z, ref = lm.Gamma @ ev, np.zeros((n, 3))
+        for k in range(k0, n):
+            ref[k] = lm.C @ z
+            z = lm.Phi @ z
+        assert np.abs(ref).max() > 0
+        np.testing.assert_allclose(x, ref, rtol=0, atol=1e-6 * np.abs(ref).max())
+
+
+def test_the_least_squares_filter_of_four_gyros_reads_inconsistent_gyros_as_least_squares():
+    """Constant readings of four gyros that no single rate explains (each gyro's Q_i and beta_i = Q_i / kappa
+    its own): the corrected filter comes to the least-squares rate of -Q/H (1e-5 of it: the model's O(beta)),
+    the filter's own w to another rate (off by more than 1e-3 of it)."""
+    ob = OnboardN.of(B4, BUDGET)
+    rng = np.random.default_rng(11)
+    w = np.array([1e-5, -2e-5, 1.5e-5])  # small: the filter's model (beta turns d_2) is linear to O(beta) ~ 1e-7
+    H = np.array([g.H for g in B4.params])
+    kappa = np.array([g.kappa for g in B4.params])
+    u = B4.input_axes @ w + rng.normal(0, 2e-7, 4)  # each gyro's input rate, misaligned by ~1 %
+    Q = np.tile(-H * u, (600, 1))
+    data = Measurements(np.arange(600) * ob.h, Q / kappa, Q)
+    ls = np.linalg.lstsq(B4.input_axes, u, rcond=None)[0]
+    lsq = ob.estimate(RegulatedKalman(1e-7, gain="steady", static="least-squares"), data)[-1]
+    own = ob.estimate(RegulatedKalman(1e-7, gain="steady"), data)[-1]
+    assert np.max(np.abs(lsq - ls)) < 1e-5 * np.max(np.abs(ls))
+    assert np.max(np.abs(own - ls)) > 1e-3 * np.max(np.abs(ls))
