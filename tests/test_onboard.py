@@ -179,11 +179,14 @@ def test_the_state_is_the_memory_stated(codes, c_runs):
 @needs_cc
 @pytest.mark.skipif(shutil.which("make") is None, reason="no make on this machine")
 def test_the_makefile_builds_and_runs_the_example(codes, tmp_path):
-    for fname, text in codes["compensated"].files.items():
+    """The Makefile (one text for every family) builds and runs the example: on the classic reading's code,
+    the cheapest to compile."""
+    assert len({c.files["Makefile"] for c in codes.values()}) == 1
+    for fname, text in codes["classic"].files.items():
         (tmp_path / fname).write_text(text)
     r = subprocess.run(["make", "-C", str(tmp_path), "run"], check=False, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
-    assert (tmp_path / "example_output.csv").read_text().count("\n") == codes["compensated"].reference.t.size + 1
+    assert (tmp_path / "example_output.csv").read_text().count("\n") == codes["classic"].reference.t.size + 1
 
 
 # --- what the generated code may use ---------------------------------------------------------------
@@ -320,9 +323,8 @@ def test_bad_input_is_refused_by_name(block):
         onboard_code(block, "kalmann", options=OPTIONS)
     with pytest.raises(InvalidParameterError, match="no tuning"):
         onboard_code(block, "classic", 5.0, options=OPTIONS)
-    with pytest.raises(UnsupportedBlockError, match="3 gyros, got a block of 4"):
-        onboard_code(gb.Block.from_euler([[0, 0, 0], [40, 0, 90], [10, 20, 30], [60, 30, 10]]), "classic",
-                     options=OPTIONS)
+    with pytest.raises(UnsupportedBlockError, match="needs every angle of the block given"):
+        onboard_code(gb.Block.free(4), "classic", options=OPTIONS)
     with pytest.raises(InvalidParameterError, match="block must be"):
         onboard_code("forty", "classic", options=OPTIONS)
     with pytest.raises(InvalidParameterError, match="OnboardOptions"):
@@ -397,9 +399,54 @@ def test_the_command_refuses_bad_input(tmp_path, capsys):
 
 
 def test_a_recommendation_gives_its_block_and_its_estimator():
-    rec = gb.recommend(40.0, runs=2)
+    rec = gb.recommend(40.0, runs=1)
     code = onboard_code(rec, options=OPTIONS)
     assert code.step.estimator == rec.estimator  # the recommended family and tuning, exported as is
     np.testing.assert_allclose(code.block.euler_deg.ravel(), rec.angles_deg, rtol=0, atol=1e-12)
     with pytest.raises(InvalidParameterError, match="carries its estimator"):
         onboard_code(rec, "classic", options=OPTIONS)
+
+
+# --- a block of four gyros (issue 20: n gyros) ----------------------------------------------------------
+
+#: a four-gyro block of the floor design (gb.design(gb.Block.free(4), criterion="floor"), angles rounded)
+B4 = gb.Block.from_euler([[0, 0, 0], [90.874, 10.361, 10.520], [157.962, 207.354, 69.115], [-73.978, -131.205, 144.741]])
+#: the estimators of a block of n gyros (gyroblock.redundancy.onboard_n), the regulated filter as n gyros need it
+FAMILIES_N = [make_estimator("classic"), make_estimator("compensated"), make_estimator("compensated+filter", 50.0),
+              make_estimator("kalman-regulated", 1e-8, gain="steady", static="least-squares")]
+
+
+@pytest.mark.parametrize("e", FAMILIES_N, ids=lambda e: e.label)
+def test_the_four_gyro_step_equals_the_python_estimator(e):
+    """The CasADi step of each n-gyro estimator on four gyros equals its Python estimate on every sample of
+    the reference run (1e-12 rad/s), with N = 4 in the header and 4 betas and Qs in the CSV."""
+    code = onboard_code(B4, e, options=OPTIONS)
+    assert code.reference.step_deviation_rad_s <= MATCH_TOLERANCE_RAD_S and code.verdict.startswith("ok")
+    assert "#define GYROBLOCK_ONBOARD_N 4\n" in code.files["gyroblock_onboard.h"]
+    assert _read_csv(code.files["reference_run.csv"])[0] == csv_columns(4)
+    assert code.step.n_gyros == 4 and code.reference.beta.shape == (code.reference.t.size, 4)
+
+
+@needs_cc
+def test_the_four_gyro_c_equals_the_python_estimator_to_1e_12(tmp_path):
+    """The least-squares regulated filter of four gyros as C (the documented flags, -pedantic: warnings-free)
+    equals the Python estimator on every sample of its reference run, and settles within its p95 error."""
+    e = FAMILIES_N[-1]
+    code = onboard_code(B4, e, options=OPTIONS)
+    for fname, text in code.files.items():
+        (tmp_path / fname).write_text(text)
+    _compile(tmp_path, ["example.c", "gyroblock_onboard.c"], tmp_path / "example", ["-lm"])
+    r = subprocess.run([str(tmp_path / "example"), str(tmp_path / "reference_run.csv")], check=False,
+                       capture_output=True, text=True, timeout=60)
+    omega = np.loadtxt(r.stdout.splitlines()[1:], delimiter=",", ndmin=2)[:, 1:4]
+    ref = code.reference
+    assert r.returncode == 0 and np.max(np.abs(omega - ref.omega)) <= MATCH_TOLERANCE_RAD_S
+    steady = ref.t >= (1.0 - STEADY_FRACTION) * ref.t[-1]
+    err = np.max(np.abs(omega[steady] - ref.omega_true[steady]) / np.abs(ref.omega_true[-1]) * 100.0, axis=1)
+    assert np.median(err) < 0.2  # the filter reaches the block's floor (0.12 % p95) within the window
+
+
+def test_a_family_without_an_n_gyro_step_is_refused_by_name():
+    for name in ("kalman", "classic-static"):
+        with pytest.raises(gb.UnsupportedBlockError, match="has no onboard step on a block of 4 gyros"):
+            onboard_code(B4, name, options=OPTIONS)

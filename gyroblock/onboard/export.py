@@ -27,6 +27,8 @@ from ..direct_design.result import DesignResult
 from ..error_budget import ErrorBudget, as_budget, check_rate
 from ..errors import GyroblockError, InvalidParameterError
 from ..estimation import Estimator, Onboard, as_estimator, make_estimator
+from ..redundancy.design import RedundantDesign
+from ..redundancy.onboard_n import OnboardN
 from ..reports.commit import atomic_write_texts, check_writable
 from ..robustness.estimator_comparison import compare_estimators, recommend
 from ..robustness.recommendation import Recommendation
@@ -142,23 +144,24 @@ def require_match(step: OnboardStep, ref: ReferenceRun) -> None:
 
 
 def onboard_block(what: Any) -> Block:
-    """The block the onboard computer believes in: theta^2_1 (deg; gyro 3 designed), a Block (designed if
-    it has free angles) or a :class:`~gyroblock.direct_design.result.DesignResult`; three gyros.
+    """The block the onboard computer believes in: theta^2_1 (deg; gyro 3 designed), a Block (of three
+    gyros: designed if it has free angles; of 4..12: every angle given) or a design result (of
+    :func:`gyroblock.design`, either kind).
 
     Raises
     ------
     UnsupportedBlockError
-        A block of other than three gyros.
+        A block of n != 3 gyros with free angles (design it first: ``gb.design(block, criterion=...)``).
     InvalidParameterError
         A bad angle, a failed design, another type.
     """
-    if isinstance(what, DesignResult):
-        if not what.success:
+    if isinstance(what, (DesignResult, RedundantDesign)):
+        if isinstance(what, DesignResult) and not what.success:
             raise InvalidParameterError(f"the design has no verified orientation ({what.status}); expected a "
                                         "successful gb.design result")
-        return require_gyros(what.block, 3, WHAT, allow_free=False)
+        return require_gyros(what.block, range(3, 13), WHAT, allow_free=False)
     if isinstance(what, Block):
-        require_gyros(what, 3, WHAT)
+        require_gyros(what, range(3, 13), WHAT, allow_free=what.n == 3)
         if not what.is_free:
             return what
     elif isinstance(what, bool) or not isinstance(what, (int, float)):
@@ -217,7 +220,7 @@ def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
     InvalidParameterError
         An unknown estimator or bad tuning, a bad rate or span, a family without a step.
     UnsupportedBlockError
-        A block of other than three gyros.
+        A block of n != 3 gyros with free angles.
     OnboardMismatchError
         The step differs from the estimator on the reference run (:func:`require_match`).
     """
@@ -227,7 +230,9 @@ def onboard_code(what: Any = 40.0, estimator: Any = None, tuning: Any = None,
     block = onboard_block(what)
     e = onboard_estimator(estimator, tuning, block, opts)
     budget = opts.resolved_budget
-    step = onboard_step(e, Onboard(block.orientation, block.params, budget.rate_hz, budget.noise))
+    computer = (Onboard(block.orientation, block.params, budget.rate_hz, budget.noise) if block.n == 3 else
+                OnboardN(block, budget.rate_hz, budget.noise))
+    step = onboard_step(e, computer)
     ref = reference_run(step, budget, t_end=opts.t_end, seed=opts.seed, run=opts.run)
     require_match(step, ref)
     return OnboardCode(block, step, ref, {**c_files(step), OUTPUT_FILES[-1]: ref.csv_text()})

@@ -18,11 +18,14 @@ digits at most: it reads back bit for bit).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..error_budget import ErrorBudget
+from ..redundancy.onboard_n import OnboardN
 from ..robustness.engine import step_experiment
+from ..robustness.experiment_n import step_experiment_n
 from ..robustness.estimator_comparison import ComparisonTrial, run_measurements
 from .steps import OnboardStep
 
@@ -98,10 +101,14 @@ def reference_run(step: OnboardStep, budget: ErrorBudget, *, t_end: float = 0.1,
         The Monte Carlo's seed and the run (its draws: those of :func:`gyroblock.compare_estimators`).
     """
     ob, e = step.onboard, step.estimator
-    exp = step_experiment(None, None, budget, seed=seed, output_axes=e.integrates_inverse_problem,
-                          orientation=ob.orientation, params=ob.params, t_end=t_end, start=START)
+    if isinstance(ob, OnboardN):  # a block of n gyros: its experiment (per-gyro draws)
+        exp: Any = step_experiment_n(ob.block, budget, seed=seed, inverse=ob.inverse,
+                                     output_axes=e.integrates_inverse_problem, t_end=t_end, start=START)
+    else:
+        exp = step_experiment(None, None, budget, seed=seed, output_axes=e.integrates_inverse_problem,
+                              orientation=ob.orientation, params=ob.params, t_end=t_end, start=START)
     sim, _, noisy, truth = run_measurements(ComparisonTrial(exp, (e,)), run)
-    omega = np.asarray(e.estimate(noisy, exp.onboard), float)
+    omega = np.asarray(exp.onboard.estimate(e, noisy), float)
     # the truth's times (the simulation's grid, as compare_estimators judges): the computer's own k h
     # differ from them by rounding, enough to move a sample across the steady window's edge
     return ReferenceRun(np.asarray(truth.t, float), np.asarray(noisy.beta, float), np.asarray(noisy.Q, float), omega,

@@ -33,6 +33,12 @@ family                 the step                                                 
                        (xi_0 = (beta_0, 0, 0), P_0 the steady filter's covariance at rest)
 =====================  =================================================================  ==========
 
+A block of n != 3 gyros runs on the computer of :class:`gyroblock.redundancy.onboard_n.OnboardN`,
+whose families have the steps of :data:`STEP_BUILDERS_N`: the same, with beta and Q of n gyros
+(the least-squares classic reading; (2) of n gyros, :func:`gyroblock.redundancy.compensated_n.step_n_function`,
+its memory 3 + 4n; its filter; the regulated Kalman filter of n gyros with its least-squares
+correction ``w + C nu`` when asked for).
+
 A family is added with one entry of :data:`STEP_BUILDERS` (its class -> a builder of its
 :class:`StepModel`); the class must be listed itself (a subclass may estimate otherwise than its
 parent: it is refused until it has its entry). :meth:`OnboardStep.run` evaluates the
@@ -51,6 +57,7 @@ import casadi as ca
 import numpy as np
 
 from ..casadi_io import evaluate_in_chunks
+from ..block import UnsupportedBlockError
 from ..errors import InvalidParameterError
 from ..estimation import (Classic, ClassicStatic, Compensated, CompensatedFilter, Estimator, Kalman, Onboard,
                           RegulatedKalman)
@@ -67,8 +74,12 @@ from ..estimation.regulated_kalman import (
     regulated_steady_state,
 )
 from ..model import check_input_axes, check_output_axes, param_vector, theta_rad, zero_order_vector
+from ..redundancy.compensated_n import step_n_function
+from ..redundancy.gyros import gyro_dynamics_n_function, gyro_param_vector_n
+from ..redundancy.model import n_gyro_param_vector
+from ..redundancy.onboard_n import OnboardN, classic_gain_n, correction_n, steady_filter_n
 
-__all__ = ["STEP_BUILDERS", "STEP_NAME", "OnboardStep", "StatePart", "StepModel", "onboard_step", "step_model", "supported_families"]
+__all__ = ["STEP_BUILDERS", "STEP_BUILDERS_N", "STEP_NAME", "OnboardStep", "StatePart", "StepModel", "onboard_step", "step_model", "supported_families"]
 
 
 #: the name of the step's CasADi Function (the prefix of its generated C symbols)
@@ -109,8 +120,9 @@ class OnboardStep:
     Attributes
     ----------
     estimator : Estimator
-    onboard : Onboard
-        The computer: nominal block and gyros, rate (h = 1 / rate_hz), sensor noise.
+    onboard : Onboard or OnboardN
+        The computer: nominal block and gyros, rate (h = 1 / rate_hz), sensor noise (a block of n
+        gyros: :class:`~gyroblock.redundancy.onboard_n.OnboardN`, the builders of :data:`STEP_BUILDERS_N`).
     function : casadi.Function
         ``(state (nz,), beta (3,), Q (3,)) -> (state_next (nz,), omega (3,))``, SX, every constant
         a number.
@@ -121,7 +133,7 @@ class OnboardStep:
     """
 
     estimator: Estimator
-    onboard: Onboard
+    onboard: Onboard | OnboardN
     function: ca.Function
     initial: np.ndarray
     parts: tuple[StatePart, ...]
@@ -282,29 +294,93 @@ def _regulated_kalman(e: Estimator, onboard: Onboard) -> StepModel:
     return StepModel(parts, np.concatenate([np.zeros(nx), P0]), expression)
 
 
+# --- a block of n gyros (the computer of gyroblock.redundancy.onboard_n): the same steps of its estimators
+
+
+def _classic_n(e: Estimator, onboard: OnboardN) -> StepModel:
+    C = classic_gain_n(onboard)  # the least-squares reading of n gyros, x = C Q
+
+    def expression(z: ca.SX, beta: ca.SX, Q: ca.SX, started: ca.SX) -> tuple[ca.SX, ca.SX]:
+        return z, ca.mtimes(ca.DM(C), Q)
+
+    return StepModel((), np.zeros(0), expression)
+
+
+def _compensated_n(e: Estimator, onboard: OnboardN) -> StepModel:
+    n, h = onboard.n, onboard.h
+    f = step_n_function(n, e.method, onboard.inverse.combination)
+    p, gw = n_gyro_param_vector(onboard.block), onboard.inverse.weights(n)
+    parts = (StatePart("x", 3, "the estimate of (2) at the previous sample, rad/s"),
+             StatePart("beta_prev", n, "beta at the previous sample, rad (0 before the first: at rest)"),
+             StatePart("dbeta_prev", n, "beta' at the previous sample, rad/s (0 before the first)"),
+             StatePart("ddbeta_prev", n, "beta'' at the previous sample, rad/s^2"),
+             StatePart("Q_prev", n, "Q at the previous sample"))
+
+    def expression(z: ca.SX, beta: ca.SX, Q: ca.SX, started: ca.SX) -> tuple[ca.SX, ca.SX]:
+        x, s_prev = z[0:3], z[3:3 + 4 * n]
+        db = (beta - s_prev[0:n]) / h  # finite_differences: first-order backward differences
+        ddb = (db - s_prev[n:2 * n]) / h
+        s_new = ca.vertcat(beta, db, ddb, Q)
+        x_step, _ = f(x, ca.vertcat(s_prev, s_new), ca.DM(onboard.theta), ca.DM(p), ca.DM(gw), h)
+        return ca.vertcat(ca.if_else(started, x_step, x), s_new), ca.if_else(started, x_step, x)
+
+    return StepModel(parts, np.zeros(3 + 4 * n), expression)
+
+
+def _regulated_kalman_n(e: Estimator, onboard: OnboardN) -> StepModel:
+    p, orders = gyro_param_vector_n(onboard.block)  # the filter models the regulators
+    nx, ib, _ = regulated_layout(orders)
+    ks = _steady_state(e, steady_filter_n, onboard, "the regulated Kalman filter")  # P_0, the fixed gain
+    f = regulated_step_function(orders, ks.n_sub, e.gain == "extended", compiled=False,
+                                dynamics=gyro_dynamics_n_function)
+    P0 = ks.P_filt.reshape(-1, order="F")
+    Qd, R, K = (ca.DM(m.reshape(-1, order="F")) for m in (ks.Qd, ks.R, ks.K))
+    C = correction_n(e, onboard)
+    parts = (StatePart("X", nx, "the filter's state (gimbals, regulators, w rad/s) after the previous sample"),
+             StatePart("P", nx * nx, f"its error covariance, column-major {nx}x{nx}"))
+
+    def expression(z: ca.SX, beta: ca.SX, Q: ca.SX, started: ca.SX) -> tuple[ca.SX, ca.SX]:
+        X, P = z[0:nx], z[nx:nx + nx * nx]
+        X_step, P_step, nu = f(X, P, ca.vertcat(beta, Q), ca.DM(onboard.theta), ca.DM(p), onboard.h, Qd, R, K)
+        X0 = ca.SX.zeros(nx)
+        X0[ib] = beta  # filter_run's X_0: the first measured beta, the rest at rest
+        X_new = ca.if_else(started, X_step, X0)
+        omega = X_new[nx - 3:nx] if C is None else X_new[nx - 3:nx] + started * ca.mtimes(ca.DM(C), nu)
+        return ca.vertcat(X_new, ca.if_else(started, P_step, ca.DM(P0))), omega
+
+    return StepModel(parts, np.concatenate([np.zeros(nx), P0]), expression)
+
+
 #: family class -> builder of its :class:`StepModel` (one entry per family, looked up by the exact class)
 STEP_BUILDERS: Mapping[type, Callable[[Any, Onboard], StepModel]] = MappingProxyType({
     Classic: _classic, ClassicStatic: _classic_static, Compensated: _compensated,
     CompensatedFilter: _compensated_filter, Kalman: _kalman, RegulatedKalman: _regulated_kalman})
+#: the same for the computer of n gyros (:class:`~gyroblock.redundancy.onboard_n.OnboardN`)
+STEP_BUILDERS_N: Mapping[type, Callable[[Any, OnboardN], StepModel]] = MappingProxyType({
+    Classic: _classic_n, Compensated: _compensated_n, CompensatedFilter: _compensated_filter,
+    RegulatedKalman: _regulated_kalman_n})
 
 
-def supported_families() -> tuple[str, ...]:
-    """The names of the families with a step (those of :data:`STEP_BUILDERS`)."""
-    return tuple(c.name for c in STEP_BUILDERS)
+def supported_families(n_gyros: int = 3) -> tuple[str, ...]:
+    """The names of the families with a step on a block of ``n_gyros`` (those of :data:`STEP_BUILDERS`,
+    :data:`STEP_BUILDERS_N` for n != 3)."""
+    return tuple(c.name for c in (STEP_BUILDERS if n_gyros == 3 else STEP_BUILDERS_N))
 
 
-def step_model(e: Estimator, onboard: Onboard) -> StepModel:
+def step_model(e: Estimator, onboard: Onboard | OnboardN) -> StepModel:
     """The :class:`StepModel` of ``e`` on ``onboard``, from the builder of its class."""
     if not isinstance(e, Estimator):
         raise InvalidParameterError(f"estimator must be an Estimator, got {e!r}")
-    build = STEP_BUILDERS.get(type(e))
+    n = len(onboard.params)
+    build = (STEP_BUILDERS if isinstance(onboard, Onboard) else STEP_BUILDERS_N).get(type(e))
     if build is None:
-        raise InvalidParameterError(f"estimator {e.label!r} ({type(e).__name__}) has no onboard step; expected one of "
-                                    f"the families {supported_families()}")
+        error = InvalidParameterError if n == 3 else UnsupportedBlockError  # (n gyros: what the block allows)
+        raise error(f"estimator {e.label!r} ({type(e).__name__}) has no onboard step on a block of {n} gyros; "
+                    f"expected one of the families {supported_families(n)}")
     return build(e, onboard)
 
 
-def onboard_step(estimator: Estimator, onboard: Onboard) -> OnboardStep:
+def onboard_step(estimator: Estimator, onboard: Onboard | OnboardN) -> OnboardStep:
     """The step of ``estimator`` on ``onboard`` (module docstring) as one CasADi Function.
 
     Raises
@@ -315,9 +391,11 @@ def onboard_step(estimator: Estimator, onboard: Onboard) -> OnboardStep:
         The nominal block's N_in (or, for a family that integrates (2), M) is singular.
     """
     onboard.sample_period("the onboard code (one step per sample)")
-    check_input_axes(onboard.orientation)
+    if isinstance(onboard, Onboard):  # (the n-gyro computer's experiment checks its axes)
+        check_input_axes(onboard.orientation)
     m = step_model(estimator, onboard)
-    z, beta, Q = ca.SX.sym("state", 1 + m.size), ca.SX.sym("beta", 3), ca.SX.sym("Q", 3)
+    n = len(onboard.params)
+    z, beta, Q = ca.SX.sym("state", 1 + m.size), ca.SX.sym("beta", n), ca.SX.sym("Q", n)
     started = z[0]
     memory = z[1:] if m.size else ca.SX(0, 1)  # (a 1x1 SX sliced past its end is 1x0)
     mem, omega = m.expression(memory, beta, Q, started)

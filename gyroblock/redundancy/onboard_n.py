@@ -41,6 +41,7 @@ import numpy as np
 from ..block import Block, UnsupportedBlockError
 from ..error_budget import ErrorBudget, SensorNoise, as_budget, as_noise, check_rate
 from ..errors import InvalidParameterError
+from ..params import GyroParams
 from ..estimation import Classic, Compensated, CompensatedFilter, Estimator, Measurements, RegulatedKalman
 from ..estimation.base import spectral_bandwidth
 from ..estimation.filters import lowpass
@@ -60,7 +61,8 @@ from .floor import estimate_gain
 from .gyros import gyro_dynamics_n_function, gyro_param_vector_n
 from .model import InverseOptions, as_inverse_options, block_theta, n_gyro_param_vector, require_designed
 
-__all__ = ["FAMILIES_N", "FamilyN", "OnboardN", "family_n", "gyro_bandwidth_n_hz"]
+__all__ = ["FAMILIES_N", "FamilyN", "OnboardN", "classic_gain_n", "correction_n", "family_n", "gyro_bandwidth_n_hz",
+           "steady_filter_n"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +113,21 @@ class OnboardN:
     def h(self) -> float:
         """The sample period 1 / rate_hz, s."""
         return 1.0 / self.rate_hz
+
+    @property
+    def params(self) -> tuple[GyroParams, ...]:
+        """The nominal gyros."""
+        return self.block.params
+
+    @property
+    def orientation(self) -> Block:
+        """The nominal mounting: the block itself (its ``angles_deg``, ``dcms``, ``input_axes``, as a
+        :class:`~gyroblock.orientation.BlockOrientation`'s for three gyros)."""
+        return self.block
+
+    def sample_period(self, what: str) -> float:
+        """h, s (the n-gyro computer is always sampled; ``what`` as :meth:`gyroblock.estimation.Onboard.sample_period`)."""
+        return self.h
 
     @property
     def theta(self) -> np.ndarray:
@@ -174,19 +191,19 @@ def gyro_bandwidth_n_hz(block: Block) -> float:
     return float(-np.max(ev.real) / (2.0 * math.pi))
 
 
-def _classic_gain(ob: OnboardN) -> np.ndarray:
+def classic_gain_n(ob: OnboardN) -> np.ndarray:
     """(3, n): x = this times Q (``-G diag(1 / A)``)."""
     A = np.array([g.A for g in ob.block.params])
     return -estimate_gain(ob.block, ob.inverse) / A[None, :]
 
 
 def _classic_estimate(e: Classic, data: Measurements, ob: OnboardN) -> np.ndarray:
-    return np.asarray(data.Q, float) @ _classic_gain(ob).T
+    return np.asarray(data.Q, float) @ classic_gain_n(ob).T
 
 
 def _classic_model(e: Classic, ob: OnboardN, beta0: np.ndarray, w0: np.ndarray) -> LinearModel:
     n = ob.n
-    return LinearModel(np.zeros((n, n)), np.hstack([np.zeros((n, n)), np.eye(n)]), _classic_gain(ob))
+    return LinearModel(np.zeros((n, n)), np.hstack([np.zeros((n, n)), np.eye(n)]), classic_gain_n(ob))
 
 
 # --------------------------------------------------------------------------------------------
@@ -221,29 +238,30 @@ def _filter_model(e: CompensatedFilter, ob: OnboardN, beta0: np.ndarray, w0: np.
 
 
 @lru_cache(maxsize=64)
-def _steady_at(ob: OnboardN, q: float, beta0: tuple[float, ...] | None = None,
+def steady_filter_n(ob: OnboardN, q: float, beta0: tuple[float, ...] | None = None,
                w0: tuple[float, float, float] | None = None) -> RegulatedSteadyState:
+    """The regulated filter's steady state on the n-gyro computer at (beta0, w0) (default rest), cached."""
     p, orders = gyro_param_vector_n(ob.block)
     n_sub = kalman_substeps(ob.h, max(g.c / g.A for g in ob.block.params))
     X0 = operating_state(p, orders, beta0, w0)
     return steady_filter_of(ob.theta, p, orders, ob.h, n_sub, regulated_noise(ob), q, X0, gyro_dynamics_n_function)
 
 
-def _correction(e: RegulatedKalman, ob: OnboardN) -> np.ndarray | None:
+def correction_n(e: RegulatedKalman, ob: OnboardN) -> np.ndarray | None:
     """The filter's least-squares correction (the static combination of the classic reading of n gyros), or None."""
-    return least_squares_correction(_steady_at(ob, e.q), _classic_gain(ob)) if e.least_squares else None
+    return least_squares_correction(steady_filter_n(ob, e.q), classic_gain_n(ob)) if e.least_squares else None
 
 
 def _regulated_estimate(e: RegulatedKalman, data: Measurements, ob: OnboardN) -> np.ndarray:
     p, orders = gyro_param_vector_n(ob.block)
-    return filter_run(_steady_at(ob, e.q), ob.theta, p, orders, ob.h, data.beta, data.Q,
+    return filter_run(steady_filter_n(ob, e.q), ob.theta, p, orders, ob.h, data.beta, data.Q,
                       extended=e.gain == "extended", dbeta0=data.dbeta0, dynamics=gyro_dynamics_n_function,
-                      correction=_correction(e, ob))
+                      correction=correction_n(e, ob))
 
 
 def _regulated_model(e: RegulatedKalman, ob: OnboardN, beta0: np.ndarray, w0: np.ndarray) -> LinearModel:
-    ks = _steady_at(ob, e.q, tuple(map(float, beta0)), tuple(map(float, w0)))
-    return LinearModel(*corrected_noise_model(ks, _correction(e, ob)))
+    ks = steady_filter_n(ob, e.q, tuple(map(float, beta0)), tuple(map(float, w0)))
+    return LinearModel(*corrected_noise_model(ks, correction_n(e, ob)))
 
 
 def _discrete_bandwidth(e: Estimator, ob: OnboardN) -> float:
