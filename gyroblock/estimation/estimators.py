@@ -36,7 +36,9 @@ name                   estimate                                              tun
 ``kalman``             the extended Kalman filter of (1), w a random walk,   ``q``, rad^2/s^3
                        the measured Q a (noisy) input
 ``kalman-regulated``   the Kalman filter of (1) with its regulator: beta     ``q``, rad^2/s^3
-                       and Q both measurements (the block as it is)
+                       and Q both measurements (the block as it is); its
+                       static combination the filter's or the least-squares
+                       one (``static``)
 =====================  ====================================================  ========================
 
 The base class and what the families share are in :mod:`gyroblock.estimation.base`.

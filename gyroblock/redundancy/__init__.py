@@ -9,11 +9,14 @@
 * :mod:`.nlp` -> :mod:`.design` — every free Euler angle by IPOPT for the criteria "floor",
   "transient" and "one-failure";
 * :mod:`.comparison` — the n = 3..6 table of floors, noise, J and failure tolerance;
+* :mod:`.compensated_n` -> :mod:`.onboard_n` — the onboard computer of n gyros (:class:`OnboardN`) running
+  the registry's estimators on the n gyros' samples: the least-squares classic reading, the sampled
+  (2) of n gyros, its filter, the regulated Kalman filter (its least-squares static combination);
 * :mod:`.parity` -> :mod:`.fault_simulation` — parity residuals, thresholds for a stated false-alarm rate,
   isolation, and the seeded fault simulation behind ``gb.fdi``.
 """
 
-from . import comparison, design, fault_simulation, floor, geometry, gyros, model, nlp, parity
+from . import comparison, compensated_n, design, fault_simulation, floor, geometry, gyros, model, nlp, onboard_n, parity
 from .comparison import floor_comparison
 from .design import (
            RedundantDesign,
@@ -27,6 +30,7 @@ from .fault_simulation import FAULTS, FDI_COLUMNS, FDIOptions, fdi
 from .floor import noise_covariance_n, static_error_covariance_n, static_error_floor_pct_n, without_gyro
 from .geometry import MAGIC_ANGLE_DEG, block_from_axes, cone_axes, dodecahedron_axes, geometry_invariants, same_geometry
 from .gyros import StepN, gyro_dynamics_n_function, settling_time, step_n
+from .onboard_n import OnboardN
 from .model import (
            InverseOptions,
            inverse_problem_n_function,
@@ -42,11 +46,13 @@ __all__ = [
            "MAGIC_ANGLE_DEG",
            "FDIOptions",
            "InverseOptions",
+           "OnboardN",
            "RedundantDesign",
            "RedundantDesignOptions",
            "StepN",
            "block_from_axes",
            "comparison",
+           "compensated_n",
            "cone_axes",
            "design",
            "design_redundant",
@@ -68,6 +74,7 @@ __all__ = [
            "n_gyro_J",
            "n_gyro_cost",
            "nlp",
+           "onboard_n",
            "noise_covariance_n",
            "parity",
            "same_geometry",

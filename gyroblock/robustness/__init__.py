@@ -12,8 +12,10 @@ Modules, in the order of the data flow:
   noise amplification;
 * :mod:`~gyroblock.robustness.comparison` — the candidate orientations compared side by side;
 * :mod:`~gyroblock.robustness.scenario` — the scenario-robust design and the J-noise Pareto front;
+* :mod:`~gyroblock.robustness.experiment_n` — the step experiment on a drawn block of n gyros
+  (per-gyro draws, the gyros simulated three at a time, the n-gyro onboard computer);
 * :mod:`~gyroblock.robustness.estimator_comparison` — the onboard estimators compared under an
-  error budget (:func:`compare_estimators`), their trade-off and the designer's goals;
+  error budget (:func:`compare_estimators`, for three gyros or n), their trade-off and the designer's goals;
 * :mod:`~gyroblock.robustness.noise_design` — orientations designed for noise: the J-noise front
   of the transient+noise criterion, and the orientation's weight for the Kalman filter;
 * :mod:`~gyroblock.robustness.estimator_tuning` — an estimator's tuning as a continuous variable,

@@ -75,7 +75,7 @@ from ..simulation.metrics import (
 )
 from ..validation import integer
 from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run_trials, step_experiment
-from .experiment_n import StepExperimentN, step_experiment_n
+from .experiment_n import StepExperimentN, gyro_groups, step_experiment_n
 from .memory import comparison_bytes
 from .trials import STEADY_FRACTION
 
@@ -308,6 +308,12 @@ def _theory(e: Estimator, onboard: Onboard, beta0: np.ndarray, w0: np.ndarray) -
     return lyap, bw
 
 
+def _memory_samples(exp: Any) -> int:
+    """The samples the memory estimate counts: a run's, times its groups of three gyros for n gyros (each group a
+    three-gyro simulation, and n columns of every signal: :mod:`gyroblock.robustness.experiment_n`)."""
+    return exp.n_samples * (len(gyro_groups(exp.block.n)) if isinstance(exp, StepExperimentN) else 1)
+
+
 def _theories(trial: ComparisonTrial) -> list[tuple[float, float]]:
     """Every estimator's (Lyapunov noise RMS at the step's steady state, bandwidth) on the trial's computer."""
     exp = trial.experiment
@@ -432,7 +438,7 @@ def compare_estimators(
     trial = _experiment(theta21_deg, theta3_deg, budget, estimators, tunings, opts.seed, **kw)
     exp, ests = trial.experiment, trial.estimators
     res, wall = run_trials(trial, n_runs, opts, call="compare_estimators", desc="compare estimators",
-                           memory=lambda w, own: comparison_bytes(n_runs, exp.n_samples, {type(e) for e in ests},
+                           memory=lambda w, own: comparison_bytes(n_runs, _memory_samples(exp), {type(e) for e in ests},
                                                                   len(ests), STEADY_FRACTION, w, own),
                            what=f"runs={n_runs}, {len(ests)} estimators, rate_hz={exp.budget.rate_hz!r}, "
                                 f"t_end={exp.t_end!r}", lower=f"{LOWER}, or the estimators and tunings")
