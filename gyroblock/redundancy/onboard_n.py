@@ -65,7 +65,7 @@ __all__ = ["FAMILIES_N", "FamilyN", "OnboardN", "classic_gain_n", "correction_n"
            "steady_filter_n"]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True)
 class OnboardN:
     """The onboard computer of a block of n gyros (module docstring).
 
@@ -79,6 +79,9 @@ class OnboardN:
         The noise of each sample of each gyro's beta and Q.
     inverse : InverseOptions
         How (2) and the static readings combine the n gyros (default: the least-squares rate, W = I).
+
+    Equal (and of one hash) when its block is the same object with the same rate, noise and options: the
+    steady filters of a run's computer are computed once per process (:func:`steady_filter_n`).
     """
 
     block: Block
