@@ -450,3 +450,14 @@ def test_a_family_without_an_n_gyro_step_is_refused_by_name():
     for name in ("kalman", "classic-static"):
         with pytest.raises(gb.UnsupportedBlockError, match="has no onboard step on a block of 4 gyros"):
             onboard_code(B4, name, options=OPTIONS)
+
+
+def test_the_command_writes_the_code_of_a_block_of_four(tmp_path, capsys):
+    """``onboard-c --block FILE`` of a four-gyro block: its angles in the message and the header, N = 4."""
+    (tmp_path / "b4.json").write_text(B4.to_json())
+    status = main(["onboard-c", "--block", str(tmp_path / "b4.json"), "--estimator", "classic", "--t-end", str(T_END),
+                   "--out", str(tmp_path / "c")])
+    text = capsys.readouterr().out
+    assert status == 0 and "ok: the step equals the Python estimator" in text and "(-73.978, -131.205, 144.741)" in text
+    header = (tmp_path / "c" / "gyroblock_onboard.h").read_text()
+    assert "#define GYROBLOCK_ONBOARD_N 4\n" in header and " *   gyro 4: Euler angles (-73.978, -131.205, 144.741)" in header

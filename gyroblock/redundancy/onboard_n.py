@@ -61,8 +61,19 @@ from .floor import estimate_gain
 from .gyros import gyro_dynamics_n_function, gyro_param_vector_n
 from .model import InverseOptions, as_inverse_options, block_theta, n_gyro_param_vector, require_designed
 
-__all__ = ["FAMILIES_N", "FamilyN", "OnboardN", "classic_gain_n", "correction_n", "family_n", "gyro_bandwidth_n_hz",
+__all__ = ["FAMILIES_N", "FamilyN", "MountingN", "OnboardN", "classic_gain_n", "correction_n", "family_n", "gyro_bandwidth_n_hz",
            "steady_filter_n"]
+
+
+@dataclass(frozen=True, eq=False)
+class MountingN:
+    """The mounting of n gyros in the arrays of :class:`~gyroblock.orientation.BlockOrientation`: ``angles_deg``
+    (n, 3) deg (Euler angles (12)), ``dcms`` (n, 3, 3), ``output_axes`` and ``input_axes`` (n, 3) (rows)."""
+
+    angles_deg: np.ndarray
+    dcms: np.ndarray
+    output_axes: np.ndarray
+    input_axes: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -123,10 +134,10 @@ class OnboardN:
         return self.block.params
 
     @property
-    def orientation(self) -> Block:
-        """The nominal mounting: the block itself (its ``angles_deg``, ``dcms``, ``input_axes``, as a
-        :class:`~gyroblock.orientation.BlockOrientation`'s for three gyros)."""
-        return self.block
+    def orientation(self) -> MountingN:
+        """The nominal mounting, as a :class:`~gyroblock.orientation.BlockOrientation` gives it for three gyros."""
+        b = self.block
+        return MountingN(b.euler_deg, b.dcms, b.output_axes, b.input_axes)
 
     def sample_period(self, what: str) -> float:
         """h, s (the n-gyro computer is always sampled; ``what`` as :meth:`gyroblock.estimation.Onboard.sample_period`)."""
