@@ -116,7 +116,6 @@ def test_the_experiments_take_a_designed_block_as_its_angles():
 
 @pytest.mark.parametrize("call, words", [
     (lambda b: gb.simulate_step(b), "simulation's orientation supports blocks of 3 gyros, got a block of 4"),
-    (lambda b: gb.monte_carlo(b, runs=2), "Monte Carlo's block supports blocks of 3 gyros, got a block of 4"),
 ])
 def test_the_experiments_refuse_a_block_of_four_by_name(call, words):
     with pytest.raises(gb.UnsupportedBlockError, match=words):

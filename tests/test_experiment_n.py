@@ -1,4 +1,5 @@
-"""The step experiment on a drawn block of n gyros, and compare_estimators of it (gyroblock.robustness.experiment_n)."""
+"""The step experiment on a drawn block of n gyros, and compare_estimators and monte_carlo of it
+(gyroblock.robustness.experiment_n)."""
 
 from concurrent.futures import ThreadPoolExecutor
 
@@ -9,7 +10,9 @@ import gyroblock as gb
 from gyroblock.estimation import Classic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
 from gyroblock.robustness.estimator_comparison import COLUMNS, ComparisonTrial, _experiment, comparison_run
 from gyroblock.robustness.experiment_n import DrawnBlockN, StepExperimentN, draws_n, gyro_groups, true_block
+from gyroblock.robustness.engine import step_experiment
 from gyroblock.robustness.perturbations import ARCMIN, draws, misalign, perturb_params
+from gyroblock.robustness.trials import MonteCarloTrial, metric_keys, run_one
 
 BUDGET = gb.ErrorBudget.reference()
 #: the J-optimal block at 40 deg (README: theta^3 = (283.51, 23.91, 190.13) deg)
@@ -95,3 +98,29 @@ def test_a_block_of_n_gyros_is_refused_where_its_computer_cannot_run():
         gb.compare_estimators(gb.Block.free(4), budget=BUDGET, estimators=[Classic()], runs=1)
     with pytest.raises(gb.SingularOrientationError, match="input axes"):
         gb.compare_estimators(gb.Block.from_euler(np.zeros((4, 3))), budget=BUDGET, estimators=[Classic()], runs=1)
+
+
+def test_three_gyros_through_the_n_gyro_experiment_give_today_s_monte_carlo_rows():
+    """A Monte Carlo run of the n-gyro experiment on a three-gyro block is the three-gyro run (1e-10)."""
+    e3 = step_experiment(J40, None, BUDGET, seed=0)
+    a = run_one(MonteCarloTrial(e3), 1)
+    b = run_one(MonteCarloTrial(StepExperimentN(J40, BUDGET, e3.amplitude, e3.t_end)), 1)
+    assert set(a) == set(b)
+    for k, v in a.items():
+        if k != "wall_time_s" and isinstance(v, float):
+            assert b[k] == pytest.approx(v, rel=1e-10, abs=1e-12, nan_ok=True), k
+        elif k != "wall_time_s":
+            assert b[k] == v, k
+
+
+def test_monte_carlo_takes_a_block_of_four():
+    """gb.monte_carlo of four gyros: the gyros' columns for each gyro, F of the combined (2) ((H/A) times
+    linearized_F_n's, tau units), the errors drawn per gyro, and the discrete (2)'s Newton residual."""
+    mc = gb.monte_carlo(B4, budget=BUDGET, runs=2, seed=0)
+    assert {"gyro_settling_time_s_4", "classic_error_pct_4", "mis_4_spin_arcmin", "dkappa_4"} <= set(mc.columns)
+    assert set(metric_keys(4)) <= set(mc.columns) and "gyro_settling_time_s_5" not in mc.columns
+    g = B4.params[0]
+    rate = -g.H / g.A * np.max(np.linalg.eigvals(gb.redundancy.linearized_F_n(B4)).real)
+    np.testing.assert_allclose(mc["slowest_decay_rate_1_s"], rate, rtol=1e-10)
+    assert mc["stable"].all() and (mc["max_newton_residual"] < 1e-12).all()
+    assert np.all(mc["gyro_settling_time_s_4"] > 0.03) and np.array(mc.attrs["angles_deg"]).shape == (4, 3)

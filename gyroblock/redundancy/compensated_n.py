@@ -34,8 +34,8 @@ from ..validation import choice
 from .gyros import gyro_dynamics_n_function
 from .model import inverse_problem_n_function
 
-__all__ = ["compensated_n_model", "compensated_n_model_function", "compensated_n_run", "step_n_function",
-           "steady_Q_n"]
+__all__ = ["compensated_n_model", "compensated_n_model_function", "compensated_n_run", "linearized_F_t_n",
+           "step_n_function", "steady_Q_n"]
 
 
 @cache
@@ -127,3 +127,20 @@ def compensated_n_model_function(n: int, method: str = "backward_euler", combina
     m = compensated_n_model(theta, p, gw, h, beta0, w0, method, combination)
     return ca.Function(f"linear_compensated_n{n}_{method}_{combination}", [theta, p, gw, h, beta0, w0],
                        [m.Phi, m.Gamma, m.C], ["theta", "p", "gw", "h", "beta0", "w0"], ["Phi", "Gamma", "C"])
+
+
+@cache
+def _F_t_function(n: int, combination: str) -> ca.Function:
+    theta, p, gw, x = ca.SX.sym("theta", 3 * n), ca.SX.sym("p", 4 * n), ca.SX.sym("gw", n), ca.SX.sym("x", 3)
+    z = ca.DM.zeros(n)
+    dx = inverse_problem_n_function(n, combination)(theta, p, gw, x, z, z, z, z)
+    F = ca.substitute(ca.jacobian(dx, x), x, ca.DM.zeros(3))
+    return ca.Function("F_t_n", [theta, p, gw], [F], ["theta", "p", "gw"], ["F"])
+
+
+def linearized_F_t_n(theta: Any, p: Any, gw: Any, combination: str = "rate") -> np.ndarray:
+    """F (3, 3), 1/s, of the proper motion (4) of (2) of n gyros in physical time: the Jacobian of the combined
+    equations in x at x = 0 and zero signals (any gyros' parameters; for identical ones ``(H/A)`` times
+    :func:`gyroblock.redundancy.model.linearized_F_n`)."""
+    n = int(np.size(gw))
+    return np.asarray(_F_t_function(n, combination)(theta, p, gw).full())

@@ -39,14 +39,14 @@ from ..orientation import BlockOrientation, dcm_rad, euler_from_dcm
 from ..paper_data import STEP_RAD_S
 from ..params import GyroParams
 from ..redundancy.model import InverseOptions, as_inverse_options, linearized_F_n, require_designed
-from ..redundancy.onboard_n import OnboardN
+from ..redundancy.onboard_n import MountingN, OnboardN
 from ..simulation import simulate_gyros, step_profile
 from ..simulation.integrators import steady_state_solver
 from ..validation import choice, positive_scalar, vector3
 from .engine import PRE_ROLL_S, STARTS, SampledRecord
-from .perturbations import ARCMIN, PARAM_NAMES
+from .perturbations import ARCMIN, AXES, PARAM_NAMES
 
-__all__ = ["DrawnBlockN", "ResponseN", "StepExperimentN", "draws_n", "gyro_groups", "step_experiment_n", "true_block"]
+__all__ = ["DrawnBlockN", "ResponseN", "StepExperimentN", "drawn_columns_n", "draws_n", "gyro_groups", "step_experiment_n", "true_block"]
 
 
 def identical_gyros(block: Block) -> bool:
@@ -81,6 +81,19 @@ def true_block(block: Block, delta: np.ndarray, factors: np.ndarray) -> Block:
     return Block(angles, params, block.convention)
 
 
+def drawn_columns_n(delta: np.ndarray, factors: np.ndarray) -> dict[str, float]:
+    """The drawn errors of a run of n gyros as table columns (the names of
+    :func:`gyroblock.robustness.perturbations.drawn_columns`): ``mis_<gyro>_<out|in|spin>_arcmin``, ``d<param>_<gyro>``."""
+    out: dict[str, float] = {}
+    for i in range(delta.shape[0]):
+        for k, ax in enumerate(AXES):
+            out[f"mis_{i + 1}_{ax}_arcmin"] = float(delta[i, k] / ARCMIN)
+    for i in range(factors.shape[0]):
+        for k, nm in enumerate(PARAM_NAMES):
+            out[f"d{nm}_{i + 1}"] = float(factors[i, k] - 1.0)
+    return out
+
+
 def gyro_groups(n: int) -> list[tuple[int, int, int]]:
     """The gyros simulated together, three at a time: (0, 1, 2), (3, 4, 5), ...; the last group filled
     with gyros 0, 1 (their copies are dropped)."""
@@ -102,7 +115,9 @@ class DrawnBlockN:
 class ResponseN:
     """The n true gyros' response on the sample grid (the columns of :class:`gyroblock.simulation.GyroResponse`
     joined): ``t`` (k,), ``omega`` (k, 3), ``beta``, ``dbeta``, ``Q``, ``x_classic`` (k, n) and
-    ``gyro_settling_time_s`` (n,), ``status`` (the first group's that is not "ok", else "ok")."""
+    ``gyro_settling_time_s`` (n,), ``status`` (the first group's that is not "ok", else "ok"), and the
+    other classic-reading metrics (n,) of each gyro: ``gyro_settling_time_2pct_s``, ``classic_error_pct``,
+    ``x_classic_steady``."""
 
     t: np.ndarray
     omega: np.ndarray
@@ -112,6 +127,9 @@ class ResponseN:
     x_classic: np.ndarray
     gyro_settling_time_s: np.ndarray
     status: str
+    gyro_settling_time_2pct_s: np.ndarray | None = None
+    classic_error_pct: np.ndarray | None = None
+    x_classic_steady: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -157,6 +175,11 @@ class StepExperimentN:
         return self.block.params
 
     @property
+    def orientation(self) -> MountingN:
+        """The nominal mounting (its angles, DCMs and axes)."""
+        return self.onboard.orientation
+
+    @property
     def n_samples(self) -> int:
         """Samples of a run after the step."""
         return round(self.t_end * self.budget.rate_hz) + 1
@@ -186,7 +209,9 @@ class StepExperimentN:
     def simulate(self, drawn: DrawnBlockN) -> ResponseN:
         """The true gyros' samples, simulated three at a time (module docstring)."""
         tb, n = drawn.block, drawn.block.n
-        cols: dict[str, list[Any]] = {k: [None] * n for k in ("beta", "dbeta", "Q", "x_classic", "ts")}
+        per_gyro = {"ts": "gyro_settling_time_s", "ts2": "gyro_settling_time_2pct_s", "ce": "classic_error_pct",
+                    "xs": "x_classic_steady"}
+        cols: dict[str, list[Any]] = {k: [None] * n for k in ("beta", "dbeta", "Q", "x_classic", *per_gyro)}
         first, status = None, "ok"
         for grp in gyro_groups(n):
             o = BlockOrientation(*(tb.angles_deg[j] for j in grp))
@@ -200,10 +225,12 @@ class StepExperimentN:
                 if cols["beta"][j] is None:
                     for key, arr in (("beta", r.beta), ("dbeta", r.dbeta), ("Q", r.Q), ("x_classic", r.x_classic)):
                         cols[key][j] = np.asarray(arr[:, c], float)
-                    cols["ts"][j] = float(r.gyro_settling_time_s[c])
+                    for key, attr in per_gyro.items():
+                        cols[key][j] = float(getattr(r, attr)[c])
         stack = {k: np.column_stack(cols[k]) for k in ("beta", "dbeta", "Q", "x_classic")}
         return ResponseN(np.asarray(first.t, float), np.asarray(first.omega, float), stack["beta"], stack["dbeta"],
-                         stack["Q"], stack["x_classic"], np.array(cols["ts"]), status)
+                         stack["Q"], stack["x_classic"], np.array(cols["ts"]), status, np.array(cols["ts2"]),
+                         np.array(cols["ce"]), np.array(cols["xs"]))
 
     def record(self, drawn: DrawnBlockN, response: ResponseN) -> SampledRecord:
         """What the computer reads of ``response`` (its start: :data:`gyroblock.robustness.engine.STARTS`)."""

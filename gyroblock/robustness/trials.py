@@ -57,11 +57,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..block import Block, refuse_angles_beside
 from ..error_budget import ErrorBudget, as_budget
 from ..estimation.discrete import METHODS, sampled_onboard
 from ..estimation.sensors import measure, rate_equivalent_noise
 from ..execution import RunOptions
 from ..model import linearized_F_t
+from ..redundancy.compensated_n import compensated_n_run, linearized_F_t_n
+from ..redundancy.model import n_gyro_param_vector
 from ..orientation import BlockOrientation
 from ..params import GyroParams
 from ..simulation import METRIC_KEYS, GyroResponse
@@ -80,10 +83,11 @@ from ..simulation.metrics import (
 from ..validation import choice, integer
 from .engine import DrawnBlock, StepExperiment, experiment_keywords, guarded_run, run_trials, step_experiment
 from .memory import monte_carlo_bytes
+from .experiment_n import StepExperimentN, drawn_columns_n, gyro_groups, step_experiment_n
 from .perturbations import drawn_columns
 
-__all__ = ["OUTCOMES", "STEADY_FRACTION", "MonteCarloTrial", "classic_body_error", "failed_row", "monte_carlo",
-           "run_one", "sampled_metrics"]
+__all__ = ["GYRO_METRICS", "OUTCOMES", "STEADY_FRACTION", "MonteCarloTrial", "classic_body_error", "failed_row",
+           "metric_keys", "monte_carlo", "run_one", "sampled_metrics"]
 
 #: the steady window of a sampled run: the last quarter of the span
 STEADY_FRACTION = 0.25
@@ -118,7 +122,8 @@ def classic_body_error(sim: Any, o_nom: BlockOrientation) -> np.ndarray:
     if not np.all(np.isfinite(xs)):
         return np.full(3, np.nan)
     w = np.asarray(sim.omega[-1], float)
-    xb = np.linalg.solve(o_nom.input_axes, xs)
+    A = np.asarray(o_nom.input_axes, float)
+    xb = np.linalg.solve(A, xs) if A.shape[0] == 3 else np.linalg.lstsq(A, xs, rcond=None)[0]  # n: least squares
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(w != 0, (xb - w) / w * 100.0, np.nan)
 
@@ -147,7 +152,7 @@ def run_one(trial: MonteCarloTrial, i: int) -> dict[str, Any]:
     block = exp.draw(i)
     row = guarded_run(f"monte_carlo run {i} ({exp.size_text()})", lambda: _computed_row(trial, i, block),
                       lambda status: failed_row(trial, i, status))
-    row.update(drawn_columns(block.delta, block.factors))
+    row.update((drawn_columns if block.delta.shape[0] == 3 else drawn_columns_n)(block.delta, block.factors))
     row["wall_time_s"] = time.perf_counter() - tic
     return row
 
@@ -185,9 +190,9 @@ def failed_row(trial: MonteCarloTrial, i: int, status: str) -> dict[str, Any]:
     ``stable`` and ``slowest_decay_rate_1_s`` are those of the nominal block, as in every row.
     """
     nan = float("nan")
-    row: dict[str, Any] = {"run": i, **{k: nan for k in METRIC_KEYS}}
+    row: dict[str, Any] = {"run": i, **{k: nan for k in metric_keys(len(trial.experiment.params))}}
     try:
-        ev = _nominal_F_eigenvalues(trial.experiment.orientation, trial.experiment.params)
+        ev = _nominal_eigenvalues(trial.experiment)
         row["slowest_decay_rate_1_s"] = float(-np.max(ev.real))
         row["stable"] = bool(np.all(ev.real < 0))
     except (ArithmeticError, ValueError, RuntimeError):
@@ -217,7 +222,7 @@ def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, block: DrawnBlo
     noise, rate = exp.budget.noise, exp.budget.rate_hz
     rec = exp.record(block, gyros)
     bm, qm = measure(rec.beta, rec.Q, noise, block.nb, block.nq)
-    x, res = sampled_onboard(exp.orientation, exp.params, rate, bm, qm, method=trial.method, dbeta0=rec.dbeta0)
+    x, res = _discrete_estimate(trial, bm, qm, rec.dbeta0)
     x, beta, Q = x[rec.n_pre:], rec.beta[rec.n_pre:], rec.Q[rec.n_pre:]
     bm, qm = bm[rec.n_pre:], qm[rec.n_pre:]
     extra: dict[str, Any] = {"max_newton_residual": res}
@@ -250,7 +255,7 @@ def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, block: DrawnBlo
         status = f"diverged: the discrete onboard algorithm ({trial.method} at {rate:g} Hz): {why}"
         if not np.all(np.isfinite(beta)):  # nothing to estimate from: say why
             status = f"diverged: no measurements ({gyros.status})"
-    ev = _nominal_F_eigenvalues(exp.orientation, exp.params)
+    ev = _nominal_eigenvalues(exp)
     per_axis = {"peak_deviation_pct": peak, "settling_time_s": ts5, "settling_time_2pct_s": ts2,
                 "gyro_settling_time_s": gyros.gyro_settling_time_s,
                 "gyro_settling_time_2pct_s": gyros.gyro_settling_time_2pct_s, "static_error_pct": static,
@@ -258,7 +263,7 @@ def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, block: DrawnBlo
     out: dict[str, Any] = {f"sigma_{j + 1}_pct": float(sigma[j]) for j in range(3)}
     out["sigma_mean_pct"] = mean_or_nan(sigma)
     for name, v in per_axis.items():
-        for j in range(3):
+        for j in range(len(v)):  # three body axes, or the block's gyros
             out[f"{name}_{j + 1}"] = float(v[j])
     out["settling_ratio"] = settling_ratio(gyros.gyro_settling_time_s, ts5)
     out["settling_ratio_2pct"] = settling_ratio(gyros.gyro_settling_time_2pct_s, ts2)
@@ -276,12 +281,67 @@ def sampled_metrics(trial: MonteCarloTrial, gyros: GyroResponse, block: DrawnBlo
         extra["classic_noise_rms_rad_s"] = cl_rms
         extra["noise_amplification"] = noise_rms / sig_in if sig_in > 0 else float("nan")
         extra["classic_noise_amplification"] = cl_rms / sig_in if sig_in > 0 else float("nan")
-    return {k: out[k] for k in METRIC_KEYS}, extra
+    return {k: out[k] for k in metric_keys(len(exp.params))}, extra
 
 
 def _nominal_F_eigenvalues(orientation: BlockOrientation, params: tuple[GyroParams, ...]) -> np.ndarray:
     """Eigenvalues of F of the onboard (nominal) block, 1/s (as :attr:`gyroblock.Simulation.eigenvalues`)."""
     return np.linalg.eigvals(linearized_F_t(orientation, params))
+
+
+# --- a block of n gyros (robustness.experiment_n): its (2) and its gyros' columns
+
+
+def metric_keys(n_gyros: int) -> tuple[str, ...]:
+    """The metric columns of a row: :data:`gyroblock.simulation.METRIC_KEYS`, each gyro's columns
+    (``gyro_settling_time_s_i``, ``gyro_settling_time_2pct_s_i``, ``classic_error_pct_i``) for the
+    block's ``n_gyros``."""
+    if n_gyros == 3:
+        return METRIC_KEYS
+    out: list[str] = []
+    for k in METRIC_KEYS:
+        stem, _, j = k.rpartition("_")
+        if stem in GYRO_METRICS:
+            if j == "1":
+                out += [f"{stem}_{i + 1}" for i in range(n_gyros)]
+        else:
+            out.append(k)
+    return tuple(out)
+
+
+#: the metrics of a row that are one per gyro (the others: per body axis)
+GYRO_METRICS = ("gyro_settling_time_s", "gyro_settling_time_2pct_s", "classic_error_pct")
+
+
+def _experiment_of(theta21_deg: Any, theta3_deg: Any, budget: ErrorBudget, seed: int, kw: dict[str, Any]
+                   ) -> tuple[Any, int]:
+    """The checked experiment of :func:`monte_carlo` and the samples its memory estimate counts (a block of n
+    gyros: each group of three a simulation, n columns of every signal)."""
+    if isinstance(theta21_deg, Block) and theta21_deg.n != 3:  # a block of n gyros (robustness.experiment_n)
+        refuse_angles_beside("theta21_deg/theta3_deg", theta3_deg=theta3_deg)
+        exp = step_experiment_n(theta21_deg, budget, seed=seed, **kw)
+        return exp, exp.n_samples * len(gyro_groups(theta21_deg.n))
+    exp3 = step_experiment(theta21_deg, theta3_deg, budget, seed=seed, **kw)
+    return exp3, exp3.n_samples
+
+
+def _discrete_estimate(trial: MonteCarloTrial, bm: np.ndarray, qm: np.ndarray, dbeta0: Any) -> tuple[np.ndarray, float]:
+    """The discrete (2) of the trial's computer over the measured samples: (x, the largest Newton residual)."""
+    exp = trial.experiment
+    if isinstance(exp, StepExperimentN):  # n gyros: (2) of n gyros (redundancy.compensated_n)
+        ob = exp.onboard
+        return compensated_n_run(ob.theta, n_gyro_param_vector(ob.block), ob.inverse.weights(ob.n), ob.h, bm, qm,
+                                 method=trial.method, combination=ob.inverse.combination, dbeta0=dbeta0)
+    return sampled_onboard(exp.orientation, exp.params, exp.budget.rate_hz, bm, qm, method=trial.method, dbeta0=dbeta0)
+
+
+def _nominal_eigenvalues(exp: Any) -> np.ndarray:
+    """Eigenvalues of F (1/s) of the nominal block's (2): three gyros' or n gyros' (combined by its computer)."""
+    if isinstance(exp, StepExperimentN):
+        ob = exp.onboard
+        return np.linalg.eigvals(linearized_F_t_n(ob.theta, n_gyro_param_vector(ob.block), ob.inverse.weights(ob.n),
+                                                  ob.inverse.combination))
+    return _nominal_F_eigenvalues(exp.orientation, exp.params)
 
 
 def monte_carlo(
@@ -304,7 +364,11 @@ def monte_carlo(
         The paper's placement: theta^2_1 and gyro 3's angles, degrees, or a design (one made at
         another theta^2_1 gives a :class:`~gyroblock.errors.DesignAngleWarning`). Or
         ``theta21_deg`` a :class:`gyroblock.Block` of three gyros (``gb.design(...).block``, or
-        any with every angle given) and no ``theta3_deg``: its orientation and its gyros.
+        any with every angle given) and no ``theta3_deg``: its orientation and its gyros. A block of
+        n != 3 gyros (every angle given; a sampled budget) runs the experiment of
+        :mod:`gyroblock.robustness.experiment_n` (errors drawn per gyro) and (2) of n gyros
+        (:mod:`gyroblock.redundancy.compensated_n`); its rows have the gyros' columns for each of its
+        gyros (:func:`metric_keys`), ``slowest_decay_rate_1_s`` and ``stable`` of its combined (2).
     budget : ErrorBudget, optional
         The errors the onboard computer does not know (misalignment, parameter spread) and its
         rate and sensor noise; default :meth:`ErrorBudget.exact` (the paper's exact computer).
@@ -368,9 +432,9 @@ def monte_carlo(
     n_runs = integer(runs, "runs", minimum=1)
     choice(method, "method", METHODS)
     b = ErrorBudget.exact() if budget is None else as_budget(budget)
-    exp = step_experiment(theta21_deg, theta3_deg, b, seed=opts.seed, **kw)
+    exp, samples = _experiment_of(theta21_deg, theta3_deg, b, opts.seed, kw)
     rows, wall = run_trials(MonteCarloTrial(exp, method), n_runs, opts, call="monte_carlo", desc="monte carlo",
-                            memory=lambda w, own: monte_carlo_bytes(n_runs, exp.n_samples, w, own),
+                            memory=lambda w, own: monte_carlo_bytes(n_runs, samples, w, own),
                             what=f"runs={n_runs}, rate_hz={b.rate_hz!r}, t_end={exp.t_end!r}")
     df = pd.DataFrame(rows)
     df.attrs.update(runs=n_runs, budget=b.as_dict(), seed=opts.seed, method=method, start=exp.start, t_end=exp.t_end,
