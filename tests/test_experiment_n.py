@@ -8,9 +8,9 @@ import pytest
 
 import gyroblock as gb
 from gyroblock.estimation import Classic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
+from gyroblock.robustness.engine import step_experiment
 from gyroblock.robustness.estimator_comparison import COLUMNS, ComparisonTrial, _experiment, comparison_run
 from gyroblock.robustness.experiment_n import DrawnBlockN, StepExperimentN, draws_n, gyro_groups, true_block
-from gyroblock.robustness.engine import step_experiment
 from gyroblock.robustness.perturbations import ARCMIN, draws, misalign, perturb_params
 from gyroblock.robustness.trials import MonteCarloTrial, metric_keys, run_one
 

@@ -35,7 +35,7 @@ def three():
     """Run 0 of the reference budget on the J-optimal block at 40 deg: what its computer reads (realistic start)."""
     d = J40
     trial = _experiment(d, None, BUDGET, [Classic()], None, 0)
-    _, clean, noisy, truth = run_measurements(trial, 0)
+    _, _, noisy, _ = run_measurements(trial, 0)
     return d, trial.experiment.onboard, noisy
 
 
@@ -112,7 +112,7 @@ def test_the_compensated_estimate_of_four_gyros_has_the_first_order_static_error
 def test_the_regulated_filter_of_four_gyros_settles_on_the_exact_rate(four):
     """Exact samples of a block without errors: the steady-gain filter's estimate converges to w (1e-6 of it
     at the end of the span: the nominal model is the truth)."""
-    exp, _, _, truth = four
+    exp, _, _, _ = four
     nominal = exp.simulate(DrawnBlockN(np.zeros((4, 3)), np.ones((4, 5)), None, None, B4))
     rec = exp.record(None, nominal)
     data = Measurements(rec.computer_t, rec.beta, rec.Q)

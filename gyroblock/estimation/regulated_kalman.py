@@ -39,9 +39,9 @@ covariance (the filter was running, in its steady state, before its first sample
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
-from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
@@ -56,10 +56,24 @@ from .computer import Onboard
 from .models import kalman_substeps
 from .noise import BETA_NOISE_FLOOR_RAD
 
-__all__ = ["Q_NOISE_FLOOR", "Dynamics", "RegulatedSteadyState", "corrected_noise_model", "filter_run",
-           "classic_gain", "least_squares_correction", "operating_state", "regulated_layout",
-           "regulated_model", "regulated_noise", "regulated_run", "regulated_steady_state", "regulated_step_function",
-           "steady_filter_of", "van_loan_process_noise"]
+__all__ = [
+    "Q_NOISE_FLOOR",
+    "Dynamics",
+    "RegulatedSteadyState",
+    "classic_gain",
+    "corrected_noise_model",
+    "filter_run",
+    "least_squares_correction",
+    "operating_state",
+    "regulated_layout",
+    "regulated_model",
+    "regulated_noise",
+    "regulated_run",
+    "regulated_steady_state",
+    "regulated_step_function",
+    "steady_filter_of",
+    "van_loan_process_noise",
+]
 
 #: the floor of the Q measurement noise in the filter's R, units of Q (a filter needs R > 0)
 Q_NOISE_FLOOR = 1e-9

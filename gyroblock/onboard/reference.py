@@ -25,8 +25,8 @@ import numpy as np
 from ..error_budget import ErrorBudget
 from ..redundancy.onboard_n import OnboardN
 from ..robustness.engine import step_experiment
-from ..robustness.experiment_n import step_experiment_n
 from ..robustness.estimator_comparison import ComparisonTrial, run_measurements
+from ..robustness.experiment_n import step_experiment_n
 from .steps import OnboardStep
 
 __all__ = ["START", "ReferenceRun", "csv_columns", "reference_run"]

@@ -56,11 +56,19 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..casadi_io import evaluate_in_chunks
 from ..block import UnsupportedBlockError
+from ..casadi_io import evaluate_in_chunks
 from ..errors import InvalidParameterError
-from ..estimation import (Classic, ClassicStatic, Compensated, CompensatedFilter, Estimator, Kalman, Onboard,
-                          RegulatedKalman)
+from ..estimation import (
+    Classic,
+    ClassicStatic,
+    Compensated,
+    CompensatedFilter,
+    Estimator,
+    Kalman,
+    Onboard,
+    RegulatedKalman,
+)
 from ..estimation.discrete import step_function
 from ..estimation.kalman import ekf_step_function, steady_filter
 from ..estimation.models import filter_coefficient
@@ -70,8 +78,8 @@ from ..estimation.regulated_kalman import (
     classic_gain,
     least_squares_correction,
     regulated_layout,
-    regulated_step_function,
     regulated_steady_state,
+    regulated_step_function,
 )
 from ..model import check_input_axes, check_output_axes, param_vector, theta_rad, zero_order_vector
 from ..redundancy.compensated_n import step_n_function

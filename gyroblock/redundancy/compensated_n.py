@@ -34,8 +34,14 @@ from ..validation import choice
 from .gyros import gyro_dynamics_n_function
 from .model import inverse_problem_n_function
 
-__all__ = ["compensated_n_model", "compensated_n_model_function", "compensated_n_run", "linearized_F_t_n",
-           "step_n_function", "steady_Q_n"]
+__all__ = [
+    "compensated_n_model",
+    "compensated_n_model_function",
+    "compensated_n_run",
+    "linearized_F_t_n",
+    "steady_Q_n",
+    "step_n_function",
+]
 
 
 @cache

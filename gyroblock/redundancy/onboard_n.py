@@ -41,7 +41,6 @@ import numpy as np
 from ..block import Block, UnsupportedBlockError
 from ..error_budget import ErrorBudget, SensorNoise, as_budget, as_noise, check_rate
 from ..errors import InvalidParameterError
-from ..params import GyroParams
 from ..estimation import Classic, Compensated, CompensatedFilter, Estimator, Measurements, RegulatedKalman
 from ..estimation.base import spectral_bandwidth
 from ..estimation.filters import lowpass
@@ -56,6 +55,7 @@ from ..estimation.regulated_kalman import (
     regulated_noise,
     steady_filter_of,
 )
+from ..params import GyroParams
 from .compensated_n import compensated_n_model_function, compensated_n_run
 from .floor import estimate_gain
 from .gyros import gyro_dynamics_n_function, gyro_param_vector_n

@@ -438,15 +438,16 @@ def compare_estimators(
     trial = _experiment(theta21_deg, theta3_deg, budget, estimators, tunings, opts.seed, **kw)
     exp, ests = trial.experiment, trial.estimators
     res, wall = run_trials(trial, n_runs, opts, call="compare_estimators", desc="compare estimators",
-                           memory=lambda w, own: comparison_bytes(n_runs, _memory_samples(exp), {type(e) for e in ests},
-                                                                  len(ests), STEADY_FRACTION, w, own),
+                           memory=lambda w, own: comparison_bytes(n_runs, _memory_samples(exp),
+                                                                  {type(e) for e in ests}, len(ests), STEADY_FRACTION,
+                                                                  w, own),
                            what=f"runs={n_runs}, {len(ests)} estimators, rate_hz={exp.budget.rate_hz!r}, "
                                 f"t_end={exp.t_end!r}", lower=f"{LOWER}, or the estimators and tunings")
     gts = median_or_nan(np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None]))
-    rows = [estimator_row(e, [r["per"][k] for r in res], res, th, gts) for k, (e, th) in enumerate(zip(ests, _theories(trial)))]
+    theories = _theories(trial)
+    rows = [estimator_row(e, [r["per"][k] for r in res], res, theories[k], gts) for k, e in enumerate(ests)]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
-    angles = exp.block.euler_deg if isinstance(exp, StepExperimentN) else exp.orientation.angles_deg
-    df.attrs.update(budget=exp.budget.as_dict(), angles_deg=angles.tolist(), runs=n_runs,
+    df.attrs.update(budget=exp.budget.as_dict(), angles_deg=exp.orientation.angles_deg.tolist(), runs=n_runs,
                     seed=opts.seed, t_end=exp.t_end, start=exp.start, amplitude=list(exp.amplitude), wall_time_s=wall)
     return df
 
