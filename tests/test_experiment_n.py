@@ -87,6 +87,15 @@ def test_the_n_gyro_table_does_not_depend_on_the_executor(table4):
     np.testing.assert_array_equal(t[cols].to_numpy(), table4[cols].to_numpy())
 
 
+def test_the_default_estimators_of_n_gyros_are_those_its_computer_runs():
+    """estimators=None on four gyros: the families of FAMILIES_N with their default tunings, the regulated
+    filter least-squares."""
+    ests = _experiment(B4, None, BUDGET, None, None, 0).estimators
+    assert {type(e) for e in ests} == {Classic, Compensated, CompensatedFilter, RegulatedKalman}
+    reg = [e for e in ests if isinstance(e, RegulatedKalman)]
+    assert [e.q for e in reg] == list(RegulatedKalman.default_tunings) and all(e.least_squares for e in reg)
+
+
 def test_a_block_of_n_gyros_is_refused_where_its_computer_cannot_run():
     with pytest.raises(gb.UnsupportedBlockError, match="does not run on a block of 4 gyros"):
         gb.compare_estimators(B4, budget=BUDGET, estimators=[Kalman()], runs=1)

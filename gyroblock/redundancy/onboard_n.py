@@ -18,6 +18,11 @@ kalman-regulated (:class:`~gyroblock.estimation.RegulatedKalman`)
     The filter of :mod:`gyroblock.estimation.regulated_kalman` built on the n gyros' equations (1)
     (:func:`gyroblock.redundancy.gyros.gyro_dynamics_n_function`): state (z, w) with nz = 2n + sum l_i,
     the 2n measurements (beta_m, Q_m), R = diag(s_beta^2 I_n, s_Q^2 I_n); its gain extended or steady.
+    With more than three gyros a real block's readings are inconsistent (misalignment, scale errors) and
+    the filter's own static combination of them is not the least-squares one (its error grows with q:
+    0.13 % at q = 3e-10, 0.64 % at 1e-7 on a four-gyro floor design whose least-squares floor is 0.106 %);
+    ``static="least-squares"`` (:func:`~gyroblock.estimation.regulated_kalman.least_squares_correction`)
+    makes it the least-squares one at every q (0.10 %) with the filter's transient.
 
 Each family's noise model is a :class:`~gyroblock.estimation.models.LinearModel` driven by e = (n (n),
 m (n)), whose stationary covariance ``C S C^T`` (``S = Phi S Phi^T + Gamma W Gamma^T``, W =

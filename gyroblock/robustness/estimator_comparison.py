@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -57,7 +57,7 @@ import pandas as pd
 from ..block import Block, refuse_angles_beside
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
-from ..estimation import Classic, Estimator, Measurements, Onboard, as_estimators
+from ..estimation import Classic, Estimator, Measurements, Onboard, RegulatedKalman, as_estimators
 from ..estimation.sensors import measure
 from ..execution import RunOptions
 from ..model import param_vector, theta_rad
@@ -229,8 +229,9 @@ def _experiment(theta21_deg: Any, theta3_deg: Any, budget: Any, estimators: Any,
     needs_m = any(e.integrates_inverse_problem for e in ests)
     if isinstance(theta21_deg, Block) and theta21_deg.n != 3:  # a block of n gyros: experiment_n
         refuse_angles_beside("theta21_deg/theta3_deg", theta3_deg=theta3_deg)
-        if estimators is None:  # every family its computer runs
-            ests = [e for e in ests if type(e) in FAMILIES_N]
+        if estimators is None:  # every family its computer runs, the regulated filter least-squares (onboard_n)
+            ests = [replace(e, static="least-squares") if isinstance(e, RegulatedKalman) else e for e in ests
+                    if type(e) in FAMILIES_N]
         for e in ests:
             family_n(e, theta21_deg.n)  # a family n gyros do not run: refused before any work
         return ComparisonTrial(step_experiment_n(theta21_deg, b, seed=seed, output_axes=needs_m, **kw), tuple(ests))
@@ -391,7 +392,8 @@ def compare_estimators(
         misalignment and parameter spread drawn per gyro, the estimators on the n-gyro computer
         (:class:`gyroblock.redundancy.onboard_n.OnboardN`: the least-squares classic reading, the
         compensated algorithm (2) of n gyros, its filter and the regulated Kalman filter; by default
-        those families).
+        those families, the regulated filter with ``static="least-squares"``, the static combination
+        with which a redundant block reaches its floor).
     budget : ErrorBudget, optional
         Default :meth:`ErrorBudget.reference`. A continuous budget (rate_hz None) runs the exact
         simulation; a sampled-data filter ("kalman") needs a sampled one.
