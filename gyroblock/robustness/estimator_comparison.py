@@ -53,19 +53,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from ..block import Block, refuse_angles_beside
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError
-from ..estimation import Classic, Estimator, Measurements, Onboard, as_estimators
+from ..estimation import Classic, Estimator, Measurements, Onboard, RegulatedKalman, as_estimators
 from ..estimation.sensors import measure
 from ..execution import RunOptions
 from ..model import param_vector, theta_rad
 from ..orientation import BlockOrientation
+from ..redundancy.onboard_n import FAMILIES_N, family_n
 from ..simulation.integrators import steady_state_solver
 from ..simulation.metrics import (
     BAND_5PCT,
@@ -78,6 +80,7 @@ from ..simulation.metrics import (
 )
 from ..validation import integer
 from .engine import LOWER, StepExperiment, experiment_keywords, guarded_run, run_trials, step_experiment
+from .experiment_n import StepExperimentN, gyro_groups, step_experiment_n
 from .memory import comparison_bytes
 from .trials import STEADY_FRACTION
 
@@ -198,8 +201,8 @@ def failed_estimate(why: str) -> dict[str, Any]:
 def _estimate_pair(e: Estimator, clean: Measurements, noisy: Measurements, onboard: Onboard, n_pre: int = 0
                    ) -> tuple[np.ndarray, np.ndarray]:
     """The estimates without and with noise at the samples after the step (the first ``n_pre`` dropped)."""
-    xc = e.estimate(clean, onboard)
-    xn = xc if noisy is clean else e.estimate(noisy, onboard)
+    xc = onboard.estimate(e, clean)  # the computer of three gyros, or of n (experiment_n)
+    xn = xc if noisy is clean else onboard.estimate(e, noisy)
     return xc[n_pre:], xn[n_pre:]
 
 
@@ -248,8 +251,16 @@ def _experiment(theta21_deg: Any, theta3_deg: Any, budget: Any, estimators: Any,
             f"estimator {late[0]!r} is a sampled-data filter: it needs budget.rate_hz > 0, got a continuous budget; "
             "expected a sampled budget (e.g. ErrorBudget.reference()) or estimators without it"
         )
-    exp = step_experiment(theta21_deg, theta3_deg, b, seed=seed,
-                          output_axes=any(e.integrates_inverse_problem for e in ests), **kw)
+    needs_m = any(e.integrates_inverse_problem for e in ests)
+    if isinstance(theta21_deg, Block) and theta21_deg.n != 3:  # a block of n gyros: experiment_n
+        refuse_angles_beside("theta21_deg/theta3_deg", theta3_deg=theta3_deg)
+        if estimators is None:  # every family its computer runs, the regulated filter least-squares (onboard_n)
+            ests = [replace(e, static="least-squares") if isinstance(e, RegulatedKalman) else e for e in ests
+                    if type(e) in FAMILIES_N]
+        for e in ests:
+            family_n(e, theta21_deg.n)  # a family n gyros do not run: refused before any work
+        return ComparisonTrial(step_experiment_n(theta21_deg, b, seed=seed, output_axes=needs_m, **kw), tuple(ests))
+    exp = step_experiment(theta21_deg, theta3_deg, b, seed=seed, output_axes=needs_m, **kw)
     return ComparisonTrial(exp, tuple(ests))
 
 
@@ -323,6 +334,21 @@ def _theory(e: Estimator, onboard: Onboard, beta0: np.ndarray, w0: np.ndarray) -
     return lyap, bw
 
 
+def _memory_samples(exp: Any) -> int:
+    """The samples the memory estimate counts: a run's, times its groups of three gyros for n gyros (each group a
+    three-gyro simulation, and n columns of every signal: :mod:`gyroblock.robustness.experiment_n`)."""
+    return exp.n_samples * (len(gyro_groups(exp.block.n)) if isinstance(exp, StepExperimentN) else 1)
+
+
+def _theories(trial: ComparisonTrial) -> list[tuple[float, float]]:
+    """Every estimator's (Lyapunov noise RMS at the step's steady state, bandwidth) on the trial's computer."""
+    exp = trial.experiment
+    if isinstance(exp, StepExperimentN):  # a block of n gyros: its computer's (experiment_n)
+        return exp.theories(trial.estimators)
+    beta0 = steady_beta(exp.orientation, exp.params, exp.amplitude)
+    return [_theory(e, exp.onboard, beta0, np.asarray(exp.amplitude)) for e in trial.estimators]
+
+
 def _status(per: list[dict[str, Any]], res: list[dict[str, Any]], ts: np.ndarray) -> tuple[str, np.ndarray]:
     """A row's status and its runs without a usable estimate (diverged or failed)."""
     failed = np.array([p["failed"] is not None for p in per])
@@ -387,7 +413,13 @@ def compare_estimators(
         The nominal block and the step, as :func:`gyroblock.monte_carlo` (``theta21_deg`` a
         :class:`gyroblock.Block` of three gyros, or the placement's angles; ``orientation``,
         ``gyro1_deg``, ``params``, ``amplitude``, ``t_end``, ``start``, ``rtol``, ``atol``); the
-        steady window is the span's last quarter.
+        steady window is the span's last quarter. A :class:`gyroblock.Block` of n != 3 gyros (every
+        angle given; a sampled budget) runs the experiment of :mod:`gyroblock.robustness.experiment_n`:
+        misalignment and parameter spread drawn per gyro, the estimators on the n-gyro computer
+        (:class:`gyroblock.redundancy.onboard_n.OnboardN`: the least-squares classic reading, the
+        compensated algorithm (2) of n gyros, its filter and the regulated Kalman filter; by default
+        those families, the regulated filter with ``static="least-squares"``, the static combination
+        with which a redundant block reaches its floor).
     budget : ErrorBudget, optional
         Default :meth:`ErrorBudget.reference`. A continuous budget (rate_hz None) runs the exact
         simulation; a sampled-data filter ("kalman") needs a sampled one.
@@ -434,15 +466,14 @@ def compare_estimators(
     trial = _experiment(theta21_deg, theta3_deg, budget, estimators, tunings, opts.seed, **kw)
     exp, ests = trial.experiment, trial.estimators
     res, wall = run_trials(trial, n_runs, opts, call="compare_estimators", desc="compare estimators",
-                           memory=lambda w, own: comparison_bytes(n_runs, exp.n_samples, {type(e) for e in ests},
-                                                                  len(ests), STEADY_FRACTION, w, own),
+                           memory=lambda w, own: comparison_bytes(n_runs, _memory_samples(exp),
+                                                                  {type(e) for e in ests}, len(ests), STEADY_FRACTION,
+                                                                  w, own),
                            what=f"runs={n_runs}, {len(ests)} estimators, rate_hz={exp.budget.rate_hz!r}, "
                                 f"t_end={exp.t_end!r}", lower=f"{LOWER}, or the estimators and tunings")
-    onboard = exp.onboard
-    beta0 = steady_beta(exp.orientation, exp.params, exp.amplitude)
     gts = median_or_nan(np.array([r["gyro_settling_time_s"] for r in res if r["failed"] is None]))
-    rows = [estimator_row(e, [r["per"][k] for r in res], res, _theory(e, onboard, beta0, np.asarray(exp.amplitude)),
-                           gts) for k, e in enumerate(ests)]
+    theories = _theories(trial)
+    rows = [estimator_row(e, [r["per"][k] for r in res], res, theories[k], gts) for k, e in enumerate(ests)]
     df = pd.DataFrame(rows, columns=list(COLUMNS))
     df.attrs.update(budget=exp.budget.as_dict(), angles_deg=exp.orientation.angles_deg.tolist(), runs=n_runs,
                     seed=opts.seed, t_end=exp.t_end, start=exp.start, amplitude=list(exp.amplitude), wall_time_s=wall)
