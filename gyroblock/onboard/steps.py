@@ -284,22 +284,33 @@ def _regulated_kalman(e: Estimator, onboard: Onboard) -> StepModel:
     nx, ib, _ = regulated_layout(orders)
     ks = _steady_state(e, regulated_steady_state, onboard, "the regulated Kalman filter")  # P_0, the fixed gain
     f = regulated_step_function(orders, ks.n_sub, e.gain == "extended", compiled=False)
+    C = least_squares_correction(ks, classic_gain(onboard)) if e.least_squares else None  # regulated_run's
+    return _regulated_model(e, f, nx, ib, ks, theta, p, h, C)
+
+
+def _regulated_model(e: Estimator, f: ca.Function, nx: int, ib: Any, ks: Any, theta: Any, p: Any, h: float,
+                     C: Any) -> StepModel:
+    """The regulated filter's one-sample step of three or n gyros (``f``: its step Function, ``ks`` its steady
+    filter, ``C`` the least-squares correction or None). With the extended gain the state is X and its
+    covariance P; with the steady gain P stays P_0 (the steady covariance), a constant, not state."""
     P0 = ks.P_filt.reshape(-1, order="F")
     Qd, R, K = (ca.DM(m.reshape(-1, order="F")) for m in (ks.Qd, ks.R, ks.K))
-    C = least_squares_correction(ks, classic_gain(onboard)) if e.least_squares else None  # regulated_run's
-    parts = (StatePart("X", nx, "the filter's state (gimbals, regulators, w rad/s) after the previous sample"),
-             StatePart("P", nx * nx, f"its error covariance, column-major {nx}x{nx}"))
+    extended = e.gain == "extended"
+    parts = (StatePart("X", nx, "the filter's state (gimbals, regulators, w rad/s) after the previous sample"),)
+    if extended:
+        parts += (StatePart("P", nx * nx, f"its error covariance, column-major {nx}x{nx}"),)
 
     def expression(z: ca.SX, beta: ca.SX, Q: ca.SX, started: ca.SX) -> tuple[ca.SX, ca.SX]:
-        X, P = z[0:nx], z[nx:nx + nx * nx]
+        X, P = z[0:nx], (z[nx:nx + nx * nx] if extended else ca.DM(P0))
         X_step, P_step, nu = f(X, P, ca.vertcat(beta, Q), ca.DM(theta), ca.DM(p), h, Qd, R, K)
         X0 = ca.SX.zeros(nx)
-        X0[ib] = beta  # regulated_run's X_0: the first measured beta, the rest at rest
+        X0[ib] = beta  # the runs' X_0: the first measured beta, the rest at rest
         X_new = ca.if_else(started, X_step, X0)
         omega = X_new[nx - 3:nx] if C is None else X_new[nx - 3:nx] + started * ca.mtimes(ca.DM(C), nu)
-        return ca.vertcat(X_new, ca.if_else(started, P_step, ca.DM(P0))), omega
+        z_new = ca.vertcat(X_new, ca.if_else(started, P_step, ca.DM(P0))) if extended else X_new
+        return z_new, omega
 
-    return StepModel(parts, np.concatenate([np.zeros(nx), P0]), expression)
+    return StepModel(parts, np.concatenate([np.zeros(nx), P0]) if extended else np.zeros(nx), expression)
 
 
 # --- a block of n gyros (the computer of gyroblock.redundancy.onboard_n): the same steps of its estimators
@@ -341,22 +352,8 @@ def _regulated_kalman_n(e: Estimator, onboard: OnboardN) -> StepModel:
     ks = _steady_state(e, steady_filter_n, onboard, "the regulated Kalman filter")  # P_0, the fixed gain
     f = regulated_step_function(orders, ks.n_sub, e.gain == "extended", compiled=False,
                                 dynamics=gyro_dynamics_n_function)
-    P0 = ks.P_filt.reshape(-1, order="F")
-    Qd, R, K = (ca.DM(m.reshape(-1, order="F")) for m in (ks.Qd, ks.R, ks.K))
     C = correction_n(e, onboard)
-    parts = (StatePart("X", nx, "the filter's state (gimbals, regulators, w rad/s) after the previous sample"),
-             StatePart("P", nx * nx, f"its error covariance, column-major {nx}x{nx}"))
-
-    def expression(z: ca.SX, beta: ca.SX, Q: ca.SX, started: ca.SX) -> tuple[ca.SX, ca.SX]:
-        X, P = z[0:nx], z[nx:nx + nx * nx]
-        X_step, P_step, nu = f(X, P, ca.vertcat(beta, Q), ca.DM(onboard.theta), ca.DM(p), onboard.h, Qd, R, K)
-        X0 = ca.SX.zeros(nx)
-        X0[ib] = beta  # filter_run's X_0: the first measured beta, the rest at rest
-        X_new = ca.if_else(started, X_step, X0)
-        omega = X_new[nx - 3:nx] if C is None else X_new[nx - 3:nx] + started * ca.mtimes(ca.DM(C), nu)
-        return ca.vertcat(X_new, ca.if_else(started, P_step, ca.DM(P0))), omega
-
-    return StepModel(parts, np.concatenate([np.zeros(nx), P0]), expression)
+    return _regulated_model(e, f, nx, ib, ks, onboard.theta, p, onboard.h, C)
 
 
 #: family class -> builder of its :class:`StepModel` (one entry per family, looked up by the exact class)
