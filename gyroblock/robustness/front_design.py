@@ -119,7 +119,8 @@ class FrontDesignOptions:
     grid_step_deg : float
         Step of the start grid over theta^3, degrees.
     n_starts : int
-        Starts solved from: the J-optimal theta^3 and the grid's best by the static surrogate.
+        Starts of the first solve: the J-optimal theta^3 (when it meets the bounds) and the grid's best by
+        the static surrogate; the next solves start from the last optimum.
     """
 
     settling_s: float | None = None
@@ -513,8 +514,8 @@ def _front_design(t21: float, b: ErrorBudget, opts: FrontDesignOptions) -> Front
     j_ok = j["spectral_abscissa"] <= -s.alpha and j["sigma_min_output"] >= s.s_out
     q, th, record, status = tr.tuning, None, [], ""
     for k in range(opts.iterations):
-        starts = ([th] if th is not None else []) + ([np.asarray(d.theta3_deg)] if j_ok else []) + grid
-        starts = starts[: max(opts.n_starts, 1 + (th is not None))]
+        # the first solve from the J-optimal angles and the grid; the next ones warm, from the last optimum
+        starts = [th] if th is not None else (([np.asarray(d.theta3_deg)] if j_ok else []) + grid)[: opts.n_starts]
         if not starts:
             return _failed(t21, f"no orientation of the {opts.grid_step_deg:g} deg start grid has F's eigenvalues at "
                                 f"Re <= -{s.alpha:g}", opts)

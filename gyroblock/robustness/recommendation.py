@@ -1,13 +1,22 @@
 """What to build: the orientation to mount, the onboard estimator and its tuning, and what they achieve.
 
-:func:`recommend` takes a block (or theta^2_1, whose J-optimal design it mounts) and an error budget
-and returns a :class:`Recommendation`: gyro 3's angles theta^3 and its DCM N^3, the mounting
-margin and verdict (:func:`gyroblock.mounting.mounting_margin`), the estimator of least p95 total
-error among those that settle within the target (default: the gyros' own settling time) on the
-block's front (:func:`~gyroblock.robustness.estimator_front.frontier_of`), refined by the
-continuous tuning of its family for that target (:func:`~gyroblock.robustness.estimator_tuning.tune`),
-its settling time, overshoot and p95 total error against the block's static floor and the classic
-reading, and ``why``: a sentence made of those numbers.
+:func:`recommend` takes a block (or theta^2_1) and an error budget and returns a
+:class:`Recommendation`: gyro 3's angles theta^3 and its DCM N^3, the mounting margin and verdict
+(:func:`gyroblock.mounting.mounting_margin`), the estimator of least p95 total error among those
+that settle within the target (default: the gyros' own settling time) on the block's front
+(:func:`~gyroblock.robustness.estimator_front.frontier_of`), refined by the continuous tuning of its
+family for that target (:func:`~gyroblock.robustness.estimator_tuning.tune`), its settling time,
+overshoot and p95 total error against the block's static floor and the classic reading, and
+``why``: a sentence made of those numbers.
+
+Which orientation. Given theta^2_1, two blocks are candidates: the J-optimal one (criterion (8),
+:func:`gyroblock.design`) and the one designed for the estimator's front
+(:func:`~gyroblock.robustness.front_design.front_design` at the same target). Both are judged on the
+same Monte Carlo runs (the same seed: the same misalignment, spread and noise draws), each with the
+estimator chosen on its own front as above; the front-designed block is recommended when it is
+mountable, its estimator meets the target, and its p95 total error is below the J-optimal block's
+(or the J-optimal block's misses the target); otherwise the J-optimal block, and ``why`` says which
+and why. A given :class:`~gyroblock.block.Block` is evaluated as it is (no redesign).
 
 A theta^2_1 without a mountable design gives a Recommendation that says so (``mountable`` False,
 no estimator, ``why`` the design's status or the mounting verdict), not an exception.
@@ -16,7 +25,7 @@ no estimator, ``why`` the design's status or the mounting verdict), not an excep
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -33,8 +42,19 @@ from ..validation import finite_scalar, integer, positive_scalar
 from .engine import step_experiment
 from .estimator_front import frontier_of
 from .estimator_tuning import RunSet, tune
+from .front_design import FrontDesign, FrontDesignOptions, front_design
 
-__all__ = ["Recommendation", "recommend", "recommendation_rows"]
+__all__ = ["FRONT", "FRONT_RUNS", "GIVEN", "J_OPTIMAL", "Recommendation", "recommend", "recommendation_rows"]
+
+#: :attr:`Recommendation.design` of the block designed for the estimator's front
+FRONT = "front design"
+#: of the J-optimal block
+J_OPTIMAL = "J-optimal"
+#: of a block passed in
+GIVEN = "given block"
+#: the most Monte Carlo runs the front design's fixed point on the tuning is run on (the candidates
+#: are then compared on all of the recommendation's runs)
+FRONT_RUNS = 50
 
 
 @dataclass(frozen=True)
@@ -68,6 +88,13 @@ class Recommendation:
     runs : int
     why : str
         The reason, in the numbers above.
+    design : str
+        Where the orientation comes from: :data:`FRONT` (the front design), :data:`J_OPTIMAL`, or
+        :data:`GIVEN` (the block passed in).
+    j_optimal_total_error_p95_pct, front_total_error_p95_pct : float
+        The p95 total error of each candidate block's chosen estimator on the same runs (NaN: not evaluated).
+    front_design_status : str
+        The front design's status (and, when it was not evaluated or not chosen, why).
     """
 
     theta21_deg: float
@@ -88,6 +115,10 @@ class Recommendation:
     meets_target: bool
     runs: int
     why: str
+    design: str = ""
+    j_optimal_total_error_p95_pct: float = math.nan
+    front_total_error_p95_pct: float = math.nan
+    front_design_status: str = ""
 
     @property
     def x_floor(self) -> float:
@@ -167,20 +198,88 @@ def _why(e: Estimator, row: dict[str, Any], front: Any, target: float, n_points:
             f"and {cl / err:.3g} x below the classic reading's {cl:.4g} %: {within}.")
 
 
+@dataclass(frozen=True)
+class _Candidate:
+    """One block judged on the recommendation's runs: its front, its chosen estimator and row."""
+
+    block: Block
+    margin: Any
+    front: Any
+    estimator: Estimator
+    row: dict[str, Any]
+    met: bool
+
+
+def _judged(block: Block, margin: Any, b: ErrorBudget, n: int, seed: int, target: float | None) -> _Candidate:
+    """The block's front on ``n`` runs (``seed``) and the estimator of least p95 total error within the
+    target (None: the gyros' settling time), refined by its family's continuous tuning."""
+    rs = RunSet(step_experiment(block, None, b, seed=seed), n)
+    front = frontier_of(rs)
+    T = front.gyro_settling_time_s if target is None else target
+    ok = [p for p in front.points if math.isfinite(p.total_error_p95_pct) and p.settling_time_s <= T]
+    best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(
+        (p for p in front.points if math.isfinite(p.settling_time_s)), key=lambda p: p.settling_time_s)
+    e, row = best.estimator, rs.evaluate(best.estimator)
+    if ok and type(e).tuning_field is not None:
+        r = tune(type(e), rs, settling_s=T)
+        if r.met and r.row["total_error_p95_pct"] < row["total_error_p95_pct"]:
+            e, row = r.estimator, r.row
+    return _Candidate(block, margin, front, e, row, bool(row["settling_time_s"] <= T))
+
+
+def _front_candidate(t21: float, b: ErrorBudget, n: int, seed: int, T: float, front: Any
+                     ) -> tuple[_Candidate | None, FrontDesign | None, str]:
+    """The front-designed block judged like the J-optimal one, or None and why not."""
+    if front is False:
+        return None, None, "not designed (front=False)"
+    opts = front if isinstance(front, FrontDesignOptions) else FrontDesignOptions(runs=min(n, FRONT_RUNS), seed=seed)
+    fd = front_design(t21, b, replace(opts, settling_s=T))
+    if not fd.success:
+        return None, fd, f"the front design failed: {fd.status}"
+    if not fd.mountable:
+        return None, fd, (f"the front-designed block (theta3 = ({', '.join(f'{v:.3f}' for v in fd.theta3_deg)}) deg) "
+                          f"is {fd.mounting_verdict}: mounting margin {fd.mounting_margin_deg:.3g} deg")
+    m = mounting_margin(fd.block.orientation)
+    return _judged(fd.block, m, b, n, seed, T), fd, fd.status
+
+
+def _choice_words(c: _Candidate, j: _Candidate, f: _Candidate | None, fd: FrontDesign | None, why_not: str,
+                  runs: int, seed: int) -> str:
+    """Which orientation and why, in the candidates' numbers."""
+    ej = j.row["total_error_p95_pct"]
+    if f is None:
+        return f"The J-optimal orientation is mounted: {why_not}. "
+    ef = f.row["total_error_p95_pct"]
+    th = ", ".join(f"{v:.3f}" for v in fd.theta3_deg)
+    same = f"on the same {runs} runs (seed {seed})"
+    if c is f:
+        return (f"The orientation designed for the estimator's front is mounted (theta3 = ({th}) deg, static floor "
+                f"{f.front.floor_pct:.4g} % against the J-optimal block's {j.front.floor_pct:.4g} %, mounting margin "
+                f"{f.margin.margin_deg:.3g} deg): at the target its p95 total error {ef:.4g} % is {ej / ef:.3g} x below "
+                f"the J-optimal block's {ej:.4g} % {same}. ")
+    reason = ("its estimator does not settle within the target" if not f.met else
+              f"its p95 total error {ef:.4g} % is not below the J-optimal block's {ej:.4g} % {same}")
+    return f"The J-optimal orientation is mounted: the front-designed block (theta3 = ({th}) deg) is mountable, but {reason}. "
+
+
 def recommend(block_or_theta21: Any, budget: ErrorBudget | None = None, settling_s: float | None = None, *,
-              runs: int = 50, seed: int = 0) -> Recommendation:
+              runs: int = 50, seed: int = 0, front: Any = None) -> Recommendation:
     """The orientation, the estimator and its tuning to build, and what they achieve (module docstring).
 
     Parameters
     ----------
     block_or_theta21 : Block or float
-        A block of three gyros with every angle given, or theta^2_1 in degrees (its J-optimal design).
+        A block of three gyros with every angle given (evaluated as it is), or theta^2_1 in degrees
+        (the J-optimal block and the front-designed one compete).
     budget : ErrorBudget, optional
         Default :meth:`ErrorBudget.reference`.
     settling_s : float, optional
         The settling target, s (default: the gyros' own settling time on the runs).
     runs, seed :
         The Monte Carlo runs every configuration is judged on (the same runs for all).
+    front : FrontDesignOptions, False or None
+        How the front design searches (its ``settling_s`` is replaced by the target); None: the defaults
+        with ``runs = min(runs, FRONT_RUNS)`` and ``seed``; False: the J-optimal block only.
 
     Returns
     -------
@@ -192,6 +291,9 @@ def recommend(block_or_theta21: Any, budget: ErrorBudget | None = None, settling
         raise InvalidParameterError("budget.rate_hz is None: a recommendation is for a sampled onboard computer; "
                                     "expected a budget with rate_hz > 0 (e.g. ErrorBudget.reference())")
     n = integer(runs, "runs", minimum=1)
+    sd = integer(seed, "seed", minimum=0)
+    if not (front is None or front is False or isinstance(front, FrontDesignOptions)):
+        raise InvalidParameterError(f"front must be None, False or a FrontDesignOptions(...), got {front!r}")
     target = math.nan if settling_s is None else positive_scalar(settling_s, "settling_s")
     block, t21, why = _block_of(block_or_theta21)
     if block is None:
@@ -199,29 +301,29 @@ def recommend(block_or_theta21: Any, budget: ErrorBudget | None = None, settling
     margin = mounting_margin(block.orientation)
     if not margin.mountable:
         return _none(t21, f"the block is {verdict_words(margin)}: {margin.reason}", block, margin, b, n, target)
-    rs = RunSet(step_experiment(block, None, b, seed=integer(seed, "seed", minimum=0)), n)
-    front = frontier_of(rs)
-    T = front.gyro_settling_time_s if settling_s is None else target
-    ok = [p for p in front.points if math.isfinite(p.total_error_p95_pct) and p.settling_time_s <= T]
-    best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(
-        (p for p in front.points if math.isfinite(p.settling_time_s)), key=lambda p: p.settling_time_s)
-    e, row = best.estimator, rs.evaluate(best.estimator)
-    if ok and type(e).tuning_field is not None:
-        r = tune(type(e), rs, settling_s=T)
-        if r.met and r.row["total_error_p95_pct"] < row["total_error_p95_pct"]:
-            e, row = r.estimator, r.row
-    met = bool(row["settling_time_s"] <= T)
-    a = block.angles_deg
+    j = _judged(block, margin, b, n, sd, None if settling_s is None else target)
+    T = j.front.gyro_settling_time_s if settling_s is None else target
+    given = isinstance(block_or_theta21, Block)
+    f, fd, why_not = (None, None, "a given block is not redesigned") if given else _front_candidate(t21, b, n, sd, T,
+                                                                                                    front)
+    c = f if f is not None and f.met and (f.row["total_error_p95_pct"] < j.row["total_error_p95_pct"] or not j.met) \
+        else j
+    lead = "" if given else _choice_words(c, j, f, fd, why_not, n, sd)
+    a = c.block.angles_deg
+    row, e = c.row, c.estimator
     return Recommendation(t21, tuple(float(v) for v in a[2]), tuple(tuple(float(x) for x in r) for r in dcm(a[2])),
-                          tuple(float(v) for r in a for v in r), True, float(margin.margin_deg), verdict_words(margin), e,
-                          float(row["settling_time_s"]), float(row["overshoot_pct"]), float(row["total_error_p95_pct"]),
-                          front.floor_pct, front.classic_total_error_p95_pct, front.gyro_settling_time_s, T, met, n,
-                          _why(e, row, front, T, len(front.points), met))
-
+                          tuple(float(v) for r in a for v in r), True, float(c.margin.margin_deg),
+                          verdict_words(c.margin), e, float(row["settling_time_s"]), float(row["overshoot_pct"]),
+                          float(row["total_error_p95_pct"]), c.front.floor_pct, c.front.classic_total_error_p95_pct,
+                          c.front.gyro_settling_time_s, T, c.met, n,
+                          lead + _why(e, row, c.front, T, len(c.front.points), c.met),
+                          GIVEN if given else FRONT if c is f else J_OPTIMAL, float(j.row["total_error_p95_pct"]),
+                          math.nan if f is None else float(f.row["total_error_p95_pct"]),
+                          why_not if fd is None else fd.status if c is f else why_not)
 
 
 def recommendation_rows(theta21_deg: Any, budget: ErrorBudget | None = None, settling_s: float | None = None, *,
-                        runs: int = 50, seed: int = 0) -> pd.DataFrame:
+                        runs: int = 50, seed: int = 0, front: Any = None) -> pd.DataFrame:
     """:func:`recommend` at each theta^2_1 of ``theta21_deg``: one row each (:meth:`Recommendation.as_dict`,
     the estimator as ``estimator`` (its label), ``family`` and ``tuning``; the angles and N^3 as lists).
 
@@ -232,7 +334,7 @@ def recommendation_rows(theta21_deg: Any, budget: ErrorBudget | None = None, set
         raise InvalidParameterError(f"theta21_deg must be a non-empty sequence of angles in degrees, got {theta21_deg!r}")
     rows = []
     for t in vals:
-        d = recommend(finite_scalar(t, "theta21_deg"), budget, settling_s, runs=runs, seed=seed).as_dict()
+        d = recommend(finite_scalar(t, "theta21_deg"), budget, settling_s, runs=runs, seed=seed, front=front).as_dict()
         e = d.pop("estimator")
         d.update(estimator=None if e is None else e["label"], family=None if e is None else e["family"],
                  tuning=None if e is None else e["tuning"])
