@@ -12,8 +12,10 @@ overshoot and p95 total error against the block's static floor and the classic r
 Which orientation. Given theta^2_1, two blocks are candidates: the J-optimal one (criterion (8),
 :func:`gyroblock.design`) and the one designed for the estimator's front
 (:func:`~gyroblock.robustness.front_design.front_design` at the same target). Both are judged on the
-same Monte Carlo runs (the same seed: the same misalignment, spread and noise draws), each with the
-estimator chosen on its own front as above; the front-designed block is recommended when it is
+same Monte Carlo runs (the same seed: the same misalignment, spread and noise draws), the J-optimal
+block with the estimator chosen on its front of every family as above, the front-designed one with
+the filter it is designed for (:class:`~gyroblock.estimation.estimators.RegulatedKalman`, its front
+and its tuning for the target); the front-designed block is recommended when it is
 mountable, its estimator meets the target, and its p95 total error is below the J-optimal block's
 (or the J-optimal block's misses the target); otherwise the J-optimal block, and ``why`` says which
 and why. A given :class:`~gyroblock.block.Block` is evaluated as it is (no redesign).
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -35,7 +38,7 @@ from ..block import Block
 from ..direct_design import design
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError, UncontrollableError
-from ..estimation import Estimator
+from ..estimation import Estimator, RegulatedKalman
 from ..mounting import mounting_margin, verdict_words
 from ..orientation import dcm
 from ..validation import finite_scalar, integer, positive_scalar
@@ -159,9 +162,8 @@ def _block_of(block_or_theta21: Any) -> tuple[Block | None, float, str]:
         if any(not np.all(np.isfinite(a)) for a in block_or_theta21.angles_deg) or len(block_or_theta21.angles_deg) != 3:
             raise InvalidParameterError("block_or_theta21 must be a Block of three gyros with every angle given "
                                         "(e.g. gb.design(40).block) or theta^2_1 in degrees")
-        a = block_or_theta21.angles_deg
-        t21 = float(a[1][1]) if a[0] == (0.0, 0.0, 0.0) and a[1][0] == 0.0 and a[1][2] == 90.0 else math.nan
-        return block_or_theta21, t21, ""
+        blk = block_or_theta21
+        return blk, blk.theta21_deg if blk.is_paper_placement else math.nan, ""
     if isinstance(block_or_theta21, bool):
         raise InvalidParameterError(f"block_or_theta21 must be a Block or theta^2_1 in degrees, got {block_or_theta21!r}")
     t21 = finite_scalar(block_or_theta21, "block_or_theta21")
@@ -210,11 +212,13 @@ class _Candidate:
     met: bool
 
 
-def _judged(block: Block, margin: Any, b: ErrorBudget, n: int, seed: int, target: float | None) -> _Candidate:
-    """The block's front on ``n`` runs (``seed``) and the estimator of least p95 total error within the
-    target (None: the gyros' settling time), refined by its family's continuous tuning."""
+def _judged(block: Block, margin: Any, b: ErrorBudget, n: int, seed: int, target: float | None,
+            families: Any = None) -> _Candidate:
+    """The block's front on ``n`` runs (``seed``) over ``families`` (None: every one) and the estimator of
+    least p95 total error within the target (None: the gyros' settling time), refined by its family's
+    continuous tuning."""
     rs = RunSet(step_experiment(block, None, b, seed=seed), n)
-    front = frontier_of(rs)
+    front = frontier_of(rs, families)
     T = front.gyro_settling_time_s if target is None else target
     ok = [p for p in front.points if math.isfinite(p.total_error_p95_pct) and p.settling_time_s <= T]
     best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(
@@ -240,7 +244,7 @@ def _front_candidate(t21: float, b: ErrorBudget, n: int, seed: int, T: float, fr
         return None, fd, (f"the front-designed block (theta3 = ({', '.join(f'{v:.3f}' for v in fd.theta3_deg)}) deg) "
                           f"is {fd.mounting_verdict}: mounting margin {fd.mounting_margin_deg:.3g} deg")
     m = mounting_margin(fd.block.orientation)
-    return _judged(fd.block, m, b, n, seed, T), fd, fd.status
+    return _judged(fd.block, m, b, n, seed, T, [RegulatedKalman.name]), fd, fd.status
 
 
 def _choice_words(c: _Candidate, j: _Candidate, f: _Candidate | None, fd: FrontDesign | None, why_not: str,
@@ -295,6 +299,18 @@ def recommend(block_or_theta21: Any, budget: ErrorBudget | None = None, settling
     if not (front is None or front is False or isinstance(front, FrontDesignOptions)):
         raise InvalidParameterError(f"front must be None, False or a FrontDesignOptions(...), got {front!r}")
     target = math.nan if settling_s is None else positive_scalar(settling_s, "settling_s")
+    if isinstance(block_or_theta21, bool):
+        raise InvalidParameterError(f"block_or_theta21 must be a Block or theta^2_1 in degrees, got {block_or_theta21!r}")
+    key = block_or_theta21 if isinstance(block_or_theta21, Block) else finite_scalar(block_or_theta21,
+                                                                                      "block_or_theta21")
+    return _recommended(key, b, None if settling_s is None else target, n, sd, front)
+
+
+@lru_cache(maxsize=64)
+def _recommended(block_or_theta21: Any, b: ErrorBudget, settling_s: float | None, n: int, sd: int, front: Any
+                 ) -> Recommendation:
+    """:func:`recommend` of checked arguments (seeded: the same arguments give the same recommendation)."""
+    target = math.nan if settling_s is None else settling_s
     block, t21, why = _block_of(block_or_theta21)
     if block is None:
         return _none(t21, why, None, None, b, n, target)
