@@ -26,6 +26,7 @@ def test_recommend_json_is_the_api_record(capsys):
 
 def test_recommend_text_and_a_block_without_design(capsys):
     rc, out, _ = run_cli(capsys, "recommend", "40", "--settling", "0.012", "--runs", "1")
-    assert rc == 0 and "mount gyro 3 at theta3 = (283.5" in out and "estimator: " in out and "why: " in out
+    th3 = gb.recommend(40.0, settling_s=0.012, runs=1).theta3_deg  # the J-optimal or the front-designed block
+    assert rc == 0 and f"mount gyro 3 at theta3 = ({th3[0]:.4f}" in out and "estimator: " in out and "why: " in out
     rc, out, _ = run_cli(capsys, "recommend", "180", "--runs", "1")
     assert rc == 1 and "no design at theta^2_1 = 180 deg" in out

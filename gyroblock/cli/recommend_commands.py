@@ -1,9 +1,10 @@
 """The command that says what to build: ``recommend``.
 
-``gyroblock recommend THETA21 [--settling S] [--runs N] [--seed K] [--json]``: the J-optimal block at
-theta^2_1 under the reference budget, its mounting verdict, the onboard estimator and tuning of least
-p95 total error that settles within S (default: the gyros' own settling time), and why
-(:func:`gyroblock.robustness.recommendation.recommend`). A theta^2_1 without a mountable design
+``gyroblock recommend THETA21 [--settling S] [--runs N] [--seed K] [--json]``: the block to mount at
+theta^2_1 under the reference budget (the J-optimal one or the one designed for the estimator's front,
+whichever is mountable and better at the target on the same runs), its mounting verdict, the onboard
+estimator and tuning of least p95 total error that settles within S (default: the gyros' own settling
+time), and why (:func:`gyroblock.robustness.recommendation.recommend`). A theta^2_1 without a mountable design
 prints the recommendation that says so and exits with status 1.
 """
 
@@ -21,7 +22,8 @@ __all__ = ["cmd_recommend", "recommendation_text"]
 
 def recommendation_text(r: Recommendation) -> str:
     """The recommendation in a few lines of text."""
-    lines = [f"theta21 = {r.theta21_deg:g} deg: mount gyro 3 at theta3 = {angles_text(r.theta3_deg)}",
+    lines = [f"theta21 = {r.theta21_deg:g} deg: mount gyro 3 at theta3 = {angles_text(r.theta3_deg)}"
+             + (f" ({r.design})" if r.design else ""),
              "N3 (rows: output, input, spin axes of gyro 3 in the body frame):"]
     lines += ["  " + "  ".join(f"{v:+.6f}" for v in row) for row in r.N3]
     lines.append(f"mounting margin {r.mounting_margin_deg:.4g} deg: {r.mounting_verdict}")
@@ -39,7 +41,8 @@ def recommendation_text(r: Recommendation) -> str:
 @subcommand(
     "recommend",
     "what to build at theta^2_1: the orientation to mount, the onboard estimator and its tuning, their error",
-    arg("theta21", type=float, metavar="THETA21", help="theta^2_1 in degrees (its J-optimal design is mounted)"),
+    arg("theta21", type=float, metavar="THETA21",
+        help="theta^2_1 in degrees (its J-optimal or front-designed block is mounted)"),
     arg("--settling", type=float, default=None, metavar="S",
         help="settling target in seconds (default: the gyros' own settling time)"),
     arg("--runs", type=int, default=50, metavar="N", help="Monte Carlo runs under the reference budget (default 50)"),

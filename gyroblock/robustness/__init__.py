@@ -21,7 +21,9 @@ Modules, in the order of the data flow:
 * :mod:`~gyroblock.robustness.estimator_front` — a block's front of settling time against p95
   total error over estimators and tunings (:func:`estimator_frontier`);
 * :mod:`~gyroblock.robustness.recommendation` — what to build: the orientation, the estimator and
-  its tuning, and their numbers (:func:`recommend_block`, ``gb.recommend``).
+  its tuning, and their numbers (:func:`recommend_block`, ``gb.recommend``);
+* :mod:`~gyroblock.robustness.front_design` — gyro 3 oriented for the regulated Kalman filter's
+  front (``gb.front_design``: least p95 total error at a settling target, F kept fast).
 """
 
 from .estimator_comparison import compare_estimators, goals, recommend, tradeoff
@@ -33,6 +35,7 @@ from .sensitivity import Sensitivity, noise_amplification, static_error_sensitiv
 from .engine import STARTS, StepExperiment
 from .estimator_front import EstimatorFrontier, FrontierPoint, estimator_frontier
 from .estimator_tuning import RunSet, TuningResult, tune
+from .front_design import FrontDesign, FrontDesignOptions
 from .recommendation import Recommendation, recommendation_rows
 from .recommendation import recommend as recommend_block
 from .trials import STEADY_FRACTION, MonteCarloTrial, monte_carlo, run_one
@@ -43,5 +46,6 @@ __all__ = [
     "candidates", "compare_candidates", "make_candidate", "misalign", "monte_carlo", "noise_amplification",
     "pareto_front", "perturb_params", "recommendation_table", "robust_design", "run_one", "static_error_sensitivity",
     "steady_static_errors", "summarize", "EstimatorFrontier", "FrontierPoint", "Recommendation", "RunSet",
+    "FrontDesign", "FrontDesignOptions",
     "TuningResult", "estimator_frontier", "recommend_block", "recommendation_rows", "tune",
 ]

@@ -26,7 +26,8 @@ G^T``). The p95 of the worst axis' ``|e_j| / |w_j|`` is replaced by its independ
 
 smooth in the angles, exact for a diagonal covariance and, by Sidak's inequality (``P(all |e_j| <=
 z) >= prod_j P(|e_j| <= z)`` for a centred Gaussian), an upper bound of the correlated one (on
-the J-optimal block at 40 deg within 1 % of the Monte Carlo floor). P, Sigma (scaled by the
+the J-optimal block at 40 deg 3.3 % above the Monte Carlo floor, whose axes are correlated; on the
+designed block within 0.1 %). P, Sigma (scaled by the
 square roots of their diagonals at the start) and z are NLP variables, their equations equality
 constraints, so IPOPT gets exact derivatives through the Riccati equation.
 
