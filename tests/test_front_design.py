@@ -48,7 +48,7 @@ def test_the_surrogate_is_the_normal_quantile_on_one_axis_and_a_sidak_bound_on_t
 def test_the_noise_is_the_estimators_own_noise_model(j_optimal_40, reference_budget):
     """Sigma_w of the steady filter under measurement noise = the estimator's Lyapunov noise (its linear model)."""
     onboard = Onboard.of(j_optimal_40.orientation, None, reference_budget)
-    Sw, ks = rate_noise_covariance(onboard, 1e-7)
+    Sw, _ = rate_noise_covariance(onboard, 1e-7)
     assert math.sqrt(np.trace(Sw) / 3) == pytest.approx(RegulatedKalman(q=1e-7).noise_rms_rad_s(onboard), rel=1e-9)
     np.testing.assert_allclose(Sw, Sw.T, rtol=0, atol=1e-20)
     assert np.all(np.linalg.eigvalsh(Sw) > 0)

@@ -67,7 +67,6 @@ import numpy as np
 
 from ..block import Block
 from ..direct_design import design
-from ..symmetry import canonical_gyro
 from ..error_budget import ErrorBudget, as_budget
 from ..errors import InvalidParameterError, UncontrollableError
 from ..estimation import Onboard, RegulatedKalman
@@ -81,12 +80,21 @@ from ..mounting import mounting_margin, verdict_words
 from ..orientation import BlockOrientation, dcm
 from ..paper_data import STEP_RAD_S
 from ..solver_options import ipopt_options, solve, succeeded
+from ..symmetry import canonical_gyro
 from ..validation import finite_scalar, integer, positive_scalar
 from .engine import step_experiment
 from .estimator_tuning import RunSet, tune
 
-__all__ = ["FrontDesign", "FrontDesignOptions", "Q_TOLERANCE_DECADES", "front_design", "front_objective",
-           "p95_surrogate_pct", "rate_noise_covariance"]
+__all__ = [
+    "Q_TOLERANCE_DECADES",
+    "FrontDesign",
+    "FrontDesignOptions",
+    "front_design",
+    "front_objective",
+    "front_solver",
+    "p95_surrogate_pct",
+    "rate_noise_covariance",
+]
 
 #: the fixed point on q stops when q moves by less than this, in decades (5 %: the tuning's own tolerance)
 Q_TOLERANCE_DECADES = 0.02
@@ -231,7 +239,7 @@ def p95_surrogate_pct(cov: Any, w: Any, quantile: float = QUANTILE) -> float:
     if not np.all(np.isfinite(s)) or s.max() <= 0:
         raise InvalidParameterError(f"cov must be a finite covariance with a positive diagonal, got {s!r}")
     s = s[s > 0]
-    f = lambda z: float(np.sum(np.log(sp.erf(z / (math.sqrt(2.0) * s))))) - math.log(quantile)  # noqa: E731
+    f = lambda z: float(np.sum(np.log(sp.erf(z / (math.sqrt(2.0) * s))))) - math.log(quantile)
     return float(so.brentq(f, 1e-12 * s.max(), 20.0 * s.max(), xtol=1e-14, rtol=1e-13))
 
 
@@ -288,7 +296,7 @@ def _routh_hurwitz(F: Any, alpha: Any) -> Any:
 def _qd_rk4(F: Any, G: Any, q: Any, h: float, n_sub: int) -> Any:
     """``Q_d`` by RK4 on ``Q' = F Q + Q F^T + q G G^T`` from 0 over h (n_sub steps)."""
     W = q * ca.mtimes(G, G.T)
-    rhs = lambda Q: ca.mtimes(F, Q) + ca.mtimes(Q, F.T) + W  # noqa: E731
+    rhs = lambda Q: ca.mtimes(F, Q) + ca.mtimes(Q, F.T) + W
     Q, dt = ca.SX.zeros(F.shape[0], F.shape[0]), h / n_sub
     for _ in range(n_sub):
         k1 = rhs(Q)
