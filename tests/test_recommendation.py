@@ -4,6 +4,7 @@ recommendation say why."""
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -17,11 +18,13 @@ from gyroblock.robustness.front_design import FrontDesignOptions, front_design
 from gyroblock.robustness.recommendation import FRONT, GIVEN, J_OPTIMAL
 
 RUNS = 2
+#: one NLP round from two starts (the choice's checks hold for any design the front design returns)
+FRONT_OPTIONS = FrontDesignOptions(runs=RUNS, seed=0, iterations=1, n_starts=2)
 
 
 @pytest.fixture(scope="module")
 def rec():
-    return gb.recommend(40.0, runs=RUNS)
+    return gb.recommend(40.0, runs=RUNS, front=FRONT_OPTIONS)
 
 
 def test_the_orientation_is_the_better_of_the_two_candidates_on_the_same_runs(rec, j_optimal_40):
@@ -29,7 +32,7 @@ def test_the_orientation_is_the_better_of_the_two_candidates_on_the_same_runs(re
     assert rec.mountable and rec.mounting_verdict == "mountable"
     ej, ef = rec.j_optimal_total_error_p95_pct, rec.front_total_error_p95_pct
     assert math.isfinite(ej) and math.isfinite(ef)  # both candidates judged on the runs
-    fd = front_design(40.0, options=FrontDesignOptions(runs=RUNS, seed=0, settling_s=rec.settling_target_s))
+    fd = front_design(40.0, options=replace(FRONT_OPTIONS, settling_s=rec.settling_target_s))
     assert fd.mountable
     if rec.design == FRONT:
         assert ef < ej and rec.total_error_p95_pct == ef and rec.front_design_status == fd.status
@@ -70,9 +73,13 @@ def test_a_settling_target_is_met(reference_budget, j_optimal_40):
     assert math.isnan(r.front_total_error_p95_pct) and r.j_optimal_total_error_p95_pct == r.total_error_p95_pct
     np.testing.assert_allclose(r.theta3_deg, j_optimal_40.theta3_deg, rtol=0, atol=1e-9)
     assert gb.recommend(40.0, reference_budget, settling_s=0.006, runs=RUNS, front=False) is r  # seeded: cached
-    g = gb.recommend(j_optimal_40.block, reference_budget, settling_s=0.006, runs=RUNS)  # a given block: as it is
+
+
+def test_a_given_block_is_evaluated_as_it_is(j_optimal_40):
+    g = gb.recommend(j_optimal_40.block, settling_s=0.006, runs=RUNS)  # the J-optimal judgement of the test above
     assert g.design == GIVEN and g.theta21_deg == 40.0 and "not redesigned" in g.front_design_status
-    assert g.theta3_deg == r.theta3_deg and g.total_error_p95_pct == r.total_error_p95_pct
+    assert g.theta3_deg == tuple(j_optimal_40.block.angles_deg[2]) and math.isnan(g.front_total_error_p95_pct)
+    assert g.j_optimal_total_error_p95_pct == g.total_error_p95_pct and not g.why.startswith("The ")
 
 
 def test_blocks_without_a_recommendation_say_why():
@@ -81,6 +88,7 @@ def test_blocks_without_a_recommendation_say_why():
     assert all(math.isnan(v) for v in r.theta3_deg)
     bad = gb.recommend(gb.Block.paper(40.0, (0.0, 0.0, 0.0)), runs=1)  # gyro 3 parallel to gyro 1: M singular
     assert not bad.mountable and bad.estimator is None and "NOT MOUNTABLE" in bad.why
+    assert bad.theta21_deg == 40.0  # a given block in the paper's placement: its theta^2_1
     json.dumps(bad.as_dict(), allow_nan=False)
 
 
@@ -100,7 +108,7 @@ def test_bad_input_is_named():
 def test_the_table_over_theta21_has_a_row_for_every_angle(rec):
     from gyroblock.robustness.recommendation import recommendation_rows
 
-    t = recommendation_rows([40.0, 180.0], runs=RUNS)  # the same arguments as rec: its recommendation
+    t = recommendation_rows([40.0, 180.0], runs=RUNS, front=FRONT_OPTIONS)  # rec's arguments: its recommendation
     assert list(t["theta21_deg"]) == [40.0, 180.0] and list(t["mountable"]) == [True, False]
     r = t.iloc[0]
     assert r["estimator"] == rec.estimator.label and r["total_error_p95_pct"] == rec.total_error_p95_pct

@@ -213,12 +213,19 @@ class _Candidate:
 
 
 def _judged(block: Block, margin: Any, b: ErrorBudget, n: int, seed: int, target: float | None,
-            families: Any = None) -> _Candidate:
+            families: tuple[str, ...] | None = None) -> _Candidate:
     """The block's front on ``n`` runs (``seed``) over ``families`` (None: every one) and the estimator of
     least p95 total error within the target (None: the gyros' settling time), refined by its family's
     continuous tuning."""
+    return _Candidate(block, margin, *_judgement(block, b, n, seed, target, families))
+
+
+@lru_cache(maxsize=32)
+def _judgement(block: Block, b: ErrorBudget, n: int, seed: int, target: float | None,
+               families: tuple[str, ...] | None) -> tuple[Any, Estimator, dict[str, Any], bool]:
+    """(front, estimator, row, met) of :func:`_judged` (seeded: cached)."""
     rs = RunSet(step_experiment(block, None, b, seed=seed), n)
-    front = frontier_of(rs, families)
+    front = frontier_of(rs, None if families is None else list(families))
     T = front.gyro_settling_time_s if target is None else target
     ok = [p for p in front.points if math.isfinite(p.total_error_p95_pct) and p.settling_time_s <= T]
     best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(
@@ -228,7 +235,7 @@ def _judged(block: Block, margin: Any, b: ErrorBudget, n: int, seed: int, target
         r = tune(type(e), rs, settling_s=T)
         if r.met and r.row["total_error_p95_pct"] < row["total_error_p95_pct"]:
             e, row = r.estimator, r.row
-    return _Candidate(block, margin, front, e, row, bool(row["settling_time_s"] <= T))
+    return front, e, row, bool(row["settling_time_s"] <= T)
 
 
 def _front_candidate(t21: float, b: ErrorBudget, n: int, seed: int, T: float, front: Any
@@ -244,7 +251,7 @@ def _front_candidate(t21: float, b: ErrorBudget, n: int, seed: int, T: float, fr
         return None, fd, (f"the front-designed block (theta3 = ({', '.join(f'{v:.3f}' for v in fd.theta3_deg)}) deg) "
                           f"is {fd.mounting_verdict}: mounting margin {fd.mounting_margin_deg:.3g} deg")
     m = mounting_margin(fd.block.orientation)
-    return _judged(fd.block, m, b, n, seed, T, [RegulatedKalman.name]), fd, fd.status
+    return _judged(fd.block, m, b, n, seed, T, (RegulatedKalman.name,)), fd, fd.status
 
 
 def _choice_words(c: _Candidate, j: _Candidate, f: _Candidate | None, fd: FrontDesign | None, why_not: str,
