@@ -93,6 +93,10 @@ def test_no_design_says_why():
     r = front_design(180.0, options=OPTIONS)  # the paper's placement is uncontrollable there
     assert not r.success and r.block is None and "no J-optimal design" in r.status
     assert all(math.isnan(v) for v in r.theta3_deg)
+    # F's eigenvalues of a unit-row block are bounded (|lambda| <= ||M^-1|| ||N_in||, 10 sqrt(3) at sigma_min(M)
+    # >= 0.1): no block has them all at Re <= -20
+    r = front_design(40.0, options=FrontDesignOptions(runs=1, stability_margin=20.0))
+    assert not r.success and not r.mountable and "Re <= -20" in r.status
 
 
 def test_bad_input_is_named():

@@ -515,19 +515,20 @@ def _front_design(t21: float, b: ErrorBudget, opts: FrontDesignOptions) -> Front
     _, orders = param_vector(onboard.params)
     n_sub = kalman_substeps(h, max(g.c / g.A for g in onboard.params))
     s = _Setting(t21, b, onboard, opts.stability_margin, opts.min_sv_output, np.full(3, STEP_RAD_S))
+    jo = s.orientation(d.theta3_deg)
+    j_ok = (np.max(np.linalg.eigvals(-np.linalg.solve(jo.output_axes, jo.input_axes)).real) <= -s.alpha
+            and np.linalg.svd(jo.output_axes, compute_uv=False)[-1] >= s.s_out)
+    # the first solve from the J-optimal angles and the grid; the next ones warm, from the last optimum
+    first = (([np.asarray(d.theta3_deg)] if j_ok else []) + _grid_starts(s, opts.grid_step_deg, opts.n_starts))
+    if not first:
+        return _failed(t21, f"neither the J-optimal block nor an orientation of the {opts.grid_step_deg:g} deg start "
+                            f"grid has F's eigenvalues at Re <= -{s.alpha:g} and sigma_min(M) >= {s.s_out:g}", opts)
     solver = front_solver(orders, n_sub, h)
     tr, rs = _tuned(s, d.theta3_deg, opts, opts.settling_s)
     target = rs.gyro_settling_time_s if opts.settling_s is None else opts.settling_s
-    grid = _grid_starts(s, opts.grid_step_deg, opts.n_starts)
-    j = front_objective(s.orientation(d.theta3_deg), b, tr.tuning, params, s.w)
-    j_ok = j["spectral_abscissa"] <= -s.alpha and j["sigma_min_output"] >= s.s_out
     q, th, record, status = tr.tuning, None, [], ""
     for k in range(opts.iterations):
-        # the first solve from the J-optimal angles and the grid; the next ones warm, from the last optimum
-        starts = [th] if th is not None else (([np.asarray(d.theta3_deg)] if j_ok else []) + grid)[: opts.n_starts]
-        if not starts:
-            return _failed(t21, f"no orientation of the {opts.grid_step_deg:g} deg start grid has F's eigenvalues at "
-                                f"Re <= -{s.alpha:g}", opts)
+        starts = [th] if th is not None else first[: opts.n_starts]
         best, z, statuses = _solve_at(s, q, starts, solver)
         if best is None:
             if th is None:
