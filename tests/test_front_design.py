@@ -15,6 +15,7 @@ from gyroblock.estimation import Onboard, RegulatedKalman
 from gyroblock.estimation.static_error import static_error_covariance, static_error_floor_pct
 from gyroblock.paper_data import STEP_RAD_S
 from gyroblock.robustness.front_design import (
+    RELAXED_FRACTION,
     FrontDesignOptions,
     front_design,
     front_objective,
@@ -58,6 +59,7 @@ def test_the_design_meets_its_bounds_and_is_mountable(fd):
     assert fd.success, fd.status
     o = fd.block.orientation
     F = -np.linalg.solve(o.output_axes, o.input_axes)
+    assert (fd.stability_margin, fd.min_sv_output) == (OPTIONS.stability_margin, OPTIONS.min_sv_output)  # not relaxed
     assert np.max(np.linalg.eigvals(F).real) <= -OPTIONS.stability_margin + 1e-6
     assert np.linalg.svd(o.output_axes, compute_uv=False)[-1] >= OPTIONS.min_sv_output - 1e-6
     m = gb.mounting_margin(o)
@@ -93,10 +95,18 @@ def test_no_design_says_why():
     r = front_design(180.0, options=OPTIONS)  # the paper's placement is uncontrollable there
     assert not r.success and r.block is None and "no J-optimal design" in r.status
     assert all(math.isnan(v) for v in r.theta3_deg)
+
+
+
+def test_a_bound_the_j_optimal_block_misses_is_relaxed_to_its_own(j_optimal_40):
     # F's eigenvalues of a unit-row block are bounded (|lambda| <= ||M^-1|| ||N_in||, 10 sqrt(3) at sigma_min(M)
-    # >= 0.1): no block has them all at Re <= -20
-    r = front_design(40.0, options=FrontDesignOptions(runs=1, stability_margin=20.0))
-    assert not r.success and not r.mountable and "Re <= -20" in r.status
+    # >= 0.1): no block has them all at Re <= -20; the J-optimal block's own margin is imposed instead
+    r = front_design(40.0, options=FrontDesignOptions(runs=1, iterations=1, n_starts=1, stability_margin=20.0))
+    ab = np.max(np.linalg.eigvals(-np.linalg.solve(j_optimal_40.orientation.output_axes,
+                                                   j_optimal_40.orientation.input_axes)).real)
+    assert r.success and r.stability_margin == pytest.approx(-RELAXED_FRACTION * ab, rel=1e-12)
+    assert "relaxed" in r.status and r.min_sv_output == OPTIONS.min_sv_output
+    assert r.spectral_abscissa <= -r.stability_margin + 1e-6
 
 
 def test_bad_input_is_named():

@@ -41,7 +41,10 @@ the paper's algorithm is slow or unstable. So every eigenvalue of F must satisfy
 polynomial in F's entries (necessary and sufficient for a cubic); and ``sigma_min(M) >= s_out``
 (``min_sv_output``; the coefficients of the characteristic polynomial of ``M M^T - s_out^2 I``,
 :func:`gyroblock.matrix_equations.psd_invariants_sym`), without which the bound is met by a nearly
-singular M (a real eigenvalue of F runs off to -infinity). The result's mounting margin
+singular M (a real eigenvalue of F runs off to -infinity). Where the J-optimal block itself does
+not meet a bound (theta^2_1 far from 0, where every stable F is slow), the bound is relaxed to the
+J-optimal block's own value (:data:`RELAXED_FRACTION` of it), which makes it a feasible start: the design is then never slower nor
+worse conditioned than the J-optimal block, and its status says so. The result's mounting margin
 (:func:`gyroblock.mounting.mounting_margin`) says whether the block can be mounted.
 
 The tuning at the target (the front, not one q)
@@ -87,6 +90,7 @@ from .estimator_tuning import RunSet, tune
 
 __all__ = [
     "Q_TOLERANCE_DECADES",
+    "RELAXED_FRACTION",
     "FrontDesign",
     "FrontDesignOptions",
     "front_design",
@@ -98,6 +102,9 @@ __all__ = [
 
 #: the fixed point on q stops when q moves by less than this, in decades (5 %: the tuning's own tolerance)
 Q_TOLERANCE_DECADES = 0.02
+#: a bound the J-optimal block does not meet is relaxed to this fraction of its own value (strictly
+#: inside: IPOPT started on the boundary of the Routh-Hurwitz set does not converge, measured at 40 deg)
+RELAXED_FRACTION = 0.95
 #: the quantile of the worst axis
 QUANTILE = 0.95
 #: IPOPT options of the front NLP (exact Hessian through the Riccati and Lyapunov constraints)
@@ -193,7 +200,10 @@ class FrontDesign:
     success : bool
         A verified NLP optimum was found.
     status : str
-        What happened, in words (IPOPT's status, a rejection, the fixed point's end).
+        What happened, in words (IPOPT's status, a rejection, the fixed point's end, relaxed bounds).
+    stability_margin, min_sv_output : float
+        The bounds imposed: the options', or the J-optimal block's own where it does not meet them
+        (so that it is a feasible start: the design is never slower or worse conditioned than it).
     record : tuple of dict
         Per NLP solve: ``q``, ``theta3_deg``, ``p95_surrogate_pct``, ``status``, and the new ``q``.
     options : FrontDesignOptions
@@ -218,6 +228,8 @@ class FrontDesign:
     met: bool
     success: bool
     status: str
+    stability_margin: float = math.nan
+    min_sv_output: float = math.nan
     record: tuple[dict[str, Any], ...] = field(default=())
     options: FrontDesignOptions = field(default_factory=FrontDesignOptions)
 
@@ -454,7 +466,8 @@ def _tuned(s: _Setting, theta3_deg: Any, options: FrontDesignOptions, target: fl
 def _failed(t21: float, why: str, options: FrontDesignOptions, record: tuple = ()) -> FrontDesign:
     nan = math.nan
     return FrontDesign(None, t21, (nan, nan, nan), nan, nan, nan, nan, nan, nan, nan, nan, False, "", nan, nan,
-                       nan if options.settling_s is None else options.settling_s, False, False, why, record, options)
+                       nan if options.settling_s is None else options.settling_s, False, False, why, nan, nan, record,
+                       options)
 
 
 def _result(s: _Setting, th3: np.ndarray, tr: Any, target: float, record: list, status: str,
@@ -469,7 +482,7 @@ def _result(s: _Setting, th3: np.ndarray, tr: Any, target: float, record: list, 
                        ex["spectral_abscissa"], float(np.linalg.svd(o.output_axes, compute_uv=False)[-1]),
                        float(np.linalg.svd(o.input_axes, compute_uv=False)[-1]), float(m.margin_deg), bool(m.mountable),
                        verdict_words(m), float(tr.row["settling_time_s"]), float(tr.row["total_error_p95_pct"]),
-                       float(target), bool(tr.met), True, status, tuple(record), options)
+                       float(target), bool(tr.met), True, status, s.alpha, s.s_out, tuple(record), options)
 
 
 def front_design(theta21_deg: Any, budget: ErrorBudget | None = None, options: FrontDesignOptions | None = None
@@ -514,15 +527,20 @@ def _front_design(t21: float, b: ErrorBudget, opts: FrontDesignOptions) -> Front
     h = onboard.sample_period("the front design")
     _, orders = param_vector(onboard.params)
     n_sub = kalman_substeps(h, max(g.c / g.A for g in onboard.params))
-    s = _Setting(t21, b, onboard, opts.stability_margin, opts.min_sv_output, np.full(3, STEP_RAD_S))
-    jo = s.orientation(d.theta3_deg)
-    j_ok = (np.max(np.linalg.eigvals(-np.linalg.solve(jo.output_axes, jo.input_axes)).real) <= -s.alpha
-            and np.linalg.svd(jo.output_axes, compute_uv=False)[-1] >= s.s_out)
+    jo = BlockOrientation((0.0, 0.0, 0.0), (t21, 0.0, 90.0), tuple(float(v) for v in d.theta3_deg))
+    # the bounds, relaxed to the J-optimal block's own where it does not meet them: it is then a feasible start
+    ab_j = float(np.max(np.linalg.eigvals(-np.linalg.solve(jo.output_axes, jo.input_axes)).real))
+    sv_j = float(np.linalg.svd(jo.output_axes, compute_uv=False)[-1])
+    alpha = min(opts.stability_margin, RELAXED_FRACTION * -ab_j)
+    s_out = min(opts.min_sv_output, RELAXED_FRACTION * sv_j)
+    relaxed = ("" if (alpha, s_out) == (opts.stability_margin, opts.min_sv_output) else
+               f"; the bounds relaxed to the J-optimal block's (Re <= -{alpha:.4g}, sigma_min(M) >= {s_out:.4g})")
+    s = _Setting(t21, b, onboard, alpha, s_out, np.full(3, STEP_RAD_S))
+    if alpha <= 0 or s_out <= 0:
+        return _failed(t21, f"the J-optimal block has max Re lambda(F) = {ab_j:.4g}, sigma_min(M) = {sv_j:.4g}: no "
+                            "stable start", opts)
     # the first solve from the J-optimal angles and the grid; the next ones warm, from the last optimum
-    first = (([np.asarray(d.theta3_deg)] if j_ok else []) + _grid_starts(s, opts.grid_step_deg, opts.n_starts))
-    if not first:
-        return _failed(t21, f"neither the J-optimal block nor an orientation of the {opts.grid_step_deg:g} deg start "
-                            f"grid has F's eigenvalues at Re <= -{s.alpha:g} and sigma_min(M) >= {s.s_out:g}", opts)
+    first = [np.asarray(d.theta3_deg, float)] + _grid_starts(s, opts.grid_step_deg, opts.n_starts)
     solver = front_solver(orders, n_sub, h)
     tr, rs = _tuned(s, d.theta3_deg, opts, opts.settling_s)
     target = rs.gyro_settling_time_s if opts.settling_s is None else opts.settling_s
@@ -546,4 +564,4 @@ def _front_design(t21: float, b: ErrorBudget, opts: FrontDesignOptions) -> Front
             status = f"the fixed point on q converged after {k + 1} solves (q moved {moved:.2g} decades)"
             break
         status = f"stopped after {k + 1} solves with q still moving ({moved:.2g} decades in the last)"
-    return _result(s, th, tr, target, record, status, opts)
+    return _result(s, th, tr, target, record, status + relaxed, opts)
