@@ -220,12 +220,18 @@ def _judged(block: Block, margin: Any, b: ErrorBudget, n: int, seed: int, target
     return _Candidate(block, margin, *_judgement(block, b, n, seed, target, families))
 
 
+@lru_cache(maxsize=8)
+def _front_of(block: Block, b: ErrorBudget, n: int, seed: int, families: tuple[str, ...] | None) -> tuple[RunSet, Any]:
+    """The block's run set and front (seeded: cached, so that another target on the same runs reuses them)."""
+    rs = RunSet(step_experiment(block, None, b, seed=seed), n)
+    return rs, frontier_of(rs, None if families is None else list(families))
+
+
 @lru_cache(maxsize=32)
 def _judgement(block: Block, b: ErrorBudget, n: int, seed: int, target: float | None,
                families: tuple[str, ...] | None) -> tuple[Any, Estimator, dict[str, Any], bool]:
     """(front, estimator, row, met) of :func:`_judged` (seeded: cached)."""
-    rs = RunSet(step_experiment(block, None, b, seed=seed), n)
-    front = frontier_of(rs, None if families is None else list(families))
+    rs, front = _front_of(block, b, n, seed, families)
     T = front.gyro_settling_time_s if target is None else target
     ok = [p for p in front.points if math.isfinite(p.total_error_p95_pct) and p.settling_time_s <= T]
     best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(
