@@ -27,24 +27,26 @@ G^T``). The p95 of the worst axis' ``|e_j| / |w_j|`` is replaced by its independ
 smooth in the angles, exact for a diagonal covariance and, by Sidak's inequality (``P(all |e_j| <=
 z) >= prod_j P(|e_j| <= z)`` for a centred Gaussian), an upper bound of the correlated one (on
 the J-optimal block at 40 deg 3.3 % above the Monte Carlo floor, whose axes are correlated; on the
-designed block within 0.1 %). P, Sigma (scaled by the
-square roots of their diagonals at the start) and z are NLP variables, their equations equality
+designed block equal to it within the floor's 1 % sampling error). P, Sigma (scaled by the square
+roots of their diagonals at the start) and z are NLP variables, their equations equality
 constraints, so IPOPT gets exact derivatives through the Riccati equation.
 
 The conditioning bound (every faster tuning still works)
 --------------------------------------------------------
-On blocks whose F = -M^{-1} N_in has a slow mode the filter's settling time stalls at 11-15 ms
-over four decades of q (a fast tuning estimates w by inverting (2), whose error follows F) and
-the paper's algorithm is slow or unstable. So every eigenvalue of F must satisfy ``Re lambda <=
+On blocks whose F = -M^{-1} N_in has a slow mode (max Re lambda ~ -0.01) the filter's settling
+time stalls at 11-15 ms over three decades of q (measured at 40 deg, 10 runs: as q grows the filter
+leans on the measured gimbal motion, i.e. on inverting (2), whose error dynamics are F), and the
+paper's algorithm is slow; with max Re lambda <= -0.3 the settling falls monotonically to 3 ms. So every eigenvalue of F must satisfy ``Re lambda <=
 -alpha`` (``stability_margin``, tau units): the Routh-Hurwitz conditions of ``F + alpha I``,
 ``c2 >= 0, c0 >= 0, c2 c1 - c0 >= 0`` for ``det(s I - F - alpha I) = s^3 + c2 s^2 + c1 s + c0``,
 polynomial in F's entries (necessary and sufficient for a cubic); and ``sigma_min(M) >= s_out``
 (``min_sv_output``; the coefficients of the characteristic polynomial of ``M M^T - s_out^2 I``,
 :func:`gyroblock.matrix_equations.psd_invariants_sym`), without which the bound is met by a nearly
 singular M (a real eigenvalue of F runs off to -infinity). Where the J-optimal block itself does
-not meet a bound (theta^2_1 far from 0, where every stable F is slow), the bound is relaxed to the
-J-optimal block's own value (:data:`RELAXED_FRACTION` of it), which makes it a feasible start: the design is then never slower nor
-worse conditioned than the J-optimal block, and its status says so. The result's mounting margin
+not meet a bound (on the 10 deg grid of theta^2_1: at 10 and 20 deg and from 70 to 290 deg), the
+bound is relaxed to :data:`RELAXED_FRACTION` of the J-optimal block's own value, which makes it a
+feasible start: the design is then not much slower nor worse conditioned than the J-optimal
+block, and its status says so. The result's mounting margin
 (:func:`gyroblock.mounting.mounting_margin`) says whether the block can be mounted.
 
 The tuning at the target (the front, not one q)
