@@ -44,7 +44,6 @@ from .robustness import (
     robust_design,
 )
 from .robustness import recommend_block as recommend
-from .robustness.front_design import FrontDesign, FrontDesignOptions, front_design
 from .experiments import overshoot_sweep, simulate_step
 from .simulation import Simulation, simulate
 from .version import __version__ as __version__
@@ -59,5 +58,4 @@ __all__ = [
     "reduced_system", "robust_design", "simulate", "simulate_step", "sweep",
     "RedundantDesign", "RedundantDesignOptions", "design_redundant", "fdi",
     "EstimatorFrontier", "Recommendation", "estimator_frontier", "recommend",
-    "FrontDesign", "FrontDesignOptions", "front_design",
 ]

@@ -23,7 +23,8 @@ Modules, in the order of the data flow:
 * :mod:`~gyroblock.robustness.recommendation` — what to build: the orientation, the estimator and
   its tuning, and their numbers (:func:`recommend_block`, ``gb.recommend``);
 * :mod:`~gyroblock.robustness.front_design` — gyro 3 oriented for the regulated Kalman filter's
-  front (``gb.front_design``: least p95 total error at a settling target, F kept fast).
+  front (:func:`~gyroblock.robustness.front_design.front_design`: least p95 total error at a
+  settling target, F kept fast).
 """
 
 from .estimator_comparison import compare_estimators, goals, recommend, tradeoff
