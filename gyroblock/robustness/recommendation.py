@@ -194,7 +194,8 @@ def _why(e: Estimator, row: dict[str, Any], front: Any, target: float, n_points:
               f"{target * 1e3:.3g} ms" if met else
               f"no configuration of the {n_points} evaluated settles within {target * 1e3:.3g} ms: this is the fastest")
     below = (f"; below it only by the sampling error of a p95 over {front.runs} runs" if err < fl else "")
-    return (f"{e.label} settles in {ts * 1e3:.3g} ms ({g / ts:.3g} x faster than the gyros' {g * 1e3:.3g} ms) with a "
+    pace = f"{g / ts:.3g} x faster than" if ts <= g else f"{ts / g:.3g} x slower than"
+    return (f"{e.label} settles in {ts * 1e3:.3g} ms ({pace} the gyros' {g * 1e3:.3g} ms) with a "
             f"p95 total error of {err:.4g} %, {err / fl:.3g} x the block's first-order static floor {fl:.4g} % (the p95 "
             f"bias of the budget's misalignment and spread, which no estimator with the nominal model removes{below}) "
             f"and {cl / err:.3g} x below the classic reading's {cl:.4g} %: {within}.")
