@@ -59,6 +59,8 @@ def format_cell(col: str, v: Any, integer: bool = False) -> str:
             return f"{x:.3g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.1e}"
         if col in ("J", "J_lqr"):
             return f"{x:.5g}" if abs(x) < 1e5 else f"{x:.4e}"
+        if col in ("tuning", "x_floor"):  # the recommendation table: a tuning, a ratio of two p95s
+            return f"{x:.3g}"
         if col == "settling_ratio":
             return f"{x:.2f}"
         if col in ("sigma_min_output", "sigma_min_input", "max_real_eig"):

@@ -299,3 +299,24 @@ def schema_markdown() -> str:
         where = "/".join(t for t, cols in (("O", ORIENTATION_COLUMNS), ("D", DESIGN_COLUMNS)) if c in cols)
         lines.append(f"| `{c}` | {where} | {desc.replace('|', '/')} |")
     return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------------------------
+# the recommendation table (gyroblock.reports.recommendation_table): the headers of its columns
+# that the tables above do not have (one unit each, on the header's second line)
+
+#: column -> (LaTeX header, Markdown header)
+RECOMMENDATION_LABELS = {
+    "estimator": ("estimator", "estimator"),
+    "tuning": ("tuning", "tuning"),
+    "tuning_unit": (_two_lines("tuning", "unit"), "tuning unit"),
+    "gyro_settling_time_s": (_two_lines(r"gyros' $t_{5\%}$", "(ms)"), "gyros' t_5% (ms)"),
+    "meets_target": (_two_lines("within", "target"), "within target"),
+    "overshoot_pct": (_two_lines("overshoot", r"(\%)"), "overshoot (%)"),
+    "total_error_p95_pct": (_two_lines("p95 total", r"(\%)"), "p95 total (%)"),
+    "floor_pct": (_two_lines("floor", r"(\%)"), "floor (%)"),
+    "x_floor": (_two_lines("p95 / floor", "(-)"), "p95 / floor"),
+    "classic_total_error_p95_pct": (_two_lines("classic p95", r"(\%)"), "classic p95 (%)"),
+}
+LATEX_LABELS.update({c: t for c, (t, _) in RECOMMENDATION_LABELS.items() if c not in LATEX_LABELS})
+MARKDOWN_LABELS.update({c: m for c, (_, m) in RECOMMENDATION_LABELS.items() if c not in MARKDOWN_LABELS})

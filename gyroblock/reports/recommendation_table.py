@@ -1,0 +1,215 @@
+"""The recommendation table: what to build at each theta^2_1, one unit per column.
+
+:func:`recommendation_table` turns the recommendations of :func:`gyroblock.recommend` (one per
+theta^2_1, e.g. the 10 deg grid of ``make run``) into a table whose every column holds one
+quantity in one unit (:data:`RECOMMENDATION_COLUMNS`): gyro 3's Euler angles theta^3 to mount,
+the mounting margin and verdict (:func:`gyroblock.mounting.mounting_margin`), the onboard
+estimator's family, its tuning's value and, in a column of its own, the tuning's unit (Hz for a
+filter's corner frequency, rad^2/s^3 for a Kalman filter's spectral density q), the settling
+time it reaches against the gyros' own, its overshoot, its p95 total error, the block's
+first-order static floor (the p95 bias of the budget's misalignment and parameter spread that no
+estimator with the nominal model removes), their ratio, the classic reading's p95 total error on
+the same runs, and whether the settling target is met. A theta^2_1 without a mountable design is
+a row too: its numbers are empty and its ``reason`` (the recommendation's ``why``) is printed
+once as a numbered note; rows with a recommendation carry no note (their numbers say it).
+
+:func:`write_recommendation_table` writes it through the table writers
+(:mod:`gyroblock.reports.writers`) as CSV (every column, round-trip floats), LaTeX (three parts
+that fit a portrait page, numbers typeset, a caption with its symbols in math) and Markdown (the
+same columns in one table), the three files as one atomic commit
+(:func:`gyroblock.reports.commit.atomic_write_texts`).
+
+Why the whole circle, not 0..180 deg: the mirror theta^2_1 -> 360 deg - theta^2_1 maps the J-optimal
+design onto the J-optimal design (:mod:`gyroblock.symmetry`: the body frame reflected by
+R = diag(1, 1, -1)), but the experiment is not mirrored with it: the paper's step is the same on
+every body axis, w = (s, s, s), and its mirror image R w = (s, s, -s) is another step. The
+mirrored block under the paper's step is the original block under (s, s, -s): its static floor,
+its classic reading and its estimators' errors differ (the first-order floor at 40 deg and at
+320 deg differ by a few per cent, the classic reading by a factor 2). So 190..350 deg are rows of
+their own.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..errors import InvalidParameterError
+from ..estimation import ESTIMATORS
+from .commit import atomic_write_texts
+from .schema import Excerpt
+from .writers import render_table, table_files
+
+__all__ = ["RECOMMENDATION_COLUMNS", "RECOMMENDATION_EXCERPT", "RECOMMENDATION_FORMATS", "recommendation_caption",
+           "recommendation_table", "tuning_unit", "write_recommendation_table"]
+
+#: the columns of :func:`recommendation_table`: name -> description [unit]
+RECOMMENDATION_COLUMNS: dict[str, str] = {
+    "theta21_deg": "theta^2_1 of gyro 2 [deg]",
+    "theta3_1_deg": "gyro 3's Euler angle theta^3_1 to mount [deg]",
+    "theta3_2_deg": "theta^3_2 [deg]",
+    "theta3_3_deg": "theta^3_3 [deg]",
+    "mounting_margin_deg": "the largest mounting error that keeps F Hurwitz [deg]",
+    "mounting": "the mounting verdict in words ('mountable', 'NOT MOUNTABLE', ', ILL-CONDITIONED'; 'no design')",
+    "estimator": "the onboard estimator's family (a name of gyroblock.estimation.ESTIMATORS); empty without one",
+    "tuning": "the value of its tuning, in tuning_unit; NaN for an untuned family",
+    "tuning_unit": "the unit of tuning: 'Hz' (a filter's corner frequency), 'rad²/s³' (a Kalman filter's q)",
+    "settling_time_s": "median 5 % settling time of the estimate over the clean runs [s]",
+    "gyro_settling_time_s": "median settling time of the gyros themselves on the same runs [s]",
+    "settling_target_s": "the settling target the estimator was chosen for (default: gyro_settling_time_s) [s]",
+    "meets_target": "settling_time_s <= settling_target_s (empty without a recommendation)",
+    "overshoot_pct": "median worst-axis overshoot of the estimate [%]",
+    "total_error_p95_pct": "p95 over runs and steady samples of the worst axis' |x - w| / |w| [%]",
+    "floor_pct": "the block's first-order static floor of the p95 total error [%]",
+    "x_floor": "total_error_p95_pct / floor_pct [-]",
+    "classic_total_error_p95_pct": "the classic reading's p95 total error on the same runs [%]",
+    "runs": "Monte Carlo runs every configuration is judged on [-]",
+    "reason": "why there is no recommendation (empty where there is one)",
+}
+
+#: what the LaTeX version shows: three parts that each fit a portrait page; the reasons as notes
+RECOMMENDATION_EXCERPT = Excerpt(
+    parts=(
+        ("gyro 3 to mount and its mounting margin",
+         ("theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "mounting_margin_deg", "mounting")),
+        ("the onboard estimator, its tuning and its speed",
+         ("theta21_deg", "estimator", "tuning", "tuning_unit", "settling_time_s", "gyro_settling_time_s", "meets_target",
+          "overshoot_pct")),
+        ("its p95 total error against the block's floor and the classic reading",
+         ("theta21_deg", "total_error_p95_pct", "floor_pct", "x_floor", "classic_total_error_p95_pct")),
+    ),
+    note_column="reason",
+    text_width_cm=(("mounting", 3.4), ("estimator", 2.6), ("tuning_unit", 1.2), ("meets_target", 1.1)),
+)
+
+#: the formats of the recommendation table
+RECOMMENDATION_FORMATS = ("csv", "tex", "md")
+
+#: the unit of a tuning, by the suffix of its family's ``tuning_name``
+_UNIT_OF_SUFFIX = {"hz": "Hz", "rad2_s3": "rad²/s³"}
+
+
+def tuning_unit(family: str) -> str:
+    """The unit of the tuning of the registered estimator family ``family`` ('' for an untuned one).
+
+    Read from the family's ``tuning_name`` (``cutoff_hz`` -> Hz, ``q_rad2_s3`` -> rad²/s³).
+
+    Raises
+    ------
+    InvalidParameterError
+        ``family`` is not registered, or its tuning's unit is not known here.
+    """
+    if family not in ESTIMATORS:
+        raise InvalidParameterError(f"family must be one of {tuple(ESTIMATORS)}, got {family!r}")
+    name = ESTIMATORS[family].tuning_name
+    if name is None:
+        return ""
+    for suffix, unit in _UNIT_OF_SUFFIX.items():
+        if name.endswith("_" + suffix):
+            return unit
+    raise InvalidParameterError(f"the tuning {name!r} of estimator {family!r} has no known unit; expected a name "
+                                f"ending in one of {['_' + s for s in _UNIT_OF_SUFFIX]}")
+
+
+def _row(rec: Any) -> dict[str, Any]:
+    """One row of the table from a :class:`~gyroblock.robustness.recommendation.Recommendation`."""
+    e = rec.estimator
+    family = "" if e is None else e.name
+    th3 = [float(v) for v in rec.theta3_deg]
+    return {
+        "theta21_deg": float(rec.theta21_deg), "theta3_1_deg": th3[0], "theta3_2_deg": th3[1], "theta3_3_deg": th3[2],
+        "mounting_margin_deg": float(rec.mounting_margin_deg), "mounting": str(rec.mounting_verdict),
+        "estimator": family, "tuning": math.nan if e is None else float(e.tuning),
+        "tuning_unit": "" if e is None else tuning_unit(family),
+        "settling_time_s": float(rec.settling_time_s), "gyro_settling_time_s": float(rec.gyro_settling_time_s),
+        "settling_target_s": float(rec.settling_target_s), "meets_target": None if e is None else bool(rec.meets_target),
+        "overshoot_pct": float(rec.overshoot_pct), "total_error_p95_pct": float(rec.total_error_p95_pct),
+        "floor_pct": float(rec.floor_pct), "x_floor": float(rec.x_floor),
+        "classic_total_error_p95_pct": float(rec.classic_total_error_p95_pct), "runs": int(rec.runs),
+        "reason": "" if e is not None else str(rec.why).replace("theta^2_1", "theta21"),
+    }
+
+
+def recommendation_table(recommendations: Sequence[Any]) -> pd.DataFrame:
+    """The recommendation table (module docstring) of ``recommendations``, one row each, in their order.
+
+    Parameters
+    ----------
+    recommendations : sequence of Recommendation
+        :func:`gyroblock.recommend` at each theta^2_1 (e.g. ``[gb.recommend(t) for t in range(0, 360, 10)]``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`RECOMMENDATION_COLUMNS`; ``attrs["parameters"]``: the runs and settling targets.
+
+    Raises
+    ------
+    InvalidParameterError
+        An empty sequence, or an item that is not a Recommendation.
+    """
+    recs = list(recommendations) if isinstance(recommendations, (list, tuple)) else None
+    if not recs:
+        raise InvalidParameterError(f"recommendations must be a non-empty list of gb.recommend results, got "
+                                    f"{recommendations!r}")
+    need = ("theta21_deg", "theta3_deg", "mounting_verdict", "estimator", "why", "x_floor")
+    bad = [r for r in recs if not all(hasattr(r, a) for a in need)]
+    if bad:
+        raise InvalidParameterError(f"recommendations must hold gb.recommend results (Recommendation), got {bad[0]!r}")
+    df = pd.DataFrame([_row(r) for r in recs], columns=list(RECOMMENDATION_COLUMNS))
+    df.attrs["parameters"] = {"runs": sorted({int(r.runs) for r in recs}),
+                              "theta21_deg": [float(r.theta21_deg) for r in recs]}
+    return df
+
+
+def recommendation_caption(table: pd.DataFrame, budget_text: str, seed: int = 0) -> str:
+    """The caption of the table: what each row is, the budget (``budget_text``, in words), runs and seed.
+
+    The settling target is named from the table: the gyros' own settling time when every row's
+    target is its gyros' settling time, else the targets' values.
+    """
+    ok = table["estimator"] != ""
+    runs = sorted(set(int(v) for v in table["runs"]))
+    own = bool(np.allclose(table.loc[ok, "settling_target_s"], table.loc[ok, "gyro_settling_time_s"], rtol=0,
+                           atol=1e-12, equal_nan=True))
+    targets = sorted(set(float(v) for v in table.loc[ok, "settling_target_s"]))
+    target = ("the gyros' own settling time" if own else
+              " / ".join(f"{1e3 * v:.3g} ms" for v in targets) if targets else "none")
+    return (f"What to build at each theta21 (physical convention, the paper's step on every body axis): gyro 3's "
+            f"theta3 to mount, the onboard estimator of least p95 total error that settles within the target "
+            f"({target}) and its tuning; {budget_text}; {'/'.join(map(str, runs))} Monte Carlo runs per angle, "
+            f"seed {int(seed)}")
+
+
+def write_recommendation_table(table: pd.DataFrame, folder: str | Path, stem: str, caption: str,
+                               formats: Sequence[str] = RECOMMENDATION_FORMATS) -> dict[str, Path]:
+    """Write ``table`` (:func:`recommendation_table`) as ``folder/stem.{csv,tex,md}``, one atomic commit.
+
+    CSV: every column. LaTeX: :data:`RECOMMENDATION_EXCERPT` (three parts, reasons as notes).
+    Markdown: the same columns in one table (a page width does not bind it), the same notes.
+
+    Returns
+    -------
+    dict
+        format -> written path.
+    """
+    if not isinstance(table, pd.DataFrame) or list(table.columns) != list(RECOMMENDATION_COLUMNS):
+        raise InvalidParameterError("table must be a recommendation_table (columns RECOMMENDATION_COLUMNS)")
+    fs = tuple(dict.fromkeys(formats))
+    if not fs or any(f not in RECOMMENDATION_FORMATS for f in fs):
+        raise InvalidParameterError(f"formats must be a non-empty subset of {RECOMMENDATION_FORMATS}, got {formats!r}")
+    wide = Excerpt(parts=(("", tuple(RECOMMENDATION_EXCERPT.columns)),), note_column="reason")
+    texts: dict[str, str] = {}
+    for f in fs:
+        shown = wide if f == "md" else RECOMMENDATION_EXCERPT
+        texts.update(render_table(table, stem, (f,), display_columns=shown, caption=caption, metadata={}))
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = table_files(out, stem, fs)
+    atomic_write_texts({paths[f]: texts[f] for f in fs})
+    return paths
