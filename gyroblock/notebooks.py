@@ -180,7 +180,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         file="06_robustness.ipynb",
         cost_s=12.0,
         description="robustness: Monte Carlo over misalignment and parameter spread, sampled sensors",
-        full={"runs": 100, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0},
+        full={"runs": 100, "rate_hz": 2000.0, "seed": 0},  # the notebook's defaults: the reference budget, as 07's
         small={"runs": 6, "rate_hz": 2000.0, "convergence_rates_hz": [100000.0], "noise_rates_hz": [],
                "noise_samples": 2000, "pareto_bounds": [0.3], "pareto_penalties": [2.0], "robust_arcmin": []},
     ),
@@ -189,9 +189,12 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         cost_s=20.3,
         description="onboard estimators under the reference error budget: trade-off, noise-aware and Kalman "
                     "orientations, recommendation",
-        full={"runs": 60, "seed": 0},  # the notebook's defaults are the reference budget and full sweeps
+        # the notebook's defaults are the reference budget, full sweeps and the recommendation table over the
+        # whole circle (10 deg steps, 50 runs an angle); the small set: two angles (one without a design), 2 runs
+        full={"runs": 60, "seed": 0},
         small={"runs": 2, "filter_cutoffs_hz": [100.0], "kalman_q": [1e-6], "noise_weights": [1e-3],
                "n_orientations": 2, "n_starts": 1, "candidates": ["J-optimal", "kalman-optimal"],
+               "recommendation_theta21_deg": [40.0, 180.0], "recommendation_runs": 2,
                "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
     "08_redundancy": NotebookSpec(

@@ -271,8 +271,7 @@ def test_registry_has_the_documented_parameter_sets():
     assert nbs.NOTEBOOKS["02_direct_design"].full == {
         "theta21_start": 0.0, "theta21_stop": 360.0, "theta21_step": 1.0, "free": "theta3",
         "weights": [1.0, 1.0, 1.0], "min_singular_value": 0.3}
-    assert nbs.NOTEBOOKS["06_robustness"].full == {
-        "runs": 100, "misalignment_arcmin": 2.0, "param_spread": 0.01, "rate_hz": 2000.0, "seed": 0}
+    assert nbs.NOTEBOOKS["06_robustness"].full == {"runs": 100, "rate_hz": 2000.0, "seed": 0}
     # the small sets only shrink the work: they never switch the notebooks' conventions or weights
     for name, spec in nbs.NOTEBOOKS.items():
         for key in ("convention", "weights", "free"):
