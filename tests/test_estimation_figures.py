@@ -95,3 +95,50 @@ def test_the_labels_of_every_family_avoid_each_other():
                            static_floor_pct=0.2731)
     assert figure_problems(fig, 150) == []
     plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def recommended():
+    """A Recommendation with hand-made numbers (gb.recommend's own no-design row, filled in) and a synthetic
+    response of its estimator: x = w (1 - exp(-t / 5 ms)) plus a steady offset of 0.1 %."""
+    import dataclasses
+
+    import gyroblock as gb
+    from gyroblock.estimation import RegulatedKalman
+
+    est = RegulatedKalman(q=2.02e-9)
+    rec = dataclasses.replace(gb.recommend(180.0, runs=1), theta21_deg=40.0, theta3_deg=(283.51, 23.91, 190.13),
+                              mountable=True, mounting_margin_deg=16.9, mounting_verdict="mountable", estimator=est,
+                              settling_time_s=0.0202, overshoot_pct=9.3, total_error_p95_pct=0.266, floor_pct=0.2731,
+                              classic_total_error_p95_pct=1.249, gyro_settling_time_s=0.0349, settling_target_s=0.0349,
+                              meets_target=True, runs=50)
+    t = np.linspace(0.0, 0.1, 201)
+    w = np.full((t.size, 3), 0.10472)
+    x = w * (1 - np.exp(-t / 0.005))[:, None] * 1.001
+    return rec, {"t": t, "w": w, "estimates": {est.label: {"noisy": x, "clean": x}}}
+
+
+def test_the_recommended_response_marks_settling_band_and_floor(recommended):
+    import gyroblock as gb
+
+    rec, resp = recommended
+    fig = ef.plot_recommended_response(rec, resp, gb.ErrorBudget.reference())
+    title = fig.get_suptitle().replace("\n", " ")
+    for part in (r"$\theta^{2}_{1}$ = 40 deg", "(283.51, 23.91, 190.13) deg", "kalman-regulated (tuning q = 2.02e-09 rad²/s³)",
+                 "run 0 of the 50", "1 arcmin", "2000 Hz"):
+        assert part in title, part
+    left, right = fig.axes[0], fig.axes[1]
+    vlines = [ln.get_xdata()[0] for ln in left.get_lines() if ln.get_linestyle() == "--"]
+    assert vlines == pytest.approx([20.2])  # the settling time, ms
+    floor = sorted(ln.get_ydata()[0] for ln in right.get_lines() if ln.get_color() == "tab:orange")
+    assert floor == pytest.approx([-0.2731, 0.2731])
+    band = [p.get_extents() for p in right.patches]  # the p95 band, +-0.266 % in data units
+    lo, hi = right.transData.inverted().transform([[0, band[0].y0], [0, band[0].y1]])[:, 1]
+    assert (lo, hi) == pytest.approx((-0.266, 0.266), abs=1e-9)
+    err = right.get_lines()[0].get_ydata()  # (x - w) / |w| in the steady window: 0.1 % once settled
+    np.testing.assert_allclose(err, 0.1, atol=1e-3)
+    plt.close(fig)
+    with pytest.raises(InvalidParameterError, match="with an estimator"):
+        ef.plot_recommended_response(gb.recommend(180.0, runs=1), resp, gb.ErrorBudget.reference())
+    with pytest.raises(InvalidParameterError, match="estimator_responses of the recommended block"):
+        ef.plot_recommended_response(rec, {"t": resp["t"], "w": resp["w"], "estimates": {}}, gb.ErrorBudget.reference())

@@ -186,6 +186,19 @@ def gb_budget():
     return ErrorBudget.reference()
 
 
+def _recommendation(estimator):
+    """gb.recommend's row at 180 deg (no design) filled in with hand-made numbers of a recommended block."""
+    import dataclasses
+
+    from gyroblock import recommend
+
+    return dataclasses.replace(recommend(180.0, runs=1), theta21_deg=40.0, theta3_deg=(283.51, 23.91, 190.13),
+                               mountable=True, mounting_margin_deg=16.9, mounting_verdict="mountable", estimator=estimator,
+                               settling_time_s=0.0202, overshoot_pct=9.3, total_error_p95_pct=0.266, floor_pct=0.2731,
+                               classic_total_error_p95_pct=1.249, gyro_settling_time_s=0.0349, settling_target_s=0.0349,
+                               meets_target=True, runs=1000)
+
+
 def _figures(step):
     import pandas as pd
 
@@ -242,6 +255,8 @@ def _figures(step):
     fdi = pd.DataFrame([(f, s, min(1.0, s / 8), min(1.0, s / 10) if f != "noise-burst" else np.nan)
                         for f in ("q-bias", "stuck-gimbal", "noise-burst") for s in (2.0, 5.0, 10.0, 60.0)],
                        columns=["fault", "size_sigma", "detection_prob", "isolation_prob"])
+    rec = _recommendation(make_estimator("kalman-regulated", 2.02e-9))
+    rec_resp = {"t": t, "w": w, "estimates": {rec.estimator.label: {"noisy": w * (1 - np.exp(-t / 0.005))[:, None]}}}
     title = ("J-optimal gyro 3 = (np.float64(283.51), 23.91, 190.13) deg at theta21 = 40 deg (physical convention), "
              "misalignment 1 arcmin, parameter spread 0.0003, noise beta 1e-06 rad / Q 1e-06, 2000 Hz, 60 runs")
     return {  # name -> a function drawing it
@@ -272,12 +287,14 @@ def _figures(step):
             StepN(t=t, x=w * (1 - np.exp(-t / 0.003))[:, None], beta=np.zeros((t.size, 6)), Q=np.zeros((t.size, 6)),
                   w=w[0]), w * (1 - np.exp(-t / 0.02))[:, None], "Step of 6 gyros (floor design): (2) vs classic"),
         "fdi": lambda: xf.plot_fdi(fdi, "Fault detection and isolation, 6 gyros, reference budget, 20 runs per fault"),
+        "recommended_response": lambda: ef.plot_recommended_response(rec, rec_resp, gb_budget()),
     }
 
 
 FIGURES = ("fig2", "fig3", "step_response", "static_errors", "J_landscape", "design_angles", "conditioning",
            "distributions", "pareto", "misalignment_slope", "tradeoff", "noise_pareto", "kalman_orientation",
-           "responses", "band_scan", "mounted_gyro", "frontier", "floors", "redundant_step", "fdi")
+           "responses", "band_scan", "mounted_gyro", "frontier", "floors", "redundant_step", "fdi",
+           "recommended_response")
 
 
 @pytest.mark.parametrize("name", FIGURES)

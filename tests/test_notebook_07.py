@@ -57,3 +57,41 @@ def test_notebook_07_records_the_comparison(executed):
     for f in ("07_tradeoff_J_optimal", "07_responses", "07_noise_pareto", "07_kalman_orientation"):
         assert_figure_file(out / "figures" / f"{f}.png")
     assert "Kalman filter's rate error varies by a factor" in s["kalman_finding"]
+
+
+@pytest.mark.notebook(NAME)
+def test_notebook_07_exports_the_recommendation_table_and_its_figure(executed):
+    from gyroblock.estimation.static_error import static_error_floor_pct
+    from gyroblock.paper_data import STEP_RAD_S
+    from gyroblock.reports.recommendation_table import RECOMMENDATION_COLUMNS, tuning_unit
+
+    _, out = executed(NAME)
+    small = nbs.NOTEBOOKS[NAME].parameters("small")
+    s = json.loads((out / "07_summary.json").read_text())
+    stem = out / "tables" / "07_recommendation_table"
+    assert all(stem.with_suffix(f".{f}").is_file() for f in ("csv", "tex", "md"))
+    t = pd.read_csv(stem.with_suffix(".csv"), keep_default_na=False, na_values=[""])
+    assert list(t.columns) == list(RECOMMENDATION_COLUMNS)
+    assert list(t["theta21_deg"]) == small["recommendation_theta21_deg"]
+    ref = gb.ErrorBudget.reference()
+    row = t.set_index("theta21_deg").loc[40.0]
+    # independent references: the classic reading of compare_estimators on the same runs and seed, the
+    # static floor of the J-optimal block computed here; the ratio is the ratio
+    classic = gb.compare_estimators(40.0, gb.design(40.0).theta3_deg, ref, estimators=["classic"],
+                                    runs=small["recommendation_runs"], seed=0)
+    assert row["classic_total_error_p95_pct"] == pytest.approx(float(classic["total_error_p95_pct"].iloc[0]), rel=1e-12)
+    floor = static_error_floor_pct(gb.design(40.0).orientation, ref, np.full(3, STEP_RAD_S))
+    assert row["floor_pct"] == pytest.approx(floor, rel=1e-12)
+    assert row["x_floor"] == pytest.approx(row["total_error_p95_pct"] / row["floor_pct"], rel=1e-12)
+    assert row["tuning_unit"] == tuning_unit(row["estimator"]) and row["reason"] != row["reason"]  # NaN: no note
+    none = t.set_index("theta21_deg").loc[180.0]  # a multiple of 180 deg: no design, and the row says so
+    assert none["mounting"] == "no design" and "no design at" in none["reason"] and np.isnan(none["total_error_p95_pct"])
+    # the figure of the recommended configuration at the notebook's theta21, and the conclusions from the run
+    assert_figure_file(out / "figures" / "07_recommended_response.png")
+    r = s["recommended"]
+    assert r["total_error_p95_pct"] == pytest.approx(row["total_error_p95_pct"], rel=1e-12)
+    lines = s["conclusions"]
+    assert lines[0] == r["why"] and f"({r['classic_total_error_p95_pct'] / 10:.3g} %)" in lines[1]
+    met = r["total_error_p95_pct"] <= r["classic_total_error_p95_pct"] / 10
+    assert ("is met" in lines[1]) == met and ("is missed" in lines[1]) == (not met)
+    assert "none at 180 deg" in lines[2]

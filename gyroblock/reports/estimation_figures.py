@@ -19,6 +19,7 @@ from ..errors import InvalidParameterError
 from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
 from ..robustness.trials import STEADY_FRACTION
 from .figures import annotate_points, fit_title, legend_below, math_text, plain_log_ticks
+from .recommendation_table import tuning_unit
 
 __all__ = ["angles_text", "budget_caption", "plot_frontier", "plot_kalman_orientation", "plot_noise_pareto",
            "plot_recommended_response", "plot_responses", "plot_tradeoff"]
@@ -251,7 +252,8 @@ def plot_frontier(frontier: Any, title: str = "") -> Any:
 def _recommended_title(rec: Any, budget: Any, run: int) -> str:
     """The title of :func:`plot_recommended_response`: the design, the estimator, its tuning, the budget, the runs."""
     e = rec.estimator
-    tuning = f"tuning {e.tuning_label}" if e.tuning_label else "no tuning"
+    field = type(e).tuning_field
+    tuning = f"tuning {field.split('_')[0]} = {e.tuning:.3g} {tuning_unit(e.name)}" if field else "no tuning"
     return (f"Recommended block at theta21 = {rec.theta21_deg:g} deg: gyro 3 at theta3 = {angles_text(rec.theta3_deg)} "
             f"(physical convention; {rec.mounting_verdict}, mounting margin {rec.mounting_margin_deg:.3g} deg), read by "
             f"{e.name} ({tuning}); run {run} of the {rec.runs} it was chosen on, with sensor noise; "

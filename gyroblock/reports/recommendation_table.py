@@ -171,10 +171,11 @@ def recommendation_caption(table: pd.DataFrame, budget_text: str, seed: int = 0)
     """The caption of the table: what each row is, the budget (``budget_text``, in words), runs and seed.
 
     The settling target is named from the table: the gyros' own settling time when every row's
-    target is its gyros' settling time, else the targets' values.
+    target is its gyros' settling time, else the targets' values; the runs are those of the rows
+    with a recommendation (a row without one evaluated no configuration).
     """
     ok = table["estimator"] != ""
-    runs = sorted(set(int(v) for v in table["runs"]))
+    runs = sorted(set(int(v) for v in table.loc[ok if ok.any() else slice(None), "runs"]))
     own = bool(np.allclose(table.loc[ok, "settling_target_s"], table.loc[ok, "gyro_settling_time_s"], rtol=0,
                            atol=1e-12, equal_nan=True))
     targets = sorted(set(float(v) for v in table.loc[ok, "settling_target_s"]))
