@@ -95,3 +95,25 @@ def test_the_latex_parts_fit_a_portrait_page(recs):
     for _, cols in rt.RECOMMENDATION_EXCERPT.parts:
         width = sum(widths[c] if c in text else 1.6 for c in cols) + 0.2 * len(cols)
         assert width <= 16.0, (cols, width)
+
+
+def test_recommend_each_keeps_an_angle_where_recommend_raises(monkeypatch):
+    """A builtin error of gb.recommend at one angle is a row naming it (with the design's angles and margin);
+    bad input is still refused by name."""
+    def broken(t21, budget=None, settling_s=None, *, runs=50, seed=0):
+        raise ValueError("min() arg is an empty sequence")
+
+    assert rt.recommend_each([180.0], runs=1)[0].mounting_verdict == "no design"  # gb.recommend's own row
+    monkeypatch.setattr(rt, "recommend", broken)
+    (row,) = rt.recommend_each([40.0], runs=3)
+    d = gb.design(40.0)
+    assert isinstance(row, rt.Unrecommended) and row.estimator is None and row.runs == 3
+    np.testing.assert_allclose(row.theta3_deg, d.theta3_deg, rtol=0, atol=0)
+    assert row.mounting_margin_deg == pytest.approx(d.mounting_margin_deg, rel=1e-12)
+    assert row.why.startswith("gb.recommend raised ValueError: min() arg is an empty sequence")
+    t = rt.recommendation_table([row])
+    assert t["reason"][0] == row.why and t["mounting"][0] == "mountable" and np.isnan(t["floor_pct"][0])
+    with pytest.raises(InvalidParameterError, match="theta21_deg"):
+        rt.recommend_each([float("nan")])
+    with pytest.raises(InvalidParameterError, match="sequence of angles"):
+        rt.recommend_each(40.0)

@@ -33,20 +33,27 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from ..errors import InvalidParameterError
+from ..direct_design import design
+from ..error_budget import ErrorBudget
+from ..errors import GyroblockError, InvalidParameterError
 from ..estimation import ESTIMATORS
+from ..mounting import mounting_margin, verdict_words
+from ..robustness.recommendation import recommend
+from ..validation import finite_scalar
 from .commit import atomic_write_texts
 from .schema import Excerpt
 from .writers import render_table, table_files
 
-__all__ = ["RECOMMENDATION_COLUMNS", "RECOMMENDATION_EXCERPT", "RECOMMENDATION_FORMATS", "recommendation_caption",
-           "recommendation_table", "tuning_unit", "write_recommendation_table"]
+__all__ = ["RECOMMENDATION_COLUMNS", "RECOMMENDATION_EXCERPT", "RECOMMENDATION_FORMATS", "Unrecommended",
+           "recommend_each", "recommendation_caption", "recommendation_table", "tuning_unit",
+           "write_recommendation_table"]
 
 #: the columns of :func:`recommendation_table`: name -> description [unit]
 RECOMMENDATION_COLUMNS: dict[str, str] = {
@@ -116,6 +123,65 @@ def tuning_unit(family: str) -> str:
                                 f"ending in one of {['_' + s for s in _UNIT_OF_SUFFIX]}")
 
 
+@dataclass(frozen=True)
+class Unrecommended:
+    """A theta^2_1 where :func:`gyroblock.recommend` raised instead of returning a row (:func:`recommend_each`):
+    the design's angles and mounting margin, and the error in ``why``; no estimator, no numbers."""
+
+    theta21_deg: float
+    theta3_deg: tuple[float, float, float]
+    mounting_margin_deg: float
+    mounting_verdict: str
+    runs: int
+    why: str
+    estimator: None = None
+    meets_target: bool = False
+    settling_time_s: float = math.nan
+    gyro_settling_time_s: float = math.nan
+    settling_target_s: float = math.nan
+    overshoot_pct: float = math.nan
+    total_error_p95_pct: float = math.nan
+    floor_pct: float = math.nan
+    x_floor: float = math.nan
+    classic_total_error_p95_pct: float = math.nan
+
+
+def _unrecommended(t21: float, runs: int, exc: Exception) -> Unrecommended:
+    d = design(t21)
+    m = mounting_margin(d.orientation) if d.success else None
+    th3 = tuple(float(v) for v in d.theta3_deg) if d.success else (math.nan,) * 3
+    return Unrecommended(t21, th3, math.nan if m is None else float(m.margin_deg), verdict_words(m), runs,
+                         f"gb.recommend raised {type(exc).__name__}: {exc} (a failure of gb.recommend at this angle, "
+                         "not a verdict on the block)")
+
+
+def recommend_each(theta21_deg: Sequence[float], budget: ErrorBudget | None = None, *, runs: int = 50,
+                   seed: int = 0) -> list[Any]:
+    """:func:`gyroblock.recommend` at each theta^2_1 of ``theta21_deg`` (same budget, runs and seed), in order.
+
+    Where ``recommend`` raises a builtin error instead of returning a row (not a
+    :class:`~gyroblock.errors.GyroblockError`: those, bad input, propagate), the item is an
+    :class:`Unrecommended` naming the error, so that one angle does not cost the table; the design's angles and
+    mounting margin are in it.
+
+    Returns
+    -------
+    list of Recommendation or Unrecommended
+    """
+    if isinstance(theta21_deg, (str, bytes)) or not hasattr(theta21_deg, "__iter__"):
+        raise InvalidParameterError(f"theta21_deg must be a sequence of angles in degrees, got {theta21_deg!r}")
+    out: list[Any] = []
+    for t in theta21_deg:
+        t21 = finite_scalar(t, "theta21_deg")
+        try:
+            out.append(recommend(t21, budget, runs=runs, seed=seed))
+        except (ValueError, ArithmeticError) as exc:
+            if isinstance(exc, GyroblockError):
+                raise
+            out.append(_unrecommended(t21, int(runs), exc))
+    return out
+
+
 def _row(rec: Any) -> dict[str, Any]:
     """One row of the table from a :class:`~gyroblock.robustness.recommendation.Recommendation`."""
     e = rec.estimator
@@ -140,8 +206,8 @@ def recommendation_table(recommendations: Sequence[Any]) -> pd.DataFrame:
 
     Parameters
     ----------
-    recommendations : sequence of Recommendation
-        :func:`gyroblock.recommend` at each theta^2_1 (e.g. ``[gb.recommend(t) for t in range(0, 360, 10)]``).
+    recommendations : sequence of Recommendation or Unrecommended
+        :func:`gyroblock.recommend` at each theta^2_1 (e.g. :func:`recommend_each` of ``range(0, 360, 10)``).
 
     Returns
     -------
