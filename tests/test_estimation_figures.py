@@ -124,7 +124,7 @@ def test_the_recommended_response_marks_settling_band_and_floor(recommended):
     rec, resp = recommended
     fig = ef.plot_recommended_response(rec, resp, gb.ErrorBudget.reference())
     title = fig.get_suptitle().replace("\n", " ")
-    for part in (r"$\theta^{2}_{1}$ = 40 deg", "(283.51, 23.91, 190.13) deg", "kalman-regulated (tuning q = 2.02e-09 rad²/s³)",
+    for part in ("θ²₁ = 40 deg", "θ³ = (283.51, 23.91, 190.13) deg", "kalman-regulated (tuning q = 2.02e-09 rad²/s³)",
                  "run 0 of the 50", "1 arcmin", "2000 Hz"):
         assert part in title, part
     left, right = fig.axes[0], fig.axes[1]

@@ -97,7 +97,7 @@ def test_the_latex_parts_fit_a_portrait_page(recs):
         assert width <= 16.0, (cols, width)
 
 
-def test_recommend_each_keeps_an_angle_where_recommend_raises(monkeypatch):
+def test_recommend_each_keeps_an_angle_where_recommend_raises(monkeypatch, j_optimal_40):
     """A builtin error of gb.recommend at one angle is a row naming it (with the design's angles and margin);
     bad input is still refused by name."""
     def broken(t21, budget=None, settling_s=None, *, runs=50, seed=0):
@@ -106,7 +106,7 @@ def test_recommend_each_keeps_an_angle_where_recommend_raises(monkeypatch):
     assert rt.recommend_each([180.0], runs=1)[0].mounting_verdict == "no design"  # gb.recommend's own row
     monkeypatch.setattr(rt, "recommend", broken)
     (row,) = rt.recommend_each([40.0], runs=3)
-    d = gb.design(40.0)
+    d = j_optimal_40  # gb.design(40.0), computed once for the session
     assert isinstance(row, rt.Unrecommended) and row.estimator is None and row.runs == 3
     np.testing.assert_allclose(row.theta3_deg, d.theta3_deg, rtol=0, atol=0)
     assert row.mounting_margin_deg == pytest.approx(d.mounting_margin_deg, rel=1e-12)

@@ -249,12 +249,18 @@ def plot_frontier(frontier: Any, title: str = "") -> Any:
 # the recommended configuration's response (gyroblock.recommend)
 
 
+#: the axes' subscripts, as text (mathtext costs a parse per label and per dpi: the figure is drawn three times)
+_SUB = ("₁", "₂", "₃")
+#: the body axes' colours in :func:`plot_recommended_response`
+_AXIS_COLORS = ("tab:blue", "tab:green", "tab:red")
+
+
 def _recommended_title(rec: Any, budget: Any, run: int) -> str:
     """The title of :func:`plot_recommended_response`: the design, the estimator, its tuning, the budget, the runs."""
     e = rec.estimator
     field = type(e).tuning_field
     tuning = f"tuning {field.split('_')[0]} = {e.tuning:.3g} {tuning_unit(e.name)}" if field else "no tuning"
-    return (f"Recommended block at theta21 = {rec.theta21_deg:g} deg: gyro 3 at theta3 = {angles_text(rec.theta3_deg)} "
+    return (f"Recommended block at θ²₁ = {rec.theta21_deg:g} deg: gyro 3 at θ³ = {angles_text(rec.theta3_deg)} "
             f"(physical convention; {rec.mounting_verdict}, mounting margin {rec.mounting_margin_deg:.3g} deg), read by "
             f"{e.name} ({tuning}); run {run} of the {rec.runs} it was chosen on, with sensor noise; "
             f"{budget_caption(budget)}")
@@ -267,8 +273,8 @@ def plot_recommended_response(rec: Any, resp: Any, budget: Any, run: int = 0) ->
     value, the 5 % band, the estimator's settling time (median over the runs of the clean runs'
     worst axis, the recommendation's ``settling_time_s``) and the gyros' own. Right, the steady
     window (the last :data:`~gyroblock.robustness.trials.STEADY_FRACTION` of the span, where the
-    total error is measured): ``(x_j - w_j) / |w_j|`` in %, the band of the p95 total error
-    (pooled over the runs, the samples and the worst axis) and the block's first-order static
+    total error is measured): each axis' ``(x_j - w_j) / |w_j|`` in %, the band of the p95 total
+    error (pooled over the runs, the samples and the worst axis) and the block's first-order static
     floor, which no estimator with the nominal model goes below.
 
     Parameters
@@ -286,7 +292,7 @@ def plot_recommended_response(rec: Any, resp: Any, budget: Any, run: int = 0) ->
     Returns
     -------
     Figure
-        3 x 2 panels; the title names the design, the estimator, its tuning, the budget and the runs.
+        Two panels; the title names the design, the estimator, its tuning, the budget and the runs.
     """
     if getattr(rec, "estimator", None) is None or not hasattr(rec, "total_error_p95_pct"):
         raise InvalidParameterError(f"rec must be a gb.recommend result with an estimator (a mountable block), "
@@ -297,41 +303,39 @@ def plot_recommended_response(rec: Any, resp: Any, budget: Any, run: int = 0) ->
     t, w = np.asarray(resp["t"], float), np.asarray(resp["w"], float)
     x = np.asarray(resp["estimates"][rec.estimator.label]["noisy"], float)
     steady = t >= t[-1] - STEADY_FRACTION * (t[-1] - t[0])
-    fig, axes = plt.subplots(3, 2, figsize=(11.0, 8.6), sharex="col", layout="constrained",
-                             gridspec_kw={"width_ratios": (1.6, 1.0)})
-    color = _COLORS.get(rec.estimator.name, "tab:blue")
-    for j in range(3):
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 5.6), layout="constrained",
+                                      gridspec_kw={"width_ratios": (1.5, 1.0)})
+    left.axhspan(95.0, 105.0, color="0.85", alpha=0.6, lw=0, label="5 % band")
+    for j, c in enumerate(_AXIS_COLORS):
         wf = w[-1, j]
-        left, right = axes[j]
-        left.plot(1e3 * t, w[:, j] / wf * 100, "k-", lw=1.4, label="true rate w")
-        left.plot(1e3 * t, x[:, j] / wf * 100, lw=0.9, color=color, label=f"estimate x ({rec.estimator.label})")
-        left.axhspan(95.0, 105.0, color="0.85", alpha=0.5, lw=0, label="5 % band")
-        left.axvline(1e3 * rec.settling_time_s, color=color, ls="--", lw=1.0,
-                     label=f"its settling time {1e3 * rec.settling_time_s:.3g} ms (median of {rec.runs} runs)")
-        left.axvline(1e3 * rec.gyro_settling_time_s, color="0.4", ls=":", lw=1.0,
-                     label=f"the gyros' settling time {1e3 * rec.gyro_settling_time_s:.3g} ms")
-        left.set_ylabel(f"axis {j + 1}: $x_{j + 1} / w_{{{j + 1},\\mathrm{{final}}}}$ (%)")
-        err = (x[steady, j] - w[steady, j]) / np.abs(w[steady, j]) * 100
-        right.plot(1e3 * t[steady], err, lw=0.9, color=color, label="x - w of this run")
-        right.axhspan(-rec.total_error_p95_pct, rec.total_error_p95_pct, color=color, alpha=0.15, lw=0,
-                      label=f"p95 total error ±{rec.total_error_p95_pct:.3g} % (worst axis, {rec.runs} runs)")
-        for s in (-1, 1):
-            right.axhline(s * rec.floor_pct, color="tab:orange", lw=1.2,
-                          label=f"the block's static floor ±{rec.floor_pct:.3g} % (first order)" if s > 0 else None)
-        right.axhline(0.0, color="k", lw=0.6)
-        lim = 1.6 * max(rec.total_error_p95_pct, rec.floor_pct, float(np.nanmax(np.abs(err))) / 1.25)
-        right.set_ylim(-lim, lim)
-        right.set_ylabel(f"$(x_{j + 1} - w_{j + 1}) / |w_{j + 1}|$ (%)")
-        for ax in (left, right):
-            ax.grid(alpha=0.3)
-    axes[0, 0].set_title("the step: estimate and true rate", fontsize=9)
-    axes[0, 1].set_title("the steady window: the last quarter of the span", fontsize=9)
+        left.plot(1e3 * t, w[:, j] / wf * 100, "k-", lw=1.4, label="true rate w (each axis)" if j == 0 else None)
+        left.plot(1e3 * t, x[:, j] / wf * 100, lw=0.9, color=c, label=f"axis {j + 1}: estimate x{_SUB[j]}")
+        right.plot(1e3 * t[steady], (x[steady, j] - w[steady, j]) / np.abs(w[steady, j]) * 100, lw=0.9, color=c,
+                   label=f"axis {j + 1}: x{_SUB[j]} − w{_SUB[j]} of this run")
+    left.axvline(1e3 * rec.settling_time_s, color="tab:purple", ls="--", lw=1.0,
+                 label=f"its settling time {1e3 * rec.settling_time_s:.3g} ms (median of {rec.runs} runs)")
+    left.axvline(1e3 * rec.gyro_settling_time_s, color="0.4", ls=":", lw=1.0,
+                 label=f"the gyros' settling time {1e3 * rec.gyro_settling_time_s:.3g} ms")
     slow = max(v for v in (rec.settling_time_s, rec.gyro_settling_time_s, 0.0) if np.isfinite(v))
-    axes[0, 0].set_xlim(0.0, 1e3 * min(t[-1], 2.0 * slow) if slow > 0 else 1e3 * t[-1])  # the transient
-    axes[-1, 0].set_xlabel("t since the step (ms)")
-    axes[-1, 1].set_xlabel("t since the step (ms)")
-    h0, l0 = axes[0, 0].get_legend_handles_labels()
-    h1, l1 = axes[0, 1].get_legend_handles_labels()
-    legend_below(fig, axes[-1, 0], ncol=2, handles=h0 + h1, labels=l0 + l1)
+    left.set_xlim(0.0, 1e3 * min(t[-1], 2.0 * slow) if slow > 0 else 1e3 * t[-1])  # the transient
+    left.set_ylabel("estimate and true rate, % of the axis' final rate")
+    left.set_title(f"the step: {rec.estimator.label}", fontsize=9)
+    p95, floor = rec.total_error_p95_pct, rec.floor_pct
+    right.axhspan(-p95, p95, color="tab:purple", alpha=0.12, lw=0,
+                  label=f"p95 total error ±{p95:.3g} % (worst axis, {rec.runs} runs)")
+    for s in (-1, 1):
+        right.axhline(s * floor, color="tab:orange", lw=1.2,
+                      label=f"the block's static floor ±{floor:.3g} % (first order)" if s > 0 else None)
+    err = np.abs(x[steady] - w[steady]) / np.abs(w[steady]) * 100
+    lim = 1.5 * max(p95, floor, float(np.nanmax(err)) if err.size else 0.0)
+    right.set_ylim(-lim, lim)
+    right.set_ylabel("(x − w) / |w| per axis (%)")
+    right.set_title("the steady window: the last quarter of the span", fontsize=9)
+    for ax in (left, right):
+        ax.set_xlabel("t since the step (ms)")
+        ax.grid(alpha=0.3)
+    h0, l0 = left.get_legend_handles_labels()
+    h1, l1 = right.get_legend_handles_labels()
+    legend_below(fig, left, ncol=2, handles=h0 + h1[3:], labels=l0 + l1[3:])
     fig.suptitle(fit_title(_recommended_title(rec, budget, run), fig, 9, 0.95), fontsize=9)
     return fig
