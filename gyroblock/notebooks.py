@@ -190,11 +190,11 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         description="onboard estimators under the reference error budget: trade-off, noise-aware and Kalman "
                     "orientations, recommendation",
         # the notebook's defaults are the reference budget, full sweeps and the recommendation table over the
-        # whole circle (10 deg steps, 50 runs an angle); the small set: two angles (one without a design), 2 runs
+        # whole circle (10 deg steps, 50 runs an angle); the small set: two angles (one without a design), 1 run
         full={"runs": 60, "seed": 0},
         small={"runs": 2, "filter_cutoffs_hz": [100.0], "kalman_q": [1e-6], "noise_weights": [1e-3],
                "n_orientations": 2, "n_starts": 1, "candidates": ["J-optimal", "kalman-optimal"],
-               "recommendation_theta21_deg": [40.0, 180.0], "recommendation_runs": 2,
+               "recommendation_theta21_deg": [40.0, 180.0], "recommendation_runs": 1,
                "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
     "08_redundancy": NotebookSpec(
