@@ -186,7 +186,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "07_estimation": NotebookSpec(
         file="07_estimation.ipynb",
-        cost_s=20.3,
+        cost_s=322.0,  # CPU s of the full run with the recommendation table (716 s wall on a shared machine)
         description="onboard estimators under the reference error budget: trade-off, noise-aware and Kalman "
                     "orientations, recommendation",
         # the notebook's defaults are the reference budget, full sweeps and the recommendation table over the

@@ -24,9 +24,9 @@ design onto the J-optimal design (:mod:`gyroblock.symmetry`: the body frame refl
 R = diag(1, 1, -1)), but the experiment is not mirrored with it: the paper's step is the same on
 every body axis, w = (s, s, s), and its mirror image R w = (s, s, -s) is another step. The
 mirrored block under the paper's step is the original block under (s, s, -s): its static floor,
-its classic reading and its estimators' errors differ (the first-order floor at 40 deg and at
-320 deg differ by a few per cent, the classic reading by a factor 2). So 190..350 deg are rows of
-their own.
+its classic reading and its estimators' errors differ (over the 14 mirror pairs of the 10 deg grid
+the first-order floors differ by up to 1.9 %; at 40 and 320 deg the classic reading's p95 is 1.24
+and 3.0 % on 50 runs). So 190..350 deg are rows of their own.
 """
 
 from __future__ import annotations
