@@ -33,7 +33,7 @@ def test_notebook_07_is_clean_with_its_parameters():
 
 
 @pytest.mark.notebook(NAME)
-def test_notebook_07_records_the_comparison(executed):
+def test_notebook_07_records_the_comparison(executed, j_optimal_40):
     _, out = executed(NAME)
     s = json.loads((out / "07_summary.json").read_text())
     small = nbs.NOTEBOOKS[NAME].parameters("small")
@@ -46,7 +46,7 @@ def test_notebook_07_records_the_comparison(executed):
     row = table[table["label"] == rec["estimator"]].iloc[0]
     assert rec["total_error_p95_pct"] == pytest.approx(row["total_error_p95_pct"], rel=1e-12)
     assert f"{rec['total_error_p95_pct']:.3g} %" in rec["lines"][1]
-    d40 = gb.design(40.0)
+    d40 = j_optimal_40  # gb.design(40.0)
     ref = gb.compare_estimators(40.0, d40.theta3_deg, gb.ErrorBudget.reference(), estimators=["classic"],
                                 runs=small["runs"], seed=0)
     j = pd.read_csv(out / "tables" / "07_estimators_J-optimal.csv")
@@ -75,12 +75,12 @@ def test_notebook_07_exports_the_recommendation_table_and_its_figure(executed):
     assert list(t["theta21_deg"]) == small["recommendation_theta21_deg"]
     ref = gb.ErrorBudget.reference()
     row = t.set_index("theta21_deg").loc[40.0]
-    # independent references: the classic reading of compare_estimators on the same runs and seed, the
-    # static floor of the J-optimal block computed here; the ratio is the ratio
-    classic = gb.compare_estimators(40.0, gb.design(40.0).theta3_deg, ref, estimators=["classic"],
-                                    runs=small["recommendation_runs"], seed=0)
+    # independent references on the row's own block (gyro 3 as the CSV gives it, round-trip floats): the classic
+    # reading of compare_estimators on the same runs and seed, the static floor computed here; the ratio is the ratio
+    th3 = [float(row[f"theta3_{k}_deg"]) for k in (1, 2, 3)]
+    classic = gb.compare_estimators(40.0, th3, ref, estimators=["classic"], runs=small["recommendation_runs"], seed=0)
     assert row["classic_total_error_p95_pct"] == pytest.approx(float(classic["total_error_p95_pct"].iloc[0]), rel=1e-12)
-    floor = static_error_floor_pct(gb.design(40.0).orientation, ref, np.full(3, STEP_RAD_S))
+    floor = static_error_floor_pct(gb.BlockOrientation.paper(40.0, th3), ref, np.full(3, STEP_RAD_S))
     assert row["floor_pct"] == pytest.approx(floor, rel=1e-12)
     assert row["x_floor"] == pytest.approx(row["total_error_p95_pct"] / row["floor_pct"], rel=1e-12)
     assert row["tuning_unit"] == tuning_unit(row["estimator"]) and row["reason"] != row["reason"]  # NaN: no note
