@@ -1,6 +1,7 @@
 """Figures of the onboard-estimation study (:mod:`gyroblock.robustness.estimator_comparison`,
 :mod:`gyroblock.robustness.noise_design`): the trade-off, the J-noise front, the Kalman filter's
-dependence on the orientation.
+dependence on the orientation, the estimator front, and the recommended configuration's response
+(:func:`plot_recommended_response`, of :func:`gyroblock.recommend`).
 
 Plain functions taking those tables and returning a matplotlib Figure (save with
 :func:`gyroblock.reports.figures.save_figure`); the caller gives the title (design, convention,
@@ -17,10 +18,11 @@ import numpy as np
 from ..errors import InvalidParameterError
 from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, CompensatedFilter, Kalman, RegulatedKalman
 from ..robustness.estimator_comparison import tuning_unit
+from ..robustness.trials import STEADY_FRACTION
 from .figures import annotate_points, fit_title, legend_below, math_text, plain_log_ticks
 
 __all__ = ["angles_text", "budget_caption", "plot_frontier", "plot_kalman_orientation", "plot_noise_pareto",
-           "plot_responses", "plot_tradeoff"]
+           "plot_recommended_response", "plot_responses", "plot_tradeoff"]
 
 _MARKERS = {Classic.name: "*", ClassicStatic.name: "D", Compensated.name: "s", CompensatedFilter.name: "o",
             Kalman.name: "^", RegulatedKalman.name: "v"}
@@ -274,4 +276,101 @@ def plot_frontier(frontier: Any, title: str = "") -> Any:
     for old in list(fig.legends):  # plot_tradeoff's legend, drawn again with the front and the limit
         old.remove()
     legend_below(fig, ax, ncol=2)
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# the recommended configuration's response (gyroblock.recommend)
+
+
+#: the axes' subscripts, as text (mathtext costs a parse per label and per dpi: the figure is drawn three times)
+_SUB = ("₁", "₂", "₃")
+#: the body axes' colours in :func:`plot_recommended_response`
+_AXIS_COLORS = ("tab:blue", "tab:green", "tab:red")
+
+
+def _recommended_title(rec: Any, budget: Any, run: int) -> str:
+    """The title of :func:`plot_recommended_response`: the design, the estimator, its tuning, the budget, the runs."""
+    e = rec.estimator
+    field = type(e).tuning_field
+    unit = tuning_unit(e.tuning_name).replace("^2", "²").replace("^3", "³")  # plain text (no mathtext)
+    tuning = f"tuning {field.split('_')[0]} = {e.tuning:.3g} {unit}" if field else "no tuning"
+    return (f"Recommended block at θ²₁ = {rec.theta21_deg:g} deg: gyro 3 at θ³ = {angles_text(rec.theta3_deg)} "
+            f"(physical convention; {rec.mounting_verdict}, mounting margin {rec.mounting_margin_deg:.3g} deg), read by "
+            f"{e.name} ({tuning}); run {run} of the {rec.runs} it was chosen on, with sensor noise; "
+            f"{budget_caption(budget)}")
+
+
+def plot_recommended_response(rec: Any, resp: Any, budget: Any, run: int = 0) -> Any:
+    """The recommended configuration's step response: estimate against the true rate on each body axis.
+
+    Left, each axis' estimate x_j (with sensor noise) and the true rate w_j in % of w_j's final
+    value, the 5 % band, the estimator's settling time (median over the runs of the clean runs'
+    worst axis, the recommendation's ``settling_time_s``) and the gyros' own. Right, the steady
+    window (the last :data:`~gyroblock.robustness.trials.STEADY_FRACTION` of the span, where the
+    total error is measured): each axis' ``(x_j - w_j) / |w_j|`` in %, the band of the p95 total
+    error (pooled over the runs, the samples and the worst axis) and the block's first-order static
+    floor, which no estimator with the nominal model goes below.
+
+    Parameters
+    ----------
+    rec : Recommendation
+        :func:`gyroblock.recommend` with an estimator (a mountable block).
+    resp : dict
+        :func:`~gyroblock.robustness.estimator_comparison.estimator_responses` of the recommended block
+        with ``estimators=[rec.estimator]`` (``t`` (n,) s, ``w`` (n, 3) rad/s, ``estimates``).
+    budget : ErrorBudget
+        The budget of both (named in the title).
+    run : int
+        The run ``resp`` is (named in the title).
+
+    Returns
+    -------
+    Figure
+        Two panels; the title names the design, the estimator, its tuning, the budget and the runs.
+    """
+    if getattr(rec, "estimator", None) is None or not hasattr(rec, "total_error_p95_pct"):
+        raise InvalidParameterError(f"rec must be a gb.recommend result with an estimator (a mountable block), "
+                                    f"got {rec!r}")
+    if not isinstance(resp, dict) or not {"t", "w", "estimates"} <= set(resp) or rec.estimator.label not in resp["estimates"]:
+        raise InvalidParameterError(f"resp must be estimator_responses of the recommended block with estimators="
+                                    f"[rec.estimator] (keys t, w, estimates holding {rec.estimator.label!r})")
+    t, w = np.asarray(resp["t"], float), np.asarray(resp["w"], float)
+    x = np.asarray(resp["estimates"][rec.estimator.label]["noisy"], float)
+    steady = t >= t[-1] - STEADY_FRACTION * (t[-1] - t[0])
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 5.6), layout="constrained",
+                                      gridspec_kw={"width_ratios": (1.5, 1.0)})
+    left.axhspan(95.0, 105.0, color="0.85", alpha=0.6, lw=0, label="5 % band")
+    for j, c in enumerate(_AXIS_COLORS):
+        wf = w[-1, j]
+        left.plot(1e3 * t, w[:, j] / wf * 100, "k-", lw=1.4, label="true rate w (each axis)" if j == 0 else None)
+        left.plot(1e3 * t, x[:, j] / wf * 100, lw=0.9, color=c, label=f"axis {j + 1}: estimate x{_SUB[j]}")
+        right.plot(1e3 * t[steady], (x[steady, j] - w[steady, j]) / np.abs(w[steady, j]) * 100, lw=0.9, color=c,
+                   label=f"axis {j + 1}: x{_SUB[j]} − w{_SUB[j]} of this run")
+    left.axvline(1e3 * rec.settling_time_s, color="tab:purple", ls="--", lw=1.0,
+                 label=f"its settling time {1e3 * rec.settling_time_s:.3g} ms (median of {rec.runs} runs)")
+    left.axvline(1e3 * rec.gyro_settling_time_s, color="0.4", ls=":", lw=1.0,
+                 label=f"the gyros' settling time {1e3 * rec.gyro_settling_time_s:.3g} ms")
+    slow = max(v for v in (rec.settling_time_s, rec.gyro_settling_time_s, 0.0) if np.isfinite(v))
+    left.set_xlim(0.0, 1e3 * min(t[-1], 2.0 * slow) if slow > 0 else 1e3 * t[-1])  # the transient
+    left.set_ylabel("estimate and true rate, % of the axis' final rate")
+    left.set_title(f"the step: {rec.estimator.label}", fontsize=9)
+    p95, floor = rec.total_error_p95_pct, rec.floor_pct
+    right.axhspan(-p95, p95, color="tab:purple", alpha=0.12, lw=0,
+                  label=f"p95 total error ±{p95:.3g} % (worst axis, {rec.runs} runs)")
+    for s in (-1, 1):
+        right.axhline(s * floor, color="tab:orange", lw=1.2,
+                      label=f"the block's static floor ±{floor:.3g} % (first order)" if s > 0 else None)
+    err = np.abs(x[steady] - w[steady]) / np.abs(w[steady]) * 100
+    lim = 1.5 * max(p95, floor, float(np.nanmax(err)) if err.size else 0.0)
+    right.set_ylim(-lim, lim)
+    right.set_ylabel("(x − w) / |w| per axis (%)")
+    right.set_title("the steady window: the last quarter of the span", fontsize=9)
+    for ax in (left, right):
+        ax.set_xlabel("t since the step (ms)")
+        ax.grid(alpha=0.3)
+    h0, l0 = left.get_legend_handles_labels()
+    h1, l1 = right.get_legend_handles_labels()
+    legend_below(fig, left, ncol=2, handles=h0 + h1[3:], labels=l0 + l1[3:])
+    fig.suptitle(fit_title(_recommended_title(rec, budget, run), fig, 9, 0.95), fontsize=9)
     return fig
