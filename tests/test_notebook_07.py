@@ -63,7 +63,8 @@ def test_notebook_07_records_the_comparison(executed, j_optimal_40):
 def test_notebook_07_exports_the_recommendation_table_and_its_figure(executed):
     from gyroblock.estimation.static_error import static_error_floor_pct
     from gyroblock.paper_data import STEP_RAD_S
-    from gyroblock.reports.recommendation_table import RECOMMENDATION_COLUMNS, tuning_unit
+    from gyroblock.reports.recommendation_table import RECOMMENDATION_COLUMNS
+    from gyroblock.robustness.estimator_comparison import tuning_unit
 
     _, out = executed(NAME)
     small = nbs.NOTEBOOKS[NAME].parameters("small")
@@ -83,7 +84,7 @@ def test_notebook_07_exports_the_recommendation_table_and_its_figure(executed):
     floor = static_error_floor_pct(gb.BlockOrientation.paper(40.0, th3), ref, np.full(3, STEP_RAD_S))
     assert row["floor_pct"] == pytest.approx(floor, rel=1e-12)
     assert row["x_floor"] == pytest.approx(row["total_error_p95_pct"] / row["floor_pct"], rel=1e-12)
-    assert row["tuning_unit"] == tuning_unit(row["estimator"]) and row["reason"] != row["reason"]  # NaN: no note
+    assert row["tuning_unit"] == tuning_unit(gb.estimation.ESTIMATORS[row["estimator"]].tuning_name) and row["reason"] != row["reason"]  # NaN: no note
     none = t.set_index("theta21_deg").loc[180.0]  # a multiple of 180 deg: no design, and the row says so
     assert none["mounting"] == "no design" and "no design at" in none["reason"] and np.isnan(none["total_error_p95_pct"])
     # the figure of the recommended configuration at the notebook's theta21, and the conclusions from the run

@@ -116,3 +116,18 @@ def test_the_table_over_theta21_has_a_row_for_every_angle(rec):
     assert pd.isna(t.iloc[1]["estimator"]) and "no design" in t.iloc[1]["why"]
     with pytest.raises(InvalidParameterError, match="theta21_deg"):
         recommendation_rows([])
+
+
+def test_a_block_on_which_nothing_settles_is_no_recommendation(monkeypatch, j_optimal_40):
+    # every configuration's settling time NaN (nothing settles within the runs' span; seen at 210 deg):
+    # a row without estimator that says so, not min() of an empty sequence
+    from types import SimpleNamespace
+
+    from gyroblock.robustness import recommendation as rm
+
+    point = SimpleNamespace(settling_time_s=math.nan, total_error_p95_pct=math.nan)
+    fake = SimpleNamespace(points=(point, point), gyro_settling_time_s=0.035)
+    monkeypatch.setattr(rm, "_front_of", lambda *a: (None, fake))
+    r = gb.recommend(j_optimal_40.block, runs=1, seed=987_654)  # a seed no other test caches
+    assert r.mountable and r.estimator is None  # the block can be mounted; nothing to run on it
+    assert "no estimator configuration of the 2 evaluated settles" in r.why

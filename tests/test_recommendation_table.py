@@ -14,6 +14,7 @@ from gyroblock.errors import InvalidParameterError
 from gyroblock.estimation import ESTIMATORS, Classic, CompensatedFilter, Kalman, RegulatedKalman
 from gyroblock.orientation import dcm
 from gyroblock.reports import recommendation_table as rt
+from gyroblock.robustness.recommendation import J_OPTIMAL
 from gyroblock.robustness.estimator_comparison import tuning_unit
 
 
@@ -28,7 +29,7 @@ def recs():
         mounting_margin_deg=16.9, mounting_verdict="mountable", estimator=RegulatedKalman(q=2.02e-9),
         settling_time_s=0.0202, overshoot_pct=9.3, total_error_p95_pct=0.266, floor_pct=0.2731,
         classic_total_error_p95_pct=1.249, gyro_settling_time_s=0.0349, settling_target_s=0.0349, meets_target=True,
-        runs=50, why="the numbers")
+        runs=50, why="the numbers", design=J_OPTIMAL)
     fil = dataclasses.replace(kal, theta21_deg=320.0, estimator=CompensatedFilter(cutoff_hz=87.5), meets_target=False,
                               settling_time_s=0.04)
     return [kal, fil, none]
@@ -79,7 +80,7 @@ def test_the_files_say_the_same_numbers(recs, tmp_path):
     md = paths["md"].read_text()
     head = next(line for line in md.splitlines() if line.startswith("| θ²₁"))
     assert head.count("|") - 1 == len(rt.RECOMMENDATION_EXCERPT.columns) + 1  # every LaTeX column, and the note
-    assert re.search(r"\| 40 \| 283\.510 \| 23\.910 \| 190\.130 \| 16\.900 \| mountable \| kalman-regulated \| "
+    assert re.search(r"\| 40 \| J-optimal \| 283\.510 \| 23\.910 \| 190\.130 \| 16\.900 \| mountable \| kalman-regulated \| "
                      r"2\.02e-09 \| rad²/s³ \| 20\.20 \| 34\.90 \| yes \|", md)
     with pytest.raises(InvalidParameterError, match="formats must be"):
         rt.write_recommendation_table(t, tmp_path, "rec", cap, formats=("json",))

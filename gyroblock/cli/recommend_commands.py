@@ -56,4 +56,4 @@ def cmd_recommend(args: argparse.Namespace) -> int:
         print(json.dumps(r.as_dict(), indent=2, allow_nan=False))
     else:
         print(recommendation_text(r))
-    return 0 if r.mountable else EXIT_FAILURE
+    return 0 if r.estimator is not None else EXIT_FAILURE

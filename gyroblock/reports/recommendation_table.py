@@ -59,6 +59,8 @@ __all__ = ["RECOMMENDATION_COLUMNS", "RECOMMENDATION_EXCERPT", "RECOMMENDATION_F
 #: the columns of :func:`recommendation_table`: name -> description [unit]
 RECOMMENDATION_COLUMNS: dict[str, str] = {
     "theta21_deg": "theta^2_1 of gyro 2 [deg]",
+    "design": "where theta^3 comes from: 'front design' (for the estimator's front), 'J-optimal', 'given block'; "
+              "empty without a recommendation",
     "theta3_1_deg": "gyro 3's Euler angle theta^3_1 to mount [deg]",
     "theta3_2_deg": "theta^3_2 [deg]",
     "theta3_3_deg": "theta^3_3 [deg]",
@@ -85,7 +87,7 @@ RECOMMENDATION_COLUMNS: dict[str, str] = {
 RECOMMENDATION_EXCERPT = Excerpt(
     parts=(
         ("gyro 3 to mount and its mounting margin",
-         ("theta21_deg", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "mounting_margin_deg", "mounting")),
+         ("theta21_deg", "design", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "mounting_margin_deg", "mounting")),
         ("the onboard estimator, its tuning and its speed",
          ("theta21_deg", "estimator", "tuning", "tuning_unit", "settling_time_s", "gyro_settling_time_s", "meets_target",
           "overshoot_pct")),
@@ -93,7 +95,7 @@ RECOMMENDATION_EXCERPT = Excerpt(
          ("theta21_deg", "total_error_p95_pct", "floor_pct", "x_floor", "classic_total_error_p95_pct")),
     ),
     note_column="reason",
-    text_width_cm=(("mounting", 3.4), ("estimator", 2.6), ("tuning_unit", 1.2), ("meets_target", 1.1)),
+    text_width_cm=(("design", 1.6), ("mounting", 3.4), ("estimator", 2.6), ("tuning_unit", 1.2), ("meets_target", 1.1)),
 )
 
 #: the formats of the recommendation table
@@ -166,7 +168,7 @@ def _row(rec: Any) -> dict[str, Any]:
     family = "" if e is None else e.name
     th3 = [float(v) for v in rec.theta3_deg]
     return {
-        "theta21_deg": float(rec.theta21_deg), "theta3_1_deg": th3[0], "theta3_2_deg": th3[1], "theta3_3_deg": th3[2],
+        "theta21_deg": float(rec.theta21_deg), "design": str(getattr(rec, "design", "")), "theta3_1_deg": th3[0], "theta3_2_deg": th3[1], "theta3_3_deg": th3[2],
         "mounting_margin_deg": float(rec.mounting_margin_deg), "mounting": str(rec.mounting_verdict),
         "estimator": family, "tuning": math.nan if e is None else float(e.tuning),
         "tuning_unit": "" if e is None else tuning_unit(ESTIMATORS[family].tuning_name),

@@ -75,6 +75,8 @@ class Recommendation:
     angles_deg : tuple of 9 float
         The block's nine Euler angles.
     mountable : bool
+        The block can be mounted (its mounting verdict); False also without a design. A mountable
+        block on which no configuration settles has no estimator (``estimator`` None, ``why`` says so).
     mounting_margin_deg : float
     mounting_verdict : str
     estimator : Estimator or None
@@ -177,12 +179,12 @@ def _block_of(block_or_theta21: Any) -> tuple[Block | None, float, str]:
 
 
 def _none(t21: float, why: str, block: Block | None, margin: Any, budget: ErrorBudget, runs: int,
-          target: float) -> Recommendation:
+          target: float, mountable: bool = False) -> Recommendation:
     nan = math.nan
     a = block.angles_deg if block is not None else ((nan,) * 3,) * 3
     th3 = tuple(float(v) for v in a[2])
     N3 = tuple(tuple(float(x) for x in r) for r in (dcm(th3) if block is not None else np.full((3, 3), nan)))
-    return Recommendation(t21, th3, N3, tuple(float(v) for r in a for v in r), False,
+    return Recommendation(t21, th3, N3, tuple(float(v) for r in a for v in r), mountable,
                           nan if margin is None else float(margin.margin_deg), verdict_words(margin), None, nan, nan, nan,
                           nan, nan, nan, target, False, runs, why)
 
@@ -235,8 +237,10 @@ def _judgement(block: Block, b: ErrorBudget, n: int, seed: int, target: float | 
     rs, front = _front_of(block, b, n, seed, families)
     T = front.gyro_settling_time_s if target is None else target
     ok = [p for p in front.points if math.isfinite(p.total_error_p95_pct) and p.settling_time_s <= T]
-    best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(
-        (p for p in front.points if math.isfinite(p.settling_time_s)), key=lambda p: p.settling_time_s)
+    settled = [p for p in front.points if math.isfinite(p.settling_time_s)]
+    if not ok and not settled:  # no configuration settles within the runs' span: nothing to recommend
+        return front, None, None, False
+    best = min(ok, key=lambda p: p.total_error_p95_pct) if ok else min(settled, key=lambda p: p.settling_time_s)
     e, row = best.estimator, rs.evaluate(best.estimator)
     if ok and type(e).tuning_field is not None:
         r = tune(type(e), rs, settling_s=T)
@@ -258,7 +262,10 @@ def _front_candidate(t21: float, b: ErrorBudget, n: int, seed: int, T: float, fr
         return None, fd, (f"the front-designed block (theta3 = ({', '.join(f'{v:.3f}' for v in fd.theta3_deg)}) deg) "
                           f"is {fd.mounting_verdict}: mounting margin {fd.mounting_margin_deg:.3g} deg")
     m = mounting_margin(fd.block.orientation)
-    return _judged(fd.block, m, b, n, seed, T, (RegulatedKalman.name,)), fd, fd.status
+    f = _judged(fd.block, m, b, n, seed, T, (RegulatedKalman.name,))
+    if f.estimator is None:
+        return None, fd, "no tuning of the filter settles within the runs' simulated span on the front-designed block"
+    return f, fd, fd.status
 
 
 def _choice_words(c: _Candidate, j: _Candidate, f: _Candidate | None, fd: FrontDesign | None, why_not: str,
@@ -332,6 +339,10 @@ def _recommended(block_or_theta21: Any, b: ErrorBudget, settling_s: float | None
     if not margin.mountable:
         return _none(t21, f"the block is {verdict_words(margin)}: {margin.reason}", block, margin, b, n, target)
     j = _judged(block, margin, b, n, sd, None if settling_s is None else target)
+    if j.estimator is None:
+        return _none(t21, f"no estimator configuration of the {len(j.front.points)} evaluated settles within the "
+                          f"runs' simulated span on this block (mounting margin {margin.margin_deg:.3g} deg)",
+                     block, margin, b, n, target, mountable=True)
     T = j.front.gyro_settling_time_s if settling_s is None else target
     given = isinstance(block_or_theta21, Block)
     f, fd, why_not = (None, None, "a given block is not redesigned") if given else _front_candidate(t21, b, n, sd, T,
