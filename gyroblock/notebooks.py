@@ -198,7 +198,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
         full={"runs": 60, "seed": 0},
         small={"runs": 2, "filter_cutoffs_hz": [100.0], "kalman_q": [1e-6], "noise_weights": [1e-3],
                "n_orientations": 2, "n_starts": 1, "candidates": ["J-optimal", "kalman-optimal"],
-               "recommendation_theta21_deg": [40.0, 180.0], "recommendation_runs": 1,
+               "recommendation_theta21_deg": [40.0, 180.0], "recommendation_runs": 1, "recommendation_workers": 1,
                "figure_formats": ["png"], "figure_dpi": 60, "show_figures": False},
     ),
     "08_redundancy": NotebookSpec(

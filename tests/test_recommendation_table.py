@@ -118,3 +118,13 @@ def test_recommend_each_keeps_an_angle_where_recommend_raises(monkeypatch, j_opt
         rt.recommend_each([float("nan")])
     with pytest.raises(InvalidParameterError, match="sequence of angles"):
         rt.recommend_each(40.0)
+
+
+def test_recommend_each_on_an_executor_gives_the_rows_in_order():
+    # the angles are chunks of gyroblock.execution.run_chunks: any executor, the rows in the angles' order
+    from concurrent.futures import ThreadPoolExecutor
+
+    serial = rt.recommend_each([180.0, 0.0], runs=1)
+    with ThreadPoolExecutor(2) as pool:
+        pooled = rt.recommend_each([180.0, 0.0], runs=1, executor=pool)
+    assert [r.theta21_deg for r in pooled] == [180.0, 0.0] and pooled == serial

@@ -44,6 +44,7 @@ from ..direct_design import design
 from ..error_budget import ErrorBudget
 from ..errors import GyroblockError, InvalidParameterError
 from ..estimation import ESTIMATORS
+from ..execution import run_chunks
 from ..mounting import mounting_margin, verdict_words
 from ..robustness.estimator_comparison import tuning_unit
 from ..robustness.recommendation import recommend
@@ -136,13 +137,15 @@ def _unrecommended(t21: float, runs: int, exc: Exception) -> Unrecommended:
 
 
 def recommend_each(theta21_deg: Sequence[float], budget: ErrorBudget | None = None, *, runs: int = 50,
-                   seed: int = 0) -> list[Any]:
+                   seed: int = 0, executor: Any = None, n_workers: int | None = None) -> list[Any]:
     """:func:`gyroblock.recommend` at each theta^2_1 of ``theta21_deg`` (same budget, runs and seed), in order.
 
     Where ``recommend`` raises a builtin error instead of returning a row (not a
     :class:`~gyroblock.errors.GyroblockError`: those, bad input, propagate), the item is an
     :class:`Unrecommended` naming the error, so that one angle does not cost the table; the design's angles and
-    mounting margin are in it.
+    mounting margin are in it. ``executor``/``n_workers`` as :func:`gyroblock.execution.run_chunks` (e.g.
+    ``"process"``): one angle a chunk; every angle is seeded on its own, so the rows are the same on any
+    executor.
 
     Returns
     -------
@@ -150,15 +153,21 @@ def recommend_each(theta21_deg: Sequence[float], budget: ErrorBudget | None = No
     """
     if isinstance(theta21_deg, (str, bytes)) or not hasattr(theta21_deg, "__iter__"):
         raise InvalidParameterError(f"theta21_deg must be a sequence of angles in degrees, got {theta21_deg!r}")
+    b = ErrorBudget.reference() if budget is None else budget
+    chunks = [[(finite_scalar(t, "theta21_deg"), b, int(runs), int(seed))] for t in theta21_deg]
+    return run_chunks(_recommend_chunk, chunks, executor=executor, n_workers=n_workers, progress=False)
+
+
+def _recommend_chunk(chunk: list[tuple[float, ErrorBudget, int, int]]) -> list[Any]:
+    """:func:`recommend_each`'s work on one chunk (top-level: picklable for a process pool)."""
     out: list[Any] = []
-    for t in theta21_deg:
-        t21 = finite_scalar(t, "theta21_deg")
+    for t21, b, runs, seed in chunk:
         try:
-            out.append(recommend(t21, budget, runs=runs, seed=seed))
+            out.append(recommend(t21, b, runs=runs, seed=seed))
         except (ValueError, ArithmeticError) as exc:
             if isinstance(exc, GyroblockError):
                 raise
-            out.append(_unrecommended(t21, int(runs), exc))
+            out.append(_unrecommended(t21, runs, exc))
     return out
 
 
