@@ -81,7 +81,7 @@ def test_the_files_say_the_same_numbers(recs, tmp_path):
     head = next(line for line in md.splitlines() if line.startswith("| θ²₁"))
     assert head.count("|") - 1 == len(rt.RECOMMENDATION_EXCERPT.columns) + 1  # every LaTeX column, and the note
     assert re.search(r"\| 40 \| J-optimal \| 283\.510 \| 23\.910 \| 190\.130 \| 16\.900 \| mountable \| kalman-regulated \| "
-                     r"2\.02e-09 \| rad²/s³ \| 20\.20 \| 34\.90 \| yes \|", md)
+                     r"2\.02e-09 \| rad²/s³ \| 20\.20 \| 34\.90 \| 34\.90 \| yes \|", md)
     with pytest.raises(InvalidParameterError, match="formats must be"):
         rt.write_recommendation_table(t, tmp_path, "rec", cap, formats=("json",))
     with pytest.raises(InvalidParameterError, match="recommendation_table"):

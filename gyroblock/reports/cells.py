@@ -55,7 +55,7 @@ def format_cell(col: str, v: Any, integer: bool = False) -> str:
             return f"{x:.4f}"
         if col == "closed_form_gap":
             return "0" if abs(x) < 1e-9 else (f"{x:.3g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.2e}")
-        if col in ("settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s"):
+        if col in ("settling_time_s", "settling_time_2pct_s", "gyro_settling_time_s", "settling_target_s"):
             return f"{x * 1e3:.2f}"
         if col.endswith("_pct"):
             return f"{x:.3g}" if abs(x) >= 1e-3 or x == 0 else f"{x:.1e}"

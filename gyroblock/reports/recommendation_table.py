@@ -90,10 +90,10 @@ RECOMMENDATION_EXCERPT = Excerpt(
         ("gyro 3 to mount and its mounting margin",
          ("theta21_deg", "design", "theta3_1_deg", "theta3_2_deg", "theta3_3_deg", "mounting_margin_deg", "mounting")),
         ("the onboard estimator, its tuning and its speed",
-         ("theta21_deg", "estimator", "tuning", "tuning_unit", "settling_time_s", "gyro_settling_time_s", "meets_target",
-          "overshoot_pct")),
-        ("its p95 total error against the block's floor and the classic reading",
-         ("theta21_deg", "total_error_p95_pct", "floor_pct", "x_floor", "classic_total_error_p95_pct")),
+         ("theta21_deg", "estimator", "tuning", "tuning_unit", "settling_time_s", "gyro_settling_time_s",
+          "settling_target_s", "meets_target")),
+        ("its overshoot, and its p95 total error against the block's floor and the classic reading",
+         ("theta21_deg", "overshoot_pct", "total_error_p95_pct", "floor_pct", "x_floor", "classic_total_error_p95_pct")),
     ),
     note_column="reason",
     text_width_cm=(("design", 1.6), ("mounting", 3.4), ("estimator", 2.6), ("tuning_unit", 1.2), ("meets_target", 1.1)),
@@ -226,16 +226,19 @@ def recommendation_caption(table: pd.DataFrame, budget_text: str, seed: int = 0)
     """The caption of the table: what each row is, the budget (``budget_text``, in words), runs and seed.
 
     The settling target is named from the table: the gyros' own settling time when every row's
-    target is its gyros' settling time, else the targets' values; the runs are those of the rows
-    with a recommendation (a row without one evaluated no configuration).
+    target is its gyros' settling time, else the one value or the range of the rows' targets (a
+    column of the table); the runs are those of the rows with a recommendation (a row without one
+    evaluated no configuration).
     """
     ok = table["estimator"] != ""
     runs = sorted(set(int(v) for v in table.loc[ok if ok.any() else slice(None), "runs"]))
     own = bool(np.allclose(table.loc[ok, "settling_target_s"], table.loc[ok, "gyro_settling_time_s"], rtol=0,
                            atol=1e-12, equal_nan=True))
     targets = sorted(set(float(v) for v in table.loc[ok, "settling_target_s"]))
-    target = ("the gyros' own settling time" if own else
-              " / ".join(f"{1e3 * v:.3g} ms" for v in targets) if targets else "none")
+    target = ("the gyros' own settling time" if own else "none" if not targets else
+              f"{1e3 * targets[0]:.3g} ms" if len(targets) == 1 else
+              f"the row's target, {1e3 * targets[0]:.3g} to {1e3 * targets[-1]:.3g} ms: by default the settling time "
+              f"of the gyros of the angle's J-optimal block")
     return (f"What to build at each theta21 (physical convention, the paper's step on every body axis): gyro 3's "
             f"theta3 to mount, the onboard estimator of least p95 total error that settles within the target "
             f"({target}) and its tuning; {budget_text}; {'/'.join(map(str, runs))} Monte Carlo runs per angle, "

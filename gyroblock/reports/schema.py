@@ -353,6 +353,7 @@ RECOMMENDATION_LABELS = {
     "tuning": ("tuning", "tuning"),
     "tuning_unit": (_two_lines("tuning", "unit"), "tuning unit"),
     "gyro_settling_time_s": (_two_lines(r"gyros' $t_{5\%}$", "(ms)"), "gyros' t_5% (ms)"),
+    "settling_target_s": (_two_lines(r"target $t_{5\%}$", "(ms)"), "target t_5% (ms)"),
     "meets_target": (_two_lines("within", "target"), "within target"),
     "overshoot_pct": (_two_lines("overshoot", r"(\%)"), "overshoot (%)"),
     "total_error_p95_pct": (_two_lines("p95 total", r"(\%)"), "p95 total (%)"),
