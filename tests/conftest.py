@@ -179,9 +179,26 @@ _POOL: list = []
 _MEMO: dict = {}
 
 
+def _warm_for_forks():
+    """Once per process, before its first in-process notebook run: build what the notebooks and this process's
+    unit tests both use (the 40 deg design, the paper's route, a simulation, one comparison run), so that the
+    forked runs inherit it instead of each building it again (measured: 0.85 s here, 5.4 s less in the forks)."""
+    if _MEMO.get("warm"):
+        return
+    import gyroblock as gb
+
+    d = gb.design(40.0)
+    gb.paper_route(40.0, "physical", integrate=True)
+    gb.simulate_step(40.0, d.theta3_deg, t_end=0.02, n_points=101)
+    gb.compare_estimators(40.0, d.theta3_deg, gb.ErrorBudget.reference(), runs=1)
+    _MEMO["warm"] = True
+
+
 def run_notebook_job(key, out):
     """One entry of :data:`NOTEBOOK_RUNS` into ``out``: (executed path, out), or the NotebookError."""
     name, params = NOTEBOOK_RUNS[key]
+    if key not in KERNEL_RUNS:
+        _warm_for_forks()
     try:
         kw = {"size": "small"} if params is None else {"parameters": params}
         # a hung cell fails its test after CELL_TIMEOUT_S instead of stopping the suite

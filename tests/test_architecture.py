@@ -54,12 +54,27 @@ def _resolve(module: str, level: int, target: str | None) -> str:
     return ".".join(base + ([target] if target else []))
 
 
+def _every(check, names):
+    """``check(name)`` for every module name: one test per rule, failing with every module that breaks it
+    (one test a module made 1100 tests, whose collection and reporting cost more than the checks)."""
+    bad = []
+    for name in names:
+        try:
+            check(name)
+        except AssertionError as exc:
+            bad.append(f"{name}: {exc}")
+    assert not bad, "\n".join(bad)
+
+
 def test_the_walk_sees_the_whole_package():
     assert len(MODULES) > 30 and "gyroblock.direct_design.designer" in MODULES
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_import_gives_the_module(name):
+def test_import_gives_the_module():
+    _every(_import_gives_the_module, MODULES)
+
+
+def _import_gives_the_module(name):
     mod = importlib.import_module(name)
     assert mod.__name__ == name
     parent, _, child = name.rpartition(".")
@@ -85,8 +100,11 @@ def _gyroblock_module_aliases(tree: ast.Module, module: str) -> dict[str, str]:
     return out
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_no_private_name_crosses_a_module_boundary(name):
+def test_no_private_name_crosses_a_module_boundary():
+    _every(_no_private_name_crosses_a_module_boundary, MODULES)
+
+
+def _no_private_name_crosses_a_module_boundary(name):
     tree = ast.parse(_path(name).read_text())
     aliases = _gyroblock_module_aliases(tree, name)
     bad = []
@@ -105,8 +123,11 @@ def test_no_private_name_crosses_a_module_boundary(name):
     assert not bad, f"{name} uses private names of other modules: {bad}"
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_function_level_imports_are_lazy_and_say_so(name):
+def test_function_level_imports_are_lazy_and_say_so():
+    _every(_function_level_imports_are_lazy_and_say_so, MODULES)
+
+
+def _function_level_imports_are_lazy_and_say_so(name):
     source = _path(name).read_text()
     lines = source.splitlines()
     tree = ast.parse(source)
@@ -151,8 +172,11 @@ def _layer(module: str) -> int:
     raise AssertionError(f"{module} is in no layer: add it to LAYERS (and to the README's Architecture)")
 
 
-@pytest.mark.parametrize("name", [m for m in MODULES if m != "gyroblock"])
-def test_no_module_imports_a_layer_above_its_own(name):
+def test_no_module_imports_a_layer_above_its_own():
+    _every(_no_module_imports_a_layer_above_its_own, [m for m in MODULES if m != "gyroblock"])
+
+
+def _no_module_imports_a_layer_above_its_own(name):
     tree = ast.parse(_path(name).read_text())
     mine = _layer(name)
     bad = []
@@ -182,8 +206,11 @@ def _imported_gyroblock_modules(name: str) -> set[str]:
     return {m for m in out if m.startswith("gyroblock.")}
 
 
-@pytest.mark.parametrize("name", [m for m in MODULES if m != "gyroblock"])
-def test_siblings_do_not_import_each_other(name):
+def test_siblings_do_not_import_each_other():
+    _every(_siblings_do_not_import_each_other, [m for m in MODULES if m != "gyroblock"])
+
+
+def _siblings_do_not_import_each_other(name):
     top = name.split(".")[1]
     bad = []
     for a, b in SIBLINGS:
@@ -220,16 +247,22 @@ def _long_functions(tree: ast.Module, limit: int) -> list[tuple[str, int]]:
             if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) and fn.end_lineno - fn.lineno + 1 > limit]
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_no_module_is_over_the_line_limit(name):
+def test_no_module_is_over_the_line_limit():
+    _every(_no_module_is_over_the_line_limit, MODULES)
+
+
+def _no_module_is_over_the_line_limit(name):
     if name in OVERSIZED_MODULES:
         pytest.skip("still to be split")
     n = len(_path(name).read_text().splitlines())
     assert n <= MAX_MODULE_LINES, f"{name} has {n} lines; split it along its concepts (at most {MAX_MODULE_LINES})"
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_no_function_is_over_the_line_limit(name):
+def test_no_function_is_over_the_line_limit():
+    _every(_no_function_is_over_the_line_limit, MODULES)
+
+
+def _no_function_is_over_the_line_limit(name):
     long = [(f, n) for f, n in _long_functions(ast.parse(_path(name).read_text()), MAX_FUNCTION_LINES)
             if f"{name}.{f}" not in OVERSIZED_FUNCTIONS]
     assert not long, f"{name}: functions over {MAX_FUNCTION_LINES} lines (docstring included): {long}"
@@ -263,8 +296,11 @@ def _docstring_nodes(tree: ast.AST) -> set[int]:
     return out
 
 
-@pytest.mark.parametrize("name", [m for m in MODULES if m != REGISTRY_MODULE])
-def test_no_module_but_the_registry_spells_an_estimator_name(name):
+def test_no_module_but_the_registry_spells_an_estimator_name():
+    _every(_no_module_but_the_registry_spells_an_estimator_name, [m for m in MODULES if m != REGISTRY_MODULE])
+
+
+def _no_module_but_the_registry_spells_an_estimator_name(name):
     """An estimator is chosen by its class or by the registry's name of it, never by a string spelled
     again elsewhere (CLI choices, tables and notebooks read ``gyroblock.estimation.ESTIMATORS``)."""
     from gyroblock.estimation import ESTIMATOR_NAMES
@@ -290,8 +326,11 @@ MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 100
 
 
-@pytest.mark.parametrize("name", [m for m in MODULES if m.startswith(SIZED)])
-def test_modules_and_functions_are_short(name):
+def test_modules_and_functions_are_short():
+    _every(_modules_and_functions_are_short, [m for m in MODULES if m.startswith(SIZED)])
+
+
+def _modules_and_functions_are_short(name):
     """No module over 600 lines, no function over 100 (its docstring included)."""
     source = _path(name).read_text()
     assert len(source.splitlines()) <= MAX_MODULE_LINES, f"{name}: {len(source.splitlines())} lines"
