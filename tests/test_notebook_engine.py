@@ -134,21 +134,31 @@ def test_run_forked_returns_raises_and_reports_a_dead_child():
 
 def test_an_interrupt_kills_the_child(tmp_path):
     marker = tmp_path / "child_pid"
+    done = threading.Event()
 
     def wait_for_ever(path):
         path.write_text(str(os.getpid()))
         signal.pause()
 
     def interrupt_when_started():
-        while not marker.exists():
-            threading.Event().wait(0.005)
-        os.kill(os.getpid(), signal.SIGINT)
+        # Ctrl-C at the main thread once the child runs, again every 0.2 s until run_forked has returned
+        # (at most 10 s): one that arrives before its try block is the test's failure, not a hang of the suite
+        while not marker.exists() and not done.wait(0.005):
+            pass
+        for _ in range(50):
+            if done.is_set():
+                return
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+            done.wait(0.2)
 
     t = threading.Thread(target=interrupt_when_started)
     t.start()
-    with pytest.raises(KeyboardInterrupt):
-        ne.run_forked(wait_for_ever, marker)
-    t.join()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            ne.run_forked(wait_for_ever, marker)
+    finally:
+        done.set()
+        t.join()
     with pytest.raises(ProcessLookupError):  # killed and reaped
         os.kill(int(marker.read_text()), 0)
 
