@@ -130,4 +130,4 @@ def test_a_block_on_which_nothing_settles_is_no_recommendation(monkeypatch, j_op
     monkeypatch.setattr(rm, "_front_of", lambda *a: (None, fake))
     r = gb.recommend(j_optimal_40.block, runs=1, seed=987_654)  # a seed no other test caches
     assert r.mountable and r.estimator is None  # the block can be mounted; nothing to run on it
-    assert "no estimator configuration of the 2 evaluated settles" in r.why
+    assert "no estimator configuration of the 2 evaluated settles within 0.9 s" in r.why

@@ -195,7 +195,9 @@ def _why(e: Estimator, row: dict[str, Any], front: Any, target: float, n_points:
     within = (f"the least p95 total error among the {n_points} configurations evaluated that settle within "
               f"{target * 1e3:.3g} ms" if met else
               f"no configuration of the {n_points} evaluated settles within {target * 1e3:.3g} ms: this is the fastest")
-    below = (f"; below it only by the sampling error of a p95 over {front.runs} runs" if err < fl else "")
+    below = ("" if err >= fl else f"; below it only by the sampling error of a p95 over {front.runs} runs"
+             if err >= 0.9 * fl else "; far below it: on this block the first-order floor is no lower bound (its bias "
+             "is not linear in the errors)")
     pace = f"{g / ts:.3g} x faster than" if ts <= g else f"{ts / g:.3g} x slower than"
     return (f"{e.label} settles in {ts * 1e3:.3g} ms ({pace} the gyros' {g * 1e3:.3g} ms) with a "
             f"p95 total error of {err:.4g} %, {err / fl:.3g} x the block's first-order static floor {fl:.4g} % (the p95 "
@@ -223,11 +225,21 @@ def _judged(block: Block, margin: Any, b: ErrorBudget, n: int, seed: int, target
     return _Candidate(block, margin, *_judgement(block, b, n, seed, target, families))
 
 
+#: the runs' simulated span, s, and the longer spans tried on a block where nothing settles within it
+SPANS_S = (0.1, 0.3, 0.9)
+
+
 @lru_cache(maxsize=8)
 def _front_of(block: Block, b: ErrorBudget, n: int, seed: int, families: tuple[str, ...] | None) -> tuple[RunSet, Any]:
-    """The block's run set and front (seeded: cached, so that another target on the same runs reuses them)."""
-    rs = RunSet(step_experiment(block, None, b, seed=seed), n)
-    return rs, frontier_of(rs, None if families is None else list(families))
+    """The block's run set and front (seeded: cached, so that another target on the same runs reuses them): on
+    the first span of :data:`SPANS_S` within which some configuration settles (a slow, ill-conditioned
+    block gets a longer span, not a blank row), else on the longest."""
+    for t_end in SPANS_S:
+        rs = RunSet(step_experiment(block, None, b, seed=seed, t_end=t_end), n)
+        front = frontier_of(rs, None if families is None else list(families))
+        if any(math.isfinite(p.settling_time_s) for p in front.points):
+            break
+    return rs, front
 
 
 @lru_cache(maxsize=32)
@@ -340,8 +352,8 @@ def _recommended(block_or_theta21: Any, b: ErrorBudget, settling_s: float | None
         return _none(t21, f"the block is {verdict_words(margin)}: {margin.reason}", block, margin, b, n, target)
     j = _judged(block, margin, b, n, sd, None if settling_s is None else target)
     if j.estimator is None:
-        return _none(t21, f"no estimator configuration of the {len(j.front.points)} evaluated settles within the "
-                          f"runs' simulated span on this block (mounting margin {margin.margin_deg:.3g} deg)",
+        return _none(t21, f"no estimator configuration of the {len(j.front.points)} evaluated settles within "
+                          f"{SPANS_S[-1]:g} s of simulated time on this block (mounting margin {margin.margin_deg:.3g} deg)",
                      block, margin, b, n, target, mountable=True)
     T = j.front.gyro_settling_time_s if settling_s is None else target
     given = isinstance(block_or_theta21, Block)
