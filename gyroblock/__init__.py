@@ -1,4 +1,4 @@
-"""gyroblock: optimal orientation of a block of three rate gyros (CasADi models and NLP design).
+"""gyroblock: optimal orientation of a block of rate gyros, 3 (the paper) to 12 (CasADi models, NLP design).
 
 Reproduces and extends V. V. Aleshkin's optimization of the orientation of rate gyroscopes in a
 block with algorithmic compensation of their errors. Angles in the public API are in degrees,
