@@ -190,7 +190,7 @@ NOTEBOOKS: dict[str, NotebookSpec] = {
     ),
     "07_estimation": NotebookSpec(
         file="07_estimation.ipynb",
-        cost_s=322.0,  # CPU s of the full run with the recommendation table (716 s wall on a shared machine)
+        cost_s=410.0,  # s of the full run with the recommendation table on 2 processes (make run, this machine)
         description="onboard estimators under the reference error budget: trade-off, noise-aware and Kalman "
                     "orientations, recommendation",
         # the notebook's defaults are the reference budget, full sweeps and the recommendation table over the
