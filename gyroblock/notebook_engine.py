@@ -44,6 +44,8 @@ __all__ = ["ENGINE_NAME", "CellShell", "CellTimeoutError", "ForkedRunError", "In
 
 #: the name under which :class:`InProcessEngine` is registered with papermill
 ENGINE_NAME = "gyroblock-in-process"
+#: the signals that stop a run (held while the child is forked and while it is killed)
+_STOPPING = {signal.SIGINT, signal.SIGTERM}
 
 
 class CellTimeoutError(GyroblockError, TimeoutError):
@@ -258,13 +260,21 @@ def run_forked(fn: Callable[..., Any], *args: Any) -> Any:
         raise InvalidParameterError("engine='in-process' forks the calling process; expected a POSIX system, "
                                     f"this is {sys.platform!r} (use engine='kernel')")
     r, w = os.pipe()
-    pid = os.fork()
+    # SIGINT and SIGTERM wait (blocked) from before the fork until this process is inside the block that
+    # kills the child: one that came in between would leave the child running
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPPING)
+    try:
+        pid = os.fork()
+    except BaseException:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        raise
     if pid == 0:  # the child: never leaves this block
         status = 1
         try:
             os.close(r)
             signal.signal(signal.SIGINT, signal.default_int_handler)
             signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
             try:
                 outcome = (True, fn(*args))
             except BaseException as exc:  # noqa: BLE001 - every outcome goes back to the parent
@@ -274,8 +284,9 @@ def run_forked(fn: Callable[..., Any], *args: Any) -> Any:
             status = 0
         finally:
             os._exit(status)
-    os.close(w)
     try:
+        os.close(w)
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)  # a signal held since the fork is raised here
         data = _read_all(r)
         _, code = os.waitpid(pid, 0)
     except BaseException:
@@ -315,8 +326,12 @@ def _picklable(exc: BaseException) -> BaseException:
 
 
 def _kill(pid: int) -> None:
+    """Kill and reap the child, with a second SIGINT or SIGTERM held until it is done."""
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, _STOPPING)
     try:
         os.kill(pid, signal.SIGKILL)
         os.waitpid(pid, 0)
     except (ProcessLookupError, ChildProcessError):
         pass
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)

@@ -133,23 +133,22 @@ def test_run_forked_returns_raises_and_reports_a_dead_child():
 
 
 def test_an_interrupt_kills_the_child(tmp_path):
+    # Ctrl-C at the main thread as soon as the child has started: run_forked holds SIGINT from before the
+    # fork until it is ready to kill the child, so the interrupt is never lost nor leaves the child running
     marker = tmp_path / "child_pid"
     done = threading.Event()
 
     def wait_for_ever(path):
-        path.write_text(str(os.getpid()))
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(str(os.getpid()))
+        os.replace(tmp, path)  # the pid complete when the file appears
         signal.pause()
 
     def interrupt_when_started():
-        # Ctrl-C at the main thread once the child runs, again every 0.2 s until run_forked has returned
-        # (at most 10 s): one that arrives before its try block is the test's failure, not a hang of the suite
-        while not marker.exists() and not done.wait(0.005):
-            pass
-        for _ in range(50):
-            if done.is_set():
+        while not marker.exists():
+            if done.wait(0.005):
                 return
-            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
-            done.wait(0.2)
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
     t = threading.Thread(target=interrupt_when_started)
     t.start()
