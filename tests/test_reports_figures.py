@@ -196,6 +196,8 @@ def test_log_ticks_are_plain_numbers_and_titles_have_no_repr():
     assert minor(20.0, 0) == ""
     ax.set_ylim(320, 700)  # no decade in view: every minor tick labelled, or the axis could not be read
     assert [minor(v, 0) for v in (400.0, 500.0, 600.0)] == ["400", "500", "600"]
+    ax.set_ylim(1e-4, 1.2e-3)  # one style on the axis: 10^-3 beside 2 x 10^-4, not 0.001
+    assert fmt(1e-3, 0) == "$10^{-3}$" and minor(2e-4, 0) == r"$2 \times 10^{-4}$" and fmt(1e-4, 0) == "$10^{-4}$"
     assert plots.math_text("(np.float64(283.51), 23.9) deg at theta21 = 40 deg") == \
         r"(283.51, 23.9) deg at $\theta^{2}_{1}$ = 40 deg"
 

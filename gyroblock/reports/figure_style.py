@@ -34,12 +34,13 @@ def legend_below(fig: Any, ax: Any, ncol: int = 2, own: bool = True, handles: An
     return ax.legend(h, lab, loc="best", fontsize=8)
 
 
-def _log_label(v: float) -> str:
-    """A log-axis tick as a plain number (``20``, ``0.5``), a power of ten beyond 1e5 or below 1e-3."""
+def _log_label(v: float, sci: bool | None = None) -> str:
+    """A log-axis tick as a plain number (``20``, ``0.5``), or a power of ten (``sci``; default: beyond 1e5
+    or below 1e-3)."""
     if v <= 0:
         return ""
     e = np.log10(v)
-    if v >= 1e5 or v < 1e-3:
+    if (v >= 1e5 or v < 1e-3) if sci is None else sci:
         k = int(np.floor(e + 1e-9))
         m = v / 10.0**k
         return f"$10^{{{k}}}$" if abs(m - 1) < 1e-9 else f"${m:.3g} \\times 10^{{{k}}}$"
@@ -50,15 +51,20 @@ def plain_log_ticks(axis: Any) -> None:
     """Tick labels of a log axis as plain numbers (``20``, ``0.5``; ``10^6`` for the large and small
     decades), not ``2x10^1``: the decades and, where the axis spans less than 2.5 decades, 2 and 5
     times a decade between them; where no decade is in view (a range of 300 to 700, say), every
-    minor tick (300, 400, ... 700), so that the axis can be read."""
+    minor tick (300, 400, ... 700), so that the axis can be read. One style on an axis: where a tick in
+    view is below 1e-3 or from 1e5 up, every label is a power of ten (not ``10^-4`` beside ``0.001``)."""
+    def sci() -> bool:  # one style on an axis: powers of ten throughout once one tick in view needs them
+        lo, hi = sorted(axis.get_view_interval())
+        return lo < 1e-3 or hi >= 1e5
+
     def minor(v: float, _pos: Any) -> str:
         lo, hi = sorted(axis.get_view_interval())
         if lo <= 0:
             return ""
         no_decade = np.ceil(np.log10(lo) - 1e-9) > np.log10(hi) + 1e-9  # no major tick in view
-        return _log_label(v) if no_decade or (np.log10(hi / lo) < 2.5 and f"{v:.0e}"[0] in "25") else ""
+        return _log_label(v, True if sci() else None) if no_decade or (np.log10(hi / lo) < 2.5 and f"{v:.0e}"[0] in "25") else ""
 
-    axis.set_major_formatter(FuncFormatter(lambda v, _pos: _log_label(v)))
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: _log_label(v, True if sci() else None)))
     axis.set_minor_formatter(FuncFormatter(minor))
 
 
