@@ -7,7 +7,7 @@ matplotlib and pandas again, about 1.6 s of CPU per notebook on the development 
 for an empty notebook, 1.6 s for one that only imports), which the test-suite paid for each of
 its ten notebook runs. ``engine="in-process"`` runs them instead in a child forked from the caller
 (:func:`run_forked`), where those modules are already imported, with IPython's own shell
-(:class:`CellShell`, the same execution machinery as ipykernel's shell, without the ZeroMQ
+(:func:`shell_class`, the same execution machinery as ipykernel's shell, without the ZeroMQ
 transport) under papermill, which still injects the parameters, records each cell's metadata and
 turns a cell's error into :class:`papermill.exceptions.PapermillExecutionError`.
 
@@ -36,13 +36,14 @@ import sys
 import traceback
 import warnings
 from collections.abc import Callable
+from functools import cache
 from typing import Any
 
 from .errors import GyroblockError, InvalidParameterError
 
-__all__ = ["ENGINE_NAME", "CellShell", "CellTimeoutError", "ForkedRunError", "InProcessEngine", "register", "run_forked"]
+__all__ = ["ENGINE_NAME", "CellTimeoutError", "ForkedRunError", "engine_class", "register", "run_forked", "shell_class"]
 
-#: the name under which :class:`InProcessEngine` is registered with papermill
+#: the name under which :func:`engine_class` is registered with papermill
 ENGINE_NAME = "gyroblock-in-process"
 #: the signals that stop a run (held while the child is forked and while it is killed)
 _STOPPING = {signal.SIGINT, signal.SIGTERM}
@@ -56,11 +57,10 @@ class ForkedRunError(GyroblockError, RuntimeError):
     """The forked child ended without reporting an outcome, or raised what cannot be pickled back."""
 
 
-def _shell_class() -> type:
-    """:class:`CellShell`, built on first use (IPython is imported only by a run that needs it)."""
-    global CellShell
-    if isinstance(CellShell, type):
-        return CellShell
+@cache
+def shell_class() -> type:
+    """IPython's shell recording each cell's outputs, built on first use (IPython is imported only by a run
+    that needs it)."""
     from IPython.core.displayhook import DisplayHook  # lazy: IPython only for in-process runs
     from IPython.core.displaypub import DisplayPublisher  # lazy: as above
     from IPython.core.interactiveshell import InteractiveShell  # lazy: as above
@@ -106,11 +106,7 @@ def _shell_class() -> type:
             self.outputs.append({"output_type": "error", "ename": etype.__name__, "evalue": str(evalue),
                                  "traceback": list(stb)})
 
-    CellShell = _CellShell
-    return CellShell
-
-
-CellShell: Any = None  # the class is made by _shell_class()
+    return _CellShell
 
 
 class _Stream:
@@ -164,10 +160,8 @@ def _fresh_interpreter_state(cwd: str) -> None:
 
 
 def _alarm(seconds: float | None) -> None:
-    if seconds:
-        signal.setitimer(signal.ITIMER_REAL, float(seconds))
-    else:
-        signal.setitimer(signal.ITIMER_REAL, 0.0)
+    """SIGALRM after ``seconds`` (None or 0: none)."""
+    signal.setitimer(signal.ITIMER_REAL, float(seconds or 0.0))
 
 
 def _on_alarm(signum: int, frame: Any) -> None:
@@ -180,7 +174,7 @@ def _new_shell(cwd: str) -> Any:
     _fresh_interpreter_state(cwd)
     config = Config()
     config.HistoryManager.enabled = False  # a run keeps no IPython history database
-    shell = _shell_class().instance(config=config)
+    shell = shell_class().instance(config=config)
     shell.outputs, shell.buffers = [], {"stdout": [], "stderr": []}
     shell.enable_matplotlib("inline")  # figures shown at the end of each cell, as in a kernel
     return shell
@@ -207,7 +201,7 @@ def _run_cell(shell: Any, cell: Any, timeout_s: float | None) -> bool:
 
 
 class _EngineBase:
-    """Methods of :class:`InProcessEngine` (the class itself derives from papermill's ``Engine`` on first use)."""
+    """Methods of :func:`engine_class`'s engine (the class itself derives from papermill's ``Engine`` on first use)."""
 
     @classmethod
     def execute_managed_notebook(cls, nb_man: Any, kernel_name: str, cwd: str | None = None,
@@ -229,17 +223,19 @@ class _EngineBase:
         return nb_man.nb
 
 
-InProcessEngine: Any = None
+@cache
+def engine_class() -> type:
+    """The papermill engine (:class:`_EngineBase` on papermill's ``Engine``), built on first use."""
+    from papermill.engines import Engine  # lazy: papermill only for notebook runs
+
+    return type("InProcessEngine", (_EngineBase, Engine), {"__doc__": __doc__.splitlines()[0]})
 
 
 def register() -> str:
-    """Register :class:`InProcessEngine` with papermill (once) and return its name, :data:`ENGINE_NAME`."""
-    global InProcessEngine
-    from papermill.engines import Engine, papermill_engines  # lazy: papermill only for notebook runs
+    """Register :func:`engine_class` with papermill and return its name, :data:`ENGINE_NAME`."""
+    from papermill.engines import papermill_engines  # lazy: as above
 
-    if InProcessEngine is None:
-        InProcessEngine = type("InProcessEngine", (_EngineBase, Engine), {"__doc__": __doc__.splitlines()[0]})
-    papermill_engines.register(ENGINE_NAME, InProcessEngine)
+    papermill_engines.register(ENGINE_NAME, engine_class())
     return ENGINE_NAME
 
 

@@ -99,7 +99,7 @@ def _bench_block(block, tmp: Path, cc: str, results: dict) -> None:
               f"per call from Python, {py_ns / c_ns:.0f}x the C; estimate() {est_ns:.0f} ns a sample over the run "
               f"({est_ns / c_ns:.1f}x)")
         print(f"  state {code.state_bytes} bytes; goal <= {goal:g} ns: {'met' if c_ns <= goal else 'NOT met'}")
-        results[(e.label, e.__class__.__name__, block.n, k)] = {"c_ns": c_ns, "python_step_ns": py_ns, "estimate_ns": est_ns,
+        results[(block.n, k)] = {"c_ns": c_ns, "python_step_ns": py_ns, "estimate_ns": est_ns,
                                     "state_bytes": code.state_bytes, "goal_ns": goal}
 
 

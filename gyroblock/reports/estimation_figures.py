@@ -20,6 +20,7 @@ from ..estimation import ESTIMATORS, Classic, ClassicStatic, Compensated, Compen
 from ..robustness.estimator_comparison import tuning_unit
 from ..robustness.trials import STEADY_FRACTION
 from .figures import annotate_points, fit_title, legend_below, math_text, plain_log_ticks
+from .writers import UNIT_CELLS
 
 __all__ = ["angles_text", "budget_caption", "plot_frontier", "plot_kalman_orientation", "plot_noise_pareto",
            "plot_recommended_response", "plot_responses", "plot_tradeoff"]
@@ -293,7 +294,8 @@ def _recommended_title(rec: Any, budget: Any, run: int) -> str:
     """The title of :func:`plot_recommended_response`: the design, the estimator, its tuning, the budget, the runs."""
     e = rec.estimator
     field = type(e).tuning_field
-    unit = tuning_unit(e.tuning_name).replace("^2", "²").replace("^3", "³")  # plain text (no mathtext)
+    unit = tuning_unit(e.tuning_name)
+    unit = UNIT_CELLS[unit][1] if unit in UNIT_CELLS else unit  # as the Markdown tables write it (no mathtext)
     tuning = f"tuning {field.split('_')[0]} = {e.tuning:.3g} {unit}" if field else "no tuning"
     return (f"Recommended block at θ²₁ = {rec.theta21_deg:g} deg: gyro 3 at θ³ = {angles_text(rec.theta3_deg)} "
             f"(physical convention; {rec.mounting_verdict}, mounting margin {rec.mounting_margin_deg:.3g} deg), read by "

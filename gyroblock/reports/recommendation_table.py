@@ -43,7 +43,6 @@ import pandas as pd
 from ..direct_design import design
 from ..error_budget import ErrorBudget
 from ..errors import GyroblockError, InvalidParameterError
-from ..estimation import ESTIMATORS
 from ..execution import run_chunks
 from ..mounting import mounting_margin, verdict_words
 from ..robustness.estimator_comparison import tuning_unit
@@ -180,7 +179,7 @@ def _row(rec: Any) -> dict[str, Any]:
         "theta21_deg": float(rec.theta21_deg), "design": str(getattr(rec, "design", "")), "theta3_1_deg": th3[0], "theta3_2_deg": th3[1], "theta3_3_deg": th3[2],
         "mounting_margin_deg": float(rec.mounting_margin_deg), "mounting": str(rec.mounting_verdict),
         "estimator": family, "tuning": math.nan if e is None else float(e.tuning),
-        "tuning_unit": "" if e is None else tuning_unit(ESTIMATORS[family].tuning_name),
+        "tuning_unit": "" if e is None else tuning_unit(e.tuning_name),
         "settling_time_s": float(rec.settling_time_s), "gyro_settling_time_s": float(rec.gyro_settling_time_s),
         "settling_target_s": float(rec.settling_target_s), "meets_target": None if e is None else bool(rec.meets_target),
         "overshoot_pct": float(rec.overshoot_pct), "total_error_p95_pct": float(rec.total_error_p95_pct),
